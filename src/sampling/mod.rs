@@ -1,0 +1,1 @@
+//! Sample warps, discrete and piecewise-constant distributions, and MIS heuristics.
