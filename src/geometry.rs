@@ -63,9 +63,47 @@ impl Frame {
     }
 }
 
+
+/// Offsets a point leaving a surface along `n` (pointing to the side the ray leaves to) by a
+/// distance that scales with the floating-point spacing of `p` (Wächter & Binder, "A Fast and
+/// Robust Method for Avoiding Self-Intersection", Ray Tracing Gems ch. 6): a fixed number of
+/// ulps far from the origin, a small absolute step near it. Unlike a fixed epsilon this holds
+/// at any distance from the origin.
+#[inline]
+pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+    const ORIGIN: f32 = 1.0 / 32.0;
+    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+    const INT_SCALE: f32 = 256.0;
+    let of = (n * INT_SCALE).to_array().map(|x| x as i32);
+    let pa = p.to_array();
+    let na = n.to_array();
+    let mut out = [0.0f32; 3];
+    for k in 0..3 {
+        out[k] = if pa[k].abs() < ORIGIN {
+            pa[k] + FLOAT_SCALE * na[k]
+        } else {
+            let bits = pa[k].to_bits() as i32;
+            let step = if pa[k] < 0.0 { -of[k] } else { of[k] };
+            f32::from_bits(bits.wrapping_add(step) as u32)
+        };
+    }
+    Vec3::from(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn offset_moves_to_the_normal_side_at_every_scale() {
+        let n = Vec3::new(0.0, 1.0, 0.0);
+        for scale in [0.0f32, 1e-3, 1.0, 1e3, 1e5, 1e7] {
+            let p = Vec3::new(scale, -scale, 0.5 * scale);
+            let q = offset_ray_origin(p, n);
+            assert!(q.y > p.y, "scale {scale}: {q:?} not above {p:?}");
+            assert_eq!(q.x, p.x);
+        }
+    }
 
     #[test]
     fn frame_is_orthonormal_for_all_octants() {

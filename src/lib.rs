@@ -7,3 +7,12 @@
 
 pub mod geometry;
 pub mod sampling;
+pub mod accel;
+pub mod camera;
+pub mod film;
+pub mod integrator;
+pub mod lights;
+pub mod materials;
+pub mod output;
+pub mod render;
+pub mod scene;

@@ -1,0 +1,528 @@
+//! Safe RAII wrappers over Embree 3 (bindgen bindings): device, scene, shared-buffer triangle
+//! meshes, analytic spheres as user geometry, and single-ray `intersect` / `occluded`.
+//!
+//! Pitfalls of this platform's Embree 3.13 that the wrapper hides from callers:
+//! - Debian's build has ray masks enabled: a ray whose `mask` is 0 hits nothing, so rays are
+//!   sent with `mask = u32::MAX`.
+//! - `tfar` starts at the segment end (infinity for open rays) and `geomID` at INVALID; an
+//!   occluded ray comes back with `tfar = -inf`.
+//! - `rtcInitIntersectContext` is force-inline (bindgen cannot emit it) and
+//!   `RTC_INVALID_GEOMETRY_ID` is a cast macro: both are re-created here.
+//! - Embree reads vertices with 16-byte loads: the vertex buffer carries one padding vertex.
+//! - Denormals slow Embree down and it warns: every tracing thread calls
+//!   [`enable_flush_to_zero`].
+
+use std::ffi::c_void;
+use std::ptr::NonNull;
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::geometry::Ray;
+
+#[allow(
+    non_camel_case_types,
+    non_snake_case,
+    non_upper_case_globals,
+    dead_code,
+    clippy::all
+)]
+mod ffi {
+    include!(concat!(env!("OUT_DIR"), "/embree_bindings.rs"));
+}
+
+/// `RTC_INVALID_GEOMETRY_ID` (`(unsigned int)-1`), which bindgen does not emit.
+pub const INVALID_ID: u32 = u32::MAX;
+
+/// Errors reported by Embree.
+#[derive(Debug, thiserror::Error)]
+pub enum EmbreeError {
+    #[error("Embree: could not create a device ({0})")]
+    Device(String),
+    #[error("Embree: {what} failed ({code})")]
+    Call { what: &'static str, code: String },
+    #[error("mesh has {0} vertices and {1} triangles: Embree takes at most 2^32-1 of each")]
+    TooLarge(usize, usize),
+    #[error("triangle {tri} indexes vertex {index}, but the mesh has {count} vertices")]
+    BadIndex { tri: usize, index: u32, count: usize },
+}
+
+/// Sets flush-to-zero and denormals-are-zero in MXCSR for the calling thread, as Embree asks.
+pub fn enable_flush_to_zero() {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let mut csr: u32 = 0;
+        // SAFETY: stmxcsr/ldmxcsr only read and write the calling thread's MXCSR register via
+        // a valid pointer to a local; setting FTZ (bit 15) and DAZ (bit 6) is always allowed.
+        unsafe {
+            std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
+            csr |= 0x8040;
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack));
+        }
+    }
+}
+
+/// An Embree device (`RTCDevice`), released on drop.
+pub struct Device {
+    raw: NonNull<ffi::RTCDeviceTy>,
+}
+
+// SAFETY: Embree devices are thread-safe objects (the API allows use from any thread).
+unsafe impl Send for Device {}
+// SAFETY: as above; the device is only read after creation.
+unsafe impl Sync for Device {}
+
+impl Device {
+    /// A device with Embree's default configuration (`threads` = 0 lets Embree choose).
+    pub fn new() -> Result<Arc<Self>, EmbreeError> {
+        Self::with_config("")
+    }
+
+    pub fn with_config(config: &str) -> Result<Arc<Self>, EmbreeError> {
+        let cfg = std::ffi::CString::new(config)
+            .map_err(|_| EmbreeError::Device("configuration string contains NUL".into()))?;
+        // SAFETY: cfg is a valid NUL-terminated string for the duration of the call.
+        let raw = unsafe { ffi::rtcNewDevice(cfg.as_ptr()) };
+        let raw = NonNull::new(raw).ok_or_else(|| {
+            // SAFETY: a null device is allowed here: it reads the global creation error.
+            let code = unsafe { ffi::rtcGetDeviceError(std::ptr::null_mut()) };
+            EmbreeError::Device(format!("{code:?}"))
+        })?;
+        Ok(Arc::new(Device { raw }))
+    }
+
+    fn check(&self, what: &'static str) -> Result<(), EmbreeError> {
+        // SAFETY: self.raw is a live device.
+        let code = unsafe { ffi::rtcGetDeviceError(self.raw.as_ptr()) };
+        if code == ffi::RTCError::RTC_ERROR_NONE {
+            Ok(())
+        } else {
+            Err(EmbreeError::Call { what, code: format!("{code:?}") })
+        }
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: we own one reference to a live device; scenes hold an Arc so none outlive it.
+        unsafe { ffi::rtcReleaseDevice(self.raw.as_ptr()) }
+    }
+}
+
+/// Triangle data shared with Embree without a copy. Positions carry one trailing padding
+/// vertex because Embree reads each vertex with a 16-byte load.
+pub struct TriangleBuffers {
+    positions: Vec<[f32; 3]>,
+    vertex_count: usize,
+    indices: Vec<[u32; 3]>,
+}
+
+impl TriangleBuffers {
+    /// Takes ownership of the arrays (no copy); checks indices.
+    pub fn new(mut positions: Vec<[f32; 3]>, indices: Vec<[u32; 3]>) -> Result<Self, EmbreeError> {
+        let vertex_count = positions.len();
+        if vertex_count >= u32::MAX as usize || indices.len() >= u32::MAX as usize {
+            return Err(EmbreeError::TooLarge(vertex_count, indices.len()));
+        }
+        for (tri, idx) in indices.iter().enumerate() {
+            for &index in idx {
+                if index as usize >= vertex_count {
+                    return Err(EmbreeError::BadIndex { tri, index, count: vertex_count });
+                }
+            }
+        }
+        positions.push([0.0; 3]);
+        Ok(TriangleBuffers { positions, vertex_count, indices })
+    }
+    pub fn positions(&self) -> &[[f32; 3]] {
+        &self.positions[..self.vertex_count]
+    }
+    pub fn indices(&self) -> &[[u32; 3]] {
+        &self.indices
+    }
+    /// Bytes held by the two arrays (for memory reports).
+    pub fn bytes(&self) -> usize {
+        self.positions.capacity() * 12 + self.indices.capacity() * 12
+    }
+    #[inline]
+    pub fn triangle(&self, prim: u32) -> [Vec3; 3] {
+        let [a, b, c] = self.indices[prim as usize];
+        [
+            Vec3::from(self.positions[a as usize]),
+            Vec3::from(self.positions[b as usize]),
+            Vec3::from(self.positions[c as usize]),
+        ]
+    }
+}
+
+/// An analytic sphere; intersected in f64 by a user-geometry callback so that tiny or far
+/// spheres keep their precision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphereGeom {
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+impl SphereGeom {
+    /// Nearest root of |o + t d − c|² = r² inside (tmin, tmax).
+    /// Solved in f64 with the numerically stable form of the quadratic.
+    pub fn intersect(&self, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> Option<f32> {
+        let oc = o.as_dvec3() - self.center.as_dvec3();
+        let dd = d.as_dvec3();
+        let a = dd.length_squared();
+        let b = oc.dot(dd);
+        let r = self.radius as f64;
+        // b² − a(|oc|² − r²) computed as a·(r² − |oc − (b/a)d|²) (Hearn-Baker form, RTG ch.7).
+        let perp = oc - dd * (b / a);
+        let disc = a * (r * r - perp.length_squared());
+        if disc < 0.0 || a == 0.0 {
+            return None;
+        }
+        let sq = disc.sqrt();
+        // Roots q/a and c/q with q = −(b + sign(b)·√disc): no subtraction of close numbers.
+        let q = if b > 0.0 { -b - sq } else { -b + sq };
+        let c = oc.length_squared() - r * r;
+        let (mut t0, mut t1) = (q / a, if q != 0.0 { c / q } else { q / a });
+        if t0 > t1 {
+            std::mem::swap(&mut t0, &mut t1);
+        }
+        for t in [t0, t1] {
+            let tf = t as f32;
+            if tf > tmin && tf < tmax {
+                return Some(tf);
+            }
+        }
+        None
+    }
+}
+
+/// Scene build settings (Embree flags and quality).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BuildOptions {
+    pub robust: bool,
+    pub compact: bool,
+    pub quality: BuildQuality,
+}
+
+impl Default for BuildOptions {
+    fn default() -> Self {
+        BuildOptions { robust: true, compact: false, quality: BuildQuality::Medium }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BuildQuality {
+    Low,
+    Medium,
+    High,
+}
+
+/// A hit returned by [`Scene::intersect`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    pub t: f32,
+    pub geom_id: u32,
+    pub prim_id: u32,
+    /// Barycentrics of vertices 1 and 2 for triangles; unused (0) for spheres.
+    pub u: f32,
+    pub v: f32,
+    /// Unnormalised geometric normal as Embree reports it (for triangles, (v1−v0)×(v2−v0)
+    /// orientation; for spheres, outward).
+    pub ng: Vec3,
+}
+
+/// What a geometry slot of the scene holds, kept alive as long as Embree references it.
+/// Never read from Rust: Embree reads the memory through the pointers it was given.
+#[allow(dead_code)]
+enum Attached {
+    Mesh(Arc<TriangleBuffers>),
+    Sphere(Box<SphereGeom>),
+}
+
+/// A committed Embree scene. Build with [`SceneBuilder`].
+pub struct Scene {
+    raw: NonNull<ffi::RTCSceneTy>,
+    _device: Arc<Device>,
+    _attached: Vec<Attached>,
+}
+
+// SAFETY: a committed Embree scene may be traversed from many threads at once; it is never
+// modified after commit (the builder consumes itself).
+unsafe impl Send for Scene {}
+// SAFETY: as above.
+unsafe impl Sync for Scene {}
+
+pub struct SceneBuilder {
+    raw: NonNull<ffi::RTCSceneTy>,
+    device: Arc<Device>,
+    attached: Vec<Attached>,
+    options: BuildOptions,
+}
+
+impl SceneBuilder {
+    pub fn new(device: Arc<Device>, options: BuildOptions) -> Result<Self, EmbreeError> {
+        // SAFETY: device is live (we hold an Arc).
+        let raw = unsafe { ffi::rtcNewScene(device.raw.as_ptr()) };
+        let raw = NonNull::new(raw).ok_or(EmbreeError::Call {
+            what: "rtcNewScene",
+            code: "null scene".into(),
+        })?;
+        let mut flags = ffi::RTCSceneFlags::RTC_SCENE_FLAG_NONE;
+        if options.robust {
+            flags |= ffi::RTCSceneFlags::RTC_SCENE_FLAG_ROBUST;
+        }
+        if options.compact {
+            flags |= ffi::RTCSceneFlags::RTC_SCENE_FLAG_COMPACT;
+        }
+        // SAFETY: raw is a live scene owned by this builder.
+        unsafe {
+            ffi::rtcSetSceneFlags(raw.as_ptr(), flags);
+            ffi::rtcSetSceneBuildQuality(raw.as_ptr(), quality(options.quality));
+        }
+        let builder = SceneBuilder { raw, device, attached: Vec::new(), options };
+        builder.device.check("rtcNewScene")?;
+        Ok(builder)
+    }
+
+    /// Next geometry id; ids are dense and equal to attachment order.
+    pub fn next_id(&self) -> u32 {
+        self.attached.len() as u32
+    }
+
+    /// Attaches a triangle mesh whose buffers Embree reads in place.
+    pub fn add_triangles(&mut self, mesh: Arc<TriangleBuffers>) -> Result<u32, EmbreeError> {
+        let id = self.next_id();
+        let dev = self.device.raw.as_ptr();
+        // SAFETY: the device is live; buffers are kept alive in `self.attached` (then in the
+        // Scene) for as long as the Embree scene exists; the vertex buffer has the padding
+        // vertex Embree's 16-byte loads need; strides match the element types.
+        unsafe {
+            let geom = ffi::rtcNewGeometry(dev, ffi::RTCGeometryType::RTC_GEOMETRY_TYPE_TRIANGLE);
+            ffi::rtcSetSharedGeometryBuffer(
+                geom,
+                ffi::RTCBufferType::RTC_BUFFER_TYPE_VERTEX,
+                0,
+                ffi::RTCFormat::RTC_FORMAT_FLOAT3,
+                mesh.positions.as_ptr() as *const c_void,
+                0,
+                12,
+                mesh.vertex_count,
+            );
+            ffi::rtcSetSharedGeometryBuffer(
+                geom,
+                ffi::RTCBufferType::RTC_BUFFER_TYPE_INDEX,
+                0,
+                ffi::RTCFormat::RTC_FORMAT_UINT3,
+                mesh.indices.as_ptr() as *const c_void,
+                0,
+                12,
+                mesh.indices.len(),
+            );
+            ffi::rtcSetGeometryBuildQuality(geom, quality(self.options.quality));
+            ffi::rtcCommitGeometry(geom);
+            ffi::rtcAttachGeometryByID(self.raw.as_ptr(), geom, id);
+            ffi::rtcReleaseGeometry(geom);
+        }
+        self.attached.push(Attached::Mesh(mesh));
+        self.device.check("triangle geometry")?;
+        Ok(id)
+    }
+
+    /// Attaches an analytic sphere (user geometry with an f64 intersection routine).
+    pub fn add_sphere(&mut self, sphere: SphereGeom) -> Result<u32, EmbreeError> {
+        debug_assert!(sphere.center.is_finite() && sphere.radius.is_finite());
+        let id = self.next_id();
+        let boxed = Box::new(sphere);
+        let user_ptr = &*boxed as *const SphereGeom as *mut c_void;
+        let dev = self.device.raw.as_ptr();
+        // SAFETY: the boxed sphere has a stable address and lives in `attached` as long as the
+        // scene; the callbacks only read it through the user pointer.
+        unsafe {
+            let geom = ffi::rtcNewGeometry(dev, ffi::RTCGeometryType::RTC_GEOMETRY_TYPE_USER);
+            ffi::rtcSetGeometryUserPrimitiveCount(geom, 1);
+            ffi::rtcSetGeometryUserData(geom, user_ptr);
+            ffi::rtcSetGeometryBoundsFunction(geom, Some(sphere_bounds), std::ptr::null_mut());
+            ffi::rtcSetGeometryIntersectFunction(geom, Some(sphere_intersect));
+            ffi::rtcSetGeometryOccludedFunction(geom, Some(sphere_occluded));
+            ffi::rtcCommitGeometry(geom);
+            ffi::rtcAttachGeometryByID(self.raw.as_ptr(), geom, id);
+            ffi::rtcReleaseGeometry(geom);
+        }
+        self.attached.push(Attached::Sphere(boxed));
+        self.device.check("sphere geometry")?;
+        Ok(id)
+    }
+
+    /// Builds the BVH.
+    pub fn commit(self) -> Result<Scene, EmbreeError> {
+        // SAFETY: raw is a live scene with all geometry attached.
+        unsafe { ffi::rtcCommitScene(self.raw.as_ptr()) };
+        self.device.check("rtcCommitScene")?;
+        let this = std::mem::ManuallyDrop::new(self);
+        // SAFETY: fields are moved out exactly once; `this` is never dropped.
+        let (device, attached) =
+            unsafe { (std::ptr::read(&this.device), std::ptr::read(&this.attached)) };
+        Ok(Scene { raw: this.raw, _device: device, _attached: attached })
+    }
+}
+
+impl Drop for SceneBuilder {
+    fn drop(&mut self) {
+        // SAFETY: an uncommitted builder owns its scene reference.
+        unsafe { ffi::rtcReleaseScene(self.raw.as_ptr()) }
+    }
+}
+
+fn quality(q: BuildQuality) -> ffi::RTCBuildQuality {
+    match q {
+        BuildQuality::Low => ffi::RTCBuildQuality::RTC_BUILD_QUALITY_LOW,
+        BuildQuality::Medium => ffi::RTCBuildQuality::RTC_BUILD_QUALITY_MEDIUM,
+        BuildQuality::High => ffi::RTCBuildQuality::RTC_BUILD_QUALITY_HIGH,
+    }
+}
+
+fn intersect_context() -> ffi::RTCIntersectContext {
+    // What the force-inline rtcInitIntersectContext does.
+    ffi::RTCIntersectContext {
+        flags: ffi::RTCIntersectContextFlags::RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT,
+        filter: None,
+        instID: [INVALID_ID],
+    }
+}
+
+fn raw_ray(ray: &Ray) -> ffi::RTCRay {
+    ffi::RTCRay {
+        org_x: ray.o.x,
+        org_y: ray.o.y,
+        org_z: ray.o.z,
+        tnear: ray.tmin,
+        dir_x: ray.d.x,
+        dir_y: ray.d.y,
+        dir_z: ray.d.z,
+        time: 0.0,
+        tfar: ray.tmax,
+        mask: u32::MAX,
+        id: 0,
+        flags: 0,
+    }
+}
+
+impl Scene {
+    /// Closest hit along the ray within `[tmin, tmax]`.
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let mut ctx = intersect_context();
+        let mut rh = ffi::RTCRayHit {
+            ray: raw_ray(ray),
+            hit: ffi::RTCHit {
+                geomID: INVALID_ID,
+                primID: INVALID_ID,
+                instID: [INVALID_ID],
+                ..Default::default()
+            },
+        };
+        // SAFETY: the scene is committed and alive; ctx and rh are valid, 16-byte aligned
+        // (RTCRayHit is repr(align(16))) locals.
+        unsafe { ffi::rtcIntersect1(self.raw.as_ptr(), &mut ctx, &mut rh) };
+        if rh.hit.geomID == INVALID_ID {
+            return None;
+        }
+        Some(Hit {
+            t: rh.ray.tfar,
+            geom_id: rh.hit.geomID,
+            prim_id: rh.hit.primID,
+            u: rh.hit.u,
+            v: rh.hit.v,
+            ng: Vec3::new(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z),
+        })
+    }
+
+    /// Whether anything blocks the ray within `[tmin, tmax]`.
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let mut ctx = intersect_context();
+        let mut r = raw_ray(ray);
+        // SAFETY: as in `intersect`; RTCRay is 16-byte aligned.
+        unsafe { ffi::rtcOccluded1(self.raw.as_ptr(), &mut ctx, &mut r) };
+        r.tfar == f32::NEG_INFINITY
+    }
+
+    /// Bounds of everything in the scene (min, max).
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let mut b = ffi::RTCBounds::default();
+        // SAFETY: committed scene; b is a valid, aligned output.
+        unsafe { ffi::rtcGetSceneBounds(self.raw.as_ptr(), &mut b) };
+        (
+            Vec3::new(b.lower_x, b.lower_y, b.lower_z),
+            Vec3::new(b.upper_x, b.upper_y, b.upper_z),
+        )
+    }
+}
+
+impl Drop for Scene {
+    fn drop(&mut self) {
+        // SAFETY: we own the scene reference; attached buffers are dropped after this.
+        unsafe { ffi::rtcReleaseScene(self.raw.as_ptr()) }
+    }
+}
+
+unsafe extern "C" fn sphere_bounds(args: *const ffi::RTCBoundsFunctionArguments) {
+    // SAFETY: Embree passes valid arguments; the user pointer is the boxed SphereGeom set in
+    // add_sphere, alive for the scene's lifetime.
+    unsafe {
+        let args = &*args;
+        let s = &*(args.geometryUserPtr as *const SphereGeom);
+        // Pad by an ulp-scale margin so the f32 box never clips the f64-exact surface.
+        let pad = s.radius * (1.0 + 1e-6) + s.center.abs().max_element() * 1e-6;
+        let out = &mut *args.bounds_o;
+        out.lower_x = s.center.x - pad;
+        out.lower_y = s.center.y - pad;
+        out.lower_z = s.center.z - pad;
+        out.upper_x = s.center.x + pad;
+        out.upper_y = s.center.y + pad;
+        out.upper_z = s.center.z + pad;
+    }
+}
+
+unsafe extern "C" fn sphere_intersect(args: *const ffi::RTCIntersectFunctionNArguments) {
+    // SAFETY: we only trace with rtcIntersect1, so N == 1 and rayhit points at one RTCRayHit
+    // (the single-ray layout of RTCRayHitN); valid[0] says whether to test it.
+    unsafe {
+        let args = &*args;
+        if args.N != 1 || *args.valid == 0 {
+            return;
+        }
+        let s = &*(args.geometryUserPtr as *const SphereGeom);
+        let rh = &mut *(args.rayhit as *mut ffi::RTCRayHit);
+        let o = Vec3::new(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z);
+        let d = Vec3::new(rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z);
+        if let Some(t) = s.intersect(o, d, rh.ray.tnear, rh.ray.tfar) {
+            let p = o.as_dvec3() + d.as_dvec3() * t as f64;
+            let n = (p - s.center.as_dvec3()).as_vec3();
+            rh.ray.tfar = t;
+            rh.hit.Ng_x = n.x;
+            rh.hit.Ng_y = n.y;
+            rh.hit.Ng_z = n.z;
+            rh.hit.u = 0.0;
+            rh.hit.v = 0.0;
+            rh.hit.primID = args.primID;
+            rh.hit.geomID = args.geomID;
+            rh.hit.instID[0] = (*args.context).instID[0];
+        }
+    }
+}
+
+unsafe extern "C" fn sphere_occluded(args: *const ffi::RTCOccludedFunctionNArguments) {
+    // SAFETY: as in sphere_intersect, with one RTCRay (rtcOccluded1).
+    unsafe {
+        let args = &*args;
+        if args.N != 1 || *args.valid == 0 {
+            return;
+        }
+        let s = &*(args.geometryUserPtr as *const SphereGeom);
+        let r = &mut *(args.ray as *mut ffi::RTCRay);
+        let o = Vec3::new(r.org_x, r.org_y, r.org_z);
+        let d = Vec3::new(r.dir_x, r.dir_y, r.dir_z);
+        if s.intersect(o, d, r.tnear, r.tfar).is_some() {
+            r.tfar = f32::NEG_INFINITY;
+        }
+    }
+}

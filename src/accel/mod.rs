@@ -1,0 +1,3 @@
+//! Acceleration structures: Embree for every render query, obvhs for cross-checks.
+
+pub mod embree;

@@ -1,0 +1,95 @@
+//! Film: per-pixel sums, sums of squares and sample counts, so every pixel's mean and variance
+//! (and merges of partial renders) can be computed exactly.
+
+use glam::DVec3;
+
+use crate::geometry::Rgb;
+
+#[derive(Clone, Debug)]
+pub struct Film {
+    pub width: u32,
+    pub height: u32,
+    pub sum: Vec<DVec3>,
+    pub sum_sq: Vec<DVec3>,
+    pub count: Vec<u32>,
+    /// Sample contributions that were NaN or infinite, dropped as zero.
+    pub nonfinite: u64,
+}
+
+impl Film {
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize;
+        Film {
+            width,
+            height,
+            sum: vec![DVec3::ZERO; n],
+            sum_sq: vec![DVec3::ZERO; n],
+            count: vec![0; n],
+            nonfinite: 0,
+        }
+    }
+
+    #[inline]
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        y as usize * self.width as usize + x as usize
+    }
+
+    /// Adds one sample; a non-finite contribution counts as a zero sample, so the sample count
+    /// (and thus splits and merges) stays exact.
+    #[inline]
+    pub fn add(&mut self, idx: usize, value: Rgb) {
+        let v = if value.is_finite() {
+            value.as_dvec3()
+        } else {
+            self.nonfinite += 1;
+            DVec3::ZERO
+        };
+        self.sum[idx] += v;
+        self.sum_sq[idx] += v * v;
+        self.count[idx] += 1;
+    }
+
+    pub fn mean(&self, idx: usize) -> DVec3 {
+        match self.count[idx] {
+            0 => DVec3::ZERO,
+            n => self.sum[idx] / n as f64,
+        }
+    }
+
+    /// Unbiased sample variance of the pixel's samples (per channel).
+    pub fn variance(&self, idx: usize) -> DVec3 {
+        let n = self.count[idx] as f64;
+        if n < 2.0 {
+            return DVec3::ZERO;
+        }
+        let m = self.sum[idx] / n;
+        ((self.sum_sq[idx] - m * self.sum[idx]) / (n - 1.0)).max(DVec3::ZERO)
+    }
+
+    /// Standard error of the pixel mean.
+    pub fn std_error(&self, idx: usize) -> DVec3 {
+        let n = self.count[idx].max(1) as f64;
+        (self.variance(idx) / n).map(f64::sqrt)
+    }
+
+    /// Mean image as f32 RGB, row-major from the top.
+    pub fn image(&self) -> Vec<[f32; 3]> {
+        (0..self.sum.len())
+            .map(|i| self.mean(i).as_vec3().to_array())
+            .collect()
+    }
+
+    /// Copies the pixels of `tile` (rendered separately) into place.
+    pub fn merge_tile(&mut self, tile: &Film, x0: u32, y0: u32) {
+        for ty in 0..tile.height {
+            for tx in 0..tile.width {
+                let src = tile.index(tx, ty);
+                let dst = self.index(x0 + tx, y0 + ty);
+                self.sum[dst] += tile.sum[src];
+                self.sum_sq[dst] += tile.sum_sq[src];
+                self.count[dst] += tile.count[src];
+            }
+        }
+        self.nonfinite += tile.nonfinite;
+    }
+}

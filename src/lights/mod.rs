@@ -1,0 +1,96 @@
+//! Light sources behind one interface: sampling (`sample_li`), density (`pdf_li`), emission
+//! (`l` on surfaces, `le` for escaping rays) and power (`phi`), kept apart as in pbrt-v4 so that
+//! the integrator can weight strategies with MIS.
+
+pub mod point;
+
+use glam::Vec3;
+
+use crate::geometry::{Rgb, luminance};
+pub use point::PointLight;
+
+/// Where light arrives: the shading point and its normal (zero for a point in free space).
+/// Deliberately not the whole hit record, so lights can be tested without a scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSampleContext {
+    pub p: Vec3,
+    pub n: Vec3,
+}
+
+/// One light sample. `pdf` is in solid angle at `ctx.p` (1 for delta lights, which set
+/// `delta`); `radiance` is the incident radiance along `-wi` before visibility.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSample {
+    pub radiance: Rgb,
+    pub wi: Vec3,
+    pub pdf: f32,
+    /// Distance to the sampled point (infinity for lights at infinity).
+    pub dist: f32,
+    /// The sampled point on the emitter and its normal, for shadow-ray end offsets.
+    pub p_light: Vec3,
+    pub n_light: Vec3,
+    pub delta: bool,
+}
+
+/// Where a ray met an emitter: lights with a surface need it for their pdf (a mesh light cannot
+/// find its triangle from a direction alone).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EmitterHit {
+    pub p: Vec3,
+    pub n: Vec3,
+    pub prim: u32,
+}
+
+/// Bounding sphere of the scene: infinite and directional lights need it for their power.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneSphere {
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+/// Every light of luz; match-dispatched.
+#[derive(Clone, Debug)]
+pub enum Light {
+    Point(PointLight),
+}
+
+impl Light {
+    /// Samples a direction towards the light from `ctx`; `None` when the light cannot
+    /// contribute (behind it, zero radiance).
+    pub fn sample_li(&self, ctx: &LightSampleContext, u: glam::Vec2) -> Option<LightSample> {
+        match self {
+            Light::Point(l) => l.sample_li(ctx, u),
+        }
+    }
+
+    /// Solid-angle density with which `sample_li` would return `wi`; 0 for delta lights.
+    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
+        match self {
+            Light::Point(l) => l.pdf_li(ctx, wi, hit),
+        }
+    }
+
+    /// RGB power Φ (W).
+    pub fn phi_rgb(&self, sphere: &SceneSphere) -> Rgb {
+        match self {
+            Light::Point(l) => l.phi(sphere),
+        }
+    }
+
+    /// Scalar power: luminance of the RGB power (used for power-based selection).
+    pub fn phi(&self, sphere: &SceneSphere) -> f32 {
+        luminance(self.phi_rgb(sphere))
+    }
+
+    pub fn is_delta(&self) -> bool {
+        match self {
+            Light::Point(_) => true,
+        }
+    }
+
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Light::Point(_) => "point",
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! Point light: an isotropic emitter of intensity `I` (W/sr) at a point; a delta distribution.
+//!
+//! Parameters (scene file):
+//! - `position = [x, y, z]`
+//! - `intensity = [r, g, b]` in W/sr, or `power = [r, g, b]` in W (then I = Φ / 4π)
+//!
+//! ```toml
+//! [[lights]]
+//! type = "point"
+//! position = [0.0, 1.9, 0.0]
+//! intensity = [5.0, 5.0, 5.0]
+//! ```
+//!
+//! Incident radiance at distance d is the delta-weighted I/d²: the sample carries pdf 1 and the
+//! delta flag, and `pdf_li` is 0 for every direction, so MIS never weights it.
+
+use glam::{Vec2, Vec3};
+
+use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use crate::geometry::Rgb;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointLight {
+    pub position: Vec3,
+    pub intensity: Rgb,
+}
+
+impl PointLight {
+    pub fn new(position: Vec3, intensity: Rgb) -> Self {
+        debug_assert!(position.is_finite() && intensity.is_finite());
+        PointLight { position, intensity }
+    }
+
+    pub fn from_power(position: Vec3, power: Rgb) -> Self {
+        Self::new(position, power / (4.0 * std::f32::consts::PI))
+    }
+
+    pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
+        let to_light = self.position - ctx.p;
+        // In f64: for 1e30 W/sr at tiny distances the square of an f32 distance overflows.
+        let d2 = to_light.as_dvec3().length_squared();
+        if d2 == 0.0 {
+            return None;
+        }
+        let dist = d2.sqrt();
+        let radiance = (self.intensity.as_dvec3() / d2).as_vec3();
+        Some(LightSample {
+            radiance,
+            wi: (to_light.as_dvec3() / dist).as_vec3(),
+            pdf: 1.0,
+            dist: dist as f32,
+            p_light: self.position,
+            n_light: Vec3::ZERO,
+            delta: true,
+        })
+    }
+
+    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+        0.0
+    }
+
+    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+        4.0 * std::f32::consts::PI * self.intensity
+    }
+}

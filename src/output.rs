@@ -1,0 +1,120 @@
+//! Writing images: float EXR with render metadata (`exr` crate) and 8-bit sRGB PNG (`image`
+//! crate), both written atomically (temporary file, then rename) so no reader ever sees a
+//! truncated file; and reading EXR back (for tests, diffs and merges).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+
+/// An RGB float image, row-major from the top row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RgbImage {
+    pub width: usize,
+    pub height: usize,
+    pub pixels: Vec<[f32; 3]>,
+}
+
+/// Metadata stored as text attributes `luz:<key>` in the EXR header.
+pub type Metadata = BTreeMap<String, String>;
+
+fn temp_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(format!(".{}.tmp", std::process::id()));
+    path.with_file_name(name)
+}
+
+/// Writes `write` into a temporary sibling of `path`, then renames it into place.
+fn atomic_write(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let tmp = temp_path(path);
+    let result = write(&tmp);
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming into {}", path.display()))
+}
+
+pub fn write_exr(path: &Path, img: &RgbImage, meta: &Metadata) -> Result<()> {
+    use exr::meta::attribute::{AttributeValue, Text};
+    use exr::prelude::*;
+    atomic_write(path, |tmp| {
+        let mut attrs = LayerAttributes::named("rgb");
+        attrs.software_name = Some(Text::from(format!("luz {}", env!("CARGO_PKG_VERSION")).as_str()));
+        for (k, v) in meta {
+            attrs
+                .other
+                .insert(Text::from(format!("luz:{k}").as_str()), AttributeValue::Text(Text::from(v.as_str())));
+        }
+        let w = img.width;
+        let layer = Layer::new(
+            (img.width, img.height),
+            attrs,
+            Encoding::FAST_LOSSLESS,
+            SpecificChannels::rgb(|p: Vec2<usize>| {
+                let [r, g, b] = img.pixels[p.y() * w + p.x()];
+                (r, g, b)
+            }),
+        );
+        Image::from_layer(layer)
+            .write()
+            .to_file(tmp)
+            .with_context(|| format!("writing EXR {}", path.display()))
+    })
+}
+
+/// Reads the first RGB(A) layer of an EXR and its `luz:` metadata.
+pub fn read_exr(path: &Path) -> Result<(RgbImage, Metadata)> {
+    use exr::meta::attribute::AttributeValue;
+    use exr::prelude::*;
+    let image = read_first_rgba_layer_from_file(
+        path,
+        |res: Vec2<usize>, _| RgbImage {
+            width: res.width(),
+            height: res.height(),
+            pixels: vec![[0.0; 3]; res.width() * res.height()],
+        },
+        |img: &mut RgbImage, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
+            let w = img.width;
+            img.pixels[p.y() * w + p.x()] = [r, g, b];
+        },
+    )
+    .with_context(|| format!("reading EXR {}", path.display()))?;
+    let mut meta = Metadata::new();
+    for (k, v) in &image.layer_data.attributes.other {
+        if let (Some(key), AttributeValue::Text(t)) = (k.to_string().strip_prefix("luz:"), v) {
+            meta.insert(key.to_string(), t.to_string());
+        }
+    }
+    Ok((image.layer_data.channel_data.pixels, meta))
+}
+
+/// sRGB transfer function of a linear value in [0, 1].
+pub fn linear_to_srgb(x: f32) -> f32 {
+    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+}
+
+pub fn srgb_to_linear(x: f32) -> f32 {
+    if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+}
+
+/// 8-bit sRGB PNG; values are clamped to [0, 1] (non-finite as 0).
+pub fn write_png(path: &Path, img: &RgbImage) -> Result<()> {
+    let mut buf = Vec::with_capacity(img.pixels.len() * 3);
+    for px in &img.pixels {
+        for c in px {
+            let c = if c.is_finite() { c.clamp(0.0, 1.0) } else { 0.0 };
+            buf.push((linear_to_srgb(c) * 255.0 + 0.5) as u8);
+        }
+    }
+    let Some(png) = image::RgbImage::from_raw(img.width as u32, img.height as u32, buf) else {
+        bail!("image buffer does not match {}x{}", img.width, img.height);
+    };
+    atomic_write(path, |tmp| {
+        png.save_with_format(tmp, image::ImageFormat::Png)
+            .with_context(|| format!("writing PNG {}", path.display()))
+    })
+}

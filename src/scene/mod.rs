@@ -1,0 +1,498 @@
+//! Scene loading: TOML (serde) → a plan of what the scene needs → shapes, materials, lights and
+//! the Embree scene. Only what the plan lists is built.
+
+pub mod schema;
+pub mod transform;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, Result, anyhow, bail};
+use glam::{Mat4, Vec2, Vec3};
+
+use crate::accel::embree::{self, BuildOptions, SphereGeom, TriangleBuffers};
+use crate::camera::Camera;
+use crate::geometry::{Ray, Rgb};
+use crate::lights::{Light, PointLight, SceneSphere};
+use crate::materials::{Diffuse, Material, Texture};
+use schema::{ColorDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc};
+
+/// A triangle mesh: positions and indices shared with Embree, optional shading normals and UVs.
+pub struct Mesh {
+    pub tris: Arc<TriangleBuffers>,
+    pub normals: Option<Vec<Vec3>>,
+    pub uvs: Option<Vec<Vec2>>,
+}
+
+pub enum ShapeGeom {
+    Mesh(Mesh),
+    Sphere(SphereGeom),
+}
+
+pub struct Shape {
+    pub name: String,
+    pub geom: ShapeGeom,
+    pub material: usize,
+}
+
+/// What a scene needs, decided before anything heavy is built.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Plan {
+    pub meshes: usize,
+    pub triangles: usize,
+    pub spheres: usize,
+    pub lights_by_type: Vec<(String, usize)>,
+    /// Image files referenced (textures, environment maps): OpenImageIO loads only if non-empty.
+    pub images: Vec<PathBuf>,
+}
+
+/// A loaded scene, ready to render.
+pub struct Scene {
+    pub path: PathBuf,
+    pub camera: Camera,
+    pub spp: Option<u32>,
+    pub output: Option<PathBuf>,
+    pub jitter: bool,
+    pub seed: Option<u64>,
+    pub shapes: Vec<Shape>,
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    pub light_names: Vec<String>,
+    pub accel: embree::Scene,
+    pub sphere: SceneSphere,
+    pub plan: Plan,
+}
+
+/// Local geometry at a ray hit.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceHit {
+    pub p: Vec3,
+    /// Unit geometric normal, as the shape orients it (not flipped towards the ray).
+    pub ng: Vec3,
+    /// Unit shading normal, on the same side as `ng`.
+    pub ns: Vec3,
+    pub uv: Vec2,
+    pub shape: usize,
+    pub prim: u32,
+    pub t: f32,
+}
+
+/// Loading options that come from the command line.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// `path.to.field=value` overrides applied to the TOML before it is interpreted.
+    pub overrides: Vec<String>,
+    pub build: BuildOptions,
+}
+
+impl Scene {
+    pub fn load(path: &Path, opts: &LoadOptions) -> Result<Scene> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read scene file {}", path.display()))?;
+        let file = parse(&text, &opts.overrides)
+            .with_context(|| format!("in scene file {}", path.display()))?;
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        build(path, &base, file, opts).with_context(|| format!("in scene file {}", path.display()))
+    }
+
+    /// Closest surface hit along the ray.
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let hit = self.accel.intersect(ray)?;
+        let shape = hit.geom_id as usize;
+        Some(match &self.shapes[shape].geom {
+            ShapeGeom::Mesh(mesh) => {
+                let [a, b, c] = mesh.tris.triangle(hit.prim_id);
+                let (u, v) = (hit.u, hit.v);
+                let w = 1.0 - u - v;
+                // From barycentrics, not o + t·d: the point then lies on the triangle's plane to
+                // within a few ulps of its vertices, whatever t's error.
+                let p = a * w + b * u + c * v;
+                let ng = (b - a).cross(c - a).normalize_or_zero();
+                let idx = mesh.tris.indices()[hit.prim_id as usize];
+                let ns = match &mesh.normals {
+                    Some(n) => {
+                        let ns = (n[idx[0] as usize] * w + n[idx[1] as usize] * u
+                            + n[idx[2] as usize] * v)
+                            .normalize_or_zero();
+                        if ns == Vec3::ZERO { ng } else if ns.dot(ng) < 0.0 { -ns } else { ns }
+                    }
+                    None => ng,
+                };
+                let uv = match &mesh.uvs {
+                    Some(t) => t[idx[0] as usize] * w + t[idx[1] as usize] * u + t[idx[2] as usize] * v,
+                    None => Vec2::new(u, v),
+                };
+                SurfaceHit { p, ng, ns, uv, shape, prim: hit.prim_id, t: hit.t }
+            }
+            ShapeGeom::Sphere(s) => {
+                let p64 = ray.o.as_dvec3() + ray.d.as_dvec3() * hit.t as f64;
+                let n64 = (p64 - s.center.as_dvec3()).normalize();
+                // Reproject onto the sphere so the point's error is relative to the radius.
+                let p = (s.center.as_dvec3() + n64 * s.radius as f64).as_vec3();
+                let n = n64.as_vec3();
+                let uv = Vec2::new(
+                    (n.x.atan2(-n.z) * 0.5 * std::f32::consts::FRAC_1_PI).rem_euclid(1.0),
+                    n.y.clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI,
+                );
+                SurfaceHit { p, ng: n, ns: n, uv, shape, prim: 0, t: hit.t }
+            }
+        })
+    }
+
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.accel.occluded(ray)
+    }
+
+    pub fn material_of(&self, hit: &SurfaceHit) -> &Material {
+        &self.materials[self.shapes[hit.shape].material]
+    }
+}
+
+/// Parses the TOML text, applying `--set` overrides. Without overrides, errors keep the line
+/// numbers of the source.
+pub fn parse(text: &str, overrides: &[String]) -> Result<SceneFile> {
+    let mut value: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{e}"))?;
+    for ov in overrides {
+        apply_override(&mut value, ov)?;
+    }
+    check_finite(&toml::Value::Table(value.clone()), "")?;
+    let file: SceneFile = if overrides.is_empty() {
+        toml::from_str(text).map_err(|e| anyhow!("{e}"))?
+    } else {
+        toml::Value::Table(value).try_into().map_err(|e| anyhow!("{e}"))?
+    };
+    Ok(file)
+}
+
+/// `a.b.c=value` (value in TOML syntax; a bare word is taken as a string). Array elements are
+/// addressed by index: `shapes.0.radius=2`.
+fn apply_override(root: &mut toml::Table, ov: &str) -> Result<()> {
+    let (key, raw) = ov
+        .split_once('=')
+        .ok_or_else(|| anyhow!("override `{ov}` is not of the form path.to.field=value"))?;
+    let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur: &mut toml::Value = &mut *root.entry(parts[0]).or_insert_with(|| {
+        if parts.len() > 1 { toml::Value::Table(Default::default()) } else { value.clone() }
+    });
+    if parts.len() == 1 {
+        *cur = value;
+        return Ok(());
+    }
+    for (i, part) in parts.iter().enumerate().skip(1) {
+        let last = i == parts.len() - 1;
+        cur = match cur {
+            toml::Value::Table(t) => t.entry(*part).or_insert_with(|| {
+                if last { value.clone() } else { toml::Value::Table(Default::default()) }
+            }),
+            toml::Value::Array(a) => {
+                let idx: usize = part
+                    .parse()
+                    .map_err(|_| anyhow!("override `{key}`: `{part}` must index an array"))?;
+                let len = a.len();
+                a.get_mut(idx).ok_or_else(|| {
+                    anyhow!("override `{key}`: index {idx} out of range (array has {len})")
+                })?
+            }
+            _ => bail!("override `{key}`: `{part}` is below a value that is not a table"),
+        };
+        if last {
+            *cur = value.clone();
+        }
+    }
+    Ok(())
+}
+
+fn check_finite(v: &toml::Value, path: &str) -> Result<()> {
+    match v {
+        toml::Value::Float(f) if !f.is_finite() => {
+            bail!("field `{path}` is {f}: numbers in a scene must be finite")
+        }
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                check_finite(v, &p)?;
+            }
+        }
+        toml::Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                check_finite(v, &format!("{path}[{i}]"))?;
+            }
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+fn resolve(base: &Path, file: &str) -> PathBuf {
+    let p = Path::new(file);
+    if p.is_absolute() { p.to_path_buf() } else { base.join(p) }
+}
+
+/// Decides what the scene needs before building anything heavy.
+fn plan(file: &SceneFile, base: &Path) -> Plan {
+    let mut plan = Plan::default();
+    let texture_of = |c: &ColorDesc, plan: &mut Plan| {
+        if let ColorDesc::Texture { texture } = c {
+            plan.images.push(resolve(base, texture));
+        }
+    };
+    for m in file.materials.values() {
+        match m {
+            MaterialDesc::Diffuse { reflectance, .. } => texture_of(reflectance, &mut plan),
+        }
+    }
+    for s in &file.shapes {
+        match s {
+            ShapeDesc::Obj { .. } | ShapeDesc::Quad { .. } => plan.meshes += 1,
+            ShapeDesc::Sphere { .. } => plan.spheres += 1,
+        }
+    }
+    let mut counts: HashMap<&str, usize> = HashMap::new();
+    for l in &file.lights {
+        let name = match l {
+            LightDesc::Point { .. } => "point",
+        };
+        *counts.entry(name).or_default() += 1;
+    }
+    plan.lights_by_type = counts.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+    plan.lights_by_type.sort();
+    plan
+}
+
+fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Result<Scene> {
+    let mut plan = plan(&file, base);
+    let c = &file.camera;
+    if c.resolution[0] == 0 || c.resolution[1] == 0 {
+        bail!("field `camera.resolution` must be at least 1×1, got {:?}", c.resolution);
+    }
+    if !(c.fov > 0.0 && c.fov < 180.0) {
+        bail!("field `camera.fov` must be in (0, 180) degrees, got {}", c.fov);
+    }
+    let camera = Camera::look_at(
+        Vec3::from(c.from),
+        Vec3::from(c.to),
+        Vec3::from(c.up),
+        c.fov,
+        c.resolution[0],
+        c.resolution[1],
+    );
+
+    // Materials: named ones from the file, plus a default grey for shapes that name none.
+    let mut materials = Vec::new();
+    let mut material_ids = HashMap::new();
+    for (name, desc) in &file.materials {
+        material_ids.insert(name.clone(), materials.len());
+        materials.push(material(desc, base).with_context(|| format!("in material `{name}`"))?);
+    }
+    let default_material = materials.len();
+    materials.push(Material::Diffuse(Diffuse {
+        reflectance: Texture::Constant(Rgb::splat(0.5)),
+        two_sided: false,
+    }));
+    let lookup = |name: &Option<String>, what: &str| -> Result<usize> {
+        match name {
+            None => Ok(default_material),
+            Some(n) => material_ids
+                .get(n)
+                .copied()
+                .ok_or_else(|| anyhow!("{what} uses material `{n}`, which is not defined")),
+        }
+    };
+
+    let device = embree::Device::new()?;
+    let mut builder = embree::SceneBuilder::new(device, opts.build)?;
+    let mut shapes = Vec::new();
+    for (i, desc) in file.shapes.iter().enumerate() {
+        let what = format!("shapes[{i}]");
+        match desc {
+            ShapeDesc::Sphere { center, radius, material, transform } => {
+                let m = transform::compose(transform);
+                let center = m.transform_point3(Vec3::from(*center));
+                // A sphere stays a sphere under similarity transforms only.
+                let scale = Mat4::to_scale_rotation_translation(&m).0;
+                if (scale.x - scale.y).abs() > 1e-5 * scale.x.abs()
+                    || (scale.x - scale.z).abs() > 1e-5 * scale.x.abs()
+                {
+                    bail!("{what}: a sphere's transform must scale uniformly, got {scale}");
+                }
+                let radius = radius * scale.x.abs();
+                if !(radius > 0.0) {
+                    bail!("{what}: field `radius` must be positive, got {radius}");
+                }
+                let geom = SphereGeom { center, radius };
+                builder.add_sphere(geom)?;
+                shapes.push(Shape {
+                    name: what.clone(),
+                    geom: ShapeGeom::Sphere(geom),
+                    material: lookup(material, &what)?,
+                });
+            }
+            ShapeDesc::Quad { vertices, material, transform } => {
+                let v = vertices.unwrap_or([
+                    [-1.0, -1.0, 0.0],
+                    [1.0, -1.0, 0.0],
+                    [1.0, 1.0, 0.0],
+                    [-1.0, 1.0, 0.0],
+                ]);
+                let m = transform::compose(transform);
+                let pos: Vec<[f32; 3]> =
+                    v.iter().map(|p| m.transform_point3(Vec3::from(*p)).to_array()).collect();
+                let uvs = vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
+                let tris = Arc::new(TriangleBuffers::new(pos, vec![[0, 1, 2], [0, 2, 3]])?);
+                builder.add_triangles(tris.clone())?;
+                plan.triangles += 2;
+                shapes.push(Shape {
+                    name: what.clone(),
+                    geom: ShapeGeom::Mesh(Mesh { tris, normals: None, uvs: Some(uvs) }),
+                    material: lookup(material, &what)?,
+                });
+            }
+            ShapeDesc::Obj { file: obj, material, transform } => {
+                let obj_path = resolve(base, obj);
+                let m = transform::compose(transform);
+                let override_id = match material {
+                    Some(_) => Some(lookup(material, &what)?),
+                    None => None,
+                };
+                let loaded = load_obj(&obj_path, &m, override_id, &mut materials)
+                    .with_context(|| format!("{what}: OBJ file {}", obj_path.display()))?;
+                for (name, mesh, mat) in loaded {
+                    builder.add_triangles(mesh.tris.clone())?;
+                    plan.triangles += mesh.tris.indices().len();
+                    shapes.push(Shape { name, geom: ShapeGeom::Mesh(mesh), material: mat });
+                }
+            }
+        }
+    }
+
+    let accel = builder.commit()?;
+    let (lo, hi) = accel.bounds();
+    let sphere = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
+        SceneSphere { center: (lo + hi) * 0.5, radius: (hi - lo).length() * 0.5 }
+    } else {
+        SceneSphere { center: Vec3::ZERO, radius: 0.0 }
+    };
+
+    let mut lights = Vec::new();
+    let mut light_names = Vec::new();
+    for (i, l) in file.lights.iter().enumerate() {
+        let what = format!("lights[{i}]");
+        match l {
+            LightDesc::Point { name, position, intensity, power } => {
+                let light = match (intensity, power) {
+                    (Some(i), None) => PointLight::new(Vec3::from(*position), Vec3::from(*i)),
+                    (None, Some(p)) => PointLight::from_power(Vec3::from(*position), Vec3::from(*p)),
+                    _ => bail!("{what}: a point light takes exactly one of `intensity` and `power`"),
+                };
+                lights.push(Light::Point(light));
+                light_names.push(name.clone().unwrap_or(what));
+            }
+        }
+    }
+
+    Ok(Scene {
+        path: path.to_path_buf(),
+        camera,
+        spp: file.film.spp,
+        output: file.film.output.as_deref().map(|o| resolve(base, o)),
+        jitter: file.film.jitter,
+        seed: file.render.seed,
+        shapes,
+        materials,
+        lights,
+        light_names,
+        accel,
+        sphere,
+        plan,
+    })
+}
+
+fn color(desc: &ColorDesc, base: &Path) -> Result<Texture> {
+    match desc {
+        ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
+        ColorDesc::Texture { texture } => {
+            let p = resolve(base, texture);
+            Err(anyhow!("image textures are not available in this build ({})", p.display()))
+        }
+    }
+}
+
+fn material(desc: &MaterialDesc, base: &Path) -> Result<Material> {
+    Ok(match desc {
+        MaterialDesc::Diffuse { reflectance, two_sided } => Material::Diffuse(Diffuse {
+            reflectance: color(reflectance, base)?,
+            two_sided: *two_sided,
+        }),
+    })
+}
+
+/// Loads every object of an OBJ as its own mesh, transformed to world space; MTL `Kd` becomes
+/// a diffuse material unless `override_material` is given.
+fn load_obj(
+    path: &Path,
+    m: &Mat4,
+    override_material: Option<usize>,
+    materials: &mut Vec<Material>,
+) -> Result<Vec<(String, Mesh, usize)>> {
+    if !path.exists() {
+        bail!("file not found");
+    }
+    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let (models, mtl) = tobj::load_obj(path, &opts).map_err(|e| anyhow!("cannot parse: {e}"))?;
+    let mtl = mtl.unwrap_or_default();
+    let first_mtl = materials.len();
+    if override_material.is_none() {
+        for mat in &mtl {
+            let kd = mat.diffuse.unwrap_or([0.5; 3]);
+            materials.push(Material::Diffuse(Diffuse {
+                reflectance: Texture::Constant(Vec3::from(kd)),
+                two_sided: false,
+            }));
+        }
+    }
+    let default_id = materials.len();
+    if override_material.is_none() {
+        materials.push(Material::Diffuse(Diffuse {
+            reflectance: Texture::Constant(Rgb::splat(0.5)),
+            two_sided: false,
+        }));
+    }
+    let nm = transform::normal_matrix(m);
+    let mut out = Vec::new();
+    for model in models {
+        let mesh = model.mesh;
+        let positions: Vec<[f32; 3]> = mesh
+            .positions
+            .chunks_exact(3)
+            .map(|p| m.transform_point3(Vec3::new(p[0], p[1], p[2])).to_array())
+            .collect();
+        if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.iter().all(|c| c.is_finite())) {
+            bail!("object `{}`: vertex {i} is not finite ({p:?})", model.name);
+        }
+        let indices: Vec<[u32; 3]> =
+            mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        if indices.is_empty() {
+            continue;
+        }
+        let normals = (mesh.normals.len() == mesh.positions.len()).then(|| {
+            mesh.normals
+                .chunks_exact(3)
+                .map(|n| (nm * Vec3::new(n[0], n[1], n[2])).normalize_or_zero())
+                .collect()
+        });
+        let uvs = (mesh.texcoords.len() / 2 == mesh.positions.len() / 3 && !mesh.texcoords.is_empty())
+            .then(|| mesh.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])).collect());
+        let mat = override_material.unwrap_or_else(|| match mesh.material_id {
+            Some(id) if id < mtl.len() => first_mtl + id,
+            _ => default_id,
+        });
+        let tris = Arc::new(TriangleBuffers::new(positions, indices)?);
+        out.push((model.name, Mesh { tris, normals, uvs }, mat));
+    }
+    Ok(out)
+}

@@ -1,0 +1,152 @@
+//! The TOML scene format, as serde types. Unknown fields are errors so typos never pass
+//! silently; every number is checked finite after parsing (TOML allows `nan` and `inf`).
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub camera: CameraDesc,
+    #[serde(default)]
+    pub film: FilmDesc,
+    #[serde(default)]
+    pub render: RenderDesc,
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDesc>,
+    #[serde(default)]
+    pub shapes: Vec<ShapeDesc>,
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    pub from: [f32; 3],
+    pub to: [f32; 3],
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
+    /// Vertical field of view in degrees.
+    #[serde(default = "default_fov")]
+    pub fov: f32,
+    #[serde(default = "default_resolution")]
+    pub resolution: [u32; 2],
+}
+
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn default_fov() -> f32 {
+    40.0
+}
+fn default_resolution() -> [u32; 2] {
+    [256, 256]
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilmDesc {
+    pub spp: Option<u32>,
+    /// Output path, relative to the scene file; `.exr` (with a `.png` beside it) or `.png`.
+    pub output: Option<String>,
+    /// Jitter samples inside the pixel (box filter); `false` samples pixel centres only.
+    #[serde(default = "default_true")]
+    pub jitter: bool,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    pub seed: Option<u64>,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+/// Where a colour comes from: an RGB triple or an image file on the shape's UVs.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum ColorDesc {
+    Rgb([f32; 3]),
+    Texture { texture: String },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MaterialDesc {
+    Diffuse {
+        #[serde(default = "default_reflectance")]
+        reflectance: ColorDesc,
+        #[serde(default)]
+        two_sided: bool,
+    },
+}
+
+fn default_reflectance() -> ColorDesc {
+    ColorDesc::Rgb([0.5, 0.5, 0.5])
+}
+
+/// One step of a transform; a list of them applies in order (first listed, first applied).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TransformOp {
+    Translate([f32; 3]),
+    /// `{ rotate = { axis = [x, y, z], angle = degrees } }`
+    Rotate { axis: [f32; 3], angle: f32 },
+    Scale(ScaleDesc),
+    /// Row-major 4×4 matrix.
+    Matrix([f32; 16]),
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum ScaleDesc {
+    Uniform(f32),
+    PerAxis([f32; 3]),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ShapeDesc {
+    /// Wavefront OBJ (with its MTL unless `material` overrides it).
+    Obj {
+        file: String,
+        material: Option<String>,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
+    Sphere {
+        #[serde(default)]
+        center: [f32; 3],
+        #[serde(default = "default_radius")]
+        radius: f32,
+        material: Option<String>,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
+    /// A planar quad: `vertices` in order around it, default the rectangle [-1,1]² at z = 0
+    /// facing +z (Mitsuba's `rectangle`).
+    Quad {
+        vertices: Option<[[f32; 3]; 4]>,
+        material: Option<String>,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
+}
+
+fn default_radius() -> f32 {
+    1.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LightDesc {
+    Point {
+        name: Option<String>,
+        position: [f32; 3],
+        intensity: Option<[f32; 3]>,
+        power: Option<[f32; 3]>,
+    },
+}
