@@ -89,8 +89,13 @@ fn build_oiio_shim(out_dir: &Path) {
     for inc in &oiio.include_paths {
         cmd.arg(format!("-I{}", inc.display()));
     }
+    // Unresolved symbols must fail here, not at dlopen time in a user's render.
+    cmd.arg("-Wl,--no-undefined");
     for dir in &oiio.link_paths {
         cmd.arg(format!("-L{}", dir.display()));
+        // The shim is loaded from an anonymous file, so it cannot rely on a path next to it:
+        // a non-system OpenImageIO must be found through the shim's own run path.
+        cmd.arg(format!("-Wl,-rpath,{}", dir.display()));
     }
     for lib in &oiio.libs {
         cmd.arg(format!("-l{lib}"));
