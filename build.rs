@@ -3,7 +3,6 @@
 
 use std::env;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn main() {
     let out_dir = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
@@ -20,8 +19,14 @@ fn build_embree(out_dir: &Path) {
     if let Ok(dir) = env::var("EMBREE_DIR") {
         let dir = PathBuf::from(dir);
         clang_args.push(format!("-I{}", dir.join("include").display()));
-        println!("cargo:rustc-link-search=native={}", dir.join("lib").display());
-        println!("cargo:rustc-link-search=native={}", dir.join("lib64").display());
+        println!(
+            "cargo:rustc-link-search=native={}",
+            dir.join("lib").display()
+        );
+        println!(
+            "cargo:rustc-link-search=native={}",
+            dir.join("lib64").display()
+        );
     }
     println!("cargo:rustc-link-lib=dylib=embree3");
 

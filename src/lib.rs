@@ -6,4 +6,5 @@
 //! (`src/main.rs`).
 
 pub mod geometry;
+pub mod image;
 pub mod sampling;
