@@ -116,6 +116,13 @@ fn exr_read_whole_is_exact() {
     let read = read_image_rgb(&path).unwrap();
     assert_eq!(read, img);
     assert!(oiio::is_loaded());
+    // Loaded from the anonymous memfd (not the temp-file fallback), with OIIO behind it.
+    let maps = std::fs::read_to_string("/proc/self/maps").unwrap();
+    assert!(
+        maps.contains("memfd:luz-oiio-shim"),
+        "shim not mapped from memfd"
+    );
+    assert!(maps.contains("libOpenImageIO"), "libOpenImageIO not mapped");
 
     // PIZ, one of the wavelet codecs OpenImageIO must decode (lossless for f32).
     let path = dir.join("piz.exr");
