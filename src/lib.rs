@@ -6,6 +6,7 @@
 //! (`src/main.rs`).
 
 pub mod geometry;
+pub mod image;
 pub mod sampling;
 pub mod accel;
 pub mod camera;
