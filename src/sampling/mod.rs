@@ -1,1 +1,15 @@
 //! Sample warps, discrete and piecewise-constant distributions, and MIS heuristics.
+
+pub mod alias;
+pub mod distribution;
+pub mod mis;
+pub mod rng;
+pub mod warp;
+
+pub use alias::AliasTable;
+pub use distribution::{Distribution1D, Distribution2D};
+pub use mis::{balance_heuristic, power_heuristic};
+pub use rng::SampleStream;
+
+/// Largest f32 below 1: samples and remapped uniforms are clamped here so that `[0, 1)` holds.
+pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
