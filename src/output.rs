@@ -97,10 +97,6 @@ pub fn linear_to_srgb(x: f32) -> f32 {
     if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
 }
 
-pub fn srgb_to_linear(x: f32) -> f32 {
-    if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
-}
-
 /// 8-bit sRGB PNG; values are clamped to [0, 1] (non-finite as 0).
 pub fn write_png(path: &Path, img: &RgbImage) -> Result<()> {
     let mut buf = Vec::with_capacity(img.pixels.len() * 3);

@@ -14,6 +14,7 @@ use glam::{Mat4, Vec2, Vec3};
 use crate::accel::embree::{self, BuildOptions, SphereGeom, TriangleBuffers};
 use crate::camera::Camera;
 use crate::geometry::{Ray, Rgb};
+use crate::image::{TextureSystem, Wrap};
 use crate::lights::{Light, PointLight, SceneSphere};
 use crate::materials::{Diffuse, Material, Texture};
 use schema::{ColorDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc};
@@ -282,12 +283,13 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         c.resolution[1],
     );
 
+    let mut images = Images::default();
     // Materials: named ones from the file, plus a default grey for shapes that name none.
     let mut materials = Vec::new();
     let mut material_ids = HashMap::new();
     for (name, desc) in &file.materials {
         material_ids.insert(name.clone(), materials.len());
-        materials.push(material(desc, base).with_context(|| format!("in material `{name}`"))?);
+        materials.push(material(desc, base, &mut images).with_context(|| format!("in material `{name}`"))?);
     }
     let default_material = materials.len();
     materials.push(Material::Diffuse(Diffuse {
@@ -359,7 +361,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     Some(_) => Some(lookup(material, &what)?),
                     None => None,
                 };
-                let loaded = load_obj(&obj_path, &m, override_id, &mut materials)
+                let loaded = load_obj(&obj_path, &m, override_id, &mut materials, &mut images)
                     .with_context(|| format!("{what}: OBJ file {}", obj_path.display()))?;
                 for (name, mesh, mat) in loaded {
                     builder.add_triangles(mesh.tris.clone())?;
@@ -412,20 +414,42 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     })
 }
 
-fn color(desc: &ColorDesc, base: &Path) -> Result<Texture> {
+/// Image resources, created on first need: a scene without images never loads OpenImageIO.
+#[derive(Default)]
+pub struct Images {
+    system: Option<TextureSystem>,
+}
+
+impl Images {
+    pub fn texture(&mut self, path: &Path) -> Result<Arc<crate::image::Texture>> {
+        if self.system.is_none() {
+            self.system = Some(TextureSystem::new()?);
+        }
+        let system = self.system.as_ref().expect("created above");
+        Ok(Arc::new(system.open(path, Wrap::Periodic, Wrap::Periodic)?))
+    }
+}
+
+/// 8-bit image formats store sRGB-encoded values; float formats store linear ones.
+fn is_srgb_encoded(path: &Path) -> bool {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "bmp" | "tga" | "gif")
+}
+
+fn color(desc: &ColorDesc, base: &Path, images: &mut Images) -> Result<Texture> {
     match desc {
         ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
         ColorDesc::Texture { texture } => {
             let p = resolve(base, texture);
-            Err(anyhow!("image textures are not available in this build ({})", p.display()))
+            Ok(Texture::Image { image: images.texture(&p)?, srgb: is_srgb_encoded(&p) })
         }
     }
 }
 
-fn material(desc: &MaterialDesc, base: &Path) -> Result<Material> {
+fn material(desc: &MaterialDesc, base: &Path, images: &mut Images) -> Result<Material> {
     Ok(match desc {
         MaterialDesc::Diffuse { reflectance, two_sided } => Material::Diffuse(Diffuse {
-            reflectance: color(reflectance, base)?,
+            reflectance: color(reflectance, base, images)?,
             two_sided: *two_sided,
         }),
     })
@@ -438,6 +462,7 @@ fn load_obj(
     m: &Mat4,
     override_material: Option<usize>,
     materials: &mut Vec<Material>,
+    images: &mut Images,
 ) -> Result<Vec<(String, Mesh, usize)>> {
     if !path.exists() {
         bail!("file not found");
@@ -447,12 +472,14 @@ fn load_obj(
     let mtl = mtl.unwrap_or_default();
     let first_mtl = materials.len();
     if override_material.is_none() {
+        let dir = path.parent().unwrap_or(Path::new("."));
         for mat in &mtl {
-            let kd = mat.diffuse.unwrap_or([0.5; 3]);
-            materials.push(Material::Diffuse(Diffuse {
-                reflectance: Texture::Constant(Vec3::from(kd)),
-                two_sided: false,
-            }));
+            let reflectance = match &mat.diffuse_texture {
+                Some(file) => color(&ColorDesc::Texture { texture: file.clone() }, dir, images)
+                    .with_context(|| format!("MTL material `{}`", mat.name))?,
+                None => Texture::Constant(Vec3::from(mat.diffuse.unwrap_or([0.5; 3]))),
+            };
+            materials.push(Material::Diffuse(Diffuse { reflectance, two_sided: false }));
         }
     }
     let default_id = materials.len();

@@ -1,0 +1,155 @@
+//! End-to-end checks of scene loading and rendering: the analytic point-light plane, clear
+//! errors for bad scene files, and determinism across thread counts.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use glam::Vec3;
+use luz::render::{RenderSettings, render};
+use luz::scene::{LoadOptions, Scene};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("luz-test-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const PLANE: &str = r#"
+[camera]
+from = [0.3, 4.0, 2.5]
+to = [0.0, 0.0, 0.0]
+fov = 60
+resolution = [48, 32]
+
+[film]
+jitter = false
+
+[materials.grey]
+type = "diffuse"
+reflectance = [0.5, 0.25, 0.8]
+
+[[shapes]]
+type = "quad"
+material = "grey"
+transform = [{ rotate = { axis = [1, 0, 0], angle = -90 } }, { scale = 20 }]
+
+[[lights]]
+type = "point"
+position = [0.5, 1.5, -0.25]
+intensity = [10.0, 20.0, 30.0]
+"#;
+
+#[test]
+fn point_light_on_a_diffuse_plane_matches_the_analytic_radiance() {
+    let dir = temp_dir("plane");
+    let scene = Scene::load(&write(&dir, "plane.toml", PLANE), &LoadOptions::default()).unwrap();
+    let settings = RenderSettings { spp: 1, seed: 7, threads: 0, progress: false };
+    let film = render(&scene, &settings).unwrap().film;
+    let rho = Vec3::new(0.5, 0.25, 0.8);
+    let intensity = Vec3::new(10.0, 20.0, 30.0);
+    let light = Vec3::new(0.5, 1.5, -0.25);
+    let mut checked = 0;
+    for y in 0..32 {
+        for x in 0..48 {
+            // Pixel centres only (jitter = false): the estimate is exact up to f32 rounding.
+            let ray = scene.camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+            let t = -ray.o.y / ray.d.y;
+            let p = ray.at(t);
+            if t <= 0.0 || p.x.abs() > 19.0 || p.z.abs() > 19.0 {
+                continue;
+            }
+            let to_light = light - p;
+            let d2 = to_light.length_squared();
+            let cos = to_light.y / d2.sqrt();
+            let expected = rho / std::f32::consts::PI * intensity * cos / d2;
+            let got = film.mean(film.index(x, y)).as_vec3();
+            let err = ((got - expected).abs() / expected).max_element();
+            // f32 rounding of the hit point and the direction: a few ulps, well under 1e-4.
+            assert!(err < 1e-4, "pixel ({x},{y}): {got} vs {expected}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000);
+}
+
+#[test]
+fn renders_are_identical_whatever_the_thread_count() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let opts = LoadOptions { overrides: vec!["camera.resolution=[40,30]".into()], ..Default::default() };
+    let scene = Scene::load(&root.join("scenes/cornell.toml"), &opts).unwrap();
+    let mut s = RenderSettings { spp: 4, seed: 3, threads: 1, progress: false };
+    let one = render(&scene, &s).unwrap().film;
+    s.threads = 2;
+    let two = render(&scene, &s).unwrap().film;
+    assert_eq!(one.sum, two.sum);
+    assert_eq!(one.sum_sq, two.sum_sq);
+    assert_eq!(one.count, two.count);
+    s.seed = 4;
+    let other = render(&scene, &s).unwrap().film;
+    assert_ne!(one.sum, other.sum, "the seed must change the samples");
+}
+
+fn luz(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_luz")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn bad_scene_files_give_clear_errors() {
+    let dir = temp_dir("bad");
+    let base = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n";
+    let cases: &[(&str, String, &[&str])] = &[
+        ("unknown field", format!("{base}[film]\nsppp = 3\n"), &["unknown field", "sppp", "line 5"]),
+        ("wrong type", format!("{base}fov = \"wide\"\n"), &["fov", "line 4"]),
+        ("missing mesh", format!("{base}[[shapes]]\ntype = \"obj\"\nfile = \"nope.obj\"\n"), &["nope.obj", "not found", "shapes[0]"]),
+        ("nan", format!("{base}[[shapes]]\ntype = \"sphere\"\nradius = nan\n"), &["shapes[0].radius", "finite"]),
+        ("bad material", format!("{base}[[shapes]]\ntype = \"sphere\"\nmaterial = \"gold\"\n"), &["gold", "not defined"]),
+        ("syntax", format!("{base}[camera\n"), &["line 4"]),
+    ];
+    for (what, text, needles) in cases {
+        let path = write(&dir, "bad.toml", text);
+        let (code, err) = luz(&["render", path.to_str().unwrap(), "-o", dir.join("x.exr").to_str().unwrap()]);
+        assert_eq!(code, 2, "{what}: exit code, stderr: {err}");
+        assert!(err.contains("bad.toml"), "{what}: error must name the file: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{what}: error must mention `{n}`: {err}");
+        }
+        assert!(!err.contains("panicked"), "{what}: {err}");
+    }
+}
+
+#[test]
+fn cli_writes_exr_with_metadata_and_png() {
+    let dir = temp_dir("cli");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = dir.join("c.exr");
+    let (code, err) = luz(&[
+        "render",
+        root.join("scenes/cornell.toml").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--spp",
+        "2",
+        "--seed",
+        "9",
+        "--set",
+        "camera.resolution=[32,24]",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (img, meta) = luz::output::read_exr(&out).unwrap();
+    assert_eq!((img.width, img.height), (32, 24));
+    assert_eq!(meta["spp"], "2");
+    assert_eq!(meta["seed"], "9");
+    assert_eq!(meta["version"], env!("CARGO_PKG_VERSION"));
+    assert!(meta["seconds"].parse::<f64>().unwrap() >= 0.0);
+    assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));
+    assert!(img.pixels.iter().flatten().any(|&v| v > 0.0));
+    let png = image::open(dir.join("c.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (32, 24));
+}
