@@ -19,8 +19,14 @@ fn build_embree(out_dir: &Path) {
     if let Ok(dir) = env::var("EMBREE_DIR") {
         let dir = PathBuf::from(dir);
         clang_args.push(format!("-I{}", dir.join("include").display()));
-        println!("cargo:rustc-link-search=native={}", dir.join("lib").display());
-        println!("cargo:rustc-link-search=native={}", dir.join("lib64").display());
+        println!(
+            "cargo:rustc-link-search=native={}",
+            dir.join("lib").display()
+        );
+        println!(
+            "cargo:rustc-link-search=native={}",
+            dir.join("lib64").display()
+        );
     }
     println!("cargo:rustc-link-lib=dylib=embree3");
 

@@ -21,7 +21,10 @@ impl Camera {
         let forward = (to - from).normalize();
         let right = forward.cross(up).normalize();
         let up = right.cross(forward);
-        debug_assert!(forward.is_finite() && right.is_finite(), "degenerate look-at frame");
+        debug_assert!(
+            forward.is_finite() && right.is_finite(),
+            "degenerate look-at frame"
+        );
         Camera {
             origin: from,
             forward,

@@ -22,10 +22,20 @@ pub struct Ray {
 
 impl Ray {
     pub fn new(o: Vec3, d: Vec3) -> Self {
-        Ray { o, d, tmin: 0.0, tmax: f32::INFINITY }
+        Ray {
+            o,
+            d,
+            tmin: 0.0,
+            tmax: f32::INFINITY,
+        }
     }
     pub fn segment(o: Vec3, d: Vec3, tmax: f32) -> Self {
-        Ray { o, d, tmin: 0.0, tmax }
+        Ray {
+            o,
+            d,
+            tmin: 0.0,
+            tmax,
+        }
     }
     #[inline]
     pub fn at(&self, t: f32) -> Vec3 {
@@ -62,7 +72,6 @@ impl Frame {
         self.s * v.x + self.t * v.y + self.n * v.z
     }
 }
-
 
 /// Offsets a point leaving a surface along `n` (pointing to the side the ray leaves to) by a
 /// distance that scales with the floating-point spacing of `p` (Wächter & Binder, "A Fast and
@@ -107,7 +116,12 @@ mod tests {
 
     #[test]
     fn frame_is_orthonormal_for_all_octants() {
-        for n in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.4, -0.866).normalize()] {
+        for n in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.3, -0.4, -0.866).normalize(),
+        ] {
             let f = Frame::from_normal(n);
             assert!((f.s.length() - 1.0).abs() < 1e-5);
             assert!((f.t.length() - 1.0).abs() < 1e-5);

@@ -5,15 +5,15 @@
 //! lights ([`lights`]) → integrator ([`integrator`]) → film and output ([`film`]) → CLI
 //! (`src/main.rs`).
 
-pub mod geometry;
-pub mod image;
-pub mod sampling;
 pub mod accel;
 pub mod camera;
 pub mod film;
+pub mod geometry;
+pub mod image;
 pub mod integrator;
 pub mod lights;
 pub mod materials;
 pub mod output;
 pub mod render;
+pub mod sampling;
 pub mod scene;

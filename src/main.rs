@@ -10,7 +10,11 @@ use luz::render::{RenderSettings, render};
 use luz::scene::{LoadOptions, Scene};
 
 #[derive(Parser)]
-#[command(name = "luz", version, about = "A physically based renderer of light sources")]
+#[command(
+    name = "luz",
+    version,
+    about = "A physically based renderer of light sources"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -61,7 +65,10 @@ fn run() -> Result<()> {
 
 fn render_cmd(args: RenderArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
-    let opts = LoadOptions { overrides: args.overrides.clone(), ..Default::default() };
+    let opts = LoadOptions {
+        overrides: args.overrides.clone(),
+        ..Default::default()
+    };
     let scene = Scene::load(&args.scene, &opts)?;
     let load_s = t0.elapsed().as_secs_f64();
     if args.verbose {
@@ -99,8 +106,13 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
     meta.insert("seed".into(), settings.seed.to_string());
     meta.insert("version".into(), env!("CARGO_PKG_VERSION").into());
     meta.insert("scene".into(), args.scene.display().to_string());
-    meta.insert("nonfinite_samples".into(), result.film.nonfinite.to_string());
-    let is_png = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    meta.insert(
+        "nonfinite_samples".into(),
+        result.film.nonfinite.to_string(),
+    );
+    let is_png = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if is_png {
         output::write_png(&out, &img)?;
     } else {
@@ -129,4 +141,3 @@ fn default_output(scene: &Path) -> PathBuf {
     let stem = scene.file_stem().unwrap_or_default();
     Path::new("out").join(stem).with_extension("exr")
 }
-

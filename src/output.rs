@@ -43,11 +43,14 @@ pub fn write_exr(path: &Path, img: &RgbImage, meta: &Metadata) -> Result<()> {
     use exr::prelude::*;
     atomic_write(path, |tmp| {
         let mut attrs = LayerAttributes::named("rgb");
-        attrs.software_name = Some(Text::from(format!("luz {}", env!("CARGO_PKG_VERSION")).as_str()));
+        attrs.software_name = Some(Text::from(
+            format!("luz {}", env!("CARGO_PKG_VERSION")).as_str(),
+        ));
         for (k, v) in meta {
-            attrs
-                .other
-                .insert(Text::from(format!("luz:{k}").as_str()), AttributeValue::Text(Text::from(v.as_str())));
+            attrs.other.insert(
+                Text::from(format!("luz:{k}").as_str()),
+                AttributeValue::Text(Text::from(v.as_str())),
+            );
         }
         let w = img.width;
         let layer = Layer::new(
@@ -94,7 +97,11 @@ pub fn read_exr(path: &Path) -> Result<(RgbImage, Metadata)> {
 
 /// sRGB transfer function of a linear value in [0, 1].
 pub fn linear_to_srgb(x: f32) -> f32 {
-    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// 8-bit sRGB PNG; values are clamped to [0, 1] (non-finite as 0).
@@ -102,7 +109,11 @@ pub fn write_png(path: &Path, img: &RgbImage) -> Result<()> {
     let mut buf = Vec::with_capacity(img.pixels.len() * 3);
     for px in &img.pixels {
         for c in px {
-            let c = if c.is_finite() { c.clamp(0.0, 1.0) } else { 0.0 };
+            let c = if c.is_finite() {
+                c.clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             buf.push((linear_to_srgb(c) * 255.0 + 0.5) as u8);
         }
     }

@@ -74,7 +74,11 @@ pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<RenderResult> 
         film.merge_tile(tile, x0, y0);
     }
     bar.finish_and_clear();
-    Ok(RenderResult { film, seconds: start.elapsed().as_secs_f64(), spp: settings.spp })
+    Ok(RenderResult {
+        film,
+        seconds: start.elapsed().as_secs_f64(),
+        spp: settings.spp,
+    })
 }
 
 fn render_tile(scene: &Scene, s: &RenderSettings, x0: u32, y0: u32, x1: u32, y1: u32) -> Film {
@@ -84,7 +88,11 @@ fn render_tile(scene: &Scene, s: &RenderSettings, x0: u32, y0: u32, x1: u32, y1:
             let idx = film.index(x - x0, y - y0);
             for sample in 0..s.spp {
                 let mut stream = SampleStream::new(s.seed, x, y, sample);
-                let j = if scene.jitter { stream.next_2d() } else { glam::Vec2::splat(0.5) };
+                let j = if scene.jitter {
+                    stream.next_2d()
+                } else {
+                    glam::Vec2::splat(0.5)
+                };
                 let ray = scene.camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
                 let l = integrator::direct::li(scene, &ray, &mut stream);
                 film.add(idx, l);

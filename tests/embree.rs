@@ -19,7 +19,10 @@ fn rel(a: f32, b: f32) -> f32 {
     (a - b).abs() / b.abs().max(1e-30)
 }
 
-const UNIT: SphereGeom = SphereGeom { center: Vec3::ZERO, radius: 1.0 };
+const UNIT: SphereGeom = SphereGeom {
+    center: Vec3::ZERO,
+    radius: 1.0,
+};
 const TRI: [[f32; 3]; 3] = [[-1.0, -1.0, 5.0], [1.0, -1.0, 5.0], [0.0, 1.0, 5.0]];
 
 #[test]
@@ -27,7 +30,11 @@ fn sphere_hit_has_the_analytic_distance() {
     let s = scene_with(UNIT, TRI);
     let cases = [
         (Vec3::new(0.0, 0.0, -3.0), Vec3::Z, 2.0),
-        (Vec3::new(0.3, 0.2, -10.0), Vec3::Z, 10.0 - (1.0f32 - 0.13).sqrt()),
+        (
+            Vec3::new(0.3, 0.2, -10.0),
+            Vec3::Z,
+            10.0 - (1.0f32 - 0.13).sqrt(),
+        ),
         // From inside: the exit point.
         (Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0).normalize(), 1.0),
     ];
@@ -42,14 +49,22 @@ fn sphere_hit_has_the_analytic_distance() {
 
 #[test]
 fn triangle_hit_has_the_analytic_distance_and_barycentrics() {
-    let s = scene_with(SphereGeom { center: Vec3::new(0.0, 0.0, -50.0), ..UNIT }, TRI);
+    let s = scene_with(
+        SphereGeom {
+            center: Vec3::new(0.0, 0.0, -50.0),
+            ..UNIT
+        },
+        TRI,
+    );
     let o = Vec3::new(0.25, -0.5, 0.0);
     let hit = s.intersect(&Ray::new(o, Vec3::Z)).expect("hit");
     assert_eq!(hit.geom_id, 1);
     assert_eq!(hit.prim_id, 0);
     assert!(rel(hit.t, 5.0) < 1e-5);
     // p = a + u (b − a) + v (c − a)
-    let p = Vec3::from(TRI[0]) * (1.0 - hit.u - hit.v) + Vec3::from(TRI[1]) * hit.u + Vec3::from(TRI[2]) * hit.v;
+    let p = Vec3::from(TRI[0]) * (1.0 - hit.u - hit.v)
+        + Vec3::from(TRI[1]) * hit.u
+        + Vec3::from(TRI[2]) * hit.v;
     assert!((p - (o + Vec3::Z * 5.0)).length() < 1e-5);
 }
 
@@ -58,7 +73,9 @@ fn a_miss_is_a_miss_and_occlusion_agrees_with_intersection() {
     let s = scene_with(UNIT, TRI);
     let mut rng = 0x1234_5678_u64;
     let mut next = || {
-        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((rng >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
     };
     let mut hits = 0;
@@ -72,12 +89,21 @@ fn a_miss_is_a_miss_and_occlusion_agrees_with_intersection() {
         if let Some(h) = hit {
             hits += 1;
             // A segment that ends just before the hit sees nothing.
-            let short = Ray { tmax: h.t * 0.999, ..ray };
+            let short = Ray {
+                tmax: h.t * 0.999,
+                ..ray
+            };
             assert!(s.intersect(&short).is_none() && !s.occluded(&short));
         }
     }
-    assert!(hits > 1000, "only {hits} hits: the test is not exercising hits");
-    assert!(s.intersect(&Ray::new(Vec3::new(0.0, 5.0, 0.0), Vec3::Y)).is_none());
+    assert!(
+        hits > 1000,
+        "only {hits} hits: the test is not exercising hits"
+    );
+    assert!(
+        s.intersect(&Ray::new(Vec3::new(0.0, 5.0, 0.0), Vec3::Y))
+            .is_none()
+    );
 }
 
 #[test]
@@ -85,7 +111,12 @@ fn rays_start_at_tmin_and_segments_are_respected() {
     let s = scene_with(UNIT, TRI);
     let o = Vec3::new(0.0, 0.0, -3.0);
     // tnear past the sphere's front face: the back face (t = 4) is the first hit.
-    let ray = Ray { o, d: Vec3::Z, tmin: 2.5, tmax: f32::INFINITY };
+    let ray = Ray {
+        o,
+        d: Vec3::Z,
+        tmin: 2.5,
+        tmax: f32::INFINITY,
+    };
     assert!(rel(s.intersect(&ray).unwrap().t, 4.0) < 1e-5);
     // Past the sphere altogether: the triangle at z = 5 (t = 8).
     let ray = Ray { tmin: 4.5, ..ray };
@@ -99,7 +130,9 @@ fn rays_start_at_tmin_and_segments_are_respected() {
 
 #[test]
 fn bad_indices_are_an_error_not_a_crash() {
-    let err = TriangleBuffers::new(vec![[0.0; 3]; 3], vec![[0, 1, 3]]).err().unwrap();
+    let err = TriangleBuffers::new(vec![[0.0; 3]; 3], vec![[0, 1, 3]])
+        .err()
+        .unwrap();
     assert!(err.to_string().contains("vertex 3"), "{err}");
 }
 
@@ -107,7 +140,13 @@ fn bad_indices_are_an_error_not_a_crash() {
 fn tiny_far_sphere_keeps_its_precision() {
     // r/d = 1e-7: an f32 quadratic would lose the root; the f64 routine does not.
     let far_tri = TRI.map(|v| [v[0] + 10.0, v[1], v[2]]);
-    let s = scene_with(SphereGeom { center: Vec3::new(0.0, 0.0, 1000.0), radius: 1e-4 }, far_tri);
+    let s = scene_with(
+        SphereGeom {
+            center: Vec3::new(0.0, 0.0, 1000.0),
+            radius: 1e-4,
+        },
+        far_tri,
+    );
     let ray = Ray::new(Vec3::new(0.0, 0.0, -1.0), Vec3::Z);
     let hit = s.intersect(&ray).expect("tiny sphere hit");
     assert_eq!(hit.geom_id, 0);

@@ -49,7 +49,12 @@ intensity = [10.0, 20.0, 30.0]
 fn point_light_on_a_diffuse_plane_matches_the_analytic_radiance() {
     let dir = temp_dir("plane");
     let scene = Scene::load(&write(&dir, "plane.toml", PLANE), &LoadOptions::default()).unwrap();
-    let settings = RenderSettings { spp: 1, seed: 7, threads: 0, progress: false };
+    let settings = RenderSettings {
+        spp: 1,
+        seed: 7,
+        threads: 0,
+        progress: false,
+    };
     let film = render(&scene, &settings).unwrap().film;
     let rho = Vec3::new(0.5, 0.25, 0.8);
     let intensity = Vec3::new(10.0, 20.0, 30.0);
@@ -81,9 +86,17 @@ fn point_light_on_a_diffuse_plane_matches_the_analytic_radiance() {
 #[test]
 fn renders_are_identical_whatever_the_thread_count() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let opts = LoadOptions { overrides: vec!["camera.resolution=[40,30]".into()], ..Default::default() };
+    let opts = LoadOptions {
+        overrides: vec!["camera.resolution=[40,30]".into()],
+        ..Default::default()
+    };
     let scene = Scene::load(&root.join("scenes/cornell.toml"), &opts).unwrap();
-    let mut s = RenderSettings { spp: 4, seed: 3, threads: 1, progress: false };
+    let mut s = RenderSettings {
+        spp: 4,
+        seed: 3,
+        threads: 1,
+        progress: false,
+    };
     let one = render(&scene, &s).unwrap().film;
     s.threads = 2;
     let two = render(&scene, &s).unwrap().film;
@@ -96,8 +109,14 @@ fn renders_are_identical_whatever_the_thread_count() {
 }
 
 fn luz(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_luz")).args(args).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+    let out = Command::new(env!("CARGO_BIN_EXE_luz"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -105,18 +124,46 @@ fn bad_scene_files_give_clear_errors() {
     let dir = temp_dir("bad");
     let base = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n";
     let cases: &[(&str, String, &[&str])] = &[
-        ("unknown field", format!("{base}[film]\nsppp = 3\n"), &["unknown field", "sppp", "line 5"]),
-        ("wrong type", format!("{base}fov = \"wide\"\n"), &["fov", "line 4"]),
-        ("missing mesh", format!("{base}[[shapes]]\ntype = \"obj\"\nfile = \"nope.obj\"\n"), &["nope.obj", "not found", "shapes[0]"]),
-        ("nan", format!("{base}[[shapes]]\ntype = \"sphere\"\nradius = nan\n"), &["shapes[0].radius", "finite"]),
-        ("bad material", format!("{base}[[shapes]]\ntype = \"sphere\"\nmaterial = \"gold\"\n"), &["gold", "not defined"]),
+        (
+            "unknown field",
+            format!("{base}[film]\nsppp = 3\n"),
+            &["unknown field", "sppp", "line 5"],
+        ),
+        (
+            "wrong type",
+            format!("{base}fov = \"wide\"\n"),
+            &["fov", "line 4"],
+        ),
+        (
+            "missing mesh",
+            format!("{base}[[shapes]]\ntype = \"obj\"\nfile = \"nope.obj\"\n"),
+            &["nope.obj", "not found", "shapes[0]"],
+        ),
+        (
+            "nan",
+            format!("{base}[[shapes]]\ntype = \"sphere\"\nradius = nan\n"),
+            &["shapes[0].radius", "finite"],
+        ),
+        (
+            "bad material",
+            format!("{base}[[shapes]]\ntype = \"sphere\"\nmaterial = \"gold\"\n"),
+            &["gold", "not defined"],
+        ),
         ("syntax", format!("{base}[camera\n"), &["line 4"]),
     ];
     for (what, text, needles) in cases {
         let path = write(&dir, "bad.toml", text);
-        let (code, err) = luz(&["render", path.to_str().unwrap(), "-o", dir.join("x.exr").to_str().unwrap()]);
+        let (code, err) = luz(&[
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            dir.join("x.exr").to_str().unwrap(),
+        ]);
         assert_eq!(code, 2, "{what}: exit code, stderr: {err}");
-        assert!(err.contains("bad.toml"), "{what}: error must name the file: {err}");
+        assert!(
+            err.contains("bad.toml"),
+            "{what}: error must name the file: {err}"
+        );
         for n in *needles {
             assert!(err.contains(n), "{what}: error must mention `{n}`: {err}");
         }

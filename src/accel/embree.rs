@@ -44,7 +44,11 @@ pub enum EmbreeError {
     #[error("mesh has {0} vertices and {1} triangles: Embree takes at most 2^32-1 of each")]
     TooLarge(usize, usize),
     #[error("triangle {tri} indexes vertex {index}, but the mesh has {count} vertices")]
-    BadIndex { tri: usize, index: u32, count: usize },
+    BadIndex {
+        tri: usize,
+        index: u32,
+        count: usize,
+    },
 }
 
 /// Sets flush-to-zero and denormals-are-zero in MXCSR for the calling thread, as Embree asks.
@@ -97,7 +101,10 @@ impl Device {
         if code == ffi::RTCError::RTC_ERROR_NONE {
             Ok(())
         } else {
-            Err(EmbreeError::Call { what, code: format!("{code:?}") })
+            Err(EmbreeError::Call {
+                what,
+                code: format!("{code:?}"),
+            })
         }
     }
 }
@@ -127,12 +134,20 @@ impl TriangleBuffers {
         for (tri, idx) in indices.iter().enumerate() {
             for &index in idx {
                 if index as usize >= vertex_count {
-                    return Err(EmbreeError::BadIndex { tri, index, count: vertex_count });
+                    return Err(EmbreeError::BadIndex {
+                        tri,
+                        index,
+                        count: vertex_count,
+                    });
                 }
             }
         }
         positions.push([0.0; 3]);
-        Ok(TriangleBuffers { positions, vertex_count, indices })
+        Ok(TriangleBuffers {
+            positions,
+            vertex_count,
+            indices,
+        })
     }
     pub fn positions(&self) -> &[[f32; 3]] {
         &self.positions[..self.vertex_count]
@@ -206,7 +221,11 @@ pub struct BuildOptions {
 
 impl Default for BuildOptions {
     fn default() -> Self {
-        BuildOptions { robust: true, compact: false, quality: BuildQuality::Medium }
+        BuildOptions {
+            robust: true,
+            compact: false,
+            quality: BuildQuality::Medium,
+        }
     }
 }
 
@@ -279,7 +298,12 @@ impl SceneBuilder {
             ffi::rtcSetSceneFlags(raw.as_ptr(), flags);
             ffi::rtcSetSceneBuildQuality(raw.as_ptr(), quality(options.quality));
         }
-        let builder = SceneBuilder { raw, device, attached: Vec::new(), options };
+        let builder = SceneBuilder {
+            raw,
+            device,
+            attached: Vec::new(),
+            options,
+        };
         builder.device.check("rtcNewScene")?;
         Ok(builder)
     }
@@ -362,7 +386,11 @@ impl SceneBuilder {
         // SAFETY: fields are moved out exactly once; `this` is never dropped.
         let (device, attached) =
             unsafe { (std::ptr::read(&this.device), std::ptr::read(&this.attached)) };
-        Ok(Scene { raw: this.raw, _device: device, _attached: attached })
+        Ok(Scene {
+            raw: this.raw,
+            _device: device,
+            _attached: attached,
+        })
     }
 }
 

@@ -18,7 +18,10 @@ pub enum Texture {
     Constant(Rgb),
     /// An image on the shape's UVs (v up, so the image's top row is at v = 1), bilinearly
     /// filtered by OpenImageIO. 8-bit formats are sRGB-encoded and decoded to linear here.
-    Image { image: Arc<ImageTexture>, srgb: bool },
+    Image {
+        image: Arc<ImageTexture>,
+        srgb: bool,
+    },
 }
 
 impl Texture {

@@ -113,18 +113,35 @@ impl Scene {
                 let idx = mesh.tris.indices()[hit.prim_id as usize];
                 let ns = match &mesh.normals {
                     Some(n) => {
-                        let ns = (n[idx[0] as usize] * w + n[idx[1] as usize] * u
+                        let ns = (n[idx[0] as usize] * w
+                            + n[idx[1] as usize] * u
                             + n[idx[2] as usize] * v)
                             .normalize_or_zero();
-                        if ns == Vec3::ZERO { ng } else if ns.dot(ng) < 0.0 { -ns } else { ns }
+                        if ns == Vec3::ZERO {
+                            ng
+                        } else if ns.dot(ng) < 0.0 {
+                            -ns
+                        } else {
+                            ns
+                        }
                     }
                     None => ng,
                 };
                 let uv = match &mesh.uvs {
-                    Some(t) => t[idx[0] as usize] * w + t[idx[1] as usize] * u + t[idx[2] as usize] * v,
+                    Some(t) => {
+                        t[idx[0] as usize] * w + t[idx[1] as usize] * u + t[idx[2] as usize] * v
+                    }
                     None => Vec2::new(u, v),
                 };
-                SurfaceHit { p, ng, ns, uv, shape, prim: hit.prim_id, t: hit.t }
+                SurfaceHit {
+                    p,
+                    ng,
+                    ns,
+                    uv,
+                    shape,
+                    prim: hit.prim_id,
+                    t: hit.t,
+                }
             }
             ShapeGeom::Sphere(s) => {
                 let p64 = ray.o.as_dvec3() + ray.d.as_dvec3() * hit.t as f64;
@@ -136,7 +153,15 @@ impl Scene {
                     (n.x.atan2(-n.z) * 0.5 * std::f32::consts::FRAC_1_PI).rem_euclid(1.0),
                     n.y.clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI,
                 );
-                SurfaceHit { p, ng: n, ns: n, uv, shape, prim: 0, t: hit.t }
+                SurfaceHit {
+                    p,
+                    ng: n,
+                    ns: n,
+                    uv,
+                    shape,
+                    prim: 0,
+                    t: hit.t,
+                }
             }
         })
     }
@@ -161,7 +186,9 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<SceneFile> {
     let file: SceneFile = if overrides.is_empty() {
         toml::from_str(text).map_err(|e| anyhow!("{e}"))?
     } else {
-        toml::Value::Table(value).try_into().map_err(|e| anyhow!("{e}"))?
+        toml::Value::Table(value)
+            .try_into()
+            .map_err(|e| anyhow!("{e}"))?
     };
     Ok(file)
 }
@@ -178,7 +205,11 @@ fn apply_override(root: &mut toml::Table, ov: &str) -> Result<()> {
         .unwrap_or_else(|| toml::Value::String(raw.to_string()));
     let parts: Vec<&str> = key.split('.').collect();
     let mut cur: &mut toml::Value = &mut *root.entry(parts[0]).or_insert_with(|| {
-        if parts.len() > 1 { toml::Value::Table(Default::default()) } else { value.clone() }
+        if parts.len() > 1 {
+            toml::Value::Table(Default::default())
+        } else {
+            value.clone()
+        }
     });
     if parts.len() == 1 {
         *cur = value;
@@ -188,7 +219,11 @@ fn apply_override(root: &mut toml::Table, ov: &str) -> Result<()> {
         let last = i == parts.len() - 1;
         cur = match cur {
             toml::Value::Table(t) => t.entry(*part).or_insert_with(|| {
-                if last { value.clone() } else { toml::Value::Table(Default::default()) }
+                if last {
+                    value.clone()
+                } else {
+                    toml::Value::Table(Default::default())
+                }
             }),
             toml::Value::Array(a) => {
                 let idx: usize = part
@@ -215,7 +250,11 @@ fn check_finite(v: &toml::Value, path: &str) -> Result<()> {
         }
         toml::Value::Table(t) => {
             for (k, v) in t {
-                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
                 check_finite(v, &p)?;
             }
         }
@@ -231,7 +270,11 @@ fn check_finite(v: &toml::Value, path: &str) -> Result<()> {
 
 fn resolve(base: &Path, file: &str) -> PathBuf {
     let p = Path::new(file);
-    if p.is_absolute() { p.to_path_buf() } else { base.join(p) }
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
 }
 
 /// Decides what the scene needs before building anything heavy.
@@ -260,7 +303,10 @@ fn plan(file: &SceneFile, base: &Path) -> Plan {
         };
         *counts.entry(name).or_default() += 1;
     }
-    plan.lights_by_type = counts.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+    plan.lights_by_type = counts
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
     plan.lights_by_type.sort();
     plan
 }
@@ -269,10 +315,16 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     let mut plan = plan(&file, base);
     let c = &file.camera;
     if c.resolution[0] == 0 || c.resolution[1] == 0 {
-        bail!("field `camera.resolution` must be at least 1×1, got {:?}", c.resolution);
+        bail!(
+            "field `camera.resolution` must be at least 1×1, got {:?}",
+            c.resolution
+        );
     }
-    if !(c.fov > 0.0 && c.fov < 180.0) {
-        bail!("field `camera.fov` must be in (0, 180) degrees, got {}", c.fov);
+    if c.fov.is_nan() || c.fov <= 0.0 || c.fov >= 180.0 {
+        bail!(
+            "field `camera.fov` must be in (0, 180) degrees, got {}",
+            c.fov
+        );
     }
     let camera = Camera::look_at(
         Vec3::from(c.from),
@@ -289,7 +341,9 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     let mut material_ids = HashMap::new();
     for (name, desc) in &file.materials {
         material_ids.insert(name.clone(), materials.len());
-        materials.push(material(desc, base, &mut images).with_context(|| format!("in material `{name}`"))?);
+        materials.push(
+            material(desc, base, &mut images).with_context(|| format!("in material `{name}`"))?,
+        );
     }
     let default_material = materials.len();
     materials.push(Material::Diffuse(Diffuse {
@@ -312,7 +366,12 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     for (i, desc) in file.shapes.iter().enumerate() {
         let what = format!("shapes[{i}]");
         match desc {
-            ShapeDesc::Sphere { center, radius, material, transform } => {
+            ShapeDesc::Sphere {
+                center,
+                radius,
+                material,
+                transform,
+            } => {
                 let m = transform::compose(transform);
                 let center = m.transform_point3(Vec3::from(*center));
                 // A sphere stays a sphere under similarity transforms only.
@@ -323,7 +382,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     bail!("{what}: a sphere's transform must scale uniformly, got {scale}");
                 }
                 let radius = radius * scale.x.abs();
-                if !(radius > 0.0) {
+                if radius.is_nan() || radius <= 0.0 {
                     bail!("{what}: field `radius` must be positive, got {radius}");
                 }
                 let geom = SphereGeom { center, radius };
@@ -334,7 +393,11 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     material: lookup(material, &what)?,
                 });
             }
-            ShapeDesc::Quad { vertices, material, transform } => {
+            ShapeDesc::Quad {
+                vertices,
+                material,
+                transform,
+            } => {
                 let v = vertices.unwrap_or([
                     [-1.0, -1.0, 0.0],
                     [1.0, -1.0, 0.0],
@@ -342,19 +405,34 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     [-1.0, 1.0, 0.0],
                 ]);
                 let m = transform::compose(transform);
-                let pos: Vec<[f32; 3]> =
-                    v.iter().map(|p| m.transform_point3(Vec3::from(*p)).to_array()).collect();
-                let uvs = vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
+                let pos: Vec<[f32; 3]> = v
+                    .iter()
+                    .map(|p| m.transform_point3(Vec3::from(*p)).to_array())
+                    .collect();
+                let uvs = vec![
+                    Vec2::new(0.0, 0.0),
+                    Vec2::new(1.0, 0.0),
+                    Vec2::new(1.0, 1.0),
+                    Vec2::new(0.0, 1.0),
+                ];
                 let tris = Arc::new(TriangleBuffers::new(pos, vec![[0, 1, 2], [0, 2, 3]])?);
                 builder.add_triangles(tris.clone())?;
                 plan.triangles += 2;
                 shapes.push(Shape {
                     name: what.clone(),
-                    geom: ShapeGeom::Mesh(Mesh { tris, normals: None, uvs: Some(uvs) }),
+                    geom: ShapeGeom::Mesh(Mesh {
+                        tris,
+                        normals: None,
+                        uvs: Some(uvs),
+                    }),
                     material: lookup(material, &what)?,
                 });
             }
-            ShapeDesc::Obj { file: obj, material, transform } => {
+            ShapeDesc::Obj {
+                file: obj,
+                material,
+                transform,
+            } => {
                 let obj_path = resolve(base, obj);
                 let m = transform::compose(transform);
                 let override_id = match material {
@@ -366,7 +444,11 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 for (name, mesh, mat) in loaded {
                     builder.add_triangles(mesh.tris.clone())?;
                     plan.triangles += mesh.tris.indices().len();
-                    shapes.push(Shape { name, geom: ShapeGeom::Mesh(mesh), material: mat });
+                    shapes.push(Shape {
+                        name,
+                        geom: ShapeGeom::Mesh(mesh),
+                        material: mat,
+                    });
                 }
             }
         }
@@ -375,9 +457,15 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     let accel = builder.commit()?;
     let (lo, hi) = accel.bounds();
     let sphere = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
-        SceneSphere { center: (lo + hi) * 0.5, radius: (hi - lo).length() * 0.5 }
+        SceneSphere {
+            center: (lo + hi) * 0.5,
+            radius: (hi - lo).length() * 0.5,
+        }
     } else {
-        SceneSphere { center: Vec3::ZERO, radius: 0.0 }
+        SceneSphere {
+            center: Vec3::ZERO,
+            radius: 0.0,
+        }
     };
 
     let mut lights = Vec::new();
@@ -385,11 +473,20 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     for (i, l) in file.lights.iter().enumerate() {
         let what = format!("lights[{i}]");
         match l {
-            LightDesc::Point { name, position, intensity, power } => {
+            LightDesc::Point {
+                name,
+                position,
+                intensity,
+                power,
+            } => {
                 let light = match (intensity, power) {
                     (Some(i), None) => PointLight::new(Vec3::from(*position), Vec3::from(*i)),
-                    (None, Some(p)) => PointLight::from_power(Vec3::from(*position), Vec3::from(*p)),
-                    _ => bail!("{what}: a point light takes exactly one of `intensity` and `power`"),
+                    (None, Some(p)) => {
+                        PointLight::from_power(Vec3::from(*position), Vec3::from(*p))
+                    }
+                    _ => {
+                        bail!("{what}: a point light takes exactly one of `intensity` and `power`")
+                    }
                 };
                 lights.push(Light::Point(light));
                 light_names.push(name.clone().unwrap_or(what));
@@ -426,13 +523,21 @@ impl Images {
             self.system = Some(TextureSystem::new()?);
         }
         let system = self.system.as_ref().expect("created above");
-        Ok(Arc::new(system.open(path, Wrap::Periodic, Wrap::Periodic)?))
+        Ok(Arc::new(system.open(
+            path,
+            Wrap::Periodic,
+            Wrap::Periodic,
+        )?))
     }
 }
 
 /// 8-bit image formats store sRGB-encoded values; float formats store linear ones.
 fn is_srgb_encoded(path: &Path) -> bool {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "bmp" | "tga" | "gif")
 }
 
@@ -441,14 +546,20 @@ fn color(desc: &ColorDesc, base: &Path, images: &mut Images) -> Result<Texture> 
         ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
         ColorDesc::Texture { texture } => {
             let p = resolve(base, texture);
-            Ok(Texture::Image { image: images.texture(&p)?, srgb: is_srgb_encoded(&p) })
+            Ok(Texture::Image {
+                image: images.texture(&p)?,
+                srgb: is_srgb_encoded(&p),
+            })
         }
     }
 }
 
 fn material(desc: &MaterialDesc, base: &Path, images: &mut Images) -> Result<Material> {
     Ok(match desc {
-        MaterialDesc::Diffuse { reflectance, two_sided } => Material::Diffuse(Diffuse {
+        MaterialDesc::Diffuse {
+            reflectance,
+            two_sided,
+        } => Material::Diffuse(Diffuse {
             reflectance: color(reflectance, base, images)?,
             two_sided: *two_sided,
         }),
@@ -467,7 +578,11 @@ fn load_obj(
     if !path.exists() {
         bail!("file not found");
     }
-    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
     let (models, mtl) = tobj::load_obj(path, &opts).map_err(|e| anyhow!("cannot parse: {e}"))?;
     let mtl = mtl.unwrap_or_default();
     let first_mtl = materials.len();
@@ -475,11 +590,20 @@ fn load_obj(
         let dir = path.parent().unwrap_or(Path::new("."));
         for mat in &mtl {
             let reflectance = match &mat.diffuse_texture {
-                Some(file) => color(&ColorDesc::Texture { texture: file.clone() }, dir, images)
-                    .with_context(|| format!("MTL material `{}`", mat.name))?,
+                Some(file) => color(
+                    &ColorDesc::Texture {
+                        texture: file.clone(),
+                    },
+                    dir,
+                    images,
+                )
+                .with_context(|| format!("MTL material `{}`", mat.name))?,
                 None => Texture::Constant(Vec3::from(mat.diffuse.unwrap_or([0.5; 3]))),
             };
-            materials.push(Material::Diffuse(Diffuse { reflectance, two_sided: false }));
+            materials.push(Material::Diffuse(Diffuse {
+                reflectance,
+                two_sided: false,
+            }));
         }
     }
     let default_id = materials.len();
@@ -498,11 +622,18 @@ fn load_obj(
             .chunks_exact(3)
             .map(|p| m.transform_point3(Vec3::new(p[0], p[1], p[2])).to_array())
             .collect();
-        if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.iter().all(|c| c.is_finite())) {
+        if let Some((i, p)) = positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+        {
             bail!("object `{}`: vertex {i} is not finite ({p:?})", model.name);
         }
-        let indices: Vec<[u32; 3]> =
-            mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let indices: Vec<[u32; 3]> = mesh
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
         if indices.is_empty() {
             continue;
         }
@@ -512,8 +643,14 @@ fn load_obj(
                 .map(|n| (nm * Vec3::new(n[0], n[1], n[2])).normalize_or_zero())
                 .collect()
         });
-        let uvs = (mesh.texcoords.len() / 2 == mesh.positions.len() / 3 && !mesh.texcoords.is_empty())
-            .then(|| mesh.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])).collect());
+        let uvs = (mesh.texcoords.len() / 2 == mesh.positions.len() / 3
+            && !mesh.texcoords.is_empty())
+        .then(|| {
+            mesh.texcoords
+                .chunks_exact(2)
+                .map(|t| Vec2::new(t[0], t[1]))
+                .collect()
+        });
         let mat = override_material.unwrap_or_else(|| match mesh.material_id {
             Some(id) if id < mtl.len() => first_mtl + id,
             _ => default_id,

@@ -94,7 +94,10 @@ fn default_reflectance() -> ColorDesc {
 pub enum TransformOp {
     Translate([f32; 3]),
     /// `{ rotate = { axis = [x, y, z], angle = degrees } }`
-    Rotate { axis: [f32; 3], angle: f32 },
+    Rotate {
+        axis: [f32; 3],
+        angle: f32,
+    },
     Scale(ScaleDesc),
     /// Row-major 4×4 matrix.
     Matrix([f32; 16]),

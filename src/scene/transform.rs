@@ -33,10 +33,15 @@ mod tests {
 
     #[test]
     fn steps_apply_in_listed_order() {
-        let ops = [TransformOp::Scale(ScaleDesc::Uniform(2.0)), TransformOp::Translate([1.0, 0.0, 0.0])];
+        let ops = [
+            TransformOp::Scale(ScaleDesc::Uniform(2.0)),
+            TransformOp::Translate([1.0, 0.0, 0.0]),
+        ];
         let p = compose(&ops).transform_point3(Vec3::new(1.0, 1.0, 1.0));
         assert_eq!(p, Vec3::new(3.0, 2.0, 2.0));
-        let rows = [1.0, 0.0, 0.0, 5.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let rows = [
+            1.0, 0.0, 0.0, 5.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ];
         let p = compose(&[TransformOp::Matrix(rows)]).transform_point3(Vec3::ZERO);
         assert_eq!(p, Vec3::new(5.0, 0.0, 0.0));
     }
