@@ -2,12 +2,20 @@
 //! (`l` on surfaces, `le` for escaping rays) and power (`phi`), kept apart as in pbrt-v4 so that
 //! the integrator can weight strategies with MIS.
 
+pub mod directional;
+pub mod line;
 pub mod point;
+pub mod sphere;
+pub mod spot;
 
 use glam::Vec3;
 
 use crate::geometry::{Rgb, luminance};
+pub use directional::DirectionalLight;
+pub use line::{LineLight, LineSampling};
 pub use point::PointLight;
+pub use sphere::{SphereLight, SphereSampling};
+pub use spot::SpotLight;
 
 /// Where light arrives: the shading point and its normal (zero for a point in free space).
 /// Deliberately not the whole hit record, so lights can be tested without a scene.
@@ -52,29 +60,40 @@ pub struct SceneSphere {
 #[derive(Clone, Debug)]
 pub enum Light {
     Point(PointLight),
+    Sphere(SphereLight),
+    Spot(SpotLight),
+    Directional(DirectionalLight),
+    Line(LineLight),
+}
+
+/// `$l.$call` on whichever light `$self` holds.
+macro_rules! dispatch {
+    ($self:expr, $l:ident => $e:expr) => {
+        match $self {
+            Light::Point($l) => $e,
+            Light::Sphere($l) => $e,
+            Light::Spot($l) => $e,
+            Light::Directional($l) => $e,
+            Light::Line($l) => $e,
+        }
+    };
 }
 
 impl Light {
     /// Samples a direction towards the light from `ctx`; `None` when the light cannot
     /// contribute (behind it, zero radiance).
     pub fn sample_li(&self, ctx: &LightSampleContext, u: glam::Vec2) -> Option<LightSample> {
-        match self {
-            Light::Point(l) => l.sample_li(ctx, u),
-        }
+        dispatch!(self, l => l.sample_li(ctx, u))
     }
 
     /// Solid-angle density with which `sample_li` would return `wi`; 0 for delta lights.
     pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
-        match self {
-            Light::Point(l) => l.pdf_li(ctx, wi, hit),
-        }
+        dispatch!(self, l => l.pdf_li(ctx, wi, hit))
     }
 
     /// RGB power Φ (W).
     pub fn phi_rgb(&self, sphere: &SceneSphere) -> Rgb {
-        match self {
-            Light::Point(l) => l.phi(sphere),
-        }
+        dispatch!(self, l => l.phi(sphere))
     }
 
     /// Scalar power: luminance of the RGB power (used for power-based selection).
@@ -82,15 +101,42 @@ impl Light {
         luminance(self.phi_rgb(sphere))
     }
 
+    /// Emitted radiance of the emitter's surface point `hit` towards `w` (unit, away from the
+    /// surface); 0 for lights without a surface.
+    pub fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
+        match self {
+            Light::Sphere(l) => l.l(hit, w),
+            Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Line(_) => Rgb::ZERO,
+        }
+    }
+
+    /// Radiance arriving along an escaping ray of direction `dir`; 0 for lights not at infinity
+    /// (the directional light is a delta: no ray finds it).
+    pub fn le(&self, _dir: Vec3) -> Rgb {
+        match self {
+            Light::Point(_)
+            | Light::Sphere(_)
+            | Light::Spot(_)
+            | Light::Directional(_)
+            | Light::Line(_) => Rgb::ZERO,
+        }
+    }
+
+    /// Delta lights (no ray can hit them): their samples carry pdf 1 and `pdf_li` is 0.
     pub fn is_delta(&self) -> bool {
         match self {
-            Light::Point(_) => true,
+            Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Line(_) => true,
+            Light::Sphere(_) => false,
         }
     }
 
     pub fn type_name(&self) -> &'static str {
         match self {
             Light::Point(_) => "point",
+            Light::Sphere(_) => "sphere",
+            Light::Spot(_) => "spot",
+            Light::Directional(_) => "directional",
+            Light::Line(_) => "line",
         }
     }
 }
