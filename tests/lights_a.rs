@@ -571,9 +571,7 @@ fn directional_and_spot_samples() {
     let (ce, cs) = (30f64.to_radians().cos(), 20f64.to_radians().cos());
     let want = 2.0 * PI * ((1.0 - cs) + (cs - ce) / 2.0);
     assert!(rel(Light::Spot(sp).phi(&scene) as f64, want) < 1e-5);
-    for l in [&d] {
-        assert_eq!(l.le(Vec3::Y), Vec3::ZERO);
-    }
+    assert_eq!(d.le(Vec3::Y), Vec3::ZERO);
     let line = Light::Line(LineLight::new(
         Vec3::ZERO,
         Vec3::X,

@@ -66,34 +66,39 @@ pub enum Light {
     Line(LineLight),
 }
 
-/// `$l.$call` on whichever light `$self` holds.
-macro_rules! dispatch {
-    ($self:expr, $l:ident => $e:expr) => {
-        match $self {
-            Light::Point($l) => $e,
-            Light::Sphere($l) => $e,
-            Light::Spot($l) => $e,
-            Light::Directional($l) => $e,
-            Light::Line($l) => $e,
-        }
-    };
-}
-
 impl Light {
     /// Samples a direction towards the light from `ctx`; `None` when the light cannot
     /// contribute (behind it, zero radiance).
     pub fn sample_li(&self, ctx: &LightSampleContext, u: glam::Vec2) -> Option<LightSample> {
-        dispatch!(self, l => l.sample_li(ctx, u))
+        match self {
+            Light::Point(l) => l.sample_li(ctx, u),
+            Light::Sphere(l) => l.sample_li(ctx, u),
+            Light::Spot(l) => l.sample_li(ctx, u),
+            Light::Directional(l) => l.sample_li(ctx, u),
+            Light::Line(l) => l.sample_li(ctx, u),
+        }
     }
 
     /// Solid-angle density with which `sample_li` would return `wi`; 0 for delta lights.
     pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
-        dispatch!(self, l => l.pdf_li(ctx, wi, hit))
+        match self {
+            Light::Point(l) => l.pdf_li(ctx, wi, hit),
+            Light::Sphere(l) => l.pdf_li(ctx, wi, hit),
+            Light::Spot(l) => l.pdf_li(ctx, wi, hit),
+            Light::Directional(l) => l.pdf_li(ctx, wi, hit),
+            Light::Line(l) => l.pdf_li(ctx, wi, hit),
+        }
     }
 
     /// RGB power Φ (W).
     pub fn phi_rgb(&self, sphere: &SceneSphere) -> Rgb {
-        dispatch!(self, l => l.phi(sphere))
+        match self {
+            Light::Point(l) => l.phi(sphere),
+            Light::Sphere(l) => l.phi(sphere),
+            Light::Spot(l) => l.phi(sphere),
+            Light::Directional(l) => l.phi(sphere),
+            Light::Line(l) => l.phi(sphere),
+        }
     }
 
     /// Scalar power: luminance of the RGB power (used for power-based selection).
