@@ -87,6 +87,28 @@ fn check_consistency(light: &SphereLight, c: &LightSampleContext, s: &LightSampl
     );
     assert!((s.radiance / s.pdf).is_finite() && s.pdf > 0.0);
     assert!(!s.delta);
+    // Geometry: the point is on the sphere, and along wi at dist (to f32 direction rounding).
+    let (pc, r) = (light.center.as_dvec3(), light.radius as f64);
+    let pl = s.p_light.as_dvec3();
+    let ulp_c = pc.abs().max_element() * f32::EPSILON as f64;
+    assert!(
+        ((pl - pc).length() - r).abs() <= 1e-5 * r + 2.0 * ulp_c,
+        "{s:?}"
+    );
+    let q = c.p.as_dvec3() + s.dist as f64 * s.wi.as_dvec3();
+    let tol = 1e-6 * s.dist as f64 + 1e-4 * r + 2.0 * ulp_c;
+    assert!(
+        (q - pl).length() <= tol,
+        "p + dist·wi off the sampled point by {}",
+        (q - pl).length()
+    );
+    if light.sampling == SphereSampling::SolidAngle && !light.is_inside(c.p) {
+        // Visible cap only, and the hit-free pdf path agrees (unless f32 rounding of a
+        // rim direction makes the ray miss).
+        assert!(s.n_light.dot(-s.wi) >= -1e-3, "{s:?}");
+        let p_none = light.pdf_li(c, s.wi, None);
+        assert!(p_none == 0.0 || rel(p_none as f64, s.pdf as f64) < 1e-6);
+    }
 }
 
 // ------------------------------------------------------------------- sphere light: solid angle
@@ -601,4 +623,15 @@ fn directional_and_spot_samples() {
         Some(LineSampling::Uniform)
     );
     assert_eq!(LineSampling::from_name("angle"), Some(LineSampling::Angle));
+    #[derive(serde::Deserialize)]
+    struct S {
+        a: SphereSampling,
+        b: LineSampling,
+    }
+    let s: S = toml::from_str("a = \"solid_angle\"\nb = \"uniform\"").unwrap();
+    assert_eq!(
+        (s.a, s.b),
+        (SphereSampling::SolidAngle, LineSampling::Uniform)
+    );
+    assert!(toml::from_str::<S>("a = \"cone\"\nb = \"angle\"").is_err());
 }

@@ -39,7 +39,9 @@ use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::Rgb;
 
 /// How [`LineLight::sample_li`] picks points on the segment.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Deserialises from its scene name (`serde(rename_all = "snake_case")`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum LineSampling {
     /// Uniform in length (scene name `"uniform"`).
     Uniform,

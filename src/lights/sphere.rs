@@ -44,7 +44,9 @@ use crate::sampling::warp::{
 pub const INSIDE_MARGIN: f64 = 1e-4;
 
 /// How [`SphereLight::sample_li`] picks points.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Deserialises from its scene name (`serde(rename_all = "snake_case")`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SphereSampling {
     /// Uniform over the sphere's area (scene name `"area"`).
     Area,

@@ -5,8 +5,8 @@
 //! - `direction = [x, y, z]` (the axis, need not be unit) or `to = [x, y, z]` (a point on it)
 //! - `intensity = [r, g, b]`: intensity I (W/sr) on the axis
 //! - `cone_angle` (degrees, default 30): half-angle from the axis where the falloff ends (0 beyond)
-//! - `falloff_start` (degrees, default `cone_angle − 5`, clamped to [0, cone_angle]): full
-//!   intensity inside it
+//! - `falloff_start` (degrees, clamped to [0, cone_angle]; pbrt's default is `cone_angle − 5`):
+//!   full intensity inside it
 //!
 //! ```toml
 //! [[lights]]
