@@ -2,11 +2,17 @@
 //! (`l` on surfaces, `le` for escaping rays) and power (`phi`), kept apart as in pbrt-v4 so that
 //! the integrator can weight strategies with MIS.
 
+pub mod area;
+pub mod constant;
+pub mod envmap;
 pub mod point;
 
 use glam::Vec3;
 
 use crate::geometry::{Rgb, luminance};
+pub use area::{AreaLight, EmissionTexture};
+pub use constant::ConstantEnv;
+pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
 pub use point::PointLight;
 
 /// Where light arrives: the shading point and its normal (zero for a point in free space).
@@ -52,6 +58,9 @@ pub struct SceneSphere {
 #[derive(Clone, Debug)]
 pub enum Light {
     Point(PointLight),
+    Area(AreaLight),
+    EnvMap(EnvMap),
+    Constant(ConstantEnv),
 }
 
 impl Light {
@@ -60,6 +69,9 @@ impl Light {
     pub fn sample_li(&self, ctx: &LightSampleContext, u: glam::Vec2) -> Option<LightSample> {
         match self {
             Light::Point(l) => l.sample_li(ctx, u),
+            Light::Area(l) => l.sample_li(ctx, u),
+            Light::EnvMap(l) => l.sample_li(ctx, u),
+            Light::Constant(l) => l.sample_li(ctx, u),
         }
     }
 
@@ -67,6 +79,9 @@ impl Light {
     pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
         match self {
             Light::Point(l) => l.pdf_li(ctx, wi, hit),
+            Light::Area(l) => l.pdf_li(ctx, wi, hit),
+            Light::EnvMap(l) => l.pdf_li(ctx, wi, hit),
+            Light::Constant(l) => l.pdf_li(ctx, wi, hit),
         }
     }
 
@@ -74,6 +89,9 @@ impl Light {
     pub fn phi_rgb(&self, sphere: &SceneSphere) -> Rgb {
         match self {
             Light::Point(l) => l.phi(sphere),
+            Light::Area(l) => l.phi(sphere),
+            Light::EnvMap(l) => l.phi(sphere),
+            Light::Constant(l) => l.phi(sphere),
         }
     }
 
@@ -82,15 +100,43 @@ impl Light {
         luminance(self.phi_rgb(sphere))
     }
 
+    /// Radiance emitted at the surface point `hit` towards `w` (pointing away from the surface);
+    /// 0 for lights without a surface.
+    pub fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
+        match self {
+            Light::Area(l) => l.l(hit, w),
+            Light::Point(_) | Light::EnvMap(_) | Light::Constant(_) => Rgb::ZERO,
+        }
+    }
+
+    /// Radiance of a ray escaping the scene in world direction `dir`; 0 for lights not at
+    /// infinity.
+    pub fn le(&self, dir: Vec3) -> Rgb {
+        match self {
+            Light::EnvMap(l) => l.le(dir),
+            Light::Constant(l) => l.le(dir),
+            Light::Point(_) | Light::Area(_) => Rgb::ZERO,
+        }
+    }
+
+    /// Whether the light is at infinity (reached by escaping rays, `dist` = ∞).
+    pub fn is_infinite(&self) -> bool {
+        matches!(self, Light::EnvMap(_) | Light::Constant(_))
+    }
+
     pub fn is_delta(&self) -> bool {
         match self {
             Light::Point(_) => true,
+            Light::Area(_) | Light::EnvMap(_) | Light::Constant(_) => false,
         }
     }
 
     pub fn type_name(&self) -> &'static str {
         match self {
             Light::Point(_) => "point",
+            Light::Area(_) => "area",
+            Light::EnvMap(_) => "envmap",
+            Light::Constant(_) => "constant",
         }
     }
 }

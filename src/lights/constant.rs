@@ -1,0 +1,105 @@
+//! Constant environment: the same radiance `L` from every direction at infinity.
+//!
+//! Parameters (scene file):
+//! - `radiance = [r, g, b]` (W/(m²·sr))
+//! - `sampling = "uniform"` (default) or `"cosine"`; `"importance"` is accepted and means
+//!   `"cosine"` (for a constant map the cosine lobe is what importance sampling would target)
+//!
+//! ```toml
+//! [[lights]]
+//! type = "constant"
+//! radiance = [0.5, 0.6, 0.8]
+//! sampling = "uniform"
+//! ```
+//!
+//! `uniform` samples the sphere (p = 1/4π) and works for any receiver, including points in
+//! free space and transmissive surfaces, hence the default; `cosine` samples the hemisphere
+//! about `ctx.n` (p = max(cos θ, 0)/π) and falls back to uniform when `ctx.n` is zero.
+//! `le(dir)` = L for every direction. Power (pbrt-v4's UniformInfiniteLight):
+//! Φ = π · 4π R² · L, R the scene's bounding-sphere radius.
+
+use std::f32::consts::PI;
+
+use glam::{Vec2, Vec3};
+
+use super::envmap::EnvSampling;
+use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use crate::geometry::{Frame, Rgb};
+use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConstantEnv {
+    pub radiance: Rgb,
+    cosine: bool,
+}
+
+impl ConstantEnv {
+    pub fn new(radiance: Rgb, sampling: EnvSampling) -> Self {
+        debug_assert!(radiance.is_finite());
+        ConstantEnv {
+            radiance: radiance.max(Rgb::ZERO),
+            cosine: sampling != EnvSampling::Uniform,
+        }
+    }
+
+    pub fn sampling(&self) -> EnvSampling {
+        if self.cosine {
+            EnvSampling::Cosine
+        } else {
+            EnvSampling::Uniform
+        }
+    }
+
+    fn uses_cosine(&self, ctx: &LightSampleContext) -> bool {
+        self.cosine && ctx.n != Vec3::ZERO
+    }
+
+    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+        if self.radiance == Rgb::ZERO {
+            return None;
+        }
+        let (wi, pdf) = if self.uses_cosine(ctx) {
+            let n = ctx.n.normalize();
+            let wi = Frame::from_normal(n)
+                .to_world(cosine_hemisphere(u))
+                .normalize();
+            (wi, n.dot(wi).max(0.0) / PI)
+        } else {
+            (uniform_sphere(u), 1.0 / (4.0 * PI))
+        };
+        if !(pdf > 0.0) {
+            return None;
+        }
+        Some(LightSample {
+            radiance: self.radiance,
+            wi,
+            pdf,
+            dist: f32::INFINITY,
+            p_light: ctx.p + wi * 1e30,
+            n_light: -wi,
+            delta: false,
+        })
+    }
+
+    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+        if self.radiance == Rgb::ZERO {
+            0.0
+        } else if self.uses_cosine(ctx) {
+            ctx.n.normalize().dot(wi.normalize()).max(0.0) / PI
+        } else {
+            1.0 / (4.0 * PI)
+        }
+    }
+
+    pub fn le(&self, _dir: Vec3) -> Rgb {
+        self.radiance
+    }
+
+    pub fn l(&self, _hit: &EmitterHit, _w: Vec3) -> Rgb {
+        Rgb::ZERO
+    }
+
+    pub fn phi(&self, sphere: &SceneSphere) -> Rgb {
+        PI * 4.0 * PI * sphere.radius * sphere.radius * self.radiance
+    }
+}

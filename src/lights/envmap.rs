@@ -1,0 +1,410 @@
+//! Environment map: radiance at infinity from an equirectangular (latitude–longitude) image.
+//!
+//! Parameters (scene file):
+//! - `filename = "sky.exr"`: the map (any format OpenImageIO reads; values are linear radiance)
+//! - `scale = 1.0` multiplies the radiance
+//! - `to_world`: a rotation (orthonormal 3 × 3, rows) from the map's frame to the world
+//! - `sampling = "importance"` (default), `"cosine"` or `"uniform"`
+//! - `table_width`, `table_height`: resolution of the importance table (defaults
+//!   min(w, 512) × min(h, 256))
+//!
+//! ```toml
+//! [[lights]]
+//! type = "envmap"
+//! filename = "envmaps/pisa.hdr"
+//! scale = 1.0
+//! sampling = "importance"
+//! ```
+//!
+//! Convention (Mitsuba 3): +Y up, θ measured from +Y, u = φ / 2π, v = θ / π, and the local
+//! direction of (u, v) is (sin θ sin φ, cos θ, −sin θ cos φ): u = 0 looks down −Z, u = ¼ down
+//! +X. Texel (x, y) has its centre at ((x + ½)/w, (y + ½)/h), row 0 at the top (v = 0, +Y).
+//! Radiance is bilinear, periodic in u and clamped in v.
+//!
+//! Strategies ([`EnvSampling`]):
+//! - `uniform`: uniform on the sphere, p = 1/4π;
+//! - `cosine`: cosine-weighted about `ctx.n`, p = max(cos θ, 0)/π (uniform when `ctx.n` is 0);
+//! - `importance`: a [`Distribution2D`] over a `table_width × table_height` grid in (u, v).
+//!   Each cell holds an upper bound of the *filtered* luminance over its footprint: the max
+//!   over every texel whose bilinear support overlaps the cell (u wraps, v clamps), so no
+//!   direction with radiance > 0 has density 0. Rows are weighted by the max of sin θ over
+//!   the row's θ range (> 0 for every row). The density of a direction is
+//!   p(ω) = p(u, v) / (2π² sin θ), with sin θ of the direction itself; at the poles it is 0
+//!   and samples there are rejected. A black map has no table: `sample_li` returns `None`
+//!   and `pdf_li` 0. The table is built once, at construction, and only for `importance`.
+//!
+//! Bad texels: negative values are clamped to 0 and NaN/Inf replaced by 0 when the image is
+//! read (a warning on stderr counts them and names the file and the first bad texel); lookups
+//! through OpenImageIO clamp their result to ≥ 0 and drop non-finite values the same way.
+//!
+//! Power: Φ = π R² ∫ L(ω) dω (pbrt-v4's ImageInfiniteLight: 4π · π R² · the sphere's mean L),
+//! R the scene's bounding-sphere radius. ∫ L dω is computed once from the texels with each
+//! row's exact solid angle, Σ L_xy · (2π/w)(cos θ_y0 − cos θ_y1) (bilinear filtering changes it
+//! by O(1/h²)).
+
+use std::f32::consts::PI;
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{Mat3, Vec2, Vec3};
+
+use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use crate::geometry::{Frame, Rgb, luminance};
+use crate::image::{ImageError, ImageF32, Texture, TextureSystem, Wrap, read_image_rgb};
+use crate::sampling::Distribution2D;
+use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
+
+/// Sampling strategy of an environment light (scene names `"uniform"`, `"cosine"`,
+/// `"importance"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum EnvSampling {
+    Uniform,
+    Cosine,
+    #[default]
+    Importance,
+}
+
+impl EnvSampling {
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "uniform" => Some(EnvSampling::Uniform),
+            "cosine" => Some(EnvSampling::Cosine),
+            "importance" => Some(EnvSampling::Importance),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            EnvSampling::Uniform => "uniform",
+            EnvSampling::Cosine => "cosine",
+            EnvSampling::Importance => "importance",
+        }
+    }
+}
+
+/// How each importance-table cell bounds the radiance over it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum TableBound {
+    /// Max over every texel whose bilinear support overlaps the cell (conservative).
+    #[default]
+    FilteredMax,
+    /// Max over the texels whose centres lie in the cell: NOT conservative under bilinear
+    /// filtering (a hot texel's neighbours get density 0). Only for the test suite's power
+    /// checks.
+    #[doc(hidden)]
+    RawTexels,
+}
+
+/// Resolution (0 = default) and bound of the importance table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct EnvTable {
+    pub width: usize,
+    pub height: usize,
+    pub bound: TableBound,
+}
+
+/// Where the radiance comes from.
+#[derive(Clone, Debug)]
+pub enum EnvSource {
+    /// OpenImageIO bilinear lookups (opened periodic in s, clamped in t).
+    Texture(Arc<Texture>),
+    /// Rust bilinear of a sanitised in-memory image (tests, procedural maps).
+    Image(Arc<ImageF32>),
+}
+
+#[derive(Clone, Debug)]
+pub struct EnvMap {
+    source: EnvSource,
+    /// Map frame → world (orthonormal); world → map is its transpose.
+    to_world: Mat3,
+    to_local: Mat3,
+    scale: f32,
+    sampling: EnvSampling,
+    /// `Some` iff `sampling` is importance and the map is not black.
+    distribution: Option<Arc<Distribution2D>>,
+    /// ∫ L dω over the sphere (RGB, before `scale`).
+    integral: Rgb,
+}
+
+/// Replaces negative values by 0 and NaN/Inf by 0; warns once with the count.
+pub fn sanitize_image(img: &mut ImageF32, name: &str) -> usize {
+    let mut bad = 0usize;
+    let mut first: Option<(usize, usize, [f32; 3])> = None;
+    for (k, p) in img.rgb.iter_mut().enumerate() {
+        if p.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+            bad += 1;
+            if first.is_none() {
+                first = Some((k % img.width.max(1), k / img.width.max(1), *p));
+            }
+            *p = p.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 });
+        }
+    }
+    if let Some((x, y, v)) = first {
+        eprintln!(
+            "warning: {name}: {bad} texel(s) negative or non-finite, set to 0 (first at x = {x}, \
+             y = {y}: {v:?})"
+        );
+    }
+    bad
+}
+
+/// Local direction of chart point (u, v).
+pub fn uv_to_dir(uv: Vec2) -> Vec3 {
+    let (theta, phi) = (uv.y * PI, uv.x * 2.0 * PI);
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = phi.sin_cos();
+    Vec3::new(st * sp, ct, -st * cp)
+}
+
+/// Chart point (u, v) ∈ [0, 1]² of a local direction (need not be normalised).
+pub fn dir_to_uv(d: Vec3) -> Vec2 {
+    let d = d.normalize();
+    let mut phi = d.x.atan2(-d.z);
+    if phi < 0.0 {
+        phi += 2.0 * PI;
+    }
+    let u = (phi / (2.0 * PI)).clamp(0.0, 1.0);
+    let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+    Vec2::new(if u >= 1.0 { 0.0 } else { u }, v.clamp(0.0, 1.0))
+}
+
+/// The importance weights (row-major, row = v) for a sanitised image: luminance bound per cell
+/// times the max of sin θ over the cell's row.
+pub fn importance_weights(img: &ImageF32, tw: usize, th: usize, bound: TableBound) -> Vec<f32> {
+    let (w, h) = (img.width as i64, img.height as i64);
+    let lum: Vec<f32> = img.rgb.iter().map(|p| luminance(Vec3::from(*p))).collect();
+    // Texel range [lo, hi] (inclusive, unwrapped) that can influence [c0, c1] of n cells.
+    let range = |c: usize, n: usize, size: i64| -> (i64, i64) {
+        let (s0, s1) = (c as f64 / n as f64, (c + 1) as f64 / n as f64);
+        match bound {
+            TableBound::FilteredMax => (
+                (s0 * size as f64 - 0.5).floor() as i64,
+                (s1 * size as f64 - 0.5).floor() as i64 + 1,
+            ),
+            TableBound::RawTexels => {
+                // Texel centres (x + ½)/size in [s0, s1).
+                let lo = (s0 * size as f64 - 0.5).ceil() as i64;
+                let hi = ((s1 * size as f64 - 0.5).ceil() as i64 - 1).max(lo);
+                (lo, hi)
+            }
+        }
+    };
+    let mut out = vec![0.0f32; tw * th];
+    for j in 0..th {
+        let (y0, y1) = range(j, th, h);
+        let (t0, t1) = (j as f32 / th as f32 * PI, (j + 1) as f32 / th as f32 * PI);
+        let sin_max = if t0 <= PI / 2.0 && t1 >= PI / 2.0 {
+            1.0
+        } else {
+            t0.sin().max(t1.sin())
+        };
+        for i in 0..tw {
+            let (x0, x1) = range(i, tw, w);
+            let mut m = 0.0f32;
+            for y in y0..=y1 {
+                let yy = y.clamp(0, h - 1) as usize;
+                for x in x0..=x1 {
+                    let xx = x.rem_euclid(w) as usize;
+                    m = m.max(lum[yy * w as usize + xx]);
+                }
+            }
+            out[j * tw + i] = m * sin_max;
+        }
+    }
+    out
+}
+
+fn sphere_integral(img: &ImageF32) -> Rgb {
+    let (w, h) = (img.width, img.height);
+    let mut acc = glam::DVec3::ZERO;
+    for y in 0..h {
+        let c0 = (std::f64::consts::PI * y as f64 / h as f64).cos();
+        let c1 = (std::f64::consts::PI * (y + 1) as f64 / h as f64).cos();
+        let omega = std::f64::consts::TAU / w as f64 * (c0 - c1);
+        let row: glam::DVec3 = (0..w).map(|x| Vec3::from(img.pixel(x, y)).as_dvec3()).sum();
+        acc += row * omega;
+    }
+    acc.as_vec3()
+}
+
+impl EnvMap {
+    /// From an in-memory image (sanitised here).
+    pub fn from_image(
+        image: ImageF32,
+        to_world: Mat3,
+        scale: f32,
+        sampling: EnvSampling,
+        table: EnvTable,
+    ) -> Self {
+        let mut image = image;
+        sanitize_image(&mut image, "in-memory environment map");
+        let image = Arc::new(image);
+        let dist = (sampling == EnvSampling::Importance).then(|| Self::build_table(&image, table));
+        let integral = sphere_integral(&image);
+        Self::assemble(
+            EnvSource::Image(image),
+            to_world,
+            scale,
+            sampling,
+            dist.flatten(),
+            integral,
+        )
+    }
+
+    /// From a file: lookups through an OpenImageIO texture; the image is also read whole once
+    /// (sanitised) for the power and, with `importance`, the table.
+    pub fn from_file(
+        texsys: &TextureSystem,
+        path: &Path,
+        to_world: Mat3,
+        scale: f32,
+        sampling: EnvSampling,
+        table: EnvTable,
+    ) -> Result<Self, ImageError> {
+        let tex = texsys.open(path, Wrap::Periodic, Wrap::Clamp)?;
+        let mut image = read_image_rgb(path)?;
+        sanitize_image(&mut image, &path.display().to_string());
+        let dist = if sampling == EnvSampling::Importance {
+            Self::build_table(&image, table)
+        } else {
+            None
+        };
+        let integral = sphere_integral(&image);
+        Ok(Self::assemble(
+            EnvSource::Texture(Arc::new(tex)),
+            to_world,
+            scale,
+            sampling,
+            dist,
+            integral,
+        ))
+    }
+
+    fn build_table(image: &ImageF32, table: EnvTable) -> Option<Arc<Distribution2D>> {
+        let tw = if table.width == 0 {
+            image.width.min(512)
+        } else {
+            table.width
+        };
+        let th = if table.height == 0 {
+            image.height.min(256)
+        } else {
+            table.height
+        };
+        let weights = importance_weights(image, tw.max(1), th.max(1), table.bound);
+        let d = Distribution2D::new(&weights, tw.max(1), th.max(1));
+        (d.integral() > 0.0).then(|| Arc::new(d))
+    }
+
+    fn assemble(
+        source: EnvSource,
+        to_world: Mat3,
+        scale: f32,
+        sampling: EnvSampling,
+        distribution: Option<Arc<Distribution2D>>,
+        integral: Rgb,
+    ) -> Self {
+        EnvMap {
+            source,
+            to_world,
+            to_local: to_world.transpose(),
+            scale,
+            sampling,
+            distribution,
+            integral,
+        }
+    }
+
+    pub fn sampling(&self) -> EnvSampling {
+        self.sampling
+    }
+    pub fn distribution(&self) -> Option<&Distribution2D> {
+        self.distribution.as_deref()
+    }
+    pub fn to_local(&self, w: Vec3) -> Vec3 {
+        self.to_local * w
+    }
+    pub fn to_world(&self, l: Vec3) -> Vec3 {
+        self.to_world * l
+    }
+
+    /// Radiance (times `scale`) at chart point (u, v).
+    pub fn radiance_uv(&self, uv: Vec2) -> Rgb {
+        let c = match &self.source {
+            EnvSource::Texture(t) => Vec3::from(t.lookup(uv.x, uv.y)),
+            EnvSource::Image(img) => {
+                Vec3::from(img.bilinear(uv.x, uv.y, Wrap::Periodic, Wrap::Clamp))
+            }
+        };
+        c.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 }) * self.scale
+    }
+
+    /// Radiance of a ray escaping in world direction `dir`.
+    pub fn le(&self, dir: Vec3) -> Rgb {
+        self.radiance_uv(dir_to_uv(self.to_local * dir))
+    }
+
+    pub fn l(&self, _hit: &EmitterHit, _w: Vec3) -> Rgb {
+        Rgb::ZERO
+    }
+
+    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+        let wi = match self.sampling {
+            EnvSampling::Uniform => uniform_sphere(u),
+            EnvSampling::Cosine if ctx.n != Vec3::ZERO => {
+                Frame::from_normal(ctx.n.normalize()).to_world(cosine_hemisphere(u))
+            }
+            EnvSampling::Cosine => uniform_sphere(u),
+            EnvSampling::Importance => {
+                let d = self.distribution.as_ref()?;
+                let (uv, _) = d.sample_continuous(u);
+                self.to_world * uv_to_dir(uv)
+            }
+        };
+        let wi = wi.normalize();
+        // The density of the returned direction, evaluated exactly as `pdf_li` does.
+        let pdf = self.pdf_li(ctx, wi, None);
+        if !(pdf.is_finite() && pdf > 0.0) || !wi.is_finite() {
+            return None;
+        }
+        Some(LightSample {
+            radiance: self.le(wi),
+            wi,
+            pdf,
+            dist: f32::INFINITY,
+            p_light: ctx.p + wi * 1e30,
+            n_light: -wi,
+            delta: false,
+        })
+    }
+
+    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+        let wi = wi.normalize();
+        match self.sampling {
+            EnvSampling::Uniform => 1.0 / (4.0 * PI),
+            EnvSampling::Cosine if ctx.n != Vec3::ZERO => ctx.n.normalize().dot(wi).max(0.0) / PI,
+            EnvSampling::Cosine => 1.0 / (4.0 * PI),
+            EnvSampling::Importance => {
+                let Some(d) = &self.distribution else {
+                    return 0.0;
+                };
+                let l = self.to_local * wi;
+                let sin_theta = (l.x * l.x + l.z * l.z).sqrt();
+                if !(sin_theta > 0.0) {
+                    return 0.0;
+                }
+                let p = d.pdf(dir_to_uv(l)) / (2.0 * PI * PI * sin_theta);
+                if p.is_finite() { p } else { 0.0 }
+            }
+        }
+    }
+
+    /// ∫ L dω over the sphere (RGB, with `scale`).
+    pub fn radiance_integral(&self) -> Rgb {
+        self.integral * self.scale
+    }
+
+    pub fn phi(&self, sphere: &SceneSphere) -> Rgb {
+        PI * sphere.radius * sphere.radius * self.radiance_integral()
+    }
+}
