@@ -22,7 +22,7 @@ use luz::sampling::warp::uniform_triangle;
 
 const N: usize = 1_000_000;
 /// χ² cases a correct light must pass (Šidák over all of them, including the real map's).
-const N_PASS_TESTS: usize = 15;
+const N_PASS_TESTS: usize = 16;
 
 fn alpha() -> f64 {
     sidak_alpha(0.01, N_PASS_TESTS)
@@ -379,6 +379,12 @@ fn shared_map() -> Option<PathBuf> {
     }
 }
 
+/// Chart point of a world direction; v = 1 (the south pole itself) goes to the last row.
+fn chart_point(light: &EnvMap, d: Vec3) -> Vec2 {
+    let uv = dir_to_uv(light.to_local(d));
+    Vec2::new(uv.x, uv.y.min(luz::sampling::ONE_MINUS_EPSILON))
+}
+
 /// Chart cell masses ∫∫ p(u, v) du dv with p(u, v) = pdf(ω(u, v)) · 2π² sin θ, evaluated at the
 /// centres of `sub × sub` sub-cells (exact for a table whose cells the sub-cells tile).
 fn chart_masses(
@@ -419,7 +425,7 @@ fn env_chart_chi2(
     let c = ctx(Vec3::ZERO, Vec3::ZERO);
     let pts: Vec<Vec2> = env_samples(light, &c, seed)
         .into_iter()
-        .map(|s| s.map_or(Vec2::NAN, |d| dir_to_uv(light.to_local(d))))
+        .map(|s| s.map_or(Vec2::NAN, |d| chart_point(light, d)))
         .collect();
     let m = chart_masses(light, nu, nv, sub, &|d| light.pdf_li(&c, d, None) as f64);
     let r = chi2_chart_mass(&pts, |iu, iv| m[iv * nu + iu], nu, nv);
@@ -815,7 +821,7 @@ fn env_real_map_chi2() {
     let samples = env_samples(&l, &c, 81);
     let pts: Vec<Vec2> = samples
         .iter()
-        .map(|s| s.map_or(Vec2::NAN, |d| dir_to_uv(l.to_local(d))))
+        .map(|s| s.map_or(Vec2::NAN, |d| chart_point(&l, d)))
         .collect();
     let m = chart_masses(&l, nu, nv, tw / nu, &|d| l.pdf_li(&c, d, None) as f64);
     let r = chi2_chart_mass(&pts, |iu, iv| m[iv * nu + iu], nu, nv);
@@ -883,15 +889,7 @@ fn env_consistency_and_normalisation() {
     let pole = l.to_world(Vec3::Y);
     let p = l.pdf_li(&c0, pole, None);
     assert!(p.is_finite() && p >= 0.0);
-    assert_eq!(
-        l.pdf_li(
-            &c0,
-            Mat3::IDENTITY * l.to_world(Vec3::new(0.0, 1.0, 0.0)),
-            None
-        )
-        .is_nan(),
-        false
-    );
+    assert!(!l.pdf_li(&c0, -pole, None).is_nan());
     // Black map: no samples, pdf 0.
     let black = env(image(4, 2, |_, _| [0.0; 3]), EnvSampling::Importance);
     assert!(black.sample_li(&c0, Vec2::new(0.3, 0.3)).is_none());
@@ -1079,3 +1077,4 @@ fn env_mutation_raw_texel_table_is_caught() {
     eprintln!("MUTANT raw table: {holes} of 100000 uniform directions have Le > 0 and pdf 0");
     assert!(holes > 0);
 }
+

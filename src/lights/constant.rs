@@ -67,7 +67,7 @@ impl ConstantEnv {
         } else {
             (uniform_sphere(u), 1.0 / (4.0 * PI))
         };
-        if !(pdf > 0.0) {
+        if pdf.is_nan() || pdf <= 0.0 {
             return None;
         }
         Some(LightSample {

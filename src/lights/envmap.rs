@@ -91,7 +91,6 @@ pub enum TableBound {
     /// Max over the texels whose centres lie in the cell: NOT conservative under bilinear
     /// filtering (a hot texel's neighbours get density 0). Only for the test suite's power
     /// checks.
-    #[doc(hidden)]
     RawTexels,
 }
 
@@ -164,7 +163,8 @@ pub fn dir_to_uv(d: Vec3) -> Vec2 {
         phi += 2.0 * PI;
     }
     let u = (phi / (2.0 * PI)).clamp(0.0, 1.0);
-    let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+    // atan2 rather than acos: accurate near the poles, where acos of a rounded y is not.
+    let v = (d.x * d.x + d.z * d.z).sqrt().atan2(d.y) / PI;
     Vec2::new(if u >= 1.0 { 0.0 } else { u }, v.clamp(0.0, 1.0))
 }
 
@@ -364,7 +364,7 @@ impl EnvMap {
         let wi = wi.normalize();
         // The density of the returned direction, evaluated exactly as `pdf_li` does.
         let pdf = self.pdf_li(ctx, wi, None);
-        if !(pdf.is_finite() && pdf > 0.0) || !wi.is_finite() {
+        if !(pdf.is_finite() && pdf > 0.0 && wi.is_finite()) {
             return None;
         }
         Some(LightSample {
@@ -390,7 +390,7 @@ impl EnvMap {
                 };
                 let l = self.to_local * wi;
                 let sin_theta = (l.x * l.x + l.z * l.z).sqrt();
-                if !(sin_theta > 0.0) {
+                if sin_theta.is_nan() || sin_theta <= 0.0 {
                     return 0.0;
                 }
                 let p = d.pdf(dir_to_uv(l)) / (2.0 * PI * PI * sin_theta);

@@ -28,10 +28,7 @@ pub struct PointLight {
 impl PointLight {
     pub fn new(position: Vec3, intensity: Rgb) -> Self {
         debug_assert!(position.is_finite() && intensity.is_finite());
-        PointLight {
-            position,
-            intensity,
-        }
+        PointLight { position, intensity }
     }
 
     pub fn from_power(position: Vec3, power: Rgb) -> Self {
