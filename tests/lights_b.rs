@@ -22,7 +22,7 @@ use luz::sampling::warp::uniform_triangle;
 
 const N: usize = 1_000_000;
 /// χ² cases a correct light must pass (Šidák over all of them, including the real map's).
-const N_PASS_TESTS: usize = 16;
+const N_PASS_TESTS: usize = 17;
 
 fn alpha() -> f64 {
     sidak_alpha(0.01, N_PASS_TESTS)
@@ -801,11 +801,22 @@ fn env_direction_chi2_cases() {
 
 #[test]
 fn env_real_map_chi2() {
-    let Some(path) = shared_map() else { return };
+    let Some(pisa) = shared_map() else { return };
     let ts = TextureSystem::new().unwrap();
+    // pisa.hdr: a soft map; sunset.exr: a sun of ~3000 next to texels of ~1 (and negatives).
+    for (k, path) in [pisa.clone(), pisa.with_file_name("sunset.exr")]
+        .iter()
+        .enumerate()
+    {
+        real_map_case(&ts, path, 81 + 10 * k as u64);
+    }
+}
+
+fn real_map_case(ts: &TextureSystem, path: &std::path::Path, seed: u64) {
+    let name = path.file_name().unwrap().to_string_lossy().into_owned();
     let l = EnvMap::from_file(
-        &ts,
-        &path,
+        ts,
+        path,
         Mat3::IDENTITY,
         1.0,
         EnvSampling::Importance,
@@ -818,27 +829,41 @@ fn env_real_map_chi2() {
     let (nu, nv) = (64, 32);
     assert!(tw % nu == 0 && th % nv == 0, "table {tw}×{th}");
     let c = ctx(Vec3::ZERO, Vec3::ZERO);
-    let samples = env_samples(&l, &c, 81);
+    let samples = env_samples(&l, &c, seed);
     let pts: Vec<Vec2> = samples
         .iter()
         .map(|s| s.map_or(Vec2::NAN, |d| chart_point(&l, d)))
         .collect();
     let m = chart_masses(&l, nu, nv, tw / nu, &|d| l.pdf_li(&c, d, None) as f64);
     let r = chi2_chart_mass(&pts, |iu, iv| m[iv * nu + iu], nu, nv);
-    r.assert_passes("env importance, pisa.hdr (chart 64×32)", alpha());
+    r.assert_passes(&format!("env importance, {name} (chart 64×32)"), alpha());
     // Filtered radiance > 0 ⇒ pdf > 0, on a dense set of directions.
     for i in 0..200_000 {
-        let d = luz::sampling::warp::uniform_sphere(u2(82, i));
+        let d = luz::sampling::warp::uniform_sphere(u2(seed + 1, i));
         let le = l.le(d);
         let lt = l.to_local(d);
         if le.max_element() > 0.0 && (lt.x * lt.x + lt.z * lt.z) > 1e-6 {
             assert!(l.pdf_li(&c, d, None) > 0.0, "pdf 0 where Le = {le} at {d}");
         }
     }
+    // Without importance the file is not read whole: the power then comes from texel-centre
+    // lookups and must agree with the texel sum of the image.
+    let lu = EnvMap::from_file(
+        ts,
+        path,
+        Mat3::IDENTITY,
+        1.0,
+        EnvSampling::Uniform,
+        EnvTable::default(),
+    )
+    .unwrap();
+    assert!(lu.distribution().is_none());
+    let (a, b) = (lum(lu.radiance_integral()), lum(l.radiance_integral()));
+    assert!((a - b).abs() <= 1e-4 * b, "{a} vs {b}");
     // Unbiased: E[Y(Le)/p] vs the texel-sum ∫ Y(L) dω.
-    let (mc, se) = env_integral_mc(&Light::EnvMap(l.clone()), &c, 83, N);
+    let (mc, se) = env_integral_mc(&Light::EnvMap(l.clone()), &c, seed + 2, N);
     let reference = lum(l.radiance_integral());
-    eprintln!("pisa: ∫Y dω MC {mc:.5} ± {se:.5} vs texel sum {reference:.5}");
+    eprintln!("{name}: ∫Y dω MC {mc:.5} ± {se:.5} vs texel sum {reference:.5}");
     assert!((mc - reference).abs() <= 4.0 * se + 2e-3 * reference);
 }
 
@@ -1078,3 +1103,42 @@ fn env_mutation_raw_texel_table_is_caught() {
     assert!(holes > 0);
 }
 
+#[test]
+fn env_all_shared_maps_sanitised_and_consistent() {
+    let Some(pisa) = shared_map() else { return };
+    let dir = pisa.parent().unwrap().to_owned();
+    let ts = TextureSystem::new().unwrap();
+    let c = ctx(Vec3::ZERO, Vec3::ZERO);
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    names.sort();
+    for path in names {
+        let l = EnvMap::from_file(
+            &ts,
+            &path,
+            rotation(),
+            1.0,
+            EnvSampling::Importance,
+            EnvTable::default(),
+        )
+        .unwrap();
+        let mut rejected = 0;
+        for i in 0..20_000 {
+            let Some(s) = l.sample_li(&c, u2(141, i)) else {
+                rejected += 1;
+                continue;
+            };
+            assert!(s.radiance.is_finite() && s.radiance.min_element() >= 0.0);
+            assert!((s.radiance / s.pdf).is_finite());
+            assert_eq!(s.pdf, l.pdf_li(&c, s.wi, None));
+        }
+        eprintln!(
+            "{}: table {:?}, {rejected} of 20000 samples rejected",
+            path.display(),
+            l.distribution().unwrap().resolution()
+        );
+        assert!(rejected < 20, "{}", path.display());
+    }
+}

@@ -35,7 +35,8 @@
 //!
 //! Bad texels: negative values are clamped to 0 and NaN/Inf replaced by 0 when the image is
 //! read (a warning on stderr counts them and names the file and the first bad texel); lookups
-//! through OpenImageIO clamp their result to ≥ 0 and drop non-finite values the same way.
+//! through OpenImageIO clamp their result to ≥ 0 and drop non-finite values the same way
+//! (a file opened without `importance` is not read whole, so it gets no warning).
 //!
 //! Power: Φ = π R² ∫ L(ω) dω (pbrt-v4's ImageInfiniteLight: 4π · π R² · the sphere's mean L),
 //! R the scene's bounding-sphere radius. ∫ L dω is computed once from the texels with each
@@ -251,8 +252,10 @@ impl EnvMap {
         )
     }
 
-    /// From a file: lookups through an OpenImageIO texture; the image is also read whole once
-    /// (sanitised) for the power and, with `importance`, the table.
+    /// From a file: lookups through an OpenImageIO texture. With `importance` the image is also
+    /// read whole once (sanitised, with the warning) for the table and the power; otherwise
+    /// the power's ∫ L dω comes from texture lookups at the texel centres (which return the
+    /// texels, clamped the same way), computed here.
     pub fn from_file(
         texsys: &TextureSystem,
         path: &Path,
@@ -262,14 +265,27 @@ impl EnvMap {
         table: EnvTable,
     ) -> Result<Self, ImageError> {
         let tex = texsys.open(path, Wrap::Periodic, Wrap::Clamp)?;
-        let mut image = read_image_rgb(path)?;
-        sanitize_image(&mut image, &path.display().to_string());
-        let dist = if sampling == EnvSampling::Importance {
-            Self::build_table(&image, table)
+        let (dist, integral) = if sampling == EnvSampling::Importance {
+            let mut image = read_image_rgb(path)?;
+            sanitize_image(&mut image, &path.display().to_string());
+            (Self::build_table(&image, table), sphere_integral(&image))
         } else {
-            None
+            let (w, h) = (tex.width(), tex.height());
+            let mut rgb = Vec::with_capacity(w * h);
+            for y in 0..h {
+                for x in 0..w {
+                    let (s, t) = ((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+                    let c = tex.lookup(s, t);
+                    rgb.push(c.map(|v| if v.is_finite() && v > 0.0 { v } else { 0.0 }));
+                }
+            }
+            let centres = ImageF32 {
+                width: w,
+                height: h,
+                rgb,
+            };
+            (None, sphere_integral(&centres))
         };
-        let integral = sphere_integral(&image);
         Ok(Self::assemble(
             EnvSource::Texture(Arc::new(tex)),
             to_world,
