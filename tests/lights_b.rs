@@ -1142,3 +1142,60 @@ fn env_all_shared_maps_sanitised_and_consistent() {
         assert!(rejected < 20, "{}", path.display());
     }
 }
+
+#[test]
+fn env_uniform_cosine_consistency_and_textured_area_radiance() {
+    let n = Vec3::new(-0.2, 0.9, 0.3).normalize();
+    let c = ctx(Vec3::new(0.3, 0.1, -2.0), n);
+    let lights = [
+        Light::EnvMap(env(gradient_map(), EnvSampling::Uniform)),
+        Light::EnvMap(env(gradient_map(), EnvSampling::Cosine)),
+        Light::Constant(ConstantEnv::new(Vec3::ONE, EnvSampling::Uniform)),
+        Light::Constant(ConstantEnv::new(Vec3::ONE, EnvSampling::Cosine)),
+    ];
+    for l in &lights {
+        for i in 0..100_000 {
+            let s = l.sample_li(&c, u2(151, i)).unwrap();
+            assert!(s.pdf > 0.0 && (s.radiance / s.pdf).is_finite() && s.dist.is_infinite());
+            let q = l.pdf_li(&c, s.wi, None);
+            assert!(
+                (q - s.pdf).abs() <= 1e-4 * s.pdf,
+                "{}: {} vs {q}",
+                l.type_name(),
+                s.pdf
+            );
+            assert!(
+                (s.radiance - l.le(s.wi)).abs().max_element() <= 1e-5 * s.radiance.max_element()
+            );
+        }
+    }
+    // Cosine sampling without a normal falls back to uniform.
+    let free = ctx(Vec3::ZERO, Vec3::ZERO);
+    assert!((lights[1].pdf_li(&free, Vec3::X, None) - 0.25 / std::f32::consts::PI).abs() < 1e-7);
+    // Textured quad: a sample's radiance is `l` at the point the direction reaches.
+    let tex = image(4, 4, |x, y| [x as f32 + 0.1, y as f32, 1.0]);
+    let q = AreaLight::quad_textured(
+        Vec3::new(-0.5, -0.5, 0.0),
+        Vec3::X,
+        Vec3::Y,
+        EmissionTexture::InMemory(Arc::new(tex.clone())),
+        3.0,
+        false,
+    );
+    let cq = normal_ctx();
+    for i in 0..20_000 {
+        let s = q.sample_li(&cq, u2(152, i)).unwrap();
+        let hit = intersect(&q, cq.p, s.wi).unwrap();
+        let l = Light::Area(q.clone()).l(&hit, -s.wi);
+        assert!((l - s.radiance).abs().max_element() <= 1e-3 * s.radiance.max_element());
+        // v up: uv (s, t) on the quad is texture (s, 1 − t).
+        let uv = Vec2::new(s.p_light.x + 0.5, s.p_light.y + 0.5);
+        let want = Vec3::from(tex.bilinear(
+            uv.x,
+            1.0 - uv.y,
+            luz::image::Wrap::Periodic,
+            luz::image::Wrap::Periodic,
+        )) * 3.0;
+        assert!((want - s.radiance).abs().max_element() <= 1e-3 * want.max_element());
+    }
+}
