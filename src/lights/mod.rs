@@ -4,6 +4,9 @@
 
 pub mod directional;
 pub mod line;
+pub mod area;
+pub mod constant;
+pub mod envmap;
 pub mod point;
 pub mod sphere;
 pub mod spot;
@@ -13,6 +16,9 @@ use glam::Vec3;
 use crate::geometry::{Rgb, luminance};
 pub use directional::DirectionalLight;
 pub use line::{LineLight, LineSampling};
+pub use area::{AreaLight, EmissionTexture};
+pub use constant::ConstantEnv;
+pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
 pub use point::PointLight;
 pub use sphere::{SphereLight, SphereSampling};
 pub use spot::SpotLight;
@@ -64,6 +70,9 @@ pub enum Light {
     Spot(SpotLight),
     Directional(DirectionalLight),
     Line(LineLight),
+    Area(AreaLight),
+    EnvMap(EnvMap),
+    Constant(ConstantEnv),
 }
 
 impl Light {
@@ -76,6 +85,9 @@ impl Light {
             Light::Spot(l) => l.sample_li(ctx, u),
             Light::Directional(l) => l.sample_li(ctx, u),
             Light::Line(l) => l.sample_li(ctx, u),
+            Light::Area(l) => l.sample_li(ctx, u),
+            Light::EnvMap(l) => l.sample_li(ctx, u),
+            Light::Constant(l) => l.sample_li(ctx, u),
         }
     }
 
@@ -87,6 +99,9 @@ impl Light {
             Light::Spot(l) => l.pdf_li(ctx, wi, hit),
             Light::Directional(l) => l.pdf_li(ctx, wi, hit),
             Light::Line(l) => l.pdf_li(ctx, wi, hit),
+            Light::Area(l) => l.pdf_li(ctx, wi, hit),
+            Light::EnvMap(l) => l.pdf_li(ctx, wi, hit),
+            Light::Constant(l) => l.pdf_li(ctx, wi, hit),
         }
     }
 
@@ -98,6 +113,9 @@ impl Light {
             Light::Spot(l) => l.phi(sphere),
             Light::Directional(l) => l.phi(sphere),
             Light::Line(l) => l.phi(sphere),
+            Light::Area(l) => l.phi(sphere),
+            Light::EnvMap(l) => l.phi(sphere),
+            Light::Constant(l) => l.phi(sphere),
         }
     }
 
@@ -106,32 +124,46 @@ impl Light {
         luminance(self.phi_rgb(sphere))
     }
 
-    /// Emitted radiance of the emitter's surface point `hit` towards `w` (unit, away from the
-    /// surface); 0 for lights without a surface.
+    /// Radiance emitted at the surface point `hit` towards `w` (pointing away from the surface);
+    /// 0 for lights without a surface.
     pub fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
         match self {
             Light::Sphere(l) => l.l(hit, w),
-            Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Line(_) => Rgb::ZERO,
+            Light::Area(l) => l.l(hit, w),
+            Light::Point(_)
+            | Light::Spot(_)
+            | Light::Directional(_)
+            | Light::Line(_)
+            | Light::EnvMap(_)
+            | Light::Constant(_) => Rgb::ZERO,
         }
     }
 
-    /// Radiance arriving along an escaping ray of direction `dir`; 0 for lights not at infinity
-    /// (the directional light is a delta: no ray finds it).
-    pub fn le(&self, _dir: Vec3) -> Rgb {
+    /// Radiance of a ray escaping the scene in world direction `dir`; 0 for lights not at
+    /// infinity (the directional light is a delta: no ray finds it).
+    pub fn le(&self, dir: Vec3) -> Rgb {
         match self {
+            Light::EnvMap(l) => l.le(dir),
+            Light::Constant(l) => l.le(dir),
             Light::Point(_)
             | Light::Sphere(_)
             | Light::Spot(_)
             | Light::Directional(_)
-            | Light::Line(_) => Rgb::ZERO,
+            | Light::Line(_)
+            | Light::Area(_) => Rgb::ZERO,
         }
+    }
+
+    /// Whether the light is at infinity (reached by escaping rays, `dist` = ∞).
+    pub fn is_infinite(&self) -> bool {
+        matches!(self, Light::EnvMap(_) | Light::Constant(_))
     }
 
     /// Delta lights (no ray can hit them): their samples carry pdf 1 and `pdf_li` is 0.
     pub fn is_delta(&self) -> bool {
         match self {
             Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Line(_) => true,
-            Light::Sphere(_) => false,
+            Light::Sphere(_) | Light::Area(_) | Light::EnvMap(_) | Light::Constant(_) => false,
         }
     }
 
@@ -142,6 +174,9 @@ impl Light {
             Light::Spot(_) => "spot",
             Light::Directional(_) => "directional",
             Light::Line(_) => "line",
+            Light::Area(_) => "area",
+            Light::EnvMap(_) => "envmap",
+            Light::Constant(_) => "constant",
         }
     }
 }
