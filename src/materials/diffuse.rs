@@ -1,5 +1,9 @@
 //! Lambertian diffuse reflection: f = ρ/π on the side of the normal (both sides with
-//! `two_sided`).
+//! `two_sided`: the BSDF then mirrors `wo` to the +z side). Sampled cosine-weighted, so the
+//! sample weight is ρ.
+//!
+//! * `reflectance`: ρ, an RGB triple or an image texture (default 0.5).
+//! * `two_sided`: reflect on both sides (default false: black from behind).
 //!
 //! ```toml
 //! [materials.white]
@@ -9,9 +13,11 @@
 //! ```
 
 use glam::{Vec2, Vec3};
+use std::f32::consts::FRAC_1_PI;
 
-use super::Texture;
+use super::{BsdfSample, Texture};
 use crate::geometry::Rgb;
+use crate::sampling::warp::{cosine_hemisphere, cosine_hemisphere_pdf};
 
 #[derive(Clone, Debug)]
 pub struct Diffuse {
@@ -20,12 +26,35 @@ pub struct Diffuse {
 }
 
 impl Diffuse {
+    fn active(&self, wo: Vec3, wi: Vec3) -> bool {
+        wo.z * wi.z > 0.0 && (wo.z > 0.0 || self.two_sided)
+    }
+
     pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
-        let same_side = wo.z * wi.z > 0.0;
-        let front = wo.z > 0.0 || self.two_sided;
-        if !same_side || !front {
+        if !self.active(wo, wi) {
             return Rgb::ZERO;
         }
-        self.reflectance.eval(uv) * std::f32::consts::FRAC_1_PI
+        self.reflectance.eval(uv) * FRAC_1_PI
+    }
+
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if !self.active(wo, wi) {
+            return 0.0;
+        }
+        cosine_hemisphere_pdf(wi.z.abs())
+    }
+
+    pub fn sample(&self, wo: Vec3, uv: Vec2, u: Vec2) -> Option<BsdfSample> {
+        if wo.z == 0.0 || (wo.z < 0.0 && !self.two_sided) {
+            return None;
+        }
+        let mut wi = cosine_hemisphere(u);
+        if wi.z <= 0.0 {
+            return None;
+        }
+        if wo.z < 0.0 {
+            wi.z = -wi.z;
+        }
+        BsdfSample::new(wi, self.eval(wo, wi, uv), self.pdf(wo, wi))
     }
 }

@@ -16,7 +16,10 @@ use crate::camera::Camera;
 use crate::geometry::{Ray, Rgb};
 use crate::image::{TextureSystem, Wrap};
 use crate::lights::{Light, PointLight, SceneSphere};
-use crate::materials::{Diffuse, Material, Texture};
+use crate::materials::{
+    Conductor, ConductorFresnel, Dielectric, Diffuse, Material, Metal, Plastic, Texture,
+    TrowbridgeReitz,
+};
 use schema::{ColorDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc};
 
 /// A triangle mesh: positions and indices shared with Embree, optional shading normals and UVs.
@@ -287,7 +290,9 @@ fn plan(file: &SceneFile, base: &Path) -> Plan {
     };
     for m in file.materials.values() {
         match m {
-            MaterialDesc::Diffuse { reflectance, .. } => texture_of(reflectance, &mut plan),
+            MaterialDesc::Diffuse { reflectance, .. }
+            | MaterialDesc::Plastic { reflectance, .. } => texture_of(reflectance, &mut plan),
+            MaterialDesc::Conductor { .. } | MaterialDesc::Dielectric { .. } => {}
         }
     }
     for s in &file.shapes {
@@ -431,6 +436,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
             ShapeDesc::Obj {
                 file: obj,
                 material,
+                emission_from_ka,
                 transform,
             } => {
                 let obj_path = resolve(base, obj);
@@ -439,9 +445,23 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     Some(_) => Some(lookup(material, &what)?),
                     None => None,
                 };
-                let loaded = load_obj(&obj_path, &m, override_id, &mut materials, &mut images)
-                    .with_context(|| format!("{what}: OBJ file {}", obj_path.display()))?;
-                for (name, mesh, mat) in loaded {
+                let loaded = load_obj(
+                    &obj_path,
+                    &m,
+                    override_id,
+                    *emission_from_ka,
+                    &mut materials,
+                    &mut images,
+                )
+                .with_context(|| format!("{what}: OBJ file {}", obj_path.display()))?;
+                for ObjObject {
+                    name,
+                    mesh,
+                    material: mat,
+                    // The MTL emission is parsed but not yet turned into area lights.
+                    emission: _,
+                } in loaded
+                {
                     builder.add_triangles(mesh.tris.clone())?;
                     plan.triangles += mesh.tris.indices().len();
                     shapes.push(Shape {
@@ -554,6 +574,20 @@ fn color(desc: &ColorDesc, base: &Path, images: &mut Images) -> Result<Texture> 
     }
 }
 
+fn check_roughness(name: &str, a: f32) -> Result<f32> {
+    if !(a >= 0.0) {
+        bail!("field `{name}` must be ≥ 0, got {a}");
+    }
+    Ok(a)
+}
+
+fn check_ior(ior: f32) -> Result<f32> {
+    if !(ior > 0.0) {
+        bail!("field `ior` must be positive, got {ior}");
+    }
+    Ok(ior)
+}
+
 fn material(desc: &MaterialDesc, base: &Path, images: &mut Images) -> Result<Material> {
     Ok(match desc {
         MaterialDesc::Diffuse {
@@ -563,18 +597,120 @@ fn material(desc: &MaterialDesc, base: &Path, images: &mut Images) -> Result<Mat
             reflectance: color(reflectance, base, images)?,
             two_sided: *two_sided,
         }),
+        MaterialDesc::Conductor {
+            roughness,
+            roughness_u,
+            roughness_v,
+            metal,
+            eta,
+            k,
+            specular,
+        } => {
+            let distrib = match (roughness, roughness_u, roughness_v) {
+                (r, None, None) => {
+                    TrowbridgeReitz::isotropic(check_roughness("roughness", r.unwrap_or(0.1))?)
+                }
+                (None, Some(u), Some(v)) => TrowbridgeReitz::new(
+                    check_roughness("roughness_u", *u)?,
+                    check_roughness("roughness_v", *v)?,
+                ),
+                _ => bail!(
+                    "give either `roughness` or both `roughness_u` and `roughness_v`, not a mix"
+                ),
+            };
+            let fresnel = match (metal, eta, k, specular) {
+                (Some(m), None, None, None) => {
+                    ConductorFresnel::metal(Metal::from_name(m).ok_or_else(|| {
+                        anyhow!("unknown metal `{m}` (known: gold, silver, copper, aluminium)")
+                    })?)
+                }
+                (None, Some(e), Some(k), None) => {
+                    if e.iter().chain(k.iter()).any(|&x| x < 0.0) {
+                        bail!("fields `eta` and `k` must be ≥ 0");
+                    }
+                    ConductorFresnel::Complex {
+                        eta: Vec3::from(*e),
+                        k: Vec3::from(*k),
+                    }
+                }
+                (None, None, None, Some(s)) => {
+                    if s.iter().any(|&x| !(0.0..=1.0).contains(&x)) {
+                        bail!("field `specular` must be in [0, 1], got {s:?}");
+                    }
+                    ConductorFresnel::Schlick(Vec3::from(*s))
+                }
+                _ => {
+                    bail!("a conductor takes exactly one of `metal`, `eta` with `k`, or `specular`")
+                }
+            };
+            Material::Conductor(Conductor::new(distrib, fresnel))
+        }
+        MaterialDesc::Dielectric { ior } => Material::Dielectric(Dielectric::new(check_ior(*ior)?)),
+        MaterialDesc::Plastic {
+            reflectance,
+            roughness,
+            ior,
+            two_sided,
+        } => Material::Plastic(Plastic::new(
+            color(reflectance, base, images)?,
+            check_roughness("roughness", *roughness)?,
+            check_ior(*ior)?,
+            *two_sided,
+        )),
     })
 }
 
-/// Loads every object of an OBJ as its own mesh, transformed to world space; MTL `Kd` becomes
-/// a diffuse material unless `override_material` is given.
+/// One OBJ object, as [`load_obj`] returns it.
+pub struct ObjObject {
+    pub name: String,
+    pub mesh: Mesh,
+    /// Index into the scene's materials.
+    pub material: usize,
+    /// Emitted radiance from the MTL (`Ke`, or `Ka` with `emission_from_ka`), when nonzero.
+    /// Parsed only: turning it into an area light is the caller's job.
+    pub emission: Option<Rgb>,
+}
+
+/// GGX α from a Phong exponent: the Beckmann–Phong correspondence α = √(2/(Ns + 2)).
+pub fn alpha_from_phong(ns: f32) -> f32 {
+    (2.0 / (ns.max(0.0) + 2.0)).sqrt()
+}
+
+/// The luz material for one MTL entry: `Kd` (or `map_Kd`) → diffuse; `Ks` > 0 with `Kd` > 0 →
+/// plastic (roughness from `Ns`, IOR from `Ni` if > 1, else 1.5); `Ks` > 0 alone → conductor
+/// with Schlick colour `Ks`. `illum` 0 or 1 (no highlights) ignores `Ks`.
+fn mtl_material(mat: &tobj::Material, reflectance: Texture, has_diffuse: bool) -> Material {
+    let ks = Vec3::from(mat.specular.unwrap_or([0.0; 3]));
+    let highlights = !matches!(mat.illumination_model, Some(0) | Some(1));
+    let alpha = alpha_from_phong(mat.shininess.unwrap_or(0.0));
+    if highlights && ks.max_element() > 0.0 {
+        if has_diffuse {
+            let ior = mat.optical_density.filter(|&n| n > 1.0).unwrap_or(1.5);
+            return Material::Plastic(Plastic::new(reflectance, alpha, ior, false));
+        }
+        return Material::Conductor(Conductor::new(
+            TrowbridgeReitz::isotropic(alpha),
+            ConductorFresnel::Schlick(ks.clamp(Vec3::ZERO, Vec3::ONE)),
+        ));
+    }
+    Material::Diffuse(Diffuse {
+        reflectance,
+        two_sided: false,
+    })
+}
+
+/// Loads every object of an OBJ as its own mesh, transformed to world space. Unless
+/// `override_material` is given, each MTL material becomes a luz material (see
+/// [`mtl_material`]). Each object's emission comes from `Ke` (or `Ka` if `emission_from_ka`),
+/// also with `override_material`.
 fn load_obj(
     path: &Path,
     m: &Mat4,
     override_material: Option<usize>,
+    emission_from_ka: bool,
     materials: &mut Vec<Material>,
     images: &mut Images,
-) -> Result<Vec<(String, Mesh, usize)>> {
+) -> Result<Vec<ObjObject>> {
     if !path.exists() {
         bail!("file not found");
     }
@@ -600,12 +736,22 @@ fn load_obj(
                 .with_context(|| format!("MTL material `{}`", mat.name))?,
                 None => Texture::Constant(Vec3::from(mat.diffuse.unwrap_or([0.5; 3]))),
             };
-            materials.push(Material::Diffuse(Diffuse {
-                reflectance,
-                two_sided: false,
-            }));
+            let has_diffuse = mat.diffuse_texture.is_some()
+                || mat.diffuse.is_some_and(|kd| kd.iter().any(|&c| c > 0.0));
+            materials.push(mtl_material(mat, reflectance, has_diffuse));
         }
     }
+    let emissions: Vec<Option<Rgb>> = mtl
+        .iter()
+        .map(|mat| {
+            let e = if emission_from_ka {
+                mat.ambient
+            } else {
+                mat.emissive
+            };
+            e.map(Vec3::from).filter(|e| e.max_element() > 0.0)
+        })
+        .collect();
     let default_id = materials.len();
     if override_material.is_none() {
         materials.push(Material::Diffuse(Diffuse {
@@ -655,8 +801,17 @@ fn load_obj(
             Some(id) if id < mtl.len() => first_mtl + id,
             _ => default_id,
         });
+        let emission = match mesh.material_id {
+            Some(id) if id < mtl.len() => emissions[id],
+            _ => None,
+        };
         let tris = Arc::new(TriangleBuffers::new(positions, indices)?);
-        out.push((model.name, Mesh { tris, normals, uvs }, mat));
+        out.push(ObjObject {
+            name: model.name,
+            mesh: Mesh { tris, normals, uvs },
+            material: mat,
+            emission,
+        });
     }
     Ok(out)
 }

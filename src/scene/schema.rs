@@ -73,6 +73,7 @@ pub enum ColorDesc {
     Texture { texture: String },
 }
 
+/// A material; see `src/materials/*.rs` for each type's model and parameters.
 #[derive(Debug, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum MaterialDesc {
@@ -82,6 +83,41 @@ pub enum MaterialDesc {
         #[serde(default)]
         two_sided: bool,
     },
+    /// GGX conductor. Fresnel from exactly one of `metal`, `eta` + `k`, `specular` (Schlick).
+    Conductor {
+        /// Isotropic GGX α (default 0.1); excludes `roughness_u`/`roughness_v`.
+        roughness: Option<f32>,
+        roughness_u: Option<f32>,
+        roughness_v: Option<f32>,
+        /// `"gold"`, `"silver"`, `"copper"` or `"aluminium"`.
+        metal: Option<String>,
+        eta: Option<[f32; 3]>,
+        k: Option<[f32; 3]>,
+        specular: Option<[f32; 3]>,
+    },
+    /// Smooth glass.
+    Dielectric {
+        #[serde(default = "default_ior")]
+        ior: f32,
+    },
+    /// Diffuse base under a rough dielectric coating.
+    Plastic {
+        #[serde(default = "default_reflectance")]
+        reflectance: ColorDesc,
+        #[serde(default = "default_plastic_roughness")]
+        roughness: f32,
+        #[serde(default = "default_ior")]
+        ior: f32,
+        #[serde(default)]
+        two_sided: bool,
+    },
+}
+
+fn default_ior() -> f32 {
+    1.5
+}
+fn default_plastic_roughness() -> f32 {
+    0.1
 }
 
 fn default_reflectance() -> ColorDesc {
@@ -117,6 +153,10 @@ pub enum ShapeDesc {
     Obj {
         file: String,
         material: Option<String>,
+        /// Read each MTL material's emission from `Ka` instead of `Ke` (the Cornell box of
+        /// Embree's tutorials stores the light's radiance there).
+        #[serde(default)]
+        emission_from_ka: bool,
         #[serde(default)]
         transform: Vec<TransformOp>,
     },
