@@ -24,6 +24,27 @@ struct Cli {
 enum Command {
     /// Render a scene to EXR (with a PNG beside it) or PNG.
     Render(RenderArgs),
+    /// Write a procedural sky with a sun as an equirectangular EXR environment map.
+    Sky(SkyArgs),
+}
+
+#[derive(clap::Args)]
+struct SkyArgs {
+    /// Output EXR.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Width in texels (height is half).
+    #[arg(long, default_value_t = 256)]
+    width: usize,
+    /// Sun elevation in degrees.
+    #[arg(long, default_value_t = 35.0)]
+    sun_elevation: f32,
+    /// Sun azimuth in degrees (0 = −Z, 90 = +X).
+    #[arg(long, default_value_t = 60.0)]
+    sun_azimuth: f32,
+    /// Sun disk radiance.
+    #[arg(long, default_value_t = 2000.0)]
+    sun_radiance: f32,
 }
 
 #[derive(clap::Args)]
@@ -42,6 +63,35 @@ struct RenderArgs {
     /// Seed of the random streams (default: the scene's, else 0).
     #[arg(long)]
     seed: Option<u64>,
+    /// Integrator: `path` (default) or `direct` (one bounce).
+    #[arg(long)]
+    integrator: Option<String>,
+    /// Strategy: `light` (next-event estimation), `bsdf`, or `mis` (default).
+    #[arg(long)]
+    strategy: Option<String>,
+    /// MIS heuristic: `power` (default) or `balance`.
+    #[arg(long)]
+    heuristic: Option<String>,
+    /// Maximum path length in bounces (default 8; direct uses 1).
+    #[arg(long)]
+    max_depth: Option<u32>,
+    /// Bounces before Russian roulette (default 3).
+    #[arg(long)]
+    rr_depth: Option<u32>,
+    /// Light selection for next-event estimation: `power` (default) or `uniform`.
+    #[arg(long)]
+    light_selection: Option<String>,
+    /// A light's sampling strategy: `NAME=STRATEGY` or `TYPE=STRATEGY` (all lights of a type),
+    /// e.g. `sphere=area`, `envmap=uniform` (repeatable).
+    #[arg(long = "light-sampling", value_name = "SELECTOR=STRATEGY")]
+    light_sampling: Vec<String>,
+    /// Render for this many seconds (stopping at the end of a whole pass); `--spp` is then an
+    /// upper bound.
+    #[arg(long)]
+    time: Option<f64>,
+    /// Render only the pixel window x0,y0,x1,y1 (exclusive end).
+    #[arg(long, value_delimiter = ',', num_args = 4)]
+    crop: Option<Vec<u32>>,
     /// Override a scene field: `--set camera.fov=30` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     overrides: Vec<String>,
@@ -60,6 +110,18 @@ fn main() {
 fn run() -> Result<()> {
     match Cli::parse().command {
         Command::Render(args) => render_cmd(args),
+        Command::Sky(a) => {
+            let params = luz::sky::SkyParams {
+                width: a.width,
+                sun_elevation: a.sun_elevation,
+                sun_azimuth: a.sun_azimuth,
+                sun_radiance: a.sun_radiance,
+                ..Default::default()
+            };
+            let mut meta = Metadata::new();
+            meta.insert("generator".into(), format!("luz sky {params:?}"));
+            output::write_exr(&a.output, &luz::sky::sky(&params), &meta)
+        }
     }
 }
 
@@ -83,12 +145,26 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
             p.images
         );
     }
+    let crop = args.crop.as_ref().map(|c| [c[0], c[1], c[2], c[3]]);
     let settings = RenderSettings {
-        spp: args.spp.or(scene.spp).unwrap_or(64),
+        spp: args
+            .spp
+            .or(scene.spp)
+            .unwrap_or(if args.time.is_some() { u32::MAX } else { 64 }),
         seed: args.seed.or(scene.seed).unwrap_or(0),
         threads: args.threads,
         progress: true,
+        integrator: scene.integrator,
+        crop,
+        time_limit: args.time,
+        ..Default::default()
     };
+    ctrlc::set_handler(|| {
+        if luz::render::INTERRUPTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nluz: interrupted: finishing the current pass (Ctrl-C again to quit)");
+    })?;
     let result = render(&scene, &settings)?;
     let out = args
         .output
@@ -96,8 +172,8 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
         .or_else(|| scene.output.clone())
         .unwrap_or_else(|| default_output(&args.scene));
     let img = RgbImage {
-        width: scene.camera.width as usize,
-        height: scene.camera.height as usize,
+        width: result.film.width as usize,
+        height: result.film.height as usize,
         pixels: result.film.image(),
     };
     let mut meta = Metadata::new();
@@ -126,12 +202,20 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
         );
     }
     let samples = img.width as f64 * img.height as f64 * result.spp as f64;
+    let secs = result.seconds.max(1e-9);
     eprintln!(
-        "luz: {} spp, {:.3} s render, {:.3} Msamples/s, {} non-finite samples -> {}",
+        "luz: {} spp ({:.0} samples) in {:.3} s: {:.3} Msamples/s, {:.3} Mrays/s, {} non-finite samples dropped{} -> {}",
         result.spp,
+        samples,
         result.seconds,
-        samples / result.seconds.max(1e-9) * 1e-6,
+        samples / secs * 1e-6,
+        result.rays as f64 / secs * 1e-6,
         result.film.nonfinite,
+        if result.interrupted {
+            " (interrupted)"
+        } else {
+            ""
+        },
         out.display()
     );
     Ok(())

@@ -1,103 +1,183 @@
 //! The render loop: tiles over a rayon pool, whole sample passes, deterministic per-pixel
 //! per-sample random streams, accumulation into a [`Film`].
+//!
+//! Each tile keeps its own film across passes and adds its pixels' samples in sample order, so
+//! a pixel's sums depend only on the seed and the sample indices: not on the thread count, the
+//! tile order, the pass size or a crop.
 
 use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
+use glam::Vec2;
 use rayon::prelude::*;
 
 use crate::accel::embree::enable_flush_to_zero;
 use crate::film::Film;
-use crate::integrator;
+use crate::integrator::path::{self, PathSettings, PathStats};
 use crate::sampling::rng::SampleStream;
 use crate::scene::Scene;
 
 pub const TILE: u32 = 16;
 
+/// Set by Ctrl-C: the render stops after the current pass.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
 #[derive(Clone, Debug)]
 pub struct RenderSettings {
+    /// Samples per pixel to render (the upper bound when `time_limit` is set).
     pub spp: u32,
+    /// Index of the first sample: a render of samples [a, b) plus one of [b, c) sums to one of
+    /// [a, c).
+    pub sample_start: u32,
     pub seed: u64,
     /// Worker threads; 0 lets rayon choose (one per core).
     pub threads: usize,
     pub progress: bool,
+    pub integrator: PathSettings,
+    /// Pixel window `[x0, y0, x1, y1)`; the film covers only it.
+    pub crop: Option<[u32; 4]>,
+    /// Stop after the first whole pass that ends past this many seconds.
+    pub time_limit: Option<f64>,
+    /// Samples per pixel in one pass (checked against time and Ctrl-C between passes).
+    pub pass_spp: u32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            spp: 16,
+            sample_start: 0,
+            seed: 0,
+            threads: 0,
+            progress: false,
+            integrator: PathSettings::default(),
+            crop: None,
+            time_limit: None,
+            pass_spp: 1,
+        }
+    }
 }
 
 pub struct RenderResult {
+    /// Covers the crop window (or the whole image), with pixel (0, 0) at the window's corner.
     pub film: Film,
     pub seconds: f64,
+    /// Samples per pixel actually rendered (whole passes).
     pub spp: u32,
+    pub rays: u64,
+    pub interrupted: bool,
 }
 
-/// Renders the scene. Each pixel's samples are added in sample order within its tile, and
-/// tiles are merged in a fixed order, so the result does not depend on the thread count.
+struct Tile {
+    x0: u32,
+    y0: u32,
+    film: Film,
+}
+
 pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<RenderResult> {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let [cx0, cy0, cx1, cy1] = settings.crop.unwrap_or([0, 0, w, h]);
+    if cx0 >= cx1 || cy0 >= cy1 || cx1 > w || cy1 > h {
+        bail!(
+            "crop window {:?} is empty or outside the {w}×{h} image",
+            [cx0, cy0, cx1, cy1]
+        );
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(settings.threads)
         .start_handler(|_| enable_flush_to_zero())
         .build()?;
     enable_flush_to_zero();
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let tiles: Vec<(u32, u32, u32, u32)> = (0..h.div_ceil(TILE))
-        .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty)))
-        .map(|(tx, ty)| {
-            let (x0, y0) = (tx * TILE, ty * TILE);
-            (x0, y0, (x0 + TILE).min(w), (y0 + TILE).min(h))
-        })
-        .collect();
-    let bar = if settings.progress && std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(tiles.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} tiles, ETA {eta}",
-            )
-            .expect("static template"),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let mut tiles: Vec<Tile> = Vec::new();
+    for ty in (cy0..cy1).step_by(TILE as usize) {
+        for tx in (cx0..cx1).step_by(TILE as usize) {
+            let (x1, y1) = ((tx + TILE).min(cx1), (ty + TILE).min(cy1));
+            tiles.push(Tile {
+                x0: tx,
+                y0: ty,
+                film: Film::new(x1 - tx, y1 - ty),
+            });
+        }
+    }
+    let pass = settings.pass_spp.max(1);
+    let total_passes = settings.spp.div_ceil(pass);
+    let bar = progress_bar(settings, total_passes as u64 * tiles.len() as u64);
+    let rays = AtomicU64::new(0);
     let start = Instant::now();
-    let rendered: Vec<Film> = pool.install(|| {
-        tiles
-            .par_iter()
-            .map(|&(x0, y0, x1, y1)| {
-                let film = render_tile(scene, settings, x0, y0, x1, y1);
+    let mut done = 0u32;
+    let mut interrupted = false;
+    while done < settings.spp {
+        let n = pass.min(settings.spp - done);
+        let first = settings.sample_start + done;
+        pool.install(|| {
+            tiles.par_iter_mut().for_each(|tile| {
+                let r = render_tile(scene, settings, tile, first, n);
+                rays.fetch_add(r, Ordering::Relaxed);
                 bar.inc(1);
-                film
             })
-            .collect()
-    });
-    let mut film = Film::new(w, h);
-    for (tile, &(x0, y0, _, _)) in rendered.iter().zip(&tiles) {
-        film.merge_tile(tile, x0, y0);
+        });
+        done += n;
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            interrupted = true;
+            break;
+        }
+        if settings
+            .time_limit
+            .is_some_and(|t| start.elapsed().as_secs_f64() >= t)
+        {
+            break;
+        }
     }
     bar.finish_and_clear();
+    let seconds = start.elapsed().as_secs_f64();
+    let mut film = Film::new(cx1 - cx0, cy1 - cy0);
+    for t in &tiles {
+        film.merge_tile(&t.film, t.x0 - cx0, t.y0 - cy0);
+    }
     Ok(RenderResult {
         film,
-        seconds: start.elapsed().as_secs_f64(),
-        spp: settings.spp,
+        seconds,
+        spp: done,
+        rays: rays.into_inner(),
+        interrupted,
     })
 }
 
-fn render_tile(scene: &Scene, s: &RenderSettings, x0: u32, y0: u32, x1: u32, y1: u32) -> Film {
-    let mut film = Film::new(x1 - x0, y1 - y0);
-    for y in y0..y1 {
-        for x in x0..x1 {
-            let idx = film.index(x - x0, y - y0);
-            for sample in 0..s.spp {
+fn progress_bar(settings: &RenderSettings, len: u64) -> indicatif::ProgressBar {
+    if !(settings.progress && std::io::stderr().is_terminal()) {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(len);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {percent}% ETA {eta}",
+        )
+        .expect("static template"),
+    );
+    b
+}
+
+/// Renders samples `[first, first + n)` of every pixel of the tile; returns rays traced.
+fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n: u32) -> u64 {
+    let mut stats = PathStats::default();
+    for ty in 0..tile.film.height {
+        for tx in 0..tile.film.width {
+            let (x, y) = (tile.x0 + tx, tile.y0 + ty);
+            let idx = tile.film.index(tx, ty);
+            for sample in first..first + n {
                 let mut stream = SampleStream::new(s.seed, x, y, sample);
                 let j = if scene.jitter {
                     stream.next_2d()
                 } else {
-                    glam::Vec2::splat(0.5)
+                    Vec2::splat(0.5)
                 };
                 let ray = scene.camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
-                let l = integrator::direct::li(scene, &ray, &mut stream);
-                film.add(idx, l);
+                let l = path::li(scene, ray, &s.integrator, &mut stream, &mut stats);
+                tile.film.add(idx, l);
             }
         }
     }
-    film
+    stats.rays
 }

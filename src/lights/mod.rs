@@ -2,23 +2,24 @@
 //! (`l` on surfaces, `le` for escaping rays) and power (`phi`), kept apart as in pbrt-v4 so that
 //! the integrator can weight strategies with MIS.
 
-pub mod directional;
-pub mod line;
 pub mod area;
 pub mod constant;
+pub mod directional;
 pub mod envmap;
+pub mod line;
 pub mod point;
+pub mod selection;
 pub mod sphere;
 pub mod spot;
 
 use glam::Vec3;
 
 use crate::geometry::{Rgb, luminance};
-pub use directional::DirectionalLight;
-pub use line::{LineLight, LineSampling};
 pub use area::{AreaLight, EmissionTexture};
 pub use constant::ConstantEnv;
+pub use directional::DirectionalLight;
 pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
+pub use line::{LineLight, LineSampling};
 pub use point::PointLight;
 pub use sphere::{SphereLight, SphereSampling};
 pub use spot::SpotLight;

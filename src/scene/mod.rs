@@ -15,18 +15,25 @@ use crate::accel::embree::{self, BuildOptions, SphereGeom, TriangleBuffers};
 use crate::camera::Camera;
 use crate::geometry::{Ray, Rgb};
 use crate::image::{TextureSystem, Wrap};
-use crate::lights::{Light, PointLight, SceneSphere};
+use crate::integrator::{Heuristic, IntegratorKind, PathSettings, Strategy};
+use crate::lights::selection::{LightSelector, Selection};
+use crate::lights::{
+    AreaLight, ConstantEnv, DirectionalLight, EmissionTexture, EnvMap, EnvSampling, EnvTable,
+    Light, LineLight, LineSampling, PointLight, SceneSphere, SphereLight, SphereSampling,
+    SpotLight,
+};
 use crate::materials::{
     Conductor, ConductorFresnel, Dielectric, Diffuse, Material, Metal, Plastic, Texture,
     TrowbridgeReitz,
 };
-use schema::{ColorDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc};
+use schema::{ColorDesc, EmitterDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc};
 
 /// A triangle mesh: positions and indices shared with Embree, optional shading normals and UVs.
 pub struct Mesh {
     pub tris: Arc<TriangleBuffers>,
     pub normals: Option<Vec<Vec3>>,
-    pub uvs: Option<Vec<Vec2>>,
+    /// Shared with the mesh's area light, if it emits.
+    pub uvs: Option<Arc<[Vec2]>>,
 }
 
 pub enum ShapeGeom {
@@ -38,6 +45,8 @@ pub struct Shape {
     pub name: String,
     pub geom: ShapeGeom,
     pub material: usize,
+    /// The area light this shape's emission belongs to.
+    pub light: Option<usize>,
 }
 
 /// What a scene needs, decided before anything heavy is built.
@@ -63,6 +72,11 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
     pub light_names: Vec<String>,
+    /// Lights seen by rays that escape the scene (environment maps).
+    pub infinite_lights: Vec<usize>,
+    pub selector: LightSelector,
+    pub integrator: PathSettings,
+    pub integrator_kind: IntegratorKind,
     pub accel: embree::Scene,
     pub sphere: SceneSphere,
     pub plan: Plan,
@@ -87,6 +101,8 @@ pub struct SurfaceHit {
 pub struct LoadOptions {
     /// `path.to.field=value` overrides applied to the TOML before it is interpreted.
     pub overrides: Vec<String>,
+    /// `SELECTOR=STRATEGY`: a light's name or a light type, and its sampling strategy.
+    pub light_sampling: Vec<String>,
     pub build: BuildOptions,
 }
 
@@ -295,16 +311,35 @@ fn plan(file: &SceneFile, base: &Path) -> Plan {
             MaterialDesc::Conductor { .. } | MaterialDesc::Dielectric { .. } => {}
         }
     }
+    let mut counts: HashMap<&str, usize> = HashMap::new();
     for s in &file.shapes {
         match s {
-            ShapeDesc::Obj { .. } | ShapeDesc::Quad { .. } => plan.meshes += 1,
-            ShapeDesc::Sphere { .. } => plan.spheres += 1,
+            ShapeDesc::Obj { emitter, .. } | ShapeDesc::Quad { emitter, .. } => {
+                plan.meshes += 1;
+                if let Some(e) = emitter {
+                    texture_of(&e.emission, &mut plan);
+                    *counts.entry("area").or_default() += 1;
+                }
+            }
+            ShapeDesc::Sphere { emitter, .. } => {
+                plan.spheres += 1;
+                if emitter.is_some() {
+                    *counts.entry("sphere").or_default() += 1;
+                }
+            }
         }
     }
-    let mut counts: HashMap<&str, usize> = HashMap::new();
     for l in &file.lights {
         let name = match l {
             LightDesc::Point { .. } => "point",
+            LightDesc::Spot { .. } => "spot",
+            LightDesc::Directional { .. } => "directional",
+            LightDesc::Line { .. } => "line",
+            LightDesc::Envmap { file: map, .. } => {
+                plan.images.push(resolve(base, map));
+                "envmap"
+            }
+            LightDesc::Constant { .. } => "constant",
         };
         *counts.entry(name).or_default() += 1;
     }
@@ -365,6 +400,8 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         }
     };
 
+    let mut lights = Vec::new();
+    let mut light_names = Vec::new();
     let device = embree::Device::new()?;
     let mut builder = embree::SceneBuilder::new(device, opts.build)?;
     let mut shapes = Vec::new();
@@ -376,6 +413,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 radius,
                 material,
                 transform,
+                emitter,
             } => {
                 let m = transform::compose(transform);
                 let center = m.transform_point3(Vec3::from(*center));
@@ -392,16 +430,55 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 }
                 let geom = SphereGeom { center, radius };
                 builder.add_sphere(geom)?;
+                let light = match emitter {
+                    None => None,
+                    Some(
+                        emitter @ EmitterDesc {
+                            emission: ColorDesc::Rgb(c),
+                            ..
+                        },
+                    ) => {
+                        let name = emitter.name.clone().unwrap_or_else(|| what.clone());
+                        let strategy = sampling_choice(
+                            &opts.light_sampling,
+                            &name,
+                            "sphere",
+                            &emitter.sampling,
+                        );
+                        let sampling = match strategy.as_deref() {
+                            None => SphereSampling::SolidAngle,
+                            Some(n) => SphereSampling::from_name(n).ok_or_else(|| {
+                                anyhow!("{what}: sphere light sampling `{n}` is not one of solid_angle, area")
+                            })?,
+                        };
+                        if emitter.two_sided {
+                            bail!(
+                                "{what}: a sphere light emits outwards only (`two_sided` is for meshes)"
+                            );
+                        }
+                        let radiance = Vec3::from(*c) * emitter.emission_scale;
+                        lights.push(Light::Sphere(SphereLight::new(
+                            center, radius, radiance, sampling,
+                        )));
+                        light_names.push(name);
+                        Some(lights.len() - 1)
+                    }
+                    Some(_) => {
+                        bail!("{what}: textured emission needs a mesh (quad or obj), not a sphere")
+                    }
+                };
                 shapes.push(Shape {
                     name: what.clone(),
                     geom: ShapeGeom::Sphere(geom),
                     material: lookup(material, &what)?,
+                    light,
                 });
             }
             ShapeDesc::Quad {
                 vertices,
                 material,
                 transform,
+                emitter,
             } => {
                 let v = vertices.unwrap_or([
                     [-1.0, -1.0, 0.0],
@@ -414,23 +491,34 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     .iter()
                     .map(|p| m.transform_point3(Vec3::from(*p)).to_array())
                     .collect();
-                let uvs = vec![
+                let uvs: Arc<[Vec2]> = Arc::new([
                     Vec2::new(0.0, 0.0),
                     Vec2::new(1.0, 0.0),
                     Vec2::new(1.0, 1.0),
                     Vec2::new(0.0, 1.0),
-                ];
+                ]);
                 let tris = Arc::new(TriangleBuffers::new(pos, vec![[0, 1, 2], [0, 2, 3]])?);
                 builder.add_triangles(tris.clone())?;
                 plan.triangles += 2;
+                let mesh = Mesh {
+                    tris,
+                    normals: None,
+                    uvs: Some(uvs),
+                };
+                let light = match emitter {
+                    Some(e) => {
+                        let (l, name) = area_light(e, &mesh, &what, base, opts, &mut images)?;
+                        lights.push(Light::Area(l));
+                        light_names.push(name);
+                        Some(lights.len() - 1)
+                    }
+                    None => None,
+                };
                 shapes.push(Shape {
                     name: what.clone(),
-                    geom: ShapeGeom::Mesh(Mesh {
-                        tris,
-                        normals: None,
-                        uvs: Some(uvs),
-                    }),
+                    geom: ShapeGeom::Mesh(mesh),
                     material: lookup(material, &what)?,
+                    light,
                 });
             }
             ShapeDesc::Obj {
@@ -438,6 +526,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 material,
                 emission_from_ka,
                 transform,
+                emitter,
             } => {
                 let obj_path = resolve(base, obj);
                 let m = transform::compose(transform);
@@ -458,16 +547,34 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     name,
                     mesh,
                     material: mat,
-                    // The MTL emission is parsed but not yet turned into area lights.
-                    emission: _,
+                    emission,
                 } in loaded
                 {
                     builder.add_triangles(mesh.tris.clone())?;
                     plan.triangles += mesh.tris.indices().len();
+                    // An explicit emitter wins; otherwise the MTL's emission (Ke, or Ka).
+                    let mtl_emitter = emission.map(|c| EmitterDesc {
+                        emission: ColorDesc::Rgb(c.to_array()),
+                        emission_scale: 1.0,
+                        two_sided: false,
+                        name: None,
+                        sampling: None,
+                    });
+                    let light = match emitter.as_ref().or(mtl_emitter.as_ref()) {
+                        Some(e) => {
+                            let label = format!("{what}/{name}");
+                            let (l, lname) = area_light(e, &mesh, &label, base, opts, &mut images)?;
+                            lights.push(Light::Area(l));
+                            light_names.push(lname);
+                            Some(lights.len() - 1)
+                        }
+                        None => None,
+                    };
                     shapes.push(Shape {
                         name,
                         geom: ShapeGeom::Mesh(mesh),
                         material: mat,
+                        light,
                     });
                 }
             }
@@ -488,8 +595,6 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         }
     };
 
-    let mut lights = Vec::new();
-    let mut light_names = Vec::new();
     for (i, l) in file.lights.iter().enumerate() {
         let what = format!("lights[{i}]");
         match l {
@@ -511,8 +616,155 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 lights.push(Light::Point(light));
                 light_names.push(name.clone().unwrap_or(what));
             }
+            LightDesc::Spot {
+                name,
+                position,
+                direction,
+                to,
+                intensity,
+                cone_angle,
+                falloff_start,
+            } => {
+                let position = Vec3::from(*position);
+                let axis = match (direction, to) {
+                    (Some(d), None) => Vec3::from(*d),
+                    (None, Some(t)) => Vec3::from(*t) - position,
+                    _ => bail!("{what}: a spot light takes exactly one of `direction` and `to`"),
+                };
+                if axis.length_squared() == 0.0 {
+                    bail!("{what}: the spot light's axis has zero length");
+                }
+                let start = falloff_start.unwrap_or((cone_angle - 5.0).max(0.0));
+                let light =
+                    SpotLight::new(position, axis, Vec3::from(*intensity), *cone_angle, start);
+                lights.push(Light::Spot(light));
+                light_names.push(name.clone().unwrap_or(what));
+            }
+            LightDesc::Directional {
+                name,
+                direction,
+                from,
+                to,
+                irradiance,
+            } => {
+                let dir = match (direction, from, to) {
+                    (Some(d), None, None) => Vec3::from(*d),
+                    (None, Some(f), Some(t)) => Vec3::from(*t) - Vec3::from(*f),
+                    _ => bail!("{what}: a directional light takes `direction`, or `from` and `to`"),
+                };
+                if dir.length_squared() == 0.0 {
+                    bail!("{what}: the light's direction has zero length");
+                }
+                lights.push(Light::Directional(DirectionalLight::new(
+                    dir,
+                    Vec3::from(*irradiance),
+                )));
+                light_names.push(name.clone().unwrap_or(what));
+            }
+            LightDesc::Envmap {
+                name,
+                file: map,
+                scale,
+                transform,
+                sampling,
+                table,
+            } => {
+                let label = name.clone().unwrap_or(what.clone());
+                let sampling = match sampling_choice(&opts.light_sampling, &label, "envmap", sampling).as_deref() {
+                    None => EnvSampling::Importance,
+                    Some(n) => EnvSampling::from_name(n).ok_or_else(|| {
+                        anyhow!("{what}: envmap sampling `{n}` is not one of importance, cosine, uniform")
+                    })?,
+                };
+                let m = transform::compose(transform);
+                let (scale_part, rotation, _) = m.to_scale_rotation_translation();
+                if (scale_part - Vec3::ONE).abs().max_element() > 1e-4 {
+                    bail!("{what}: an environment map's transform may only rotate");
+                }
+                let path = resolve(base, map);
+                let table = EnvTable {
+                    width: table[0] as usize,
+                    height: table[1] as usize,
+                    ..Default::default()
+                };
+                let env = EnvMap::from_file(
+                    images.system()?,
+                    &path,
+                    glam::Mat3::from_quat(rotation),
+                    *scale,
+                    sampling,
+                    table,
+                )
+                .with_context(|| format!("{what}: environment map"))?;
+                lights.push(Light::EnvMap(env));
+                light_names.push(label);
+            }
+            LightDesc::Constant {
+                name,
+                radiance,
+                sampling,
+            } => {
+                let label = name.clone().unwrap_or(what.clone());
+                let sampling =
+                    match sampling_choice(&opts.light_sampling, &label, "constant", sampling)
+                        .as_deref()
+                    {
+                        None | Some("uniform") => EnvSampling::Uniform,
+                        Some("cosine") => EnvSampling::Cosine,
+                        Some(n) => bail!(
+                            "{what}: constant light sampling `{n}` is not one of uniform, cosine"
+                        ),
+                    };
+                lights.push(Light::Constant(ConstantEnv::new(
+                    Vec3::from(*radiance),
+                    sampling,
+                )));
+                light_names.push(label);
+            }
+            LightDesc::Line {
+                name,
+                p0,
+                p1,
+                intensity,
+                sampling,
+            } => {
+                let label = name.clone().unwrap_or(what.clone());
+                let sampling = match sampling_choice(&opts.light_sampling, &label, "line", sampling)
+                    .as_deref()
+                {
+                    None => LineSampling::Angle,
+                    Some(n) => LineSampling::from_name(n).ok_or_else(|| {
+                        anyhow!("{what}: line light sampling `{n}` is not one of angle, uniform")
+                    })?,
+                };
+                if p0 == p1 {
+                    bail!("{what}: the line light's endpoints coincide");
+                }
+                let light = LineLight::new(
+                    Vec3::from(*p0),
+                    Vec3::from(*p1),
+                    Vec3::from(*intensity),
+                    sampling,
+                );
+                lights.push(Light::Line(light));
+                light_names.push(label);
+            }
         }
     }
+    check_light_selectors(&opts.light_sampling, &lights, &light_names)?;
+
+    let (integrator_kind, integrator) = integrator_settings(&file.render)?;
+    let selection = match &file.render.light_selection {
+        None => Selection::Power,
+        Some(n) => Selection::parse(n).ok_or_else(|| {
+            anyhow!("field `render.light_selection`: `{n}` is not one of power, uniform")
+        })?,
+    };
+    let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
+    let selector = LightSelector::new(&powers, selection);
+    let infinite_lights = (0..lights.len())
+        .filter(|&i| lights[i].is_infinite())
+        .collect();
 
     Ok(Scene {
         path: path.to_path_buf(),
@@ -525,6 +777,10 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         materials,
         lights,
         light_names,
+        infinite_lights,
+        selector,
+        integrator,
+        integrator_kind,
         accel,
         sphere,
         plan,
@@ -538,6 +794,13 @@ pub struct Images {
 }
 
 impl Images {
+    pub fn system(&mut self) -> Result<&TextureSystem> {
+        if self.system.is_none() {
+            self.system = Some(TextureSystem::new()?);
+        }
+        Ok(self.system.as_ref().expect("created above"))
+    }
+
     pub fn texture(&mut self, path: &Path) -> Result<Arc<crate::image::Texture>> {
         if self.system.is_none() {
             self.system = Some(TextureSystem::new()?);
@@ -559,6 +822,107 @@ fn is_srgb_encoded(path: &Path) -> bool {
         .unwrap_or("")
         .to_ascii_lowercase();
     matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "bmp" | "tga" | "gif")
+}
+
+/// The area light of an emissive mesh (sharing its triangle and UV buffers).
+fn area_light(
+    e: &EmitterDesc,
+    mesh: &Mesh,
+    what: &str,
+    base: &Path,
+    opts: &LoadOptions,
+    images: &mut Images,
+) -> Result<(AreaLight, String)> {
+    let name = e.name.clone().unwrap_or_else(|| what.to_string());
+    match sampling_choice(&opts.light_sampling, &name, "area", &e.sampling).as_deref() {
+        None | Some("area") => {}
+        Some(n) => bail!("{what}: area light sampling `{n}` is not `area`"),
+    }
+    let emission = match &e.emission {
+        ColorDesc::Rgb(c) => EmissionTexture::Constant(Vec3::from(*c)),
+        ColorDesc::Texture { texture } => {
+            if mesh.uvs.is_none() {
+                bail!("{what}: textured emission needs UVs, and this mesh has none");
+            }
+            EmissionTexture::Image(images.texture(&resolve(base, texture))?)
+        }
+    };
+    let light = AreaLight::new(
+        mesh.tris.clone(),
+        mesh.uvs.clone(),
+        emission,
+        e.emission_scale,
+        e.two_sided,
+    );
+    Ok((light, name))
+}
+
+/// The sampling strategy of one light: `--light-sampling` by name beats by type, which beats
+/// the scene file's `sampling`.
+fn sampling_choice(
+    cli: &[String],
+    name: &str,
+    type_name: &str,
+    scene: &Option<String>,
+) -> Option<String> {
+    let mut choice = scene.clone();
+    for want in [type_name, name] {
+        for entry in cli {
+            if let Some((sel, strategy)) = entry.split_once('=') {
+                if sel == want {
+                    choice = Some(strategy.to_string());
+                }
+            }
+        }
+    }
+    choice
+}
+
+/// Every `--light-sampling` selector must name a light or a light type of the scene.
+fn check_light_selectors(cli: &[String], lights: &[Light], names: &[String]) -> Result<()> {
+    for entry in cli {
+        let Some((sel, _)) = entry.split_once('=') else {
+            bail!("--light-sampling `{entry}` is not of the form SELECTOR=STRATEGY");
+        };
+        if !names.iter().any(|n| n == sel) && !lights.iter().any(|l| l.type_name() == sel) {
+            bail!("--light-sampling `{entry}`: no light is named or typed `{sel}` in this scene");
+        }
+    }
+    Ok(())
+}
+
+fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, PathSettings)> {
+    let kind = match &r.integrator {
+        None => IntegratorKind::Path,
+        Some(n) => IntegratorKind::parse(n).ok_or_else(|| {
+            anyhow!("field `render.integrator`: `{n}` is not one of path, direct")
+        })?,
+    };
+    let strategy = match &r.strategy {
+        None => Strategy::Mis,
+        Some(n) => Strategy::parse(n).ok_or_else(|| {
+            anyhow!("field `render.strategy`: `{n}` is not one of light, bsdf, mis")
+        })?,
+    };
+    let heuristic = match r.heuristic.as_deref() {
+        None | Some("power") => Heuristic::Power,
+        Some("balance") => Heuristic::Balance,
+        Some(n) => bail!("field `render.heuristic`: `{n}` is not one of power, balance"),
+    };
+    let max_depth = match kind {
+        IntegratorKind::Direct => 1,
+        IntegratorKind::Path => r.max_depth.unwrap_or(8),
+    };
+    let rr_depth = r.rr_depth.unwrap_or(3);
+    Ok((
+        kind,
+        PathSettings {
+            strategy,
+            heuristic,
+            max_depth,
+            rr_depth,
+        },
+    ))
 }
 
 fn color(desc: &ColorDesc, base: &Path, images: &mut Images) -> Result<Texture> {

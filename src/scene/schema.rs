@@ -59,6 +59,18 @@ pub struct FilmDesc {
 #[serde(deny_unknown_fields)]
 pub struct RenderDesc {
     pub seed: Option<u64>,
+    /// `path` (default) or `direct`.
+    pub integrator: Option<String>,
+    /// `light`, `bsdf` or `mis` (default).
+    pub strategy: Option<String>,
+    /// `power` (default) or `balance`.
+    pub heuristic: Option<String>,
+    /// Maximum bounces (default 8 for `path`, 1 for `direct`).
+    pub max_depth: Option<u32>,
+    /// Bounces before Russian roulette (default 3).
+    pub rr_depth: Option<u32>,
+    /// Light selection for next-event estimation: `power` (default) or `uniform`.
+    pub light_selection: Option<String>,
 }
 
 fn default_true() -> bool {
@@ -159,6 +171,8 @@ pub enum ShapeDesc {
         emission_from_ka: bool,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        /// Makes the shape an area light.
+        emitter: Option<EmitterDesc>,
     },
     Sphere {
         #[serde(default)]
@@ -168,6 +182,8 @@ pub enum ShapeDesc {
         material: Option<String>,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        /// Makes the shape an area light.
+        emitter: Option<EmitterDesc>,
     },
     /// A planar quad: `vertices` in order around it, default the rectangle [-1,1]² at z = 0
     /// facing +z (Mitsuba's `rectangle`).
@@ -176,7 +192,31 @@ pub enum ShapeDesc {
         material: Option<String>,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        /// Makes the shape an area light.
+        emitter: Option<EmitterDesc>,
     },
+}
+
+/// What makes a shape an area light: `[shapes.emitter]` below the shape.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct EmitterDesc {
+    /// Emitted radiance: RGB, or `{ texture = "file" }` on the shape's UVs.
+    pub emission: ColorDesc,
+    /// Multiplies the emission (handy with textures).
+    #[serde(default = "default_one")]
+    pub emission_scale: f32,
+    /// Emit from both faces (default: the side the normal points to).
+    #[serde(default)]
+    pub two_sided: bool,
+    /// The light's name for `--light-sampling NAME=STRATEGY`.
+    pub name: Option<String>,
+    /// Sampling strategy (spheres: `solid_angle` (default) or `area`; meshes: `area`).
+    pub sampling: Option<String>,
+}
+
+fn default_one() -> f32 {
+    1.0
 }
 
 fn default_radius() -> f32 {
@@ -192,4 +232,57 @@ pub enum LightDesc {
         intensity: Option<[f32; 3]>,
         power: Option<[f32; 3]>,
     },
+    Spot {
+        name: Option<String>,
+        position: [f32; 3],
+        direction: Option<[f32; 3]>,
+        to: Option<[f32; 3]>,
+        intensity: [f32; 3],
+        #[serde(default = "default_cone")]
+        cone_angle: f32,
+        falloff_start: Option<f32>,
+    },
+    Directional {
+        name: Option<String>,
+        /// Direction the light travels; or `from`/`to`.
+        direction: Option<[f32; 3]>,
+        from: Option<[f32; 3]>,
+        to: Option<[f32; 3]>,
+        /// Irradiance on a surface facing the light (W/m²).
+        irradiance: [f32; 3],
+    },
+    /// Equirectangular environment map (any format OpenImageIO reads).
+    Envmap {
+        name: Option<String>,
+        file: String,
+        #[serde(default = "default_one")]
+        scale: f32,
+        /// Rotation from the map's frame to the world (only rotations are meaningful).
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+        /// `importance` (default), `cosine` or `uniform`.
+        sampling: Option<String>,
+        /// Importance-table resolution (0: min(w, 512) × min(h, 256)).
+        #[serde(default)]
+        table: [u32; 2],
+    },
+    /// Constant radiance from every direction at infinity.
+    Constant {
+        name: Option<String>,
+        radiance: [f32; 3],
+        /// `uniform` (default) or `cosine`.
+        sampling: Option<String>,
+    },
+    Line {
+        name: Option<String>,
+        p0: [f32; 3],
+        p1: [f32; 3],
+        /// Intensity per unit length, W/(sr·m), emitted isotropically.
+        intensity: [f32; 3],
+        sampling: Option<String>,
+    },
+}
+
+fn default_cone() -> f32 {
+    30.0
 }

@@ -1,0 +1,276 @@
+//! Unidirectional path tracing with next-event estimation and multiple importance sampling.
+//!
+//! One loop serves both integrators: `direct` is this path tracer stopped after one bounce.
+//! Strategies:
+//! - `light`: next-event estimation only; emitters that a BSDF-sampled ray hits are ignored
+//!   (except after a specular bounce, which next-event estimation cannot reach).
+//! - `bsdf`: BSDF sampling only; emitters and the environment count when a ray reaches them.
+//!   Delta lights (point, spot, directional, line) are invisible to this strategy.
+//! - `mis`: both, weighted with the power heuristic (or the balance heuristic); delta lights
+//!   and specular bounces get no MIS weight. Every light pdf includes the probability of
+//!   selecting that light.
+//!
+//! Russian roulette starts after `rr_depth` bounces; `max_depth` bounds the path length
+//! (1 = direct lighting).
+
+use glam::Vec3;
+
+use crate::geometry::{Frame, Ray, Rgb, offset_ray_origin};
+use crate::lights::{EmitterHit, LightSampleContext};
+use crate::sampling::rng::SampleStream;
+use crate::sampling::{balance_heuristic, power_heuristic};
+use crate::scene::{Scene, SurfaceHit};
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Strategy {
+    Light,
+    Bsdf,
+    #[default]
+    Mis,
+}
+
+impl Strategy {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "light" => Some(Strategy::Light),
+            "bsdf" => Some(Strategy::Bsdf),
+            "mis" => Some(Strategy::Mis),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Heuristic {
+    #[default]
+    Power,
+    Balance,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PathSettings {
+    pub strategy: Strategy,
+    pub heuristic: Heuristic,
+    /// Maximum number of bounces (1 = direct lighting only).
+    pub max_depth: u32,
+    /// Bounces before Russian roulette may end a path.
+    pub rr_depth: u32,
+}
+
+impl Default for PathSettings {
+    fn default() -> Self {
+        PathSettings {
+            strategy: Strategy::Mis,
+            heuristic: Heuristic::Power,
+            max_depth: 8,
+            rr_depth: 3,
+        }
+    }
+}
+
+impl PathSettings {
+    fn weight(&self, pdf_a: f32, pdf_b: f32) -> f32 {
+        match self.heuristic {
+            Heuristic::Power => power_heuristic(1, pdf_a, 1, pdf_b),
+            Heuristic::Balance => balance_heuristic(1, pdf_a, 1, pdf_b),
+        }
+    }
+}
+
+/// Counters a render reports (rays traced, for Mrays/s).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PathStats {
+    pub rays: u64,
+}
+
+/// State carried from the previous bounce for weighting emission found by BSDF sampling.
+struct Bounce {
+    ctx: LightSampleContext,
+    bsdf_pdf: f32,
+    specular: bool,
+}
+
+/// Radiance arriving along `ray`.
+pub fn li(
+    scene: &Scene,
+    ray: Ray,
+    s: &PathSettings,
+    stream: &mut SampleStream,
+    stats: &mut PathStats,
+) -> Rgb {
+    let mut l = Rgb::ZERO;
+    let mut beta = Rgb::ONE;
+    let mut ray = ray;
+    // The camera ray counts as specular: what it sees directly is never MIS-weighted.
+    let mut prev = Bounce {
+        ctx: LightSampleContext {
+            p: ray.o,
+            n: Vec3::ZERO,
+        },
+        bsdf_pdf: 0.0,
+        specular: true,
+    };
+    let mut depth = 0;
+    loop {
+        stats.rays += 1;
+        let dir = ray.d.normalize();
+        let Some(hit) = scene.intersect(&ray) else {
+            for &i in &scene.infinite_lights {
+                let le = scene.lights[i].le(dir);
+                if le != Rgb::ZERO {
+                    let pdf_light =
+                        || scene.selector.pmf(i) * scene.lights[i].pdf_li(&prev.ctx, dir, None);
+                    l += beta * le * emission_weight(s, &prev, pdf_light);
+                }
+            }
+            break;
+        };
+        let wo_world = -dir;
+        // Emission of the surface reached.
+        if let Some(li_idx) = scene.shapes[hit.shape].light {
+            let eh = emitter_hit(&hit);
+            let le = scene.lights[li_idx].l(&eh, wo_world);
+            if le != Rgb::ZERO {
+                let pdf_light = || {
+                    scene.selector.pmf(li_idx)
+                        * scene.lights[li_idx].pdf_li(&prev.ctx, dir, Some(&eh))
+                };
+                l += beta * le * emission_weight(s, &prev, pdf_light);
+            }
+        }
+        if depth >= s.max_depth {
+            break;
+        }
+        let material = scene.material_of(&hit);
+        // The shading frame keeps the shape's orientation (one-sided materials and dielectrics
+        // need to know the side); the light context's normal faces the arriving ray.
+        let ng = hit.ng;
+        let frame = Frame::from_normal(hit.ns);
+        let wo = frame.to_local(wo_world);
+        let n_facing = if hit.ns.dot(wo_world) < 0.0 {
+            -hit.ns
+        } else {
+            hit.ns
+        };
+        let ctx = LightSampleContext {
+            p: hit.p,
+            n: n_facing,
+        };
+
+        // Next-event estimation.
+        if s.strategy != Strategy::Bsdf && !material.is_delta() {
+            let u_sel = stream.next_f32();
+            let u_light = stream.next_2d();
+            if let Some((i, sel_pmf, _)) = scene.selector.sample(u_sel) {
+                let light = &scene.lights[i];
+                if let Some(ls) = light.sample_li(&ctx, u_light) {
+                    let wi = frame.to_local(ls.wi);
+                    let f = material.eval(wo, wi, hit.uv);
+                    if ls.pdf > 0.0 && ls.radiance != Rgb::ZERO && f != Rgb::ZERO {
+                        stats.rays += 1;
+                        if !shadowed(scene, hit.p, ng, ls.wi, ls.p_light, ls.n_light, ls.dist) {
+                            let pdf_l = sel_pmf * ls.pdf;
+                            let w = if ls.delta || s.strategy == Strategy::Light {
+                                1.0
+                            } else {
+                                s.weight(pdf_l, material.pdf(wo, wi, hit.uv))
+                            };
+                            l += beta * f * wi.z.abs() * ls.radiance * (w / pdf_l);
+                        }
+                    }
+                }
+            }
+        } else {
+            // Keep the dimension layout the same whatever the strategy.
+            stream.next_f32();
+            stream.next_2d();
+        }
+
+        // Continue the path by BSDF sampling.
+        let u_lobe = stream.next_f32();
+        let u_dir = stream.next_2d();
+        let Some(bs) = material.sample(wo, hit.uv, u_lobe, u_dir) else {
+            break;
+        };
+        if bs.pdf <= 0.0 || bs.weight == Rgb::ZERO || !bs.weight.is_finite() {
+            break;
+        }
+        beta *= bs.weight;
+        let wi_world = frame.to_world(bs.wi);
+        prev = Bounce {
+            ctx,
+            bsdf_pdf: bs.pdf,
+            specular: bs.delta,
+        };
+        let side = if ng.dot(wi_world) >= 0.0 { ng } else { -ng };
+        ray = Ray::new(offset_ray_origin(hit.p, side), wi_world);
+        depth += 1;
+
+        if depth > s.rr_depth {
+            let q = (1.0 - beta.max_element()).max(0.05);
+            if stream.next_f32() < q {
+                break;
+            }
+            beta /= 1.0 - q;
+        }
+    }
+    l
+}
+
+/// MIS weight of emission reached by BSDF sampling (the light pdf is computed only if needed).
+fn emission_weight(s: &PathSettings, prev: &Bounce, pdf_light: impl FnOnce() -> f32) -> f32 {
+    if prev.specular {
+        return 1.0;
+    }
+    match s.strategy {
+        Strategy::Bsdf => 1.0,
+        Strategy::Light => 0.0,
+        Strategy::Mis => s.weight(prev.bsdf_pdf, pdf_light()),
+    }
+}
+
+fn emitter_hit(hit: &SurfaceHit) -> EmitterHit {
+    EmitterHit {
+        p: hit.p,
+        n: hit.ng,
+        prim: hit.prim,
+    }
+}
+
+/// Whether the segment from a surface point towards a light sample is blocked. Both ends are
+/// offset off their surfaces so neither re-hits its own geometry; lights at infinity get a ray
+/// that must escape the scene.
+pub fn shadowed(
+    scene: &Scene,
+    p: Vec3,
+    ng: Vec3,
+    wi: Vec3,
+    p_light: Vec3,
+    n_light: Vec3,
+    dist: f32,
+) -> bool {
+    let side = if ng.dot(wi) >= 0.0 { ng } else { -ng };
+    let o = offset_ray_origin(p, side);
+    let ray = if dist.is_finite() {
+        let target = if n_light == Vec3::ZERO {
+            p_light
+        } else {
+            let toward = if n_light.dot(-wi) >= 0.0 {
+                n_light
+            } else {
+                -n_light
+            };
+            offset_ray_origin(p_light, toward)
+        };
+        // Unnormalised direction: t ∈ [0, 1) covers exactly the open segment.
+        Ray {
+            o,
+            d: target - o,
+            tmin: 0.0,
+            tmax: 1.0 - f32::EPSILON,
+        }
+    } else {
+        Ray::new(o, wi)
+    };
+    scene.occluded(&ray)
+}
