@@ -128,7 +128,8 @@ fn run() -> Result<()> {
 fn render_cmd(args: RenderArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     let opts = LoadOptions {
-        overrides: args.overrides.clone(),
+        overrides: cli_overrides(&args),
+        light_sampling: args.light_sampling.clone(),
         ..Default::default()
     };
     let scene = Scene::load(&args.scene, &opts)?;
@@ -219,6 +220,31 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// The render flags that mirror `[render]` fields become overrides of the scene, so the
+/// resolved scene is the one source of truth (and what a scene hash would cover).
+fn cli_overrides(args: &RenderArgs) -> Vec<String> {
+    let mut out = Vec::new();
+    let strings = [
+        ("integrator", &args.integrator),
+        ("strategy", &args.strategy),
+        ("heuristic", &args.heuristic),
+        ("light_selection", &args.light_selection),
+    ];
+    for (key, value) in strings {
+        if let Some(v) = value {
+            out.push(format!("render.{key}={}", toml::Value::String(v.clone())));
+        }
+    }
+    if let Some(d) = args.max_depth {
+        out.push(format!("render.max_depth={d}"));
+    }
+    if let Some(d) = args.rr_depth {
+        out.push(format!("render.rr_depth={d}"));
+    }
+    out.extend(args.overrides.iter().cloned());
+    out
 }
 
 fn default_output(scene: &Path) -> PathBuf {

@@ -56,7 +56,7 @@ pub fn write_exr(path: &Path, img: &RgbImage, meta: &Metadata) -> Result<()> {
         let layer = Layer::new(
             (img.width, img.height),
             attrs,
-            Encoding::FAST_LOSSLESS,
+            Encoding::SMALL_LOSSLESS,
             SpecificChannels::rgb(|p: Vec2<usize>| {
                 let [r, g, b] = img.pixels[p.y() * w + p.x()];
                 (r, g, b)
