@@ -79,6 +79,12 @@ impl TrowbridgeReitz {
     /// Samples a visible microfacet normal for `w` (w.z > 0 expected; w is mirrored to the
     /// upper side if not) with density [`TrowbridgeReitz::d_vis`].
     pub fn sample_wm(&self, w: Vec3, u: Vec2) -> Vec3 {
+        self.visible_normal_from_disk(w, concentric_disk(u))
+    }
+
+    /// The map behind [`TrowbridgeReitz::sample_wm`], from a point `p` of the unit disk: a
+    /// uniform `p` gives visible normals with density `d_vis` (also usable for quadrature).
+    pub fn visible_normal_from_disk(&self, w: Vec3, p: Vec2) -> Vec3 {
         // Stretch to the hemisphere configuration (α = 1).
         let mut wh = Vec3::new(self.alpha_x * w.x, self.alpha_y * w.y, w.z).normalize();
         if wh.z < 0.0 {
@@ -91,7 +97,7 @@ impl TrowbridgeReitz {
         };
         let t2 = wh.cross(t1);
         // Uniform disk point, squashed onto the visible half of the projected hemisphere.
-        let mut p = concentric_disk(u);
+        let mut p = p;
         let h = (1.0 - p.x * p.x).max(0.0).sqrt();
         let t = 0.5 * (1.0 + wh.z);
         p.y = (1.0 - t) * h + t * p.y;

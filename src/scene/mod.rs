@@ -815,3 +815,163 @@ fn load_obj(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod material_tests {
+    use super::*;
+
+    const CAMERA: &str = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n";
+
+    fn materials_of(toml: &str) -> Result<Vec<(String, Material)>> {
+        let file = parse(&format!("{CAMERA}{toml}"), &[])?;
+        let mut images = Images::default();
+        file.materials
+            .iter()
+            .map(|(n, d)| Ok((n.clone(), material(d, Path::new("."), &mut images)?)))
+            .collect()
+    }
+
+    #[test]
+    fn every_material_type_parses_and_maps() {
+        let ms = materials_of(
+            r#"
+[materials.a_gold]
+type = "conductor"
+metal = "gold"
+roughness = 0.2
+[materials.b_complex]
+type = "conductor"
+eta = [0.2, 0.9, 1.1]
+k = [3.9, 2.4, 2.1]
+roughness_u = 0.1
+roughness_v = 0.4
+[materials.c_schlick]
+type = "conductor"
+specular = [0.9, 0.8, 0.7]
+[materials.d_glass]
+type = "dielectric"
+[materials.e_plastic]
+type = "plastic"
+reflectance = [0.6, 0.1, 0.1]
+roughness = 0.3
+ior = 1.4
+"#,
+        )
+        .unwrap();
+        match &ms[0].1 {
+            Material::Conductor(c) => {
+                assert_eq!(c.distrib, TrowbridgeReitz::isotropic(0.2));
+                let (eta, _) = Metal::Gold.eta_k();
+                assert!(matches!(c.fresnel, ConductorFresnel::Complex { eta: e, .. } if e == eta));
+            }
+            m => panic!("{m:?}"),
+        }
+        match &ms[1].1 {
+            Material::Conductor(c) => assert_eq!(c.distrib, TrowbridgeReitz::new(0.1, 0.4)),
+            m => panic!("{m:?}"),
+        }
+        match &ms[2].1 {
+            Material::Conductor(c) => {
+                assert_eq!(c.distrib, TrowbridgeReitz::isotropic(0.1));
+                assert!(matches!(c.fresnel, ConductorFresnel::Schlick(_)));
+            }
+            m => panic!("{m:?}"),
+        }
+        assert!(matches!(&ms[3].1, Material::Dielectric(d) if d.eta == 1.5));
+        assert!(
+            matches!(&ms[4].1, Material::Plastic(p) if p.eta == 1.4 && p.distrib.alpha_x == 0.3)
+        );
+    }
+
+    #[test]
+    fn bad_material_parameters_are_errors() {
+        for (toml, what) in [
+            (
+                "type = \"conductor\"\nmetal = \"gold\"\nspecular = [1, 1, 1]",
+                "exactly one",
+            ),
+            ("type = \"conductor\"", "exactly one"),
+            (
+                "type = \"conductor\"\nmetal = \"unobtainium\"",
+                "unknown metal",
+            ),
+            (
+                "type = \"conductor\"\nmetal = \"gold\"\nroughness = 0.1\nroughness_u = 0.2",
+                "either `roughness`",
+            ),
+            ("type = \"plastic\"\nroughness = -1", "must be ≥ 0"),
+            ("type = \"dielectric\"\nior = 0", "must be positive"),
+            ("type = \"dielectric\"\nroughness = 0.1", "unknown field"),
+        ] {
+            let err = materials_of(&format!("[materials.m]\n{toml}\n"))
+                .err()
+                .unwrap_or_else(|| panic!("`{toml}` was accepted"));
+            let msg = format!("{err:#}");
+            assert!(msg.contains(what), "`{toml}`: {msg}");
+        }
+    }
+
+    #[test]
+    fn mtl_materials_map_to_diffuse_plastic_conductor_and_emission() {
+        let dir = std::env::temp_dir().join(format!("luz-mtl-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("m.mtl"),
+            "newmtl white\nKd 0.7 0.7 0.7\nKs 0 0 0\n\
+             newmtl shiny\nKd 0.5 0.1 0.1\nKs 0.04 0.04 0.04\nNs 100\nNi 1.4\n\
+             newmtl metal\nKd 0 0 0\nKs 0.9 0.8 0.6\nNs 30\n\
+             newmtl matte\nKd 0.3 0.3 0.3\nKs 0.5 0.5 0.5\nillum 1\n\
+             newmtl lamp\nKd 0.8 0.8 0.8\nKa 17 12 4\nKe 1 2 3\n",
+        )
+        .unwrap();
+        let mut obj = String::from("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n");
+        for name in ["white", "shiny", "metal", "matte", "lamp"] {
+            obj += &format!("o {name}\nusemtl {name}\nf 1 2 3\n");
+        }
+        std::fs::write(dir.join("m.obj"), obj).unwrap();
+        for from_ka in [false, true] {
+            let mut materials = Vec::new();
+            let mut images = Images::default();
+            let objs = load_obj(
+                &dir.join("m.obj"),
+                &Mat4::IDENTITY,
+                None,
+                from_ka,
+                &mut materials,
+                &mut images,
+            )
+            .unwrap();
+            assert_eq!(objs.len(), 5);
+            let m = |i: usize| &materials[objs[i].material];
+            assert!(matches!(m(0), Material::Diffuse(_)));
+            match m(1) {
+                Material::Plastic(p) => {
+                    assert!((p.distrib.alpha_x - alpha_from_phong(100.0)).abs() < 1e-6);
+                    assert_eq!(p.eta, 1.4);
+                }
+                other => panic!("{other:?}"),
+            }
+            match m(2) {
+                Material::Conductor(c) => {
+                    assert!((c.distrib.alpha_x - alpha_from_phong(30.0)).abs() < 1e-6);
+                    assert!(
+                        matches!(c.fresnel, ConductorFresnel::Schlick(s) if s == Vec3::new(0.9, 0.8, 0.6))
+                    );
+                }
+                other => panic!("{other:?}"),
+            }
+            assert!(
+                matches!(m(3), Material::Diffuse(_)),
+                "illum 1 has no highlights"
+            );
+            assert!(objs[..4].iter().all(|o| o.emission.is_none()));
+            let expect = if from_ka {
+                Vec3::new(17.0, 12.0, 4.0)
+            } else {
+                Vec3::new(1.0, 2.0, 3.0)
+            };
+            assert_eq!(objs[4].emission, Some(expect));
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
