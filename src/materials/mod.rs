@@ -78,7 +78,7 @@ pub struct BsdfSample {
 impl BsdfSample {
     /// A non-delta sample; `None` when the density is not positive and finite.
     pub fn new(wi: Vec3, f: Rgb, pdf: f32) -> Option<BsdfSample> {
-        if !(pdf > 0.0 && pdf.is_finite()) || !f.is_finite() {
+        if !(pdf > 0.0 && pdf.is_finite() && f.is_finite()) {
             return None;
         }
         Some(BsdfSample {
@@ -92,7 +92,7 @@ impl BsdfSample {
 
     /// A delta-lobe sample chosen with discrete probability `prob`.
     pub fn delta(wi: Vec3, f: Rgb, prob: f32) -> Option<BsdfSample> {
-        if !(prob > 0.0) || !f.is_finite() {
+        if prob.is_nan() || prob <= 0.0 || !f.is_finite() {
             return None;
         }
         Some(BsdfSample {

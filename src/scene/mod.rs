@@ -575,14 +575,14 @@ fn color(desc: &ColorDesc, base: &Path, images: &mut Images) -> Result<Texture> 
 }
 
 fn check_roughness(name: &str, a: f32) -> Result<f32> {
-    if !(a >= 0.0) {
+    if a.is_nan() || a < 0.0 {
         bail!("field `{name}` must be ≥ 0, got {a}");
     }
     Ok(a)
 }
 
 fn check_ior(ior: f32) -> Result<f32> {
-    if !(ior > 0.0) {
+    if ior.is_nan() || ior <= 0.0 {
         bail!("field `ior` must be positive, got {ior}");
     }
     Ok(ior)
