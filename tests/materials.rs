@@ -15,8 +15,8 @@ use luz::materials::*;
 use luz::sampling::SampleStream;
 
 const N: usize = 1_000_000;
-/// χ² tests a correct sampler must pass: diffuse 2, conductor 9, plastic 4.
-const N_PASS_TESTS: usize = 15;
+/// χ² tests a correct sampler must pass: diffuse 2, conductor 9 + 1 anisotropic, plastic 4.
+const N_PASS_TESTS: usize = 16;
 const UV: Vec2 = Vec2::new(0.25, 0.75);
 
 fn alpha() -> f64 {
@@ -112,6 +112,17 @@ fn conductor_passes_chi2() {
 }
 
 #[test]
+fn anisotropic_conductor_passes_chi2() {
+    let m = Material::Conductor(Conductor::new(
+        TrowbridgeReitz::new(0.1, 0.5),
+        ConductorFresnel::Schlick(Rgb::new(0.9, 0.6, 0.3)),
+    ));
+    let wo = wo_at(45.0);
+    let r = chi2_material(&m, wo, &grid_for(wo, 0.5), 20);
+    r.assert_passes("conductor αx=0.1 αy=0.5 θo=45°", alpha());
+}
+
+#[test]
 fn plastic_passes_chi2() {
     for (k, &a) in [0.1f32, 0.5].iter().enumerate() {
         for (j, &t) in [0.0f32, 60.0].iter().enumerate() {
@@ -134,6 +145,19 @@ fn ggx_pdf_five_percent_off_is_rejected() {
         1.05 * m.pdf(wo, d, UV) as f64
     });
     r.assert_fails("mutant: GGX pdf × 1.05", alpha());
+}
+
+#[test]
+fn ggx_pdf_with_roughness_five_percent_off_is_rejected() {
+    // A shape error rather than a scale error: the pdf of α = 0.315 against samples at 0.3.
+    let m = conductor_gold(0.3);
+    let wrong = conductor_gold(0.315);
+    let wo = wo_at(45.0);
+    let grid = grid_for(wo, 0.3);
+    let r = chi2_directions(&grid, draw(&m, wo, 43, N).map(|s| s.map(|s| s.wi)), |d| {
+        wrong.pdf(wo, d, UV) as f64
+    });
+    r.assert_fails("mutant: GGX pdf with α × 1.05", alpha());
 }
 
 #[test]
