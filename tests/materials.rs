@@ -345,6 +345,9 @@ fn dielectric_lobe_frequencies_match_fresnel_and_refraction_obeys_snell() {
                 n_refl, n,
                 "θ={t}: total internal reflection must always reflect"
             );
+            eprintln!(
+                "dielectric θ={t:.1}° inside: total internal reflection, {n_refl}/{n} reflected"
+            );
         } else {
             assert!(r < 1.0);
             let (mean, sd) = (
