@@ -23,7 +23,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene to EXR (with a PNG beside it) or PNG.
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Write a procedural sky with a sun as an equirectangular EXR environment map.
     Sky(SkyArgs),
 }
@@ -109,7 +109,7 @@ fn main() {
 
 fn run() -> Result<()> {
     match Cli::parse().command {
-        Command::Render(args) => render_cmd(args),
+        Command::Render(args) => render_cmd(*args),
         Command::Sky(a) => {
             let params = luz::sky::SkyParams {
                 width: a.width,

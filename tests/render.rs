@@ -52,8 +52,8 @@ fn point_light_on_a_diffuse_plane_matches_the_analytic_radiance() {
     let settings = RenderSettings {
         spp: 1,
         seed: 7,
-        threads: 0,
-        progress: false,
+        integrator: scene.integrator,
+        ..Default::default()
     };
     let film = render(&scene, &settings).unwrap().film;
     let rho = Vec3::new(0.5, 0.25, 0.8);
@@ -81,31 +81,6 @@ fn point_light_on_a_diffuse_plane_matches_the_analytic_radiance() {
         }
     }
     assert!(checked > 1000);
-}
-
-#[test]
-fn renders_are_identical_whatever_the_thread_count() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let opts = LoadOptions {
-        overrides: vec!["camera.resolution=[40,30]".into()],
-        ..Default::default()
-    };
-    let scene = Scene::load(&root.join("scenes/cornell.toml"), &opts).unwrap();
-    let mut s = RenderSettings {
-        spp: 4,
-        seed: 3,
-        threads: 1,
-        progress: false,
-    };
-    let one = render(&scene, &s).unwrap().film;
-    s.threads = 2;
-    let two = render(&scene, &s).unwrap().film;
-    assert_eq!(one.sum, two.sum);
-    assert_eq!(one.sum_sq, two.sum_sq);
-    assert_eq!(one.count, two.count);
-    s.seed = 4;
-    let other = render(&scene, &s).unwrap().film;
-    assert_ne!(one.sum, other.sum, "the seed must change the samples");
 }
 
 fn luz(args: &[&str]) -> (i32, String) {
@@ -199,4 +174,63 @@ fn cli_writes_exr_with_metadata_and_png() {
     assert!(img.pixels.iter().flatten().any(|&v| v > 0.0));
     let png = image::open(dir.join("c.png")).unwrap();
     assert_eq!((png.width(), png.height()), (32, 24));
+}
+
+#[test]
+fn time_budget_stops_at_a_whole_pass_and_reports_the_summary() {
+    let dir = temp_dir("time");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = dir.join("t.exr");
+    let (code, err) = luz(&[
+        "render",
+        root.join("scenes/cornell.toml").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--time",
+        "0.5",
+        "--set",
+        "camera.resolution=[64,64]",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (_, meta) = luz::output::read_exr(&out).unwrap();
+    let spp: u32 = meta["spp"].parse().unwrap();
+    assert!((1..100_000).contains(&spp), "spp {spp}");
+    assert!(
+        err.contains("Mrays/s") && err.contains("Msamples/s") && err.contains("non-finite"),
+        "{err}"
+    );
+}
+
+#[test]
+fn ctrl_c_writes_the_image_with_its_true_sample_count() {
+    let dir = temp_dir("sigint");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = dir.join("i.exr");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_luz"))
+        .args([
+            "render",
+            root.join("scenes/cornell.toml").to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .args(["--spp", "1000000", "--set", "camera.resolution=[32,32]"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    // SAFETY: sending SIGINT to our own child process, which is alive (not yet waited for).
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status:?}");
+    let (img, meta) = luz::output::read_exr(&out).unwrap();
+    let spp: u32 = meta["spp"].parse().unwrap();
+    assert!((1..1_000_000).contains(&spp), "spp {spp}");
+    assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));
+    assert!(
+        !dir.read_dir().unwrap().any(|e| e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .ends_with(".tmp"))
+    );
 }

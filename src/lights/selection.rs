@@ -101,8 +101,8 @@ mod tests {
             }
             let total: f32 = (0..4).map(|i| s.pmf(i)).sum();
             assert!((total - 1.0).abs() < 1e-6);
-            for i in 0..4 {
-                let f = counts[i] as f32 / n as f32;
+            for (i, &c) in counts.iter().enumerate() {
+                let f = c as f32 / n as f32;
                 assert!(
                     (f - s.pmf(i)).abs() < 1e-3,
                     "{sel:?} light {i}: {f} vs {}",

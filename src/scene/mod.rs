@@ -868,10 +868,10 @@ fn sampling_choice(
     let mut choice = scene.clone();
     for want in [type_name, name] {
         for entry in cli {
-            if let Some((sel, strategy)) = entry.split_once('=') {
-                if sel == want {
-                    choice = Some(strategy.to_string());
-                }
+            if let Some((sel, strategy)) = entry.split_once('=')
+                && sel == want
+            {
+                choice = Some(strategy.to_string());
             }
         }
     }
