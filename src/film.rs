@@ -79,7 +79,21 @@ impl Film {
             .collect()
     }
 
-    /// Copies the pixels of `tile` (rendered separately) into place.
+    /// Copies this film's window at (`x0`, `y0`) of `whole` into self (the inverse of
+    /// `merge_tile`, used to resume a render into tiles).
+    pub fn copy_from(&mut self, whole: &Film, x0: u32, y0: u32) {
+        for ty in 0..self.height {
+            for tx in 0..self.width {
+                let dst = self.index(tx, ty);
+                let src = whole.index(x0 + tx, y0 + ty);
+                self.sum[dst] = whole.sum[src];
+                self.sum_sq[dst] = whole.sum_sq[src];
+                self.count[dst] = whole.count[src];
+            }
+        }
+    }
+
+    /// Adds the pixels of `tile` (rendered separately) into place.
     pub fn merge_tile(&mut self, tile: &Film, x0: u32, y0: u32) {
         for ty in 0..tile.height {
             for tx in 0..tile.width {

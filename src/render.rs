@@ -76,7 +76,52 @@ struct Tile {
     film: Film,
 }
 
+/// What a pass callback sees: samples done so far and the image accumulated up to now.
+pub struct Progress<'a> {
+    /// Samples per pixel rendered so far in this call (whole passes).
+    pub spp_done: u32,
+    pub seconds: f64,
+    pub rays: u64,
+    tiles: &'a [Tile],
+    origin: (u32, u32),
+    size: (u32, u32),
+}
+
+impl Progress<'_> {
+    /// The film accumulated so far (crop-sized), assembled from the tiles.
+    pub fn film(&self) -> Film {
+        assemble(self.tiles, self.origin, self.size)
+    }
+}
+
+/// What the callback asks of the render loop after each pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    Stop,
+}
+
+fn assemble(tiles: &[Tile], (cx0, cy0): (u32, u32), (w, h): (u32, u32)) -> Film {
+    let mut film = Film::new(w, h);
+    for t in tiles {
+        film.merge_tile(&t.film, t.x0 - cx0, t.y0 - cy0);
+    }
+    film
+}
+
 pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<RenderResult> {
+    render_with(scene, settings, None, &mut |_| Control::Continue)
+}
+
+/// Renders, calling `on_pass` after every pass (for checkpoints and convergence curves).
+/// `initial`, when given, is a film of the crop's size whose accumulation continues (resume):
+/// set `sample_start` past the samples it already holds.
+pub fn render_with(
+    scene: &Scene,
+    settings: &RenderSettings,
+    initial: Option<&Film>,
+    on_pass: &mut dyn FnMut(&Progress) -> Control,
+) -> Result<RenderResult> {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let [cx0, cy0, cx1, cy1] = settings.crop.unwrap_or([0, 0, w, h]);
     if cx0 >= cx1 || cy0 >= cy1 || cx1 > w || cy1 > h {
@@ -101,6 +146,21 @@ pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<RenderResult> 
             });
         }
     }
+    let size = (cx1 - cx0, cy1 - cy0);
+    if let Some(init) = initial {
+        if (init.width, init.height) != size {
+            bail!(
+                "the film to resume is {}×{}, the render window {}×{}",
+                init.width,
+                init.height,
+                size.0,
+                size.1
+            );
+        }
+        for t in &mut tiles {
+            t.film.copy_from(init, t.x0 - cx0, t.y0 - cy0);
+        }
+    }
     let pass = settings.pass_spp.max(1);
     let total_passes = settings.spp.div_ceil(pass);
     let bar = progress_bar(settings, total_passes as u64 * tiles.len() as u64);
@@ -123,6 +183,17 @@ pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<RenderResult> 
             interrupted = true;
             break;
         }
+        let progress = Progress {
+            spp_done: done,
+            seconds: start.elapsed().as_secs_f64(),
+            rays: rays.load(Ordering::Relaxed),
+            tiles: &tiles,
+            origin: (cx0, cy0),
+            size,
+        };
+        if on_pass(&progress) == Control::Stop {
+            break;
+        }
         if settings
             .time_limit
             .is_some_and(|t| start.elapsed().as_secs_f64() >= t)
@@ -132,10 +203,7 @@ pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<RenderResult> 
     }
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
-    let mut film = Film::new(cx1 - cx0, cy1 - cy0);
-    for t in &tiles {
-        film.merge_tile(&t.film, t.x0 - cx0, t.y0 - cy0);
-    }
+    let film = assemble(&tiles, (cx0, cy0), size);
     Ok(RenderResult {
         film,
         seconds,
