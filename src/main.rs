@@ -135,16 +135,10 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
     let scene = Scene::load(&args.scene, &opts)?;
     let load_s = t0.elapsed().as_secs_f64();
     if args.verbose {
-        let p = &scene.plan;
-        eprintln!(
-            "luz: loaded {} in {load_s:.3} s: {} meshes ({} triangles), {} spheres, lights {:?}, images {:?}",
-            args.scene.display(),
-            p.meshes,
-            p.triangles,
-            p.spheres,
-            p.lights_by_type,
-            p.images
-        );
+        eprintln!("luz: loaded {} in {load_s:.3} s", args.scene.display());
+        for line in &scene.log {
+            eprintln!("luz:   {line}");
+        }
     }
     let crop = args.crop.as_ref().map(|c| [c[0], c[1], c[2], c[3]]);
     let settings = RenderSettings {

@@ -234,3 +234,42 @@ fn ctrl_c_writes_the_image_with_its_true_sample_count() {
             .ends_with(".tmp"))
     );
 }
+
+#[test]
+fn light_sampling_overrides_by_type_and_by_name() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let veach = root.join("scenes/veach.toml");
+    let load = |sel: &[&str]| {
+        let opts = LoadOptions {
+            light_sampling: sel.iter().map(|s| s.to_string()).collect(),
+            ..Default::default()
+        };
+        Scene::load(&veach, &opts)
+    };
+    let strategies = |s: &Scene| {
+        s.lights
+            .iter()
+            .map(|l| l.strategy_name())
+            .collect::<Vec<_>>()
+    };
+    let default = load(&[]).unwrap();
+    assert_eq!(strategies(&default)[..4], ["solid_angle"; 4]);
+    let by_type = load(&["sphere=area"]).unwrap();
+    assert_eq!(strategies(&by_type)[..4], ["area"; 4]);
+    // A name is more specific than a type, whatever the order on the command line.
+    let mixed = load(&["light2=solid_angle", "sphere=area"]).unwrap();
+    assert_eq!(
+        strategies(&mixed)[..4],
+        ["area", "solid_angle", "area", "area"]
+    );
+    let err = load(&["lamp=area"]).err().unwrap();
+    assert!(
+        format!("{err:#}").contains("no light is named or typed `lamp`"),
+        "{err:#}"
+    );
+    let err = load(&["sphere=cone"]).err().unwrap();
+    assert!(
+        format!("{err:#}").contains("`cone` is not one of"),
+        "{err:#}"
+    );
+}

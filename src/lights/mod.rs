@@ -168,6 +168,19 @@ impl Light {
         }
     }
 
+    /// The sampling strategy in use, by its scene name (`delta` for delta lights without a
+    /// choice).
+    pub fn strategy_name(&self) -> &'static str {
+        match self {
+            Light::Sphere(l) => l.sampling.name(),
+            Light::Line(l) => l.sampling.name(),
+            Light::EnvMap(l) => l.sampling().name(),
+            Light::Constant(l) => l.sampling().name(),
+            Light::Area(_) => "area",
+            Light::Point(_) | Light::Spot(_) | Light::Directional(_) => "delta",
+        }
+    }
+
     pub fn type_name(&self) -> &'static str {
         match self {
             Light::Point(_) => "point",

@@ -80,6 +80,8 @@ pub struct Scene {
     pub accel: embree::Scene,
     pub sphere: SceneSphere,
     pub plan: Plan,
+    /// What loading built and what it skipped, for `-v`.
+    pub log: Vec<String>,
 }
 
 /// Local geometry at a ray hit.
@@ -766,6 +768,40 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         .filter(|&i| lights[i].is_infinite())
         .collect();
 
+    let mut log = Vec::new();
+    log.push(format!(
+        "geometry: {} meshes ({} triangles), {} spheres; bounding sphere radius {:.4}",
+        plan.meshes, plan.triangles, plan.spheres, sphere.radius
+    ));
+    log.push(if images.system.is_some() {
+        format!("OpenImageIO: loaded for {} image(s)", plan.images.len())
+    } else {
+        "OpenImageIO: not loaded (the scene references no image)".to_string()
+    });
+    for (i, l) in lights.iter().enumerate() {
+        let built = match l {
+            Light::EnvMap(_) if l.strategy_name() == "importance" => ", importance table built",
+            Light::EnvMap(_) => ", no importance table (not needed)",
+            Light::Area(_) => ", triangle alias table built",
+            _ => "",
+        };
+        log.push(format!(
+            "light {i} `{}`: {} ({} sampling{built}), power {:.4e} W, selection pmf {:.4}",
+            light_names[i],
+            l.type_name(),
+            l.strategy_name(),
+            powers[i],
+            selector.pmf(i)
+        ));
+    }
+    log.push(format!(
+        "light selection: {:?} over {} light(s); integrator {:?}, {:?}",
+        selection,
+        lights.len(),
+        integrator_kind,
+        integrator
+    ));
+
     Ok(Scene {
         path: path.to_path_buf(),
         camera,
@@ -784,6 +820,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         accel,
         sphere,
         plan,
+        log,
     })
 }
 
