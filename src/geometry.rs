@@ -73,23 +73,62 @@ impl Frame {
     }
 }
 
-/// Offsets a point leaving a surface along `n` (pointing to the side the ray leaves to) by a
-/// distance that scales with the floating-point spacing of `p` (Wächter & Binder, "A Fast and
-/// Robust Method for Avoiding Self-Intersection", Ray Tracing Gems ch. 6): a fixed number of
-/// ulps far from the origin, a small absolute step near it. Unlike a fixed epsilon this holds
-/// at any distance from the origin.
+/// How spawned rays leave a surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RayOffset {
+    /// [`offset_ray_origin_scaled`]: a fixed number of ulps of each coordinate (Wächter &
+    /// Binder), with the near-origin step relative to the scene's size.
+    Scaled { scene_scale: f32 },
+    /// A fixed distance along the normal. Only for comparison: it fails far from the origin,
+    /// where an f32 ulp exceeds it and rays re-hit their own surface.
+    Fixed(f32),
+}
+
+impl Default for RayOffset {
+    fn default() -> Self {
+        RayOffset::Scaled { scene_scale: 1.0 }
+    }
+}
+
+impl RayOffset {
+    #[inline]
+    pub fn apply(self, p: Vec3, n: Vec3) -> Vec3 {
+        match self {
+            RayOffset::Scaled { scene_scale } => offset_ray_origin_scaled(p, n, scene_scale),
+            RayOffset::Fixed(eps) => p + n * eps,
+        }
+    }
+}
+
+/// [`offset_ray_origin_scaled`] for a scene of unit size.
 #[inline]
 pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
-    const ORIGIN: f32 = 1.0 / 32.0;
-    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-    const INT_SCALE: f32 = 256.0;
+    offset_ray_origin_scaled(p, n, 1.0)
+}
+
+/// Offsets a point leaving a surface along `n` (pointing to the side the ray leaves to) by a
+/// distance that scales with the floating-point spacing of `p` (Wächter & Binder, "A Fast and
+/// Robust Method for Avoiding Self-Intersection", Ray Tracing Gems ch. 6): 8 ulps along each
+/// coordinate's share of the normal, and near the origin (|p| < scene_scale/32, where the
+/// error is set by the vertices rather than by p) a step of scene_scale·2^-16.
+///
+/// Why 8 ulps and not the paper's 256: luz's hit points come from f32 barycentric
+/// interpolation of the vertices (or are reprojected onto spheres in f64), a few ulps off the
+/// surface; 256 ulps is 2 units at 1e5 and makes a unit-sized scene leak light there
+/// (`luz check --filter far` shows it). The near-origin step is relative to the scene so that a
+/// scene scaled by 1e-4 gets the same offsets, relatively, as at unit scale.
+#[inline]
+pub fn offset_ray_origin_scaled(p: Vec3, n: Vec3, scene_scale: f32) -> Vec3 {
+    const INT_SCALE: f32 = 8.0;
+    let origin = scene_scale / 32.0;
+    let float_scale = scene_scale / 65536.0;
     let of = (n * INT_SCALE).to_array().map(|x| x as i32);
     let pa = p.to_array();
     let na = n.to_array();
     let mut out = [0.0f32; 3];
     for k in 0..3 {
-        out[k] = if pa[k].abs() < ORIGIN {
-            pa[k] + FLOAT_SCALE * na[k]
+        out[k] = if pa[k].abs() < origin {
+            pa[k] + float_scale * na[k]
         } else {
             let bits = pa[k].to_bits() as i32;
             let step = if pa[k] < 0.0 { -of[k] } else { of[k] };

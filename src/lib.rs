@@ -7,6 +7,7 @@
 
 pub mod accel;
 pub mod camera;
+pub mod check;
 pub mod film;
 pub mod geometry;
 pub mod image;

@@ -26,6 +26,19 @@ enum Command {
     Render(Box<RenderArgs>),
     /// Write a procedural sky with a sun as an equirectangular EXR environment map.
     Sky(SkyArgs),
+    /// Run the stiff and extreme cases (`scenes/stiff/`) and print their table; exit 1 on any
+    /// failure.
+    Check(CheckArgs),
+}
+
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// Only the case groups whose name contains this.
+    #[arg(long, default_value = "")]
+    filter: String,
+    /// The luz checkout (for `scenes/stiff`); default: the current folder.
+    #[arg(long, default_value = ".")]
+    repo: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -110,6 +123,15 @@ fn main() {
 fn run() -> Result<()> {
     match Cli::parse().command {
         Command::Render(args) => render_cmd(*args),
+        Command::Check(a) => {
+            let ctx = luz::check::CheckContext::new(&a.repo);
+            let rows = luz::check::run_all(&ctx, &a.filter)?;
+            print!("{}", luz::check::table(&rows));
+            if rows.iter().any(|r| !r.pass) {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
         Command::Sky(a) => {
             let params = luz::sky::SkyParams {
                 width: a.width,

@@ -15,8 +15,8 @@
 
 use glam::Vec3;
 
-use crate::geometry::{Frame, Ray, Rgb, offset_ray_origin};
-use crate::lights::{EmitterHit, LightSampleContext};
+use crate::geometry::{Frame, Ray, RayOffset, Rgb};
+use crate::lights::{EmitterHit, LightSample, LightSampleContext};
 use crate::sampling::rng::SampleStream;
 use crate::sampling::{balance_heuristic, power_heuristic};
 use crate::scene::{Scene, SurfaceHit};
@@ -47,7 +47,7 @@ pub enum Heuristic {
     Balance,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PathSettings {
     pub strategy: Strategy,
     pub heuristic: Heuristic,
@@ -55,6 +55,8 @@ pub struct PathSettings {
     pub max_depth: u32,
     /// Bounces before Russian roulette may end a path.
     pub rr_depth: u32,
+    /// How rays leave surfaces.
+    pub offset: RayOffset,
 }
 
 impl Default for PathSettings {
@@ -64,6 +66,7 @@ impl Default for PathSettings {
             heuristic: Heuristic::Power,
             max_depth: 8,
             rr_depth: 3,
+            offset: RayOffset::default(),
         }
     }
 }
@@ -168,7 +171,7 @@ pub fn li(
                     let f = material.eval(wo, wi, hit.uv);
                     if ls.pdf > 0.0 && ls.radiance != Rgb::ZERO && f != Rgb::ZERO {
                         stats.rays += 1;
-                        if !shadowed(scene, hit.p, ng, ls.wi, ls.p_light, ls.n_light, ls.dist) {
+                        if !shadowed(scene, s.offset, hit.p, ng, &ls) {
                             let pdf_l = sel_pmf * ls.pdf;
                             let w = if ls.delta || s.strategy == Strategy::Light {
                                 1.0
@@ -203,7 +206,7 @@ pub fn li(
             specular: bs.delta,
         };
         let side = if ng.dot(wi_world) >= 0.0 { ng } else { -ng };
-        ray = Ray::new(offset_ray_origin(hit.p, side), wi_world);
+        ray = Ray::new(s.offset.apply(hit.p, side), wi_world);
         depth += 1;
 
         if depth > s.rr_depth {
@@ -240,17 +243,10 @@ fn emitter_hit(hit: &SurfaceHit) -> EmitterHit {
 /// Whether the segment from a surface point towards a light sample is blocked. Both ends are
 /// offset off their surfaces so neither re-hits its own geometry; lights at infinity get a ray
 /// that must escape the scene.
-pub fn shadowed(
-    scene: &Scene,
-    p: Vec3,
-    ng: Vec3,
-    wi: Vec3,
-    p_light: Vec3,
-    n_light: Vec3,
-    dist: f32,
-) -> bool {
+pub fn shadowed(scene: &Scene, offset: RayOffset, p: Vec3, ng: Vec3, ls: &LightSample) -> bool {
+    let (wi, p_light, n_light, dist) = (ls.wi, ls.p_light, ls.n_light, ls.dist);
     let side = if ng.dot(wi) >= 0.0 { ng } else { -ng };
-    let o = offset_ray_origin(p, side);
+    let o = offset.apply(p, side);
     let ray = if dist.is_finite() {
         let target = if n_light == Vec3::ZERO {
             p_light
@@ -260,7 +256,7 @@ pub fn shadowed(
             } else {
                 -n_light
             };
-            offset_ray_origin(p_light, toward)
+            offset.apply(p_light, toward)
         };
         // Unnormalised direction: t ∈ [0, 1) covers exactly the open segment.
         Ray {

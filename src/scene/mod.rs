@@ -13,7 +13,7 @@ use glam::{Mat4, Vec2, Vec3};
 
 use crate::accel::embree::{self, BuildOptions, SphereGeom, TriangleBuffers};
 use crate::camera::Camera;
-use crate::geometry::{Ray, Rgb};
+use crate::geometry::{Ray, RayOffset, Rgb};
 use crate::image::{TextureSystem, Wrap};
 use crate::integrator::{Heuristic, IntegratorKind, PathSettings, Strategy};
 use crate::lights::selection::{LightSelector, Selection};
@@ -368,10 +368,22 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
             c.fov
         );
     }
+    // The whole-scene transform, then (with `rebase`) the shift that puts the camera at the
+    // origin, where f32 coordinates are finest.
+    let mut world = transform::compose(&file.world);
+    if file.render.rebase {
+        world = Mat4::from_translation(-world.transform_point3(Vec3::from(c.from))) * world;
+    }
+    let (world_scale, world_rotation, _) = world.to_scale_rotation_translation();
+    if (world_scale.x - world_scale.y).abs() > 1e-5 * world_scale.x.abs()
+        || (world_scale.x - world_scale.z).abs() > 1e-5 * world_scale.x.abs()
+    {
+        bail!("field `world`: the whole-scene transform must scale uniformly, got {world_scale}");
+    }
     let camera = Camera::look_at(
-        Vec3::from(c.from),
-        Vec3::from(c.to),
-        Vec3::from(c.up),
+        world.transform_point3(Vec3::from(c.from)),
+        world.transform_point3(Vec3::from(c.to)),
+        world.transform_vector3(Vec3::from(c.up)),
         c.fov,
         c.resolution[0],
         c.resolution[1],
@@ -417,7 +429,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 transform,
                 emitter,
             } => {
-                let m = transform::compose(transform);
+                let m = world * transform::compose(transform);
                 let center = m.transform_point3(Vec3::from(*center));
                 // A sphere stays a sphere under similarity transforms only.
                 let scale = Mat4::to_scale_rotation_translation(&m).0;
@@ -488,7 +500,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     [1.0, 1.0, 0.0],
                     [-1.0, 1.0, 0.0],
                 ]);
-                let m = transform::compose(transform);
+                let m = world * transform::compose(transform);
                 let pos: Vec<[f32; 3]> = v
                     .iter()
                     .map(|p| m.transform_point3(Vec3::from(*p)).to_array())
@@ -531,7 +543,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 emitter,
             } => {
                 let obj_path = resolve(base, obj);
-                let m = transform::compose(transform);
+                let m = world * transform::compose(transform);
                 let override_id = match material {
                     Some(_) => Some(lookup(material, &what)?),
                     None => None,
@@ -607,10 +619,14 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 power,
             } => {
                 let light = match (intensity, power) {
-                    (Some(i), None) => PointLight::new(Vec3::from(*position), Vec3::from(*i)),
-                    (None, Some(p)) => {
-                        PointLight::from_power(Vec3::from(*position), Vec3::from(*p))
-                    }
+                    (Some(i), None) => PointLight::new(
+                        world.transform_point3(Vec3::from(*position)),
+                        Vec3::from(*i),
+                    ),
+                    (None, Some(p)) => PointLight::from_power(
+                        world.transform_point3(Vec3::from(*position)),
+                        Vec3::from(*p),
+                    ),
                     _ => {
                         bail!("{what}: a point light takes exactly one of `intensity` and `power`")
                     }
@@ -627,10 +643,10 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 cone_angle,
                 falloff_start,
             } => {
-                let position = Vec3::from(*position);
+                let position = world.transform_point3(Vec3::from(*position));
                 let axis = match (direction, to) {
-                    (Some(d), None) => Vec3::from(*d),
-                    (None, Some(t)) => Vec3::from(*t) - position,
+                    (Some(d), None) => world.transform_vector3(Vec3::from(*d)),
+                    (None, Some(t)) => world.transform_point3(Vec3::from(*t)) - position,
                     _ => bail!("{what}: a spot light takes exactly one of `direction` and `to`"),
                 };
                 if axis.length_squared() == 0.0 {
@@ -650,8 +666,10 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 irradiance,
             } => {
                 let dir = match (direction, from, to) {
-                    (Some(d), None, None) => Vec3::from(*d),
-                    (None, Some(f), Some(t)) => Vec3::from(*t) - Vec3::from(*f),
+                    (Some(d), None, None) => world.transform_vector3(Vec3::from(*d)),
+                    (None, Some(f), Some(t)) => {
+                        world.transform_vector3(Vec3::from(*t) - Vec3::from(*f))
+                    }
                     _ => bail!("{what}: a directional light takes `direction`, or `from` and `to`"),
                 };
                 if dir.length_squared() == 0.0 {
@@ -678,7 +696,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                         anyhow!("{what}: envmap sampling `{n}` is not one of importance, cosine, uniform")
                     })?,
                 };
-                let m = transform::compose(transform);
+                let m = Mat4::from_quat(world_rotation) * transform::compose(transform);
                 let (scale_part, rotation, _) = m.to_scale_rotation_translation();
                 if (scale_part - Vec3::ONE).abs().max_element() > 1e-4 {
                     bail!("{what}: an environment map's transform may only rotate");
@@ -743,8 +761,8 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     bail!("{what}: the line light's endpoints coincide");
                 }
                 let light = LineLight::new(
-                    Vec3::from(*p0),
-                    Vec3::from(*p1),
+                    world.transform_point3(Vec3::from(*p0)),
+                    world.transform_point3(Vec3::from(*p1)),
                     Vec3::from(*intensity),
                     sampling,
                 );
@@ -755,7 +773,17 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     }
     check_light_selectors(&opts.light_sampling, &lights, &light_names)?;
 
-    let (integrator_kind, integrator) = integrator_settings(&file.render)?;
+    let (integrator_kind, mut integrator) = integrator_settings(&file.render)?;
+    if let RayOffset::Scaled { scene_scale } = &mut integrator.offset {
+        // The scene's size sets the near-origin offset step (f32 errors there are relative to
+        // the vertices, whose magnitude is about the scene's extent).
+        let extent = sphere.radius + sphere.center.abs().max_element();
+        *scene_scale = if extent.is_finite() && extent > 0.0 {
+            extent
+        } else {
+            1.0
+        };
+    }
     let selection = match &file.render.light_selection {
         None => Selection::Power,
         Some(n) => Selection::parse(n).ok_or_else(|| {
@@ -951,6 +979,15 @@ fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, PathSe
         IntegratorKind::Path => r.max_depth.unwrap_or(8),
     };
     let rr_depth = r.rr_depth.unwrap_or(3);
+    let offset = match &r.ray_offset {
+        None => RayOffset::default(),
+        Some(schema::OffsetDesc::Named(n)) if n == "scaled" => RayOffset::default(),
+        Some(schema::OffsetDesc::Named(n)) => {
+            bail!("field `render.ray_offset`: `{n}` is not `scaled` or a number")
+        }
+        Some(schema::OffsetDesc::Fixed(e)) if *e >= 0.0 => RayOffset::Fixed(*e),
+        Some(schema::OffsetDesc::Fixed(e)) => bail!("field `render.ray_offset`: {e} is negative"),
+    };
     Ok((
         kind,
         PathSettings {
@@ -958,6 +995,7 @@ fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, PathSe
             heuristic,
             max_depth,
             rr_depth,
+            offset,
         },
     ))
 }

@@ -18,6 +18,11 @@ pub struct SceneFile {
     pub shapes: Vec<ShapeDesc>,
     #[serde(default)]
     pub lights: Vec<LightDesc>,
+    /// A transform of the whole scene (shapes, lights and camera), applied after each
+    /// shape's own: e.g. `world = [{ translate = [1e5, 0, 0] }]` to test precision far from
+    /// the origin. Point-light irradiance scales with it; radiance does not.
+    #[serde(default)]
+    pub world: Vec<TransformOp>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -71,6 +76,20 @@ pub struct RenderDesc {
     pub rr_depth: Option<u32>,
     /// Light selection for next-event estimation: `power` (default) or `uniform`.
     pub light_selection: Option<String>,
+    /// How rays leave surfaces: `"scaled"` (default, ulp-scaled offsets) or a fixed distance
+    /// (only to show why it fails far from the origin).
+    pub ray_offset: Option<OffsetDesc>,
+    /// Camera-relative rebasing: translate the whole scene so the camera sits at the origin,
+    /// where f32 has the most precision (needed at 1e7 and beyond).
+    #[serde(default)]
+    pub rebase: bool,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum OffsetDesc {
+    Named(String),
+    Fixed(f32),
 }
 
 fn default_true() -> bool {

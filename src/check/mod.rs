@@ -1,0 +1,190 @@
+//! `luz check`: the stiff and extreme cases as one table. Each case renders a small scene from
+//! `scenes/stiff/` (or asks a light directly) and compares a measured quantity with an expected
+//! value (analytic, or an unperturbed render) within a stated bound: a multiple of the
+//! estimator's own standard error at a fixed seed, or a floating-point bound. Any non-finite
+//! pixel or dropped non-finite sample fails the case.
+
+mod camera;
+mod emitters;
+mod far;
+mod spheres;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use glam::DVec3;
+
+use crate::film::Film;
+use crate::render::{RenderSettings, render};
+use crate::scene::{LoadOptions, Scene};
+
+/// One row of the table.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub case: String,
+    pub quantity: String,
+    pub expected: f64,
+    pub measured: f64,
+    /// Allowed |measured − expected|.
+    pub tolerance: f64,
+    /// Where the tolerance comes from.
+    pub bound: String,
+    /// Non-finite pixels plus dropped non-finite samples.
+    pub nonfinite: u64,
+    pub pass: bool,
+}
+
+impl Outcome {
+    pub fn new(
+        case: &str,
+        quantity: &str,
+        expected: f64,
+        measured: f64,
+        tolerance: f64,
+        bound: &str,
+        nonfinite: u64,
+    ) -> Self {
+        let pass =
+            measured.is_finite() && nonfinite == 0 && (measured - expected).abs() <= tolerance;
+        Outcome {
+            case: case.into(),
+            quantity: quantity.into(),
+            expected,
+            measured,
+            tolerance,
+            bound: bound.into(),
+            nonfinite,
+            pass,
+        }
+    }
+
+    /// Relative error (absolute when the expected value is 0).
+    pub fn rel_error(&self) -> f64 {
+        let d = (self.measured - self.expected).abs();
+        if self.expected == 0.0 {
+            d
+        } else {
+            d / self.expected.abs()
+        }
+    }
+}
+
+/// Where the cases find their scenes and data.
+#[derive(Clone, Debug)]
+pub struct CheckContext {
+    /// `scenes/stiff` of the checkout.
+    pub scenes: PathBuf,
+    /// `LUZ_SHARED_DATA` (default `../shared/data`), if present.
+    pub shared_data: Option<PathBuf>,
+    /// Folder for files the cases generate.
+    pub scratch: PathBuf,
+}
+
+impl CheckContext {
+    pub fn new(repo: &Path) -> Self {
+        let shared = std::env::var_os("LUZ_SHARED_DATA")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| repo.join("../shared/data"));
+        let scratch = std::env::temp_dir().join(format!("luz-check-{}", std::process::id()));
+        CheckContext {
+            scenes: repo.join("scenes/stiff"),
+            shared_data: shared.is_dir().then_some(shared),
+            scratch,
+        }
+    }
+
+    pub fn load(&self, file: &str, overrides: &[String]) -> Result<Scene> {
+        let opts = LoadOptions {
+            overrides: overrides.to_vec(),
+            ..Default::default()
+        };
+        Scene::load(&self.scenes.join(file), &opts)
+    }
+
+    /// Renders with the scene's integrator at a fixed seed.
+    pub fn render(&self, scene: &Scene, spp: u32, seed: u64) -> Result<Film> {
+        let settings = RenderSettings {
+            spp,
+            seed,
+            integrator: scene.integrator,
+            ..Default::default()
+        };
+        Ok(render(scene, &settings)?.film)
+    }
+}
+
+/// Non-finite pixels plus the samples the film dropped as non-finite.
+pub fn nonfinite(film: &Film) -> u64 {
+    let bad = (0..film.sum.len())
+        .filter(|&i| !film.mean(i).is_finite())
+        .count() as u64;
+    bad + film.nonfinite
+}
+
+/// Luminance-free average of a pixel's RGB mean and of its standard error.
+pub fn pixel(film: &Film, x: u32, y: u32) -> (f64, f64) {
+    let i = film.index(x, y);
+    let avg = |v: DVec3| (v.x + v.y + v.z) / 3.0;
+    (avg(film.mean(i)), avg(film.std_error(i)))
+}
+
+/// Mean over all pixels and channels, and its standard error.
+pub fn image_mean(film: &Film) -> (f64, f64) {
+    let n = film.sum.len() as f64;
+    let (mut m, mut v) = (0.0, 0.0);
+    for i in 0..film.sum.len() {
+        let mean = film.mean(i);
+        m += (mean.x + mean.y + mean.z) / 3.0;
+        let var = film.variance(i) / film.count[i].max(1) as f64;
+        v += (var.x + var.y + var.z) / 9.0;
+    }
+    (m / n, (v / (n * n)).sqrt())
+}
+
+/// A case group: runs its cases and returns their rows.
+pub type Group = fn(&CheckContext) -> Result<Vec<Outcome>>;
+
+pub fn groups() -> Vec<(&'static str, Group)> {
+    vec![
+        ("spheres", spheres::run as Group),
+        ("emitters", emitters::run as Group),
+        ("camera", camera::run as Group),
+        ("far", far::run as Group),
+    ]
+}
+
+/// Runs every group whose name contains `filter` (all with an empty filter).
+pub fn run_all(ctx: &CheckContext, filter: &str) -> Result<Vec<Outcome>> {
+    std::fs::create_dir_all(&ctx.scratch)
+        .with_context(|| format!("creating {}", ctx.scratch.display()))?;
+    let mut out = Vec::new();
+    for (name, group) in groups() {
+        if name.contains(filter) {
+            out.extend(group(ctx).with_context(|| format!("check group `{name}`"))?);
+        }
+    }
+    Ok(out)
+}
+
+pub fn table(rows: &[Outcome]) -> String {
+    let mut s = format!(
+        "{:<40} {:<38} {:>13} {:>13} {:>9} {:>9} {:>5}  bound\n",
+        "case", "quantity", "expected", "measured", "rel.err", "nonfinite", "pass"
+    );
+    for r in rows {
+        s += &format!(
+            "{:<40} {:<38} {:>13.6e} {:>13.6e} {:>9.2e} {:>9} {:>5}  {}\n",
+            r.case,
+            r.quantity,
+            r.expected,
+            r.measured,
+            r.rel_error(),
+            r.nonfinite,
+            if r.pass { "ok" } else { "FAIL" },
+            r.bound
+        );
+    }
+    let failed = rows.iter().filter(|r| !r.pass).count();
+    s += &format!("{} passed, {} failed\n", rows.len() - failed, failed);
+    s
+}
