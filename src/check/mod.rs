@@ -5,7 +5,9 @@
 //! pixel or dropped non-finite sample fails the case.
 
 mod camera;
+mod degenerate;
 mod emitters;
+mod envmaps;
 mod far;
 mod spheres;
 
@@ -82,9 +84,12 @@ pub struct CheckContext {
 
 impl CheckContext {
     pub fn new(repo: &Path) -> Self {
+        // Absolute, so that paths handed to scenes resolve the same from any folder.
+        let repo = repo.canonicalize().unwrap_or_else(|_| repo.to_path_buf());
         let shared = std::env::var_os("LUZ_SHARED_DATA")
             .map(PathBuf::from)
             .unwrap_or_else(|| repo.join("../shared/data"));
+        let shared = shared.canonicalize().unwrap_or(shared);
         let scratch = std::env::temp_dir().join(format!("luz-check-{}", std::process::id()));
         CheckContext {
             scenes: repo.join("scenes/stiff"),
@@ -150,6 +155,8 @@ pub fn groups() -> Vec<(&'static str, Group)> {
         ("emitters", emitters::run as Group),
         ("camera", camera::run as Group),
         ("far", far::run as Group),
+        ("envmaps", envmaps::run as Group),
+        ("degenerate", degenerate::run as Group),
     ]
 }
 

@@ -128,24 +128,43 @@ pub struct EnvMap {
 
 /// Replaces negative values by 0 and NaN/Inf by 0; warns once with the count.
 pub fn sanitize_image(img: &mut ImageF32, name: &str) -> usize {
-    let mut bad = 0usize;
-    let mut first: Option<(usize, usize, [f32; 3])> = None;
+    let report = sanitize_texels(img);
+    if let Some(w) = bad_texel_warning(name, &report) {
+        eprintln!("{w}");
+    }
+    report.count
+}
+
+/// What [`sanitize_texels`] replaced: how many texels, and the first (x, y, original value).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BadTexels {
+    pub count: usize,
+    pub first: Option<(usize, usize, [f32; 3])>,
+}
+
+/// Sets negative and non-finite channel values to 0 (luz's policy for radiance images) and
+/// reports which texels it changed.
+pub fn sanitize_texels(img: &mut ImageF32) -> BadTexels {
+    let mut report = BadTexels::default();
     for (k, p) in img.rgb.iter_mut().enumerate() {
         if p.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
-            bad += 1;
-            if first.is_none() {
-                first = Some((k % img.width.max(1), k / img.width.max(1), *p));
+            report.count += 1;
+            if report.first.is_none() {
+                report.first = Some((k % img.width.max(1), k / img.width.max(1), *p));
             }
             *p = p.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 });
         }
     }
-    if let Some((x, y, v)) = first {
-        eprintln!(
-            "warning: {name}: {bad} texel(s) negative or non-finite, set to 0 (first at x = {x}, \
-             y = {y}: {v:?})"
-        );
-    }
-    bad
+    report
+}
+
+/// The warning luz prints for an image with bad texels (`None` when there were none).
+pub fn bad_texel_warning(name: &str, report: &BadTexels) -> Option<String> {
+    let (x, y, v) = report.first?;
+    Some(format!(
+        "warning: {name}: {} texel(s) negative or non-finite, set to 0 (first at x = {x}, y = {y}: {v:?})",
+        report.count
+    ))
 }
 
 /// Local direction of chart point (u, v).
@@ -264,35 +283,26 @@ impl EnvMap {
         sampling: EnvSampling,
         table: EnvTable,
     ) -> Result<Self, ImageError> {
-        let tex = texsys.open(path, Wrap::Periodic, Wrap::Clamp)?;
-        let (dist, integral) = if sampling == EnvSampling::Importance {
-            let mut image = read_image_rgb(path)?;
-            sanitize_image(&mut image, &path.display().to_string());
-            (Self::build_table(&image, table), sphere_integral(&image))
+        // The whole image is read once: for the power, the importance table, and to apply the
+        // bad-texel policy. A map with bad texels is served from the sanitised copy (Rust
+        // bilinear, same convention), because OpenImageIO's bilinear would spread a NaN over
+        // its neighbours' footprints; a clean map is served by OpenImageIO.
+        let mut image = read_image_rgb(path)?;
+        let bad = sanitize_image(&mut image, &path.display().to_string());
+        let dist = if sampling == EnvSampling::Importance {
+            Self::build_table(&image, table)
         } else {
-            let (w, h) = (tex.width(), tex.height());
-            let mut rgb = Vec::with_capacity(w * h);
-            for y in 0..h {
-                for x in 0..w {
-                    let (s, t) = ((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
-                    let c = tex.lookup(s, t);
-                    rgb.push(c.map(|v| if v.is_finite() && v > 0.0 { v } else { 0.0 }));
-                }
-            }
-            let centres = ImageF32 {
-                width: w,
-                height: h,
-                rgb,
-            };
-            (None, sphere_integral(&centres))
+            None
+        };
+        let integral = sphere_integral(&image);
+        let source = if bad > 0 {
+            EnvSource::Image(Arc::new(image))
+        } else {
+            drop(image);
+            EnvSource::Texture(Arc::new(texsys.open(path, Wrap::Periodic, Wrap::Clamp)?))
         };
         Ok(Self::assemble(
-            EnvSource::Texture(Arc::new(tex)),
-            to_world,
-            scale,
-            sampling,
-            dist,
-            integral,
+            source, to_world, scale, sampling, dist, integral,
         ))
     }
 

@@ -909,7 +909,19 @@ fn area_light(
             if mesh.uvs.is_none() {
                 bail!("{what}: textured emission needs UVs, and this mesh has none");
             }
-            EmissionTexture::Image(images.texture(&resolve(base, texture))?)
+            let path = resolve(base, texture);
+            // Lookups clamp bad values to 0; read the image once to warn about them.
+            let mut whole = crate::image::read_image_rgb(&path)?;
+            let report = crate::lights::envmap::sanitize_texels(&mut whole);
+            match crate::lights::envmap::bad_texel_warning(&path.display().to_string(), &report) {
+                // OpenImageIO's bilinear would spread a bad texel over its neighbours: serve
+                // the sanitised copy instead (same convention, Rust bilinear).
+                Some(w) => {
+                    eprintln!("{w}");
+                    EmissionTexture::InMemory(Arc::new(whole))
+                }
+                None => EmissionTexture::Image(images.texture(&path)?),
+            }
         }
     };
     let light = AreaLight::new(
