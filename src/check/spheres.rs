@@ -48,26 +48,29 @@ pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
             ));
         }
     }
-    // MIS squares pdfs of order 1/(π (r/d)²) = 3e13: the weights must stay finite.
-    let r = 1e-7f64;
-    let l = phi / (4.0 * std::f64::consts::PI.powi(2) * r * r);
-    let ov = vec![
-        format!("shapes.1.radius={r:e}"),
-        format!("shapes.1.emitter.emission=[{l:e}, {l:e}, {l:e}]"),
-        "render.strategy=\"mis\"".to_string(),
-    ];
-    let scene = ctx.load("tiny_sphere.toml", &ov)?;
-    let film = ctx.render(&scene, 256, 2)?;
-    let (m, se) = pixel(&film, 0, 0);
-    out.push(Outcome::new(
-        "tiny sphere r/d=1e-7, MIS",
-        "L_o, solid_angle + BSDF, power heur.",
-        expected,
-        m,
-        (4.0 * se + F32_REL * expected).min(1e-3 * expected),
-        "min(4σ + 2e-5·E, 1e-3·E)",
-        nonfinite(&film),
-    ));
+    // MIS squares light pdfs of order 1/(π (r/d)²): 3e13 at r/d = 1e-7, and 3e19 at 1e-10,
+    // whose square overflows f32 (the heuristic is computed as a ratio, so it stays finite).
+    // The last row also makes the radiance huge (L·r² fixed, so L = 2.5e18 and 2.5e28).
+    for (r, what) in [(1e-7f64, "1e-7"), (1e-10, "1e-10"), (1e-15, "1e-15")] {
+        let l = phi / (4.0 * std::f64::consts::PI.powi(2) * r * r);
+        let ov = vec![
+            format!("shapes.1.radius={r:e}"),
+            format!("shapes.1.emitter.emission=[{l:e}, {l:e}, {l:e}]"),
+            "render.strategy=\"mis\"".to_string(),
+        ];
+        let scene = ctx.load("tiny_sphere.toml", &ov)?;
+        let film = ctx.render(&scene, 256, 2)?;
+        let (m, se) = pixel(&film, 0, 0);
+        out.push(Outcome::new(
+            &format!("tiny sphere r/d={what}, MIS"),
+            "L_o, solid_angle + BSDF, power heur.",
+            expected,
+            m,
+            (4.0 * se + F32_REL * expected).min(1e-3 * expected),
+            "min(4σ + 2e-5·E, 1e-3·E)",
+            nonfinite(&film),
+        ));
+    }
 
     // Inside the light: outward emission is invisible from inside, so exactly 0 everywhere.
     let scene = ctx.load("inside_sphere.toml", &[])?;
