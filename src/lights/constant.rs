@@ -70,15 +70,7 @@ impl ConstantEnv {
         if pdf.is_nan() || pdf <= 0.0 {
             return None;
         }
-        Some(LightSample {
-            radiance: self.radiance,
-            wi,
-            pdf,
-            dist: f32::INFINITY,
-            p_light: ctx.p + wi * 1e30,
-            n_light: -wi,
-            delta: false,
-        })
+        Some(LightSample::at_infinity(ctx, self.radiance, wi, pdf))
     }
 
     pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {

@@ -393,15 +393,7 @@ impl EnvMap {
         if !(pdf.is_finite() && pdf > 0.0 && wi.is_finite()) {
             return None;
         }
-        Some(LightSample {
-            radiance: self.le(wi),
-            wi,
-            pdf,
-            dist: f32::INFINITY,
-            p_light: ctx.p + wi * 1e30,
-            n_light: -wi,
-            delta: false,
-        })
+        Some(LightSample::at_infinity(ctx, self.le(wi), wi, pdf))
     }
 
     pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {

@@ -47,6 +47,34 @@ pub struct LightSample {
     pub delta: bool,
 }
 
+impl LightSample {
+    /// A sample of a delta light at `p_light` (point-like: no surface normal).
+    pub fn delta_from_point(radiance: Rgb, wi: Vec3, dist: f32, p_light: Vec3) -> Self {
+        LightSample {
+            radiance,
+            wi,
+            pdf: 1.0,
+            dist,
+            p_light,
+            n_light: Vec3::ZERO,
+            delta: true,
+        }
+    }
+
+    /// A sample of a light at infinity in direction `wi` (the shadow ray must escape).
+    pub fn at_infinity(ctx: &LightSampleContext, radiance: Rgb, wi: Vec3, pdf: f32) -> Self {
+        LightSample {
+            radiance,
+            wi,
+            pdf,
+            dist: f32::INFINITY,
+            p_light: ctx.p + wi * 1e30,
+            n_light: -wi,
+            delta: false,
+        }
+    }
+}
+
 /// Where a ray met an emitter: lights with a surface need it for their pdf (a mesh light cannot
 /// find its triangle from a direction alone).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -47,15 +47,13 @@ impl PointLight {
         }
         let dist = d2.sqrt();
         let radiance = (self.intensity.as_dvec3() / d2).as_vec3();
-        Some(LightSample {
+        let wi = (to_light.as_dvec3() / dist).as_vec3();
+        Some(LightSample::delta_from_point(
             radiance,
-            wi: (to_light.as_dvec3() / dist).as_vec3(),
-            pdf: 1.0,
-            dist: dist as f32,
-            p_light: self.position,
-            n_light: Vec3::ZERO,
-            delta: true,
-        })
+            wi,
+            dist as f32,
+            self.position,
+        ))
     }
 
     pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {

@@ -96,15 +96,13 @@ impl SpotLight {
         if i == Rgb::ZERO {
             return None;
         }
-        Some(LightSample {
-            radiance: (i.as_dvec3() / d2).as_vec3(),
+        let radiance = (i.as_dvec3() / d2).as_vec3();
+        Some(LightSample::delta_from_point(
+            radiance,
             wi,
-            pdf: 1.0,
-            dist: dist as f32,
-            p_light: self.position,
-            n_light: Vec3::ZERO,
-            delta: true,
-        })
+            dist as f32,
+            self.position,
+        ))
     }
 
     pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
