@@ -24,7 +24,11 @@ fn every_shipped_scene_renders() {
         files.len() >= 13,
         "expected the shipped scenes, found {files:?}"
     );
-    for f in &files {
+    for f in files
+        .iter()
+        .filter(|f| !f.components().any(|c| c.as_os_str() == "stiff"))
+    {
+        // The stiff scenes are checked by `luz check` (some are black by design).
         let scene = load_path(f, &["camera.resolution=[32,24]"]);
         let film = render_film(&scene, 4, 0);
         assert_finite(&film, &f.display().to_string());
@@ -55,4 +59,63 @@ fn every_shipped_scene_renders() {
             "no scene for the {light} light"
         );
     }
+}
+
+/// Embree's tutorial Cornell box (shared data) puts its light's emission in `Ka`:
+/// `emission_from_ka = true` reads it, and the box is lit; without it the scene has no light.
+/// The file's light quad has its face commented out (Embree's tutorial adds the light from its
+/// XML), so the test works on a temporary copy with that face restored.
+#[test]
+fn shared_cornell_box_reads_emission_from_ka() {
+    let shared = std::env::var_os("LUZ_SHARED_DATA")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| repo().join("../shared/data"));
+    let obj = shared.join("scenes/cornell-box/cornell_box.obj");
+    if !obj.exists() {
+        eprintln!("skipped: {} not found (set LUZ_SHARED_DATA)", obj.display());
+        return;
+    }
+    let dir = common::scenes::temp_dir("cornell-ka-copy");
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert!(
+        text.contains("#f -4 -3 -2 -1"),
+        "the shared OBJ changed: update this test"
+    );
+    std::fs::write(
+        dir.join("cornell_box.obj"),
+        text.replace("#f -4 -3 -2 -1", "f -4 -3 -2 -1"),
+    )
+    .unwrap();
+    std::fs::copy(obj.with_extension("mtl"), dir.join("cornell_box.mtl")).unwrap();
+    let obj = dir.join("cornell_box.obj");
+    let text = |ka: bool| {
+        format!(
+            r#"
+[camera]
+from = [278.0, 273.0, -800.0]
+to = [278.0, 273.0, 0.0]
+fov = 39.0
+resolution = [24, 24]
+
+[[shapes]]
+type = "obj"
+file = {}
+emission_from_ka = {ka}
+"#,
+            toml::Value::String(obj.display().to_string())
+        )
+    };
+    let lit = common::scenes::load_toml("cornell-ka", &text(true), &[]);
+    assert!(
+        lit.lights.iter().any(|l| l.type_name() == "area"),
+        "no area light from Ka"
+    );
+    let film = render_film(&lit, 8, 1);
+    assert_finite(&film, "shared cornell box");
+    assert!(
+        image_mean(&film).0.max_element() > 1e-3,
+        "the box is not lit"
+    );
+    let dark = common::scenes::load_toml("cornell-no-ka", &text(false), &[]);
+    assert!(dark.lights.is_empty(), "Ka must not emit unless asked");
 }
