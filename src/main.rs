@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use luz::output::{self, Metadata, RgbImage};
 use luz::render::{RenderSettings, render};
 use luz::scene::{LoadOptions, Scene};
+use luz::tools::parts::{self, PartIndex, PartJob, PartMeta, Split};
 
 #[derive(Parser)]
 #[command(
@@ -24,6 +25,8 @@ struct Cli {
 enum Command {
     /// Render a scene to EXR (with a PNG beside it) or PNG.
     Render(Box<RenderArgs>),
+    /// Merge the part files of a split render (`render --part I/N`) into one image.
+    Merge(MergeArgs),
     /// Write a procedural sky with a sun as an equirectangular EXR environment map.
     Sky(SkyArgs),
 }
@@ -45,6 +48,26 @@ struct SkyArgs {
     /// Sun disk radiance.
     #[arg(long, default_value_t = 2000.0)]
     sun_radiance: f32,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// Part files (all N of them, any order).
+    #[arg(required = true)]
+    parts: Vec<PathBuf>,
+    /// Output image (.exr writes a .png beside it).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write the merged accumulation as a part file (0/1), e.g. to resume with more samples.
+    #[arg(long)]
+    accumulation: Option<PathBuf>,
+    /// Compare the merged image with this EXR (e.g. a single-process render) and fail if any
+    /// channel differs by more than `--max-ulps`.
+    #[arg(long)]
+    compare: Option<PathBuf>,
+    /// Largest allowed difference in f32 ulps for `--compare` (0: bit-identical).
+    #[arg(long, default_value_t = 0)]
+    max_ulps: u64,
 }
 
 #[derive(clap::Args)]
@@ -95,6 +118,21 @@ struct RenderArgs {
     /// Override a scene field: `--set camera.fov=30` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     overrides: Vec<String>,
+    /// Render only part I of N (0-based) and write its accumulation as a part file for
+    /// `luz merge`.
+    #[arg(long, value_name = "I/N")]
+    part: Option<PartIndex>,
+    /// How parts divide the work: `samples` (sample ranges, every pixel) or `tiles` (bands of
+    /// pixel rows, all samples).
+    #[arg(long, default_value = "samples", value_name = "samples|tiles")]
+    split: Split,
+    /// Write the accumulation state atomically every SECONDS (and at the end): into the part
+    /// file with `--part`, else into `OUTPUT.checkpoint.exr`.
+    #[arg(long, value_name = "SECONDS")]
+    checkpoint: Option<f64>,
+    /// Continue the render from a checkpoint (or incomplete part file) of the same scene.
+    #[arg(long, value_name = "FILE")]
+    resume: Option<PathBuf>,
     /// Log what was built and how long each stage took.
     #[arg(short, long)]
     verbose: bool,
@@ -110,6 +148,7 @@ fn main() {
 fn run() -> Result<()> {
     match Cli::parse().command {
         Command::Render(args) => render_cmd(*args),
+        Command::Merge(args) => merge_cmd(args),
         Command::Sky(a) => {
             let params = luz::sky::SkyParams {
                 width: a.width,
@@ -166,12 +205,15 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
         }
         eprintln!("\nluz: interrupted: finishing the current pass (Ctrl-C again to quit)");
     })?;
-    let result = render(&scene, &settings)?;
     let out = args
         .output
         .clone()
         .or_else(|| scene.output.clone())
         .unwrap_or_else(|| default_output(&args.scene));
+    if args.part.is_some() || args.checkpoint.is_some() || args.resume.is_some() {
+        return part_cmd(&args, &scene, &opts, settings, &out);
+    }
+    let result = render(&scene, &settings)?;
     let img = RgbImage {
         width: result.film.width as usize,
         height: result.film.height as usize,
@@ -245,6 +287,155 @@ fn cli_overrides(args: &RenderArgs) -> Vec<String> {
     }
     out.extend(args.overrides.iter().cloned());
     out
+}
+
+/// A render through the part machinery: `--part`, `--checkpoint` or `--resume`.
+fn part_cmd(
+    args: &RenderArgs,
+    scene: &Scene,
+    opts: &LoadOptions,
+    settings: RenderSettings,
+    out: &Path,
+) -> Result<()> {
+    if args.part.is_some() && args.spp.or(scene.spp).is_none() && args.time.is_some() {
+        anyhow::bail!(
+            "--part needs a sample count (--spp or the scene's film.spp), not only --time"
+        );
+    }
+    if args.crop.is_some() {
+        anyhow::bail!("--crop cannot be combined with --part, --checkpoint or --resume");
+    }
+    if let Some(s) = args.checkpoint
+        && !(s >= 0.0)
+    {
+        anyhow::bail!("--checkpoint takes a number of seconds ≥ 0, got {s}");
+    }
+    let hash = parts::scene_hash(&args.scene, opts, &scene.plan.images)?;
+    let index = args.part.unwrap_or(PartIndex { index: 0, count: 1 });
+    let split = if args.part.is_some() {
+        args.split
+    } else {
+        Split::Samples
+    };
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let meta = PartMeta::plan(index, split, hash, settings.seed, settings.spp, w, h)?;
+    // A part's file is its accumulation; a whole render checkpoints beside its output.
+    let state = if args.part.is_some() {
+        out.to_path_buf()
+    } else {
+        let mut name = out.file_stem().unwrap_or_default().to_os_string();
+        name.push(".checkpoint.exr");
+        out.with_file_name(name)
+    };
+    let checkpoint = match (args.part.is_some(), args.checkpoint) {
+        (_, Some(s)) => Some((s, state.clone())),
+        (true, None) => Some((f64::INFINITY, state.clone())),
+        (false, None) => None,
+    };
+    let resume = match &args.resume {
+        Some(f) => Some(parts::read_part(f)?),
+        None => None,
+    };
+    let (part, result) = parts::render_part(PartJob {
+        scene,
+        settings,
+        meta,
+        checkpoint,
+        resume,
+    })?;
+    let m = &part.meta;
+    let secs = result.as_ref().map_or(0.0, |r| r.seconds);
+    let status = if m.complete() {
+        "complete"
+    } else {
+        "incomplete"
+    };
+    eprintln!(
+        "luz: part {}/{} ({}): samples [{}, {}) of {} spp, window {:?}: {} of {} done ({status}) in {secs:.3} s -> {}",
+        m.part,
+        m.parts,
+        m.split,
+        m.sample_start,
+        m.sample_end,
+        m.spp,
+        m.window,
+        m.spp_done,
+        m.sample_end - m.sample_start,
+        state.display()
+    );
+    if args.part.is_none() && m.complete() {
+        let img = parts::film_image(&part.film);
+        let mut meta = Metadata::new();
+        meta.insert("spp".into(), m.spp.to_string());
+        meta.insert("seed".into(), m.seed.to_string());
+        meta.insert("scene_hash".into(), format!("{:016x}", m.scene_hash));
+        meta.insert("version".into(), env!("CARGO_PKG_VERSION").into());
+        meta.insert("nonfinite_samples".into(), m.nonfinite.to_string());
+        write_image(out, &img, &meta)?;
+    }
+    Ok(())
+}
+
+fn write_image(out: &Path, img: &RgbImage, meta: &Metadata) -> Result<()> {
+    if out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        output::write_png(out, img)
+    } else {
+        output::write_exr(out, img, meta)?;
+        output::write_png(&out.with_extension("png"), img)
+    }
+}
+
+fn merge_cmd(args: MergeArgs) -> Result<()> {
+    let mut loaded = Vec::new();
+    for p in &args.parts {
+        loaded.push((p.clone(), parts::read_part(p)?));
+    }
+    let merged = parts::merge(&loaded)?;
+    let m = &merged.meta;
+    let img = parts::film_image(&merged.film);
+    let mut meta = Metadata::new();
+    meta.insert("spp".into(), m.spp.to_string());
+    meta.insert("seed".into(), m.seed.to_string());
+    meta.insert("scene_hash".into(), format!("{:016x}", m.scene_hash));
+    meta.insert("merged_parts".into(), loaded.len().to_string());
+    meta.insert("version".into(), env!("CARGO_PKG_VERSION").into());
+    meta.insert("nonfinite_samples".into(), m.nonfinite.to_string());
+    write_image(&args.output, &img, &meta)?;
+    if let Some(acc) = &args.accumulation {
+        parts::write_part(acc, &merged)?;
+    }
+    eprintln!(
+        "luz: merged {} parts ({} split, {} spp, scene {:016x}) -> {}",
+        loaded.len(),
+        loaded[0].1.meta.split,
+        m.spp,
+        m.scene_hash,
+        args.output.display()
+    );
+    if let Some(reference) = &args.compare {
+        let (ref_img, _) = output::read_exr(reference)?;
+        let c = parts::compare(&img, &ref_img)?;
+        eprintln!(
+            "luz: compared with {}: {} differing channel values, max |Δ| {:e}, max {} ulps (allowed {})",
+            reference.display(),
+            c.differing,
+            c.max_abs,
+            c.max_ulps,
+            args.max_ulps
+        );
+        if c.max_ulps > args.max_ulps {
+            anyhow::bail!(
+                "the merged image differs from {} by {} ulps (more than --max-ulps {})",
+                reference.display(),
+                c.max_ulps,
+                args.max_ulps
+            );
+        }
+    }
+    Ok(())
 }
 
 fn default_output(scene: &Path) -> PathBuf {

@@ -194,6 +194,16 @@ impl Scene {
     }
 }
 
+/// The scene's TOML table after `--set` overrides: what a render actually uses (and what a
+/// scene hash covers).
+pub fn resolved_table(text: &str, overrides: &[String]) -> Result<toml::Table> {
+    let mut value: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{e}"))?;
+    for ov in overrides {
+        apply_override(&mut value, ov)?;
+    }
+    Ok(value)
+}
+
 /// Parses the TOML text, applying `--set` overrides. Without overrides, errors keep the line
 /// numbers of the source.
 pub fn parse(text: &str, overrides: &[String]) -> Result<SceneFile> {
