@@ -205,11 +205,15 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
         }
         eprintln!("\nluz: interrupted: finishing the current pass (Ctrl-C again to quit)");
     })?;
-    let out = args
+    let mut out = args
         .output
         .clone()
         .or_else(|| scene.output.clone())
         .unwrap_or_else(|| default_output(&args.scene));
+    if let (Some(p), None) = (args.part, &args.output) {
+        let stem = out.file_stem().unwrap_or_default().to_string_lossy();
+        out = out.with_file_name(format!("{stem}.part-{}-of-{}.exr", p.index, p.count));
+    }
     if args.part.is_some() || args.checkpoint.is_some() || args.resume.is_some() {
         return part_cmd(&args, &scene, &opts, settings, &out);
     }
@@ -306,7 +310,7 @@ fn part_cmd(
         anyhow::bail!("--crop cannot be combined with --part, --checkpoint or --resume");
     }
     if let Some(s) = args.checkpoint
-        && !(s >= 0.0)
+        && (s.is_nan() || s < 0.0)
     {
         anyhow::bail!("--checkpoint takes a number of seconds ≥ 0, got {s}");
     }

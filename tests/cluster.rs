@@ -431,3 +431,31 @@ fn part_killed_and_resumed_merges_to_the_same_image() {
             <= 1
     );
 }
+
+/// The N parts' sample ranges (samples) and row bands (tiles) tile the render exactly once.
+#[test]
+fn parts_cover_every_sample_and_row_once() {
+    use parts::{PartIndex, PartMeta, Split};
+    for total in 1..40u32 {
+        for n in 1..=total.min(12) {
+            let (mut next_sample, mut next_row) = (0, 0);
+            for index in 0..n {
+                let p = PartIndex { index, count: n };
+                let s = PartMeta::plan(p, Split::Samples, 0, 0, total, 7, total).unwrap();
+                assert_eq!(s.sample_start, next_sample);
+                assert!(s.sample_end > s.sample_start);
+                assert_eq!(s.window, [0, 0, 7, total]);
+                next_sample = s.sample_end;
+                let t = PartMeta::plan(p, Split::Tiles, 0, 0, 5, 7, total).unwrap();
+                assert_eq!((t.sample_start, t.sample_end), (0, 5));
+                assert_eq!((t.window[1], t.window[0], t.window[2]), (next_row, 0, 7));
+                assert!(t.window[3] > t.window[1]);
+                next_row = t.window[3];
+            }
+            assert_eq!((next_sample, next_row), (total, total));
+        }
+    }
+    let p = PartIndex { index: 0, count: 5 };
+    assert!(PartMeta::plan(p, Split::Samples, 0, 0, 4, 8, 8).is_err());
+    assert!(PartMeta::plan(p, Split::Tiles, 0, 0, 4, 8, 4).is_err());
+}
