@@ -9,6 +9,8 @@ use luz::output::{self, Metadata, RgbImage};
 use luz::render::{RenderSettings, render};
 use luz::scene::{LoadOptions, Scene};
 
+mod cli_tools;
+
 #[derive(Parser)]
 #[command(
     name = "luz",
@@ -26,6 +28,13 @@ enum Command {
     Render(Box<RenderArgs>),
     /// Write a procedural sky with a sun as an equirectangular EXR environment map.
     Sky(SkyArgs),
+    /// Compare an EXR against a reference: MSE, RMSE, relMSE, MAPE, max abs error.
+    Diff(cli_tools::DiffArgs),
+    /// Error against time of render variants over K seeds: CSV, plot and tables.
+    Converge(cli_tools::ConvergeArgs),
+    /// Render a reference (MIS, a disjoint seed stream; its noise floor in the EXR metadata).
+    /// Takes every `render` flag.
+    Reference(Box<RenderArgs>),
 }
 
 #[derive(clap::Args)]
@@ -109,7 +118,10 @@ fn main() {
 
 fn run() -> Result<()> {
     match Cli::parse().command {
-        Command::Render(args) => render_cmd(*args),
+        Command::Render(args) => render_cmd(*args, false),
+        Command::Reference(args) => render_cmd(*args, true),
+        Command::Diff(a) => cli_tools::diff_cmd(a),
+        Command::Converge(a) => cli_tools::converge_cmd(a),
         Command::Sky(a) => {
             let params = luz::sky::SkyParams {
                 width: a.width,
@@ -125,14 +137,12 @@ fn run() -> Result<()> {
     }
 }
 
-fn render_cmd(args: RenderArgs) -> Result<()> {
+fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
-    let opts = LoadOptions {
-        overrides: cli_overrides(&args),
-        light_sampling: args.light_sampling.clone(),
-        ..Default::default()
-    };
-    let scene = Scene::load(&args.scene, &opts)?;
+    if reference {
+        cli_tools::force_mis(&mut args);
+    }
+    let scene = load_scene(&args)?;
     let load_s = t0.elapsed().as_secs_f64();
     if args.verbose {
         let p = &scene.plan;
@@ -146,20 +156,10 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
             p.images
         );
     }
-    let crop = args.crop.as_ref().map(|c| [c[0], c[1], c[2], c[3]]);
-    let settings = RenderSettings {
-        spp: args
-            .spp
-            .or(scene.spp)
-            .unwrap_or(if args.time.is_some() { u32::MAX } else { 64 }),
-        seed: args.seed.or(scene.seed).unwrap_or(0),
-        threads: args.threads,
-        progress: true,
-        integrator: scene.integrator,
-        crop,
-        time_limit: args.time,
-        ..Default::default()
-    };
+    let mut settings = render_settings(&args, &scene);
+    if reference {
+        settings = luz::tools::reference::reference_settings(settings);
+    }
     ctrlc::set_handler(|| {
         if luz::render::INTERRUPTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
             std::process::exit(130);
@@ -181,6 +181,9 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
     meta.insert("spp".into(), result.spp.to_string());
     meta.insert("seconds".into(), format!("{:.6}", result.seconds));
     meta.insert("seed".into(), settings.seed.to_string());
+    if reference {
+        cli_tools::reference_metadata(&mut meta, &args, &scene, &result.film);
+    }
     meta.insert("version".into(), env!("CARGO_PKG_VERSION").into());
     meta.insert("scene".into(), args.scene.display().to_string());
     meta.insert(
@@ -220,6 +223,31 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+fn load_scene(args: &RenderArgs) -> Result<Scene> {
+    let opts = LoadOptions {
+        overrides: cli_overrides(args),
+        light_sampling: args.light_sampling.clone(),
+        ..Default::default()
+    };
+    Scene::load(&args.scene, &opts)
+}
+
+fn render_settings(args: &RenderArgs, scene: &Scene) -> RenderSettings {
+    RenderSettings {
+        spp: args
+            .spp
+            .or(scene.spp)
+            .unwrap_or(if args.time.is_some() { u32::MAX } else { 64 }),
+        seed: args.seed.or(scene.seed).unwrap_or(0),
+        threads: args.threads,
+        progress: true,
+        integrator: scene.integrator,
+        crop: args.crop.as_ref().map(|c| [c[0], c[1], c[2], c[3]]),
+        time_limit: args.time,
+        ..Default::default()
+    }
 }
 
 /// The render flags that mirror `[render]` fields become overrides of the scene, so the
