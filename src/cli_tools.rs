@@ -31,14 +31,18 @@ pub struct DiffArgs {
     #[arg(long)]
     pub max_relmse: Option<f64>,
     /// Measure only the pixel window x0,y0,x1,y1 (exclusive end) of both images.
-    #[arg(long, value_delimiter = ',', num_args = 4)]
+    #[arg(long, value_delimiter = ',', value_name = "X0,Y0,X1,Y1")]
     pub window: Option<Vec<usize>>,
 }
 
 pub fn diff_cmd(a: DiffArgs) -> Result<()> {
     let (test, _) = output::read_exr(&a.test)?;
     let (reference, _) = output::read_exr(&a.reference)?;
-    let window = a.window.as_ref().map(|w| [w[0], w[1], w[2], w[3]]);
+    let window = match a.window.as_deref() {
+        None => None,
+        Some(&[x0, y0, x1, y1]) => Some([x0, y0, x1, y1]),
+        Some(w) => bail!("--window takes 4 numbers x0,y0,x1,y1, not {w:?}"),
+    };
     let m = diff::metrics_window(&test, &reference, a.epsilon, window)?;
     println!("mse {:.6e}", m.mse);
     println!("rmse {:.6e}", m.rmse);
@@ -129,14 +133,21 @@ pub fn converge_cmd(a: ConvergeArgs) -> Result<()> {
     let floor = meta
         .get("noise_floor_relmse")
         .and_then(|v| v.parse::<f64>().ok())
-        .filter(|_| meta.get("noise_floor_epsilon").and_then(|e| e.parse::<f64>().ok()) == Some(a.epsilon));
+        .filter(|_| {
+            meta.get("noise_floor_epsilon")
+                .and_then(|e| e.parse::<f64>().ok())
+                == Some(a.epsilon)
+        });
     if !meta.contains_key("reference") {
         eprintln!(
             "luz: warning: {} was not made by `luz reference`: its own noise (and any seed it shares with the runs) is not accounted for",
             a.reference.display()
         );
     } else if let Some(f) = floor {
-        eprintln!("luz: reference noise floor: relMSE ≈ {f:.3e} (ε = {})", a.epsilon);
+        eprintln!(
+            "luz: reference noise floor: relMSE ≈ {f:.3e} (ε = {})",
+            a.epsilon
+        );
     }
     let budget = match (a.time, a.spp) {
         (Some(t), _) => Budget::Seconds(t),
@@ -193,11 +204,7 @@ pub fn converge_cmd(a: ConvergeArgs) -> Result<()> {
     let summary = converge::summary(&rows, &opts);
     std::fs::write(a.out.join("summary.txt"), &summary)?;
     print!("{summary}");
-    eprintln!(
-        "luz: wrote {}, {} and .svg",
-        csv.display(),
-        png.display()
-    );
+    eprintln!("luz: wrote {}, {} and .svg", csv.display(), png.display());
     Ok(())
 }
 
@@ -223,7 +230,10 @@ pub fn reference_metadata(meta: &mut Metadata, args: &RenderArgs, scene: &Scene,
         ),
     );
     meta.insert("reference_command".into(), argv.join(" "));
-    meta.insert("integrator".into(), format!("{:?}", scene.integrator_kind).to_lowercase());
+    meta.insert(
+        "integrator".into(),
+        format!("{:?}", scene.integrator_kind).to_lowercase(),
+    );
     meta.insert("max_depth".into(), scene.integrator.max_depth.to_string());
     let f = noise_floor(film, DEFAULT_EPSILON);
     meta.insert("noise_floor_mean_var".into(), format!("{:.6e}", f.mean_var));

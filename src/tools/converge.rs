@@ -356,7 +356,10 @@ pub fn curves(rows: &[Checkpoint], axis: Axis, points: usize) -> Vec<Curve> {
                 return None;
             }
             let lo = ser.iter().map(|s| s[0].0).fold(0.0, f64::max);
-            let hi = ser.iter().map(|s| s[s.len() - 1].0).fold(f64::MAX, f64::min);
+            let hi = ser
+                .iter()
+                .map(|s| s[s.len() - 1].0)
+                .fold(f64::MAX, f64::min);
             let n = if hi > lo { points.max(2) } else { 1 };
             let x: Vec<f64> = (0..n)
                 .map(|i| {
@@ -502,7 +505,10 @@ pub fn summary(rows: &[Checkpoint], opts: &Options) -> String {
     };
     let spp = common_end(rows, Axis::Spp);
     let mut out = table(
-        &format!("equal time: relMSE at {t:.3} s (mean ± 1σ over {seeds} seeds; ε = {})", opts.epsilon),
+        &format!(
+            "equal time: relMSE at {t:.3} s (mean ± 1σ over {seeds} seeds; ε = {})",
+            opts.epsilon
+        ),
         &at(rows, Axis::Seconds, t),
     );
     out += &table(
@@ -513,7 +519,11 @@ pub fn summary(rows: &[Checkpoint], opts: &Options) -> String {
         let _ = writeln!(out, "time to relMSE {target:.3e}");
         for r in time_to_target(rows, target) {
             if r.reached == 0 {
-                let _ = writeln!(out, "  {:<16} not reached (0/{} seeds)", r.strategy, r.seeds);
+                let _ = writeln!(
+                    out,
+                    "  {:<16} not reached (0/{} seeds)",
+                    r.strategy, r.seeds
+                );
             } else {
                 let _ = writeln!(
                     out,

@@ -61,7 +61,10 @@ pub fn metrics_window(
     for y in y0..y1 {
         for x in x0..x1 {
             let i = y * test.width + x;
-            acc.add(test.pixels[i].map(f64::from), reference.pixels[i].map(f64::from));
+            acc.add(
+                test.pixels[i].map(f64::from),
+                reference.pixels[i].map(f64::from),
+            );
         }
     }
     Ok(acc.finish())

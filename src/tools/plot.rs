@@ -84,14 +84,32 @@ where
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("plot: {e:?}");
     root.fill(&WHITE).map_err(err)?;
-    let root = root
-        .titled(&info.title, (FONT, 20))
-        .map_err(err)?;
+    let root = root.titled(&info.title, (FONT, 20)).map_err(err)?;
     let (left, right) = root.split_horizontally(SIZE.0 / 2);
     let legend = format!("mean ± 1σ over {} seeds (Celarek et al. 2019)", info.seeds);
     panel(&left, by_time, "render time (s)", &legend, info.noise_floor)?;
-    panel(&right, by_spp, "samples per pixel", &legend, info.noise_floor)?;
+    panel(
+        &right,
+        by_spp,
+        "samples per pixel",
+        &legend,
+        info.noise_floor,
+    )?;
     Ok(())
+}
+
+/// A tick label with at most three significant digits and no trailing zeros.
+fn short(v: f64) -> String {
+    if v >= 100.0 {
+        return format!("{v:.0}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -139,20 +157,23 @@ where
         .y_desc("relMSE")
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 15))
-        .x_label_formatter(&|v| format!("{v:.3}"))
-        .y_label_formatter(&|v| format!("{v:.1e}"))
+        .x_labels(8)
+        .y_labels(8)
+        .max_light_lines(2)
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_label_formatter(&|v| short(*v))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()
         .map_err(err)?;
     for (i, c) in curves.iter().enumerate() {
         let color = COLORS[i % COLORS.len()];
         if c.x.len() > 1 {
             // ±1σ band; the lower edge is kept positive for the log axis.
-            let mut band: Vec<(f64, f64)> = c
-                .x
-                .iter()
-                .zip(c.mean.iter().zip(&c.std))
-                .map(|(&x, (&m, &s))| (x, (m + s).min(y1)))
-                .collect();
+            let mut band: Vec<(f64, f64)> =
+                c.x.iter()
+                    .zip(c.mean.iter().zip(&c.std))
+                    .map(|(&x, (&m, &s))| (x, (m + s).min(y1)))
+                    .collect();
             band.extend(
                 c.x.iter()
                     .zip(c.mean.iter().zip(&c.std))
@@ -160,7 +181,10 @@ where
                     .map(|(&x, (&m, &s))| (x, (m - s).max(m * 0.2).max(y0))),
             );
             chart
-                .draw_series(std::iter::once(Polygon::new(band, color.mix(0.18).filled())))
+                .draw_series(std::iter::once(Polygon::new(
+                    band,
+                    color.mix(0.18).filled(),
+                )))
                 .map_err(err)?;
         }
         let pts: Vec<(f64, f64)> = c.x.iter().copied().zip(c.mean.iter().copied()).collect();
@@ -194,7 +218,9 @@ where
         .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
         .map_err(err)?
         .label(legend.to_string())
-        .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], COLORS[0].mix(0.18).filled()));
+        .legend(|(x, y)| {
+            Rectangle::new([(x, y - 5), (x + 20, y + 5)], COLORS[0].mix(0.18).filled())
+        });
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
