@@ -65,7 +65,7 @@ pub fn diff_cmd(a: DiffArgs) -> Result<()> {
         );
     }
     if let Some(max) = a.max_relmse
-        && !(m.relmse <= max)
+        && (m.relmse.is_nan() || m.relmse > max)
     {
         eprintln!("luz: relMSE {:.6e} exceeds --max-relmse {max}", m.relmse);
         std::process::exit(1);
