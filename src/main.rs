@@ -10,6 +10,8 @@ use luz::render::{RenderSettings, render};
 use luz::scene::{LoadOptions, Scene};
 use luz::tools::parts::{self, PartIndex, PartJob, PartMeta, Split};
 
+mod cli_tools;
+
 #[derive(Parser)]
 #[command(
     name = "luz",
@@ -29,6 +31,13 @@ enum Command {
     Merge(MergeArgs),
     /// Write a procedural sky with a sun as an equirectangular EXR environment map.
     Sky(SkyArgs),
+    /// Compare an EXR against a reference: MSE, RMSE, relMSE, MAPE, max abs error.
+    Diff(cli_tools::DiffArgs),
+    /// Error against time of render variants over K seeds: CSV, plot and tables.
+    Converge(cli_tools::ConvergeArgs),
+    /// Render a reference (MIS, a disjoint seed stream; its noise floor in the EXR metadata).
+    /// Takes every `render` flag.
+    Reference(Box<RenderArgs>),
     /// Run the stiff and extreme cases (`scenes/stiff/`) and print their table; exit 1 on any
     /// failure.
     Check(CheckArgs),
@@ -160,7 +169,11 @@ fn main() {
 
 fn run() -> Result<()> {
     match Cli::parse().command {
-        Command::Render(args) => render_cmd(*args),
+        Command::Render(args) => render_cmd(*args, false),
+        Command::Reference(args) => render_cmd(*args, true),
+        Command::Diff(a) => cli_tools::diff_cmd(a),
+        Command::Converge(a) => cli_tools::converge_cmd(a),
+        Command::Merge(args) => merge_cmd(args),
         Command::Check(a) => {
             let ctx = luz::check::CheckContext::new(&a.repo);
             let rows = luz::check::run_all(&ctx, &a.filter)?;
@@ -170,7 +183,6 @@ fn run() -> Result<()> {
             }
             Ok(())
         }
-        Command::Merge(args) => merge_cmd(args),
         Command::Sky(a) => {
             let params = luz::sky::SkyParams {
                 width: a.width,
@@ -186,13 +198,12 @@ fn run() -> Result<()> {
     }
 }
 
-fn render_cmd(args: RenderArgs) -> Result<()> {
+fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
-    let opts = LoadOptions {
-        overrides: cli_overrides(&args),
-        light_sampling: args.light_sampling.clone(),
-        ..Default::default()
-    };
+    if reference {
+        cli_tools::force_mis(&mut args);
+    }
+    let opts = load_options(&args);
     let scene = Scene::load(&args.scene, &opts)?;
     let load_s = t0.elapsed().as_secs_f64();
     if args.verbose {
@@ -201,20 +212,10 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
             eprintln!("luz:   {line}");
         }
     }
-    let crop = args.crop.as_ref().map(|c| [c[0], c[1], c[2], c[3]]);
-    let settings = RenderSettings {
-        spp: args
-            .spp
-            .or(scene.spp)
-            .unwrap_or(if args.time.is_some() { u32::MAX } else { 64 }),
-        seed: args.seed.or(scene.seed).unwrap_or(0),
-        threads: args.threads,
-        progress: true,
-        integrator: scene.integrator,
-        crop,
-        time_limit: args.time,
-        ..Default::default()
-    };
+    let mut settings = render_settings(&args, &scene);
+    if reference {
+        settings = luz::tools::reference::reference_settings(settings);
+    }
     ctrlc::set_handler(|| {
         if luz::render::INTERRUPTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
             std::process::exit(130);
@@ -243,6 +244,9 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
     meta.insert("spp".into(), result.spp.to_string());
     meta.insert("seconds".into(), format!("{:.6}", result.seconds));
     meta.insert("seed".into(), settings.seed.to_string());
+    if reference {
+        cli_tools::reference_metadata(&mut meta, &args, &scene, &result.film);
+    }
     meta.insert("version".into(), env!("CARGO_PKG_VERSION").into());
     meta.insert("scene".into(), args.scene.display().to_string());
     meta.insert(
@@ -282,6 +286,34 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+fn load_options(args: &RenderArgs) -> LoadOptions {
+    LoadOptions {
+        overrides: cli_overrides(args),
+        light_sampling: args.light_sampling.clone(),
+        ..Default::default()
+    }
+}
+
+fn load_scene(args: &RenderArgs) -> Result<Scene> {
+    Scene::load(&args.scene, &load_options(args))
+}
+
+fn render_settings(args: &RenderArgs, scene: &Scene) -> RenderSettings {
+    RenderSettings {
+        spp: args
+            .spp
+            .or(scene.spp)
+            .unwrap_or(if args.time.is_some() { u32::MAX } else { 64 }),
+        seed: args.seed.or(scene.seed).unwrap_or(0),
+        threads: args.threads,
+        progress: true,
+        integrator: scene.integrator,
+        crop: args.crop.as_ref().map(|c| [c[0], c[1], c[2], c[3]]),
+        time_limit: args.time,
+        ..Default::default()
+    }
 }
 
 /// The render flags that mirror `[render]` fields become overrides of the scene, so the
