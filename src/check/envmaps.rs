@@ -191,6 +191,21 @@ pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
         "exact",
         0,
     ));
+    // The warning names the file, counts the texels and gives the first one.
+    let name = bad.display().to_string();
+    let warning = crate::lights::envmap::bad_texel_warning(&name, &report).unwrap_or_default();
+    let says_all = warning.contains(&name)
+        && warning.contains("4 texel(s)")
+        && warning.contains("x = 3, y = 2");
+    out.push(Outcome::new(
+        "env: bad-texel warning text",
+        "names file, count and first texel",
+        1.0,
+        if says_all { 1.0 } else { 0.0 },
+        0.0,
+        "exact",
+        0,
+    ));
     let render_pixel = |map: &Path| -> Result<(f64, u64)> {
         let ov = vec![format!(
             "lights.0.file={}",

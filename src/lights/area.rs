@@ -1,20 +1,20 @@
 //! Area light: an emissive triangle mesh (or quad) in world space, emitting radiance `L` that is
 //! constant or an image texture on the mesh's UVs, times `scale`.
 //!
-//! Parameters (scene file):
-//! - the shape: a mesh (`mesh = "file.obj"`) or a quad (`corner`, `edge_u`, `edge_v`)
-//! - `radiance = [r, g, b]` (W/(m²·sr)), or `texture = "file.exr"` (on the shape's UVs, v up:
-//!   the image's top row is at v = 1, as for material textures)
-//! - `scale = 1.0` multiplies the emission
+//! Parameters (scene file): an `[shapes.emitter]` table below a `quad` or `obj` shape (the
+//! mesh, in world space after its transform):
+//! - `emission = [r, g, b]` radiance (W/(m²·sr)), or `emission = { texture = "file.exr" }` on
+//!   the shape's UVs (v up: the image's top row is at v = 1; values are linear radiance)
+//! - `emission_scale = 1.0` multiplies the emission
 //! - `two_sided = false`: a one-sided emitter emits on the side of (v1 − v0) × (v2 − v0)
+//! - `name`, and `sampling = "area"` (the only strategy)
 //!
 //! ```toml
-//! [[lights]]
-//! type = "area"
-//! corner = [-0.5, 1.99, -0.5]
-//! edge_u = [1.0, 0.0, 0.0]
-//! edge_v = [0.0, 0.0, 1.0]
-//! radiance = [10.0, 10.0, 10.0]
+//! [[shapes]]
+//! type = "quad"
+//! vertices = [[-0.5, 1.99, -0.5], [0.5, 1.99, -0.5], [0.5, 1.99, 0.5], [-0.5, 1.99, 0.5]]
+//! [shapes.emitter]
+//! emission = [10.0, 10.0, 10.0]
 //! two_sided = false
 //! ```
 //!

@@ -2,8 +2,8 @@
 //!
 //! Parameters (scene file):
 //! - `radiance = [r, g, b]` (W/(m²·sr))
-//! - `sampling = "uniform"` (default) or `"cosine"`; `"importance"` is accepted and means
-//!   `"cosine"` (for a constant map the cosine lobe is what importance sampling would target)
+//! - `sampling = "uniform"` (default) or `"cosine"` (the scene loader rejects anything else;
+//!   the library also maps `Importance` to cosine, the lobe importance sampling would target)
 //!
 //! ```toml
 //! [[lights]]

@@ -1,17 +1,17 @@
 //! Environment map: radiance at infinity from an equirectangular (latitude–longitude) image.
 //!
-//! Parameters (scene file):
-//! - `filename = "sky.exr"`: the map (any format OpenImageIO reads; values are linear radiance)
+//! Parameters (scene file, a `[[lights]]` entry of `type = "envmap"`):
+//! - `file = "sky.exr"`: the map (any format OpenImageIO reads; values are linear radiance)
 //! - `scale = 1.0` multiplies the radiance
-//! - `to_world`: a rotation (orthonormal 3 × 3, rows) from the map's frame to the world
+//! - `transform = [...]`: rotation steps from the map's frame to the world
 //! - `sampling = "importance"` (default), `"cosine"` or `"uniform"`
-//! - `table_width`, `table_height`: resolution of the importance table (defaults
+//! - `table = [width, height]`: resolution of the importance table (default
 //!   min(w, 512) × min(h, 256))
 //!
 //! ```toml
 //! [[lights]]
 //! type = "envmap"
-//! filename = "envmaps/pisa.hdr"
+//! file = "textures/sky.exr"
 //! scale = 1.0
 //! sampling = "importance"
 //! ```

@@ -1,17 +1,19 @@
 //! Sphere light: a sphere whose surface emits a uniform radiance `L` outwards (a diffuse
 //! emitter; nothing is emitted into the sphere's inside).
 //!
-//! Parameters (scene file):
-//! - `center = [x, y, z]`, `radius = r` (> 0)
-//! - `radiance = [r, g, b]`: emitted radiance L (W/(m²·sr)) of every surface point, outwards
-//! - `sampling = "solid_angle"` (default) or `"area"` ([`SphereSampling`])
+//! Parameters (scene file): a `sphere` shape (`center`, `radius`, its `transform`) with an
+//! `[shapes.emitter]` table:
+//! - `emission = [r, g, b]`: emitted radiance L (W/(m²·sr)) of every surface point, outwards
+//! - `emission_scale = 1.0` multiplies it
+//! - `sampling = "solid_angle"` (default) or `"area"` ([`SphereSampling`]); `name`
 //!
 //! ```toml
-//! [[lights]]
+//! [[shapes]]
 //! type = "sphere"
 //! center = [0.0, 1.5, 0.0]
 //! radius = 0.1
-//! radiance = [20.0, 20.0, 20.0]
+//! [shapes.emitter]
+//! emission = [20.0, 20.0, 20.0]
 //! sampling = "solid_angle"
 //! ```
 //!
