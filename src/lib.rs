@@ -18,3 +18,4 @@ pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod sky;
+pub mod tools;

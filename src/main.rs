@@ -26,6 +26,61 @@ enum Command {
     Render(Box<RenderArgs>),
     /// Write a procedural sky with a sun as an equirectangular EXR environment map.
     Sky(SkyArgs),
+    /// Trace the same rays through Embree and obvhs and classify every disagreement
+    /// (exit 1 on real ones).
+    BvhCheck(BvhCheckArgs),
+    /// Embree vs obvhs ray throughput, renderer efficiency, build time and bytes/triangle.
+    Bench(BenchArgs),
+    /// Make large meshes from the Stanford dragon: 1:4 subdivisions (3.5M, 13.9M triangles)
+    /// and 16 flattened copies, as binary PLY.
+    GenMesh(GenMeshArgs),
+}
+
+#[derive(clap::Args)]
+struct BvhCheckArgs {
+    /// A scene (.toml) or a mesh (.ply, .ply.gz, .obj).
+    input: PathBuf,
+    /// Rays per ray set (primary, random, surface).
+    #[arg(long, default_value_t = 100_000)]
+    rays: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Build Embree without RTC_SCENE_FLAG_ROBUST.
+    #[arg(long)]
+    no_robust: bool,
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Rays per ray set for the throughput table.
+    #[arg(long, default_value_t = 1_000_000)]
+    rays: usize,
+    /// Folder of the generated meshes.
+    #[arg(long, default_value = "out/meshes")]
+    meshes: PathBuf,
+    /// Skip the 13.9M-triangle mesh.
+    #[arg(long)]
+    small: bool,
+    /// Scene for the renderer/raw-Embree ratio (needs a point light).
+    #[arg(long, default_value = "scenes/dragon.toml")]
+    scene: PathBuf,
+    #[arg(long, value_parser = ["low", "medium", "high"])]
+    bvh_quality: Option<String>,
+    #[arg(long)]
+    bvh_compact: bool,
+}
+
+#[derive(clap::Args)]
+struct GenMeshArgs {
+    /// Output folder (ignored by git).
+    #[arg(short, long, default_value = "out/meshes")]
+    output: PathBuf,
+    /// Source mesh (default: the dragon in the shared data).
+    #[arg(long)]
+    source: Option<PathBuf>,
+    /// Rewrite existing files.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(clap::Args)]
@@ -95,7 +150,13 @@ struct RenderArgs {
     /// Override a scene field: `--set camera.fov=30` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     overrides: Vec<String>,
-    /// Log what was built and how long each stage took.
+    /// Embree BVH build quality (scene field `render.bvh_quality`).
+    #[arg(long, value_parser = ["low", "medium", "high"])]
+    bvh_quality: Option<String>,
+    /// Compact Embree BVH: less memory, slower rays (scene field `render.bvh_compact`).
+    #[arg(long)]
+    bvh_compact: bool,
+    /// Log what was built and how long each stage took, and memory per triangle.
     #[arg(short, long)]
     verbose: bool,
 }
@@ -122,7 +183,68 @@ fn run() -> Result<()> {
             meta.insert("generator".into(), format!("luz sky {params:?}"));
             output::write_exr(&a.output, &luz::sky::sky(&params), &meta)
         }
+        Command::BvhCheck(a) => {
+            let (pos, idx, camera) = luz::tools::bvh_check::load_input(&a.input)?;
+            let opts = luz::tools::bvh_check::CheckOptions {
+                rays: a.rays,
+                seed: a.seed,
+                build: luz::accel::embree::BuildOptions {
+                    robust: !a.no_robust,
+                    ..Default::default()
+                },
+            };
+            let report =
+                luz::tools::bvh_check::check(&pos, &idx, &camera, &opts, &Default::default())?;
+            print!("{}", report.text());
+            if report.real() > 0 {
+                eprintln!("luz: bvh-check: {} real disagreements", report.real());
+                std::process::exit(1);
+            }
+            Ok(())
+        }
+        Command::Bench(a) => {
+            let dragon = shared_data().join("meshes/dragon_vrip.ply.gz");
+            let mut meshes = vec![a.meshes.join("dragon_3.5m.ply")];
+            if !a.small {
+                meshes.push(a.meshes.join("dragon_13.9m.ply"));
+            }
+            let build = luz::accel::embree::BuildOptions {
+                quality: a
+                    .bvh_quality
+                    .as_deref()
+                    .and_then(luz::scene::parse_quality)
+                    .unwrap_or(luz::accel::embree::BuildQuality::Medium),
+                compact: a.bvh_compact,
+                ..Default::default()
+            };
+            let scene = a.scene.exists().then_some(a.scene.as_path());
+            print!(
+                "{}",
+                luz::tools::bench::run(&dragon, &meshes, scene, a.rays, build)?
+            );
+            Ok(())
+        }
+        Command::GenMesh(a) => {
+            let src = a
+                .source
+                .unwrap_or_else(|| shared_data().join("meshes/dragon_vrip.ply.gz"));
+            for (p, n) in luz::tools::gen_mesh::generate(&src, &a.output, a.force)? {
+                if n > 0 {
+                    eprintln!("luz: wrote {} ({n} triangles)", p.display());
+                } else {
+                    eprintln!("luz: {} exists (--force rewrites)", p.display());
+                }
+            }
+            Ok(())
+        }
     }
+}
+
+/// `LUZ_SHARED_DATA`, else `../shared/data`.
+fn shared_data() -> PathBuf {
+    std::env::var_os("LUZ_SHARED_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("../shared/data"))
 }
 
 fn render_cmd(args: RenderArgs) -> Result<()> {
@@ -136,14 +258,31 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
     let load_s = t0.elapsed().as_secs_f64();
     if args.verbose {
         let p = &scene.plan;
+        let st = &scene.stats;
         eprintln!(
-            "luz: loaded {} in {load_s:.3} s: {} meshes ({} triangles), {} spheres, lights {:?}, images {:?}",
+            "luz: loaded {} in {load_s:.3} s (parse {:.3} s, BVH build {:.3} s): {} meshes, {} instances ({} triangles, {} stored), {} spheres, lights {:?}, images {:?}",
             args.scene.display(),
+            st.parse_s,
+            st.build_s,
             p.meshes,
+            p.instances,
             p.triangles,
+            st.stored_triangles,
             p.spheres,
             p.lights_by_type,
             p.images
+        );
+        let n = st.stored_triangles.max(1) as f64;
+        let mem = scene.accel.device().memory();
+        let peak = luz::tools::bench::peak_rss().unwrap_or(0);
+        eprintln!(
+            "luz: memory per stored triangle: peak RSS {:.1} B ({:.0} MB); our arrays {:.1} B (+ normals/UVs {:.1} B); Embree BVH {:.1} B now, {:.1} B at peak",
+            peak as f64 / n,
+            peak as f64 / 1e6,
+            st.mesh_bytes as f64 / n,
+            st.attribute_bytes as f64 / n,
+            mem.current() as f64 / n,
+            mem.peak() as f64 / n
         );
     }
     let crop = args.crop.as_ref().map(|c| [c[0], c[1], c[2], c[3]]);
@@ -167,6 +306,9 @@ fn render_cmd(args: RenderArgs) -> Result<()> {
         eprintln!("\nluz: interrupted: finishing the current pass (Ctrl-C again to quit)");
     })?;
     let result = render(&scene, &settings)?;
+    if args.verbose {
+        eprintln!("luz: render {:.3} s", result.seconds);
+    }
     let out = args
         .output
         .clone()
@@ -242,6 +384,15 @@ fn cli_overrides(args: &RenderArgs) -> Vec<String> {
     }
     if let Some(d) = args.rr_depth {
         out.push(format!("render.rr_depth={d}"));
+    }
+    if let Some(q) = &args.bvh_quality {
+        out.push(format!(
+            "render.bvh_quality={}",
+            toml::Value::String(q.clone())
+        ));
+    }
+    if args.bvh_compact {
+        out.push("render.bvh_compact=true".into());
     }
     out.extend(args.overrides.iter().cloned());
     out

@@ -15,8 +15,9 @@
 use std::ffi::c_void;
 use std::ptr::NonNull;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicI64, Ordering};
 
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 
 use crate::geometry::Ray;
 
@@ -66,9 +67,38 @@ pub fn enable_flush_to_zero() {
     }
 }
 
+/// Bytes Embree has allocated on one device (BVH nodes, primitive copies, build scratch),
+/// counted by a memory-monitor callback; `peak` is the high-water mark.
+#[derive(Debug, Default)]
+pub struct MemoryCounter {
+    current: AtomicI64,
+    peak: AtomicI64,
+}
+
+impl MemoryCounter {
+    /// Bytes held by Embree now.
+    pub fn current(&self) -> u64 {
+        self.current.load(Ordering::Relaxed).max(0) as u64
+    }
+    /// Highest number of bytes Embree held at once (includes build scratch).
+    pub fn peak(&self) -> u64 {
+        self.peak.load(Ordering::Relaxed).max(0) as u64
+    }
+}
+
+unsafe extern "C" fn memory_monitor(ptr: *mut c_void, bytes: isize, _post: bool) -> bool {
+    // SAFETY: ptr is the boxed MemoryCounter registered in `with_config`; the Device owns the
+    // box and releases the Embree device (so no more callbacks) before dropping it.
+    let counter = unsafe { &*(ptr as *const MemoryCounter) };
+    let now = counter.current.fetch_add(bytes as i64, Ordering::Relaxed) + bytes as i64;
+    counter.peak.fetch_max(now, Ordering::Relaxed);
+    true
+}
+
 /// An Embree device (`RTCDevice`), released on drop.
 pub struct Device {
     raw: NonNull<ffi::RTCDeviceTy>,
+    memory: Box<MemoryCounter>,
 }
 
 // SAFETY: Embree devices are thread-safe objects (the API allows use from any thread).
@@ -92,7 +122,22 @@ impl Device {
             let code = unsafe { ffi::rtcGetDeviceError(std::ptr::null_mut()) };
             EmbreeError::Device(format!("{code:?}"))
         })?;
-        Ok(Arc::new(Device { raw }))
+        let memory = Box::new(MemoryCounter::default());
+        // SAFETY: raw is a live device; the counter is boxed (stable address) and lives in the
+        // Device, which releases the Embree device before the box is dropped.
+        unsafe {
+            ffi::rtcSetDeviceMemoryMonitorFunction(
+                raw.as_ptr(),
+                Some(memory_monitor),
+                &*memory as *const MemoryCounter as *mut c_void,
+            )
+        };
+        Ok(Arc::new(Device { raw, memory }))
+    }
+
+    /// Embree's own allocations on this device.
+    pub fn memory(&self) -> &MemoryCounter {
+        &self.memory
     }
 
     fn check(&self, what: &'static str) -> Result<(), EmbreeError> {
@@ -240,7 +285,11 @@ pub enum BuildQuality {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
     pub t: f32,
+    /// Geometry id: in the top-level scene, or inside the instanced scene when `inst_id` is set.
     pub geom_id: u32,
+    /// Id of the instance geometry (in the top-level scene) the hit went through, or
+    /// [`INVALID_ID`] for geometry attached directly.
+    pub inst_id: u32,
     pub prim_id: u32,
     /// Barycentrics of vertices 1 and 2 for triangles; unused (0) for spheres.
     pub u: f32,
@@ -256,6 +305,7 @@ pub struct Hit {
 enum Attached {
     Mesh(Arc<TriangleBuffers>),
     Sphere(Box<SphereGeom>),
+    Instance(Arc<Scene>),
 }
 
 /// A committed Embree scene. Build with [`SceneBuilder`].
@@ -377,6 +427,44 @@ impl SceneBuilder {
         Ok(id)
     }
 
+    /// Places a committed scene (built on the same device) with an object-to-world transform
+    /// (affine: the bottom row of `to_world` is ignored). The instanced scene is stored once
+    /// however many instances reference it; hits through it carry `inst_id` = the returned id.
+    pub fn add_instance(&mut self, child: Arc<Scene>, to_world: &Mat4) -> Result<u32, EmbreeError> {
+        if !Arc::ptr_eq(&child._device, &self.device) {
+            return Err(EmbreeError::Call {
+                what: "add_instance",
+                code: "the instanced scene belongs to another device".into(),
+            });
+        }
+        let id = self.next_id();
+        let c = to_world.to_cols_array();
+        // RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR: the three columns of the linear part, then the
+        // translation.
+        let xfm: [f32; 12] = [
+            c[0], c[1], c[2], c[4], c[5], c[6], c[8], c[9], c[10], c[12], c[13], c[14],
+        ];
+        let dev = self.device.raw.as_ptr();
+        // SAFETY: the device and the child scene are live (Arcs held; the child is kept in
+        // `attached` for the life of this scene); xfm is 12 floats, read during the call.
+        unsafe {
+            let geom = ffi::rtcNewGeometry(dev, ffi::RTCGeometryType::RTC_GEOMETRY_TYPE_INSTANCE);
+            ffi::rtcSetGeometryInstancedScene(geom, child.raw.as_ptr());
+            ffi::rtcSetGeometryTransform(
+                geom,
+                0,
+                ffi::RTCFormat::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                xfm.as_ptr() as *const c_void,
+            );
+            ffi::rtcCommitGeometry(geom);
+            ffi::rtcAttachGeometryByID(self.raw.as_ptr(), geom, id);
+            ffi::rtcReleaseGeometry(geom);
+        }
+        self.attached.push(Attached::Instance(child));
+        self.device.check("instance geometry")?;
+        Ok(id)
+    }
+
     /// Builds the BVH.
     pub fn commit(self) -> Result<Scene, EmbreeError> {
         // SAFETY: raw is a live scene with all geometry attached.
@@ -436,6 +524,11 @@ fn raw_ray(ray: &Ray) -> ffi::RTCRay {
 }
 
 impl Scene {
+    /// The device this scene was built on (for instancing and memory reports).
+    pub fn device(&self) -> &Arc<Device> {
+        &self._device
+    }
+
     /// Closest hit along the ray within `[tmin, tmax]`.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let mut ctx = intersect_context();
@@ -457,6 +550,7 @@ impl Scene {
         Some(Hit {
             t: rh.ray.tfar,
             geom_id: rh.hit.geomID,
+            inst_id: rh.hit.instID[0],
             prim_id: rh.hit.primID,
             u: rh.hit.u,
             v: rh.hit.v,

@@ -1,3 +1,4 @@
 //! Acceleration structures: Embree for every render query, obvhs for cross-checks.
 
 pub mod embree;
+pub mod obvhs;

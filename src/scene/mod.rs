@@ -1,6 +1,7 @@
 //! Scene loading: TOML (serde) → a plan of what the scene needs → shapes, materials, lights and
 //! the Embree scene. Only what the plan lists is built.
 
+pub mod ply;
 pub mod schema;
 pub mod transform;
 
@@ -9,9 +10,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result, anyhow, bail};
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3};
+use rayon::prelude::*;
 
-use crate::accel::embree::{self, BuildOptions, SphereGeom, TriangleBuffers};
+use crate::accel::embree::{self, BuildOptions, BuildQuality, SphereGeom, TriangleBuffers};
 use crate::camera::Camera;
 use crate::geometry::{Ray, Rgb};
 use crate::image::{TextureSystem, Wrap};
@@ -39,6 +41,35 @@ pub struct Mesh {
 pub enum ShapeGeom {
     Mesh(Mesh),
     Sphere(SphereGeom),
+    /// A placement of a named mesh group (stored once, in its own Embree scene); the hit's
+    /// `geom_id` indexes `meshes`.
+    Instance(Instance),
+}
+
+/// One placement of a named mesh.
+pub struct Instance {
+    pub name: String,
+    pub meshes: Arc<Vec<Mesh>>,
+    pub to_world: Mat4,
+    /// Inverse transpose of `to_world`'s linear part (for normals).
+    pub normal_matrix: Mat3,
+}
+
+/// Sizes and times of a load, for `-v` and `luz bench`.
+#[derive(Clone, Debug, Default)]
+pub struct LoadStats {
+    /// Reading and parsing mesh files (seconds).
+    pub parse_s: f64,
+    /// Embree BVH build (`rtcCommitScene` of the top scene and instanced scenes, seconds).
+    pub build_s: f64,
+    /// Bytes in our triangle arrays (positions with padding, indices), each stored mesh once.
+    pub mesh_bytes: u64,
+    /// Bytes in shading normals and UVs.
+    pub attribute_bytes: u64,
+    /// Triangles stored (each named mesh once).
+    pub stored_triangles: u64,
+    /// Triangles in the scene counting every instance.
+    pub instanced_triangles: u64,
 }
 
 pub struct Shape {
@@ -53,6 +84,8 @@ pub struct Shape {
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Plan {
     pub meshes: usize,
+    /// `instance` shapes (placements of named meshes).
+    pub instances: usize,
     pub triangles: usize,
     pub spheres: usize,
     pub lights_by_type: Vec<(String, usize)>,
@@ -80,6 +113,7 @@ pub struct Scene {
     pub accel: embree::Scene,
     pub sphere: SceneSphere,
     pub plan: Plan,
+    pub stats: LoadStats,
 }
 
 /// Local geometry at a ray hit.
@@ -116,46 +150,31 @@ impl Scene {
         build(path, &base, file, opts).with_context(|| format!("in scene file {}", path.display()))
     }
 
-    /// Closest surface hit along the ray.
+    /// Closest surface hit along the ray, in world space (hits through an instance are
+    /// transformed from the mesh's object space).
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let hit = self.accel.intersect(ray)?;
-        let shape = hit.geom_id as usize;
+        let direct = hit.inst_id == embree::INVALID_ID;
+        let shape = if direct { hit.geom_id } else { hit.inst_id } as usize;
         Some(match &self.shapes[shape].geom {
             ShapeGeom::Mesh(mesh) => {
-                let [a, b, c] = mesh.tris.triangle(hit.prim_id);
-                let (u, v) = (hit.u, hit.v);
-                let w = 1.0 - u - v;
-                // From barycentrics, not o + t·d: the point then lies on the triangle's plane to
-                // within a few ulps of its vertices, whatever t's error.
-                let p = a * w + b * u + c * v;
-                let ng = (b - a).cross(c - a).normalize_or_zero();
-                let idx = mesh.tris.indices()[hit.prim_id as usize];
-                let ns = match &mesh.normals {
-                    Some(n) => {
-                        let ns = (n[idx[0] as usize] * w
-                            + n[idx[1] as usize] * u
-                            + n[idx[2] as usize] * v)
-                            .normalize_or_zero();
-                        if ns == Vec3::ZERO {
-                            ng
-                        } else if ns.dot(ng) < 0.0 {
-                            -ns
-                        } else {
-                            ns
-                        }
-                    }
-                    None => ng,
-                };
-                let uv = match &mesh.uvs {
-                    Some(t) => {
-                        t[idx[0] as usize] * w + t[idx[1] as usize] * u + t[idx[2] as usize] * v
-                    }
-                    None => Vec2::new(u, v),
-                };
+                let (p, ng, ns, uv) = mesh_hit(mesh, &hit);
                 SurfaceHit {
                     p,
                     ng,
                     ns,
+                    uv,
+                    shape,
+                    prim: hit.prim_id,
+                    t: hit.t,
+                }
+            }
+            ShapeGeom::Instance(inst) => {
+                let (p, ng, ns, uv) = mesh_hit(&inst.meshes[hit.geom_id as usize], &hit);
+                SurfaceHit {
+                    p: inst.to_world.transform_point3(p),
+                    ng: (inst.normal_matrix * ng).normalize_or_zero(),
+                    ns: (inst.normal_matrix * ns).normalize_or_zero(),
                     uv,
                     shape,
                     prim: hit.prim_id,
@@ -185,6 +204,38 @@ impl Scene {
         })
     }
 
+    /// Every triangle of the scene in world space (instances expanded), as one flat list of
+    /// positions and indices: what `luz bvh-check` gives both BVHs. Spheres are left out.
+    pub fn world_triangles(&self) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
+        let mut pos = Vec::new();
+        let mut idx = Vec::new();
+        let mut push = |m: &Mesh, xf: Option<&Mat4>| {
+            let base = pos.len() as u32;
+            pos.extend(m.tris.positions().iter().map(|p| match xf {
+                Some(x) => x.transform_point3(Vec3::from(*p)).to_array(),
+                None => *p,
+            }));
+            idx.extend(
+                m.tris
+                    .indices()
+                    .iter()
+                    .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+            );
+        };
+        for s in &self.shapes {
+            match &s.geom {
+                ShapeGeom::Mesh(m) => push(m, None),
+                ShapeGeom::Instance(inst) => {
+                    for m in inst.meshes.iter() {
+                        push(m, Some(&inst.to_world));
+                    }
+                }
+                ShapeGeom::Sphere(_) => {}
+            }
+        }
+        (pos, idx)
+    }
+
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
     }
@@ -192,6 +243,37 @@ impl Scene {
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {
         &self.materials[self.shapes[hit.shape].material]
     }
+}
+
+/// Point, unit geometric and shading normals and UV of a hit on a mesh, in the mesh's space.
+fn mesh_hit(mesh: &Mesh, hit: &embree::Hit) -> (Vec3, Vec3, Vec3, Vec2) {
+    let [a, b, c] = mesh.tris.triangle(hit.prim_id);
+    let (u, v) = (hit.u, hit.v);
+    let w = 1.0 - u - v;
+    // From barycentrics, not o + t·d: the point then lies on the triangle's plane to
+    // within a few ulps of its vertices, whatever t's error.
+    let p = a * w + b * u + c * v;
+    let ng = (b - a).cross(c - a).normalize_or_zero();
+    let idx = mesh.tris.indices()[hit.prim_id as usize];
+    let ns = match &mesh.normals {
+        Some(n) => {
+            let ns = (n[idx[0] as usize] * w + n[idx[1] as usize] * u + n[idx[2] as usize] * v)
+                .normalize_or_zero();
+            if ns == Vec3::ZERO {
+                ng
+            } else if ns.dot(ng) < 0.0 {
+                -ns
+            } else {
+                ns
+            }
+        }
+        None => ng,
+    };
+    let uv = match &mesh.uvs {
+        Some(t) => t[idx[0] as usize] * w + t[idx[1] as usize] * u + t[idx[2] as usize] * v,
+        None => Vec2::new(u, v),
+    };
+    (p, ng, ns, uv)
 }
 
 /// Parses the TOML text, applying `--set` overrides. Without overrides, errors keep the line
@@ -314,7 +396,10 @@ fn plan(file: &SceneFile, base: &Path) -> Plan {
     let mut counts: HashMap<&str, usize> = HashMap::new();
     for s in &file.shapes {
         match s {
-            ShapeDesc::Obj { emitter, .. } | ShapeDesc::Quad { emitter, .. } => {
+            ShapeDesc::Instance { .. } => plan.instances += 1,
+            ShapeDesc::Obj { emitter, .. }
+            | ShapeDesc::Quad { emitter, .. }
+            | ShapeDesc::Ply { emitter, .. } => {
                 plan.meshes += 1;
                 if let Some(e) = emitter {
                     texture_of(&e.emission, &mut plan);
@@ -402,9 +487,13 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
 
     let mut lights = Vec::new();
     let mut light_names = Vec::new();
+    let build_opts = build_options(&file.render, opts.build)?;
+    let mut stats = LoadStats::default();
     let device = embree::Device::new()?;
-    let mut builder = embree::SceneBuilder::new(device, opts.build)?;
+    let mut builder = embree::SceneBuilder::new(device.clone(), build_opts)?;
     let mut shapes = Vec::new();
+    // Named meshes, loaded and built (as their own Embree scene) on first use.
+    let mut named: HashMap<String, (Arc<Vec<Mesh>>, Arc<embree::Scene>)> = HashMap::new();
     for (i, desc) in file.shapes.iter().enumerate() {
         let what = format!("shapes[{i}]");
         match desc {
@@ -521,6 +610,85 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     light,
                 });
             }
+            ShapeDesc::Ply {
+                file: ply_file,
+                material,
+                transform,
+                emitter,
+            } => {
+                let ply_path = resolve(base, ply_file);
+                let m = transform::compose(transform);
+                let t = std::time::Instant::now();
+                let mesh = load_ply(&ply_path, &m)
+                    .with_context(|| format!("{what}: PLY file {}", ply_path.display()))?;
+                stats.parse_s += t.elapsed().as_secs_f64();
+                count_mesh(&mut stats, &mesh, 1);
+                builder.add_triangles(mesh.tris.clone())?;
+                plan.triangles += mesh.tris.indices().len();
+                let light = match emitter {
+                    Some(e) => {
+                        let (l, name) = area_light(e, &mesh, &what, base, opts, &mut images)?;
+                        lights.push(Light::Area(l));
+                        light_names.push(name);
+                        Some(lights.len() - 1)
+                    }
+                    None => None,
+                };
+                shapes.push(Shape {
+                    name: what.clone(),
+                    geom: ShapeGeom::Mesh(mesh),
+                    material: lookup(material, &what)?,
+                    light,
+                });
+            }
+            ShapeDesc::Instance {
+                mesh: mesh_name,
+                material,
+                transform,
+            } => {
+                let desc = file
+                    .meshes
+                    .get(mesh_name)
+                    .ok_or_else(|| anyhow!("{what}: no mesh named `{mesh_name}` in [meshes]"))?;
+                if !named.contains_key(mesh_name) {
+                    let mesh_path = resolve(base, &desc.file);
+                    let t = std::time::Instant::now();
+                    let meshes = load_mesh_file(&mesh_path, &transform::compose(&desc.transform))
+                        .with_context(|| {
+                        format!("mesh `{mesh_name}`: file {}", mesh_path.display())
+                    })?;
+                    stats.parse_s += t.elapsed().as_secs_f64();
+                    let mut child = embree::SceneBuilder::new(device.clone(), build_opts)?;
+                    for m in &meshes {
+                        child.add_triangles(m.tris.clone())?;
+                        count_mesh(&mut stats, m, 0);
+                    }
+                    let t = std::time::Instant::now();
+                    let child = Arc::new(child.commit()?);
+                    stats.build_s += t.elapsed().as_secs_f64();
+                    named.insert(mesh_name.clone(), (Arc::new(meshes), child));
+                }
+                let (meshes, child) = &named[mesh_name];
+                let m = transform::compose(transform);
+                if !m.is_finite() || m.determinant() == 0.0 {
+                    bail!("{what}: the instance transform is singular or not finite");
+                }
+                builder.add_instance(child.clone(), &m)?;
+                let tris: usize = meshes.iter().map(|m| m.tris.indices().len()).sum();
+                plan.triangles += tris;
+                stats.instanced_triangles += tris as u64;
+                shapes.push(Shape {
+                    name: format!("{what} ({mesh_name})"),
+                    geom: ShapeGeom::Instance(Instance {
+                        name: mesh_name.clone(),
+                        meshes: meshes.clone(),
+                        to_world: m,
+                        normal_matrix: transform::normal_matrix(&m),
+                    }),
+                    material: lookup(material, &what)?,
+                    light: None,
+                });
+            }
             ShapeDesc::Obj {
                 file: obj,
                 material,
@@ -534,6 +702,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     Some(_) => Some(lookup(material, &what)?),
                     None => None,
                 };
+                let t = std::time::Instant::now();
                 let loaded = load_obj(
                     &obj_path,
                     &m,
@@ -543,6 +712,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     &mut images,
                 )
                 .with_context(|| format!("{what}: OBJ file {}", obj_path.display()))?;
+                stats.parse_s += t.elapsed().as_secs_f64();
                 for ObjObject {
                     name,
                     mesh,
@@ -550,6 +720,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     emission,
                 } in loaded
                 {
+                    count_mesh(&mut stats, &mesh, 1);
                     builder.add_triangles(mesh.tris.clone())?;
                     plan.triangles += mesh.tris.indices().len();
                     // An explicit emitter wins; otherwise the MTL's emission (Ke, or Ka).
@@ -581,7 +752,10 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         }
     }
 
+    let t = std::time::Instant::now();
     let accel = builder.commit()?;
+    stats.build_s += t.elapsed().as_secs_f64();
+    drop(named);
     let (lo, hi) = accel.bounds();
     let sphere = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
         SceneSphere {
@@ -784,7 +958,110 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         accel,
         sphere,
         plan,
+        stats,
     })
+}
+
+/// Adds a stored mesh to the load statistics; `placements` is how many times it counts in
+/// the scene's triangle total (1 for a plain shape, 0 for a named mesh counted per instance).
+fn count_mesh(stats: &mut LoadStats, m: &Mesh, placements: u64) {
+    let n = m.tris.indices().len() as u64;
+    stats.mesh_bytes += m.tris.bytes() as u64;
+    stats.attribute_bytes += m.normals.as_ref().map_or(0, |v| v.capacity() * 12) as u64
+        + m.uvs.as_ref().map_or(0, |v| v.len() * 8) as u64;
+    stats.stored_triangles += n;
+    stats.instanced_triangles += n * placements;
+}
+
+/// Effective BVH build options: the scene's `[render] bvh_quality` / `bvh_compact` (which
+/// `--bvh-quality` / `--bvh-compact` set through overrides) over the caller's defaults.
+pub fn build_options(r: &schema::RenderDesc, defaults: BuildOptions) -> Result<BuildOptions> {
+    let mut b = defaults;
+    if let Some(q) = &r.bvh_quality {
+        b.quality = parse_quality(q).ok_or_else(|| {
+            anyhow!("field `render.bvh_quality`: `{q}` is not one of low, medium, high")
+        })?;
+    }
+    if let Some(c) = r.bvh_compact {
+        b.compact = c;
+    }
+    Ok(b)
+}
+
+/// `low`, `medium` or `high`.
+pub fn parse_quality(q: &str) -> Option<BuildQuality> {
+    match q {
+        "low" => Some(BuildQuality::Low),
+        "medium" => Some(BuildQuality::Medium),
+        "high" => Some(BuildQuality::High),
+        _ => None,
+    }
+}
+
+/// Loads a PLY file as one mesh transformed by `m` (in place: positions and normals are the
+/// arrays the parser filled, handed on without a copy).
+pub fn load_ply(path: &Path, m: &Mat4) -> Result<Mesh> {
+    if !path.exists() {
+        bail!("file not found");
+    }
+    let ply::PlyMesh {
+        mut positions,
+        indices,
+        normals,
+        uvs,
+    } = ply::read(path)?;
+    if indices.is_empty() {
+        bail!("the file has no faces");
+    }
+    if *m != Mat4::IDENTITY {
+        positions
+            .par_iter_mut()
+            .for_each(|p| *p = m.transform_point3(Vec3::from(*p)).to_array());
+        if let Some((i, p)) = positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+        {
+            bail!("vertex {i} is not finite after the transform ({p:?})");
+        }
+    }
+    let normals = normals.map(|mut n| {
+        let nm = transform::normal_matrix(m);
+        n.par_iter_mut()
+            .for_each(|v| *v = (nm * *v).normalize_or_zero());
+        n
+    });
+    let tris = Arc::new(TriangleBuffers::new(positions, indices)?);
+    Ok(Mesh {
+        tris,
+        normals,
+        uvs: uvs.map(Arc::from),
+    })
+}
+
+/// Loads a mesh file by extension: `.ply` / `.ply.gz` as one mesh, `.obj` as one mesh per
+/// object (MTL materials ignored: an instance's `material` applies).
+pub fn load_mesh_file(path: &Path, m: &Mat4) -> Result<Vec<Mesh>> {
+    let name = path.to_string_lossy().to_ascii_lowercase();
+    if name.ends_with(".ply") || name.ends_with(".ply.gz") {
+        Ok(vec![load_ply(path, m)?])
+    } else if name.ends_with(".obj") {
+        let mut scratch = vec![Material::Diffuse(Diffuse {
+            reflectance: Texture::Constant(Rgb::splat(0.5)),
+            two_sided: false,
+        })];
+        let objs = load_obj(
+            path,
+            m,
+            Some(0),
+            false,
+            &mut scratch,
+            &mut Images::default(),
+        )?;
+        Ok(objs.into_iter().map(|o| o.mesh).collect())
+    } else {
+        bail!("unknown mesh format (expected .ply, .ply.gz or .obj)")
+    }
 }
 
 /// Image resources, created on first need: a scene without images never loads OpenImageIO.

@@ -14,6 +14,9 @@ pub struct SceneFile {
     pub render: RenderDesc,
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
+    /// Named meshes, loaded once and placed by `instance` shapes.
+    #[serde(default)]
+    pub meshes: BTreeMap<String, MeshDesc>,
     #[serde(default)]
     pub shapes: Vec<ShapeDesc>,
     #[serde(default)]
@@ -71,6 +74,21 @@ pub struct RenderDesc {
     pub rr_depth: Option<u32>,
     /// Light selection for next-event estimation: `power` (default) or `uniform`.
     pub light_selection: Option<String>,
+    /// Embree BVH build quality: `low`, `medium` (default) or `high`.
+    pub bvh_quality: Option<String>,
+    /// Embree compact BVH (`RTC_SCENE_FLAG_COMPACT`): less memory, somewhat slower rays.
+    pub bvh_compact: Option<bool>,
+}
+
+/// A named mesh (`[meshes.NAME]`): a PLY or OBJ file (all OBJ objects together), stored once
+/// and placed by `instance` shapes.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDesc {
+    pub file: String,
+    /// Applied to the mesh's own vertices (its object space), before any instance transform.
+    #[serde(default)]
+    pub transform: Vec<TransformOp>,
 }
 
 fn default_true() -> bool {
@@ -173,6 +191,23 @@ pub enum ShapeDesc {
         transform: Vec<TransformOp>,
         /// Makes the shape an area light.
         emitter: Option<EmitterDesc>,
+    },
+    /// Stanford PLY (ASCII or binary, `.gz` too), one mesh.
+    Ply {
+        file: String,
+        material: Option<String>,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+        /// Makes the shape an area light.
+        emitter: Option<EmitterDesc>,
+    },
+    /// A placement of a named mesh (`[meshes.NAME]`) through an Embree instance: the mesh's
+    /// data and BVH are stored once however many instances there are.
+    Instance {
+        mesh: String,
+        material: Option<String>,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
     },
     Sphere {
         #[serde(default)]

@@ -1,0 +1,541 @@
+//! PLY meshes (ASCII, binary little- and big-endian; gzip-compressed when the file starts with
+//! the gzip magic), read by a small direct reader rather than `ply-rs`: `ply-rs` builds a
+//! property map per element (a `HashMap` per vertex), several times the size of the mesh, while
+//! this reader parses straight into the final position and index arrays (allocated once, with
+//! room for the padding vertex Embree needs, so handing them to
+//! [`TriangleBuffers`](crate::accel::embree::TriangleBuffers) copies nothing).
+//!
+//! Reads `vertex` (`x y z`, optional `nx ny nz`, optional `u v` / `s t` / `texture_u
+//! texture_v`; other properties are skipped) and `face` (`vertex_indices` or `vertex_index`
+//! lists, polygons fan-triangulated; other properties skipped). Other elements are skipped.
+//! [`write_binary`] writes positions and triangles as binary little-endian PLY.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow, bail};
+use glam::{Vec2, Vec3};
+
+/// A mesh as read from a PLY file.
+pub struct PlyMesh {
+    /// Capacity is one more than the length (room for Embree's padding vertex).
+    pub positions: Vec<[f32; 3]>,
+    pub indices: Vec<[u32; 3]>,
+    pub normals: Option<Vec<Vec3>>,
+    pub uvs: Option<Vec<Vec2>>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Ascii,
+    BinaryLe,
+    BinaryBe,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(s: &str) -> Option<Scalar> {
+        Some(match s {
+            "char" | "int8" => Scalar::I8,
+            "uchar" | "uint8" => Scalar::U8,
+            "short" | "int16" => Scalar::I16,
+            "ushort" | "uint16" => Scalar::U16,
+            "int" | "int32" => Scalar::I32,
+            "uint" | "uint32" => Scalar::U32,
+            "float" | "float32" => Scalar::F32,
+            "double" | "float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Property {
+    Scalar(Scalar, String),
+    List(Scalar, Scalar, String),
+}
+
+#[derive(Clone, Debug)]
+struct Element {
+    name: String,
+    count: usize,
+    props: Vec<Property>,
+}
+
+/// Reads a PLY file (gzip-compressed or not).
+pub fn read(path: &Path) -> Result<PlyMesh> {
+    let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut buf = BufReader::with_capacity(1 << 20, file);
+    let gz = buf.fill_buf()?.starts_with(&[0x1f, 0x8b]);
+    if gz {
+        let dec = flate2::bufread::MultiGzDecoder::new(buf);
+        read_from(&mut BufReader::with_capacity(1 << 20, dec))
+    } else {
+        read_from(&mut buf)
+    }
+}
+
+/// Reads PLY from any buffered reader.
+pub fn read_from<R: BufRead>(r: &mut R) -> Result<PlyMesh> {
+    let (format, elements) = header(r)?;
+    let mut mesh = PlyMesh {
+        positions: Vec::new(),
+        indices: Vec::new(),
+        normals: None,
+        uvs: None,
+    };
+    let mut ascii = AsciiTokens {
+        line: String::new(),
+        pos: 0,
+    };
+    for el in &elements {
+        match el.name.as_str() {
+            "vertex" => read_vertices(r, format, el, &mut mesh, &mut ascii)?,
+            "face" => read_faces(r, format, el, &mut mesh, &mut ascii)?,
+            _ => skip_element(r, format, el, &mut ascii)?,
+        }
+    }
+    let n = mesh.positions.len();
+    for (tri, idx) in mesh.indices.iter().enumerate() {
+        if let Some(&bad) = idx.iter().find(|&&i| i as usize >= n) {
+            bail!("face {tri} indexes vertex {bad}, but the file has {n} vertices");
+        }
+    }
+    Ok(mesh)
+}
+
+fn header<R: BufRead>(r: &mut R) -> Result<(Format, Vec<Element>)> {
+    let mut line = String::new();
+    let mut next = |line: &mut String| -> Result<()> {
+        line.clear();
+        if r.read_line(line)? == 0 {
+            bail!("unexpected end of file in the PLY header");
+        }
+        Ok(())
+    };
+    next(&mut line)?;
+    if line.trim_end() != "ply" {
+        bail!("not a PLY file (no `ply` magic line)");
+    }
+    let mut format = None;
+    let mut elements: Vec<Element> = Vec::new();
+    loop {
+        next(&mut line)?;
+        let words: Vec<&str> = line.split_ascii_whitespace().collect();
+        match words.as_slice() {
+            [] => {}
+            ["comment", ..] | ["obj_info", ..] => {}
+            ["format", f, _version] => {
+                format = Some(match *f {
+                    "ascii" => Format::Ascii,
+                    "binary_little_endian" => Format::BinaryLe,
+                    "binary_big_endian" => Format::BinaryBe,
+                    _ => bail!("unknown PLY format `{f}`"),
+                })
+            }
+            ["element", name, count] => elements.push(Element {
+                name: name.to_string(),
+                count: count
+                    .parse()
+                    .map_err(|_| anyhow!("bad element count `{count}`"))?,
+                props: Vec::new(),
+            }),
+            ["property", "list", ct, it, name] => {
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| anyhow!("property before any element"))?;
+                let ct = Scalar::parse(ct).ok_or_else(|| anyhow!("unknown PLY type `{ct}`"))?;
+                let it = Scalar::parse(it).ok_or_else(|| anyhow!("unknown PLY type `{it}`"))?;
+                el.props.push(Property::List(ct, it, name.to_string()));
+            }
+            ["property", ty, name] => {
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| anyhow!("property before any element"))?;
+                let ty = Scalar::parse(ty).ok_or_else(|| anyhow!("unknown PLY type `{ty}`"))?;
+                el.props.push(Property::Scalar(ty, name.to_string()));
+            }
+            ["end_header"] => break,
+            other => bail!("unexpected PLY header line `{}`", other.join(" ")),
+        }
+    }
+    let format = format.ok_or_else(|| anyhow!("PLY header has no `format` line"))?;
+    Ok((format, elements))
+}
+
+/// Whitespace-separated tokens of an ASCII body, across lines.
+struct AsciiTokens {
+    line: String,
+    pos: usize,
+}
+
+impl AsciiTokens {
+    fn next<R: BufRead>(&mut self, r: &mut R) -> Result<&str> {
+        loop {
+            let rest = &self.line[self.pos..];
+            let start = rest.len() - rest.trim_start().len();
+            let rest = &rest[start..];
+            if !rest.is_empty() {
+                let end = rest
+                    .find(|c: char| c.is_ascii_whitespace())
+                    .unwrap_or(rest.len());
+                let tok_start = self.pos + start;
+                self.pos = tok_start + end;
+                return Ok(&self.line[tok_start..tok_start + end]);
+            }
+            self.line.clear();
+            self.pos = 0;
+            if r.read_line(&mut self.line)? == 0 {
+                bail!("unexpected end of file in the PLY body");
+            }
+        }
+    }
+    fn value<R: BufRead>(&mut self, r: &mut R) -> Result<f64> {
+        let t = self.next(r)?;
+        t.parse::<f64>()
+            .map_err(|_| anyhow!("bad number `{t}` in the PLY body"))
+    }
+}
+
+fn read_scalar<R: Read>(r: &mut R, format: Format, ty: Scalar) -> Result<f64> {
+    let mut b = [0u8; 8];
+    let n = ty.size();
+    r.read_exact(&mut b[..n])
+        .context("unexpected end of file in the PLY body")?;
+    Ok(decode(&b[..n], format, ty))
+}
+
+#[inline]
+fn decode(b: &[u8], format: Format, ty: Scalar) -> f64 {
+    macro_rules! get {
+        ($t:ty, $n:expr) => {{
+            let a: [u8; $n] = b[..$n].try_into().expect("sized above");
+            if format == Format::BinaryBe {
+                <$t>::from_be_bytes(a) as f64
+            } else {
+                <$t>::from_le_bytes(a) as f64
+            }
+        }};
+    }
+    match ty {
+        Scalar::I8 => b[0] as i8 as f64,
+        Scalar::U8 => b[0] as f64,
+        Scalar::I16 => get!(i16, 2),
+        Scalar::U16 => get!(u16, 2),
+        Scalar::I32 => get!(i32, 4),
+        Scalar::U32 => get!(u32, 4),
+        Scalar::F32 => get!(f32, 4),
+        Scalar::F64 => get!(f64, 8),
+    }
+}
+
+fn value<R: BufRead>(
+    r: &mut R,
+    format: Format,
+    ty: Scalar,
+    ascii: &mut AsciiTokens,
+) -> Result<f64> {
+    if format == Format::Ascii {
+        ascii.value(r)
+    } else {
+        read_scalar(r, format, ty)
+    }
+}
+
+fn read_vertices<R: BufRead>(
+    r: &mut R,
+    format: Format,
+    el: &Element,
+    mesh: &mut PlyMesh,
+    ascii: &mut AsciiTokens,
+) -> Result<()> {
+    // Slot of each property: 0..3 position, 3..6 normal, 6..8 uv, usize::MAX skipped.
+    let mut slots = Vec::new();
+    for p in &el.props {
+        match p {
+            Property::Scalar(_, name) => slots.push(match name.as_str() {
+                "x" => 0,
+                "y" => 1,
+                "z" => 2,
+                "nx" => 3,
+                "ny" => 4,
+                "nz" => 5,
+                "u" | "s" | "texture_u" | "texture_s" => 6,
+                "v" | "t" | "texture_v" | "texture_t" => 7,
+                _ => usize::MAX,
+            }),
+            Property::List(..) => slots.push(usize::MAX),
+        }
+    }
+    let has = |s: usize| slots.contains(&s);
+    if !(has(0) && has(1) && has(2)) {
+        bail!("the vertex element lacks x, y or z");
+    }
+    let normals = has(3) && has(4) && has(5);
+    let uvs = has(6) && has(7);
+    mesh.positions = Vec::with_capacity(el.count + 1);
+    let mut ns = Vec::with_capacity(if normals { el.count } else { 0 });
+    let mut ts = Vec::with_capacity(if uvs { el.count } else { 0 });
+    let all_scalar = el.props.iter().all(|p| matches!(p, Property::Scalar(..)));
+    let mut row = Vec::new();
+    let mut vals = [0.0f64; 8];
+    for i in 0..el.count {
+        if format != Format::Ascii && all_scalar {
+            // Fast path: one read per vertex.
+            let sizes: usize = el
+                .props
+                .iter()
+                .map(|p| match p {
+                    Property::Scalar(t, _) => t.size(),
+                    Property::List(..) => 0,
+                })
+                .sum();
+            row.resize(sizes, 0);
+            r.read_exact(&mut row)
+                .with_context(|| format!("unexpected end of file at vertex {i}"))?;
+            let mut off = 0;
+            for (p, &slot) in el.props.iter().zip(&slots) {
+                let Property::Scalar(t, _) = p else {
+                    unreachable!()
+                };
+                if slot != usize::MAX {
+                    vals[slot] = decode(&row[off..], format, *t);
+                }
+                off += t.size();
+            }
+        } else {
+            for (p, &slot) in el.props.iter().zip(&slots) {
+                match p {
+                    Property::Scalar(t, _) => {
+                        let v = value(r, format, *t, ascii)?;
+                        if slot != usize::MAX {
+                            vals[slot] = v;
+                        }
+                    }
+                    Property::List(ct, it, _) => {
+                        let n = value(r, format, *ct, ascii)? as usize;
+                        for _ in 0..n {
+                            value(r, format, *it, ascii)?;
+                        }
+                    }
+                }
+            }
+        }
+        let p = [vals[0] as f32, vals[1] as f32, vals[2] as f32];
+        if !p.iter().all(|c| c.is_finite()) {
+            bail!("vertex {i} is not finite ({p:?})");
+        }
+        mesh.positions.push(p);
+        if normals {
+            ns.push(Vec3::new(vals[3] as f32, vals[4] as f32, vals[5] as f32));
+        }
+        if uvs {
+            ts.push(Vec2::new(vals[6] as f32, vals[7] as f32));
+        }
+    }
+    mesh.normals = normals.then_some(ns);
+    mesh.uvs = uvs.then_some(ts);
+    Ok(())
+}
+
+fn read_faces<R: BufRead>(
+    r: &mut R,
+    format: Format,
+    el: &Element,
+    mesh: &mut PlyMesh,
+    ascii: &mut AsciiTokens,
+) -> Result<()> {
+    let list = el.props.iter().position(
+        |p| matches!(p, Property::List(_, _, n) if n == "vertex_indices" || n == "vertex_index"),
+    );
+    let Some(list) = list else {
+        bail!("the face element has no vertex_indices list");
+    };
+    mesh.indices = Vec::with_capacity(el.count);
+    let mut poly: Vec<u32> = Vec::with_capacity(8);
+    let mut b = [0u8; 8];
+    for f in 0..el.count {
+        for (k, p) in el.props.iter().enumerate() {
+            match p {
+                Property::Scalar(t, _) => {
+                    value(r, format, *t, ascii)?;
+                }
+                Property::List(ct, it, _) => {
+                    let n = value(r, format, *ct, ascii)? as usize;
+                    if k != list {
+                        for _ in 0..n {
+                            value(r, format, *it, ascii)?;
+                        }
+                        continue;
+                    }
+                    poly.clear();
+                    for _ in 0..n {
+                        let v = if format == Format::Ascii {
+                            ascii.value(r)?
+                        } else {
+                            let s = it.size();
+                            r.read_exact(&mut b[..s])
+                                .with_context(|| format!("unexpected end of file at face {f}"))?;
+                            decode(&b[..s], format, *it)
+                        };
+                        if v < 0.0 || v >= u32::MAX as f64 {
+                            bail!("face {f} has the vertex index {v}");
+                        }
+                        poly.push(v as u32);
+                    }
+                    for j in 1..poly.len().saturating_sub(1) {
+                        mesh.indices.push([poly[0], poly[j], poly[j + 1]]);
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn skip_element<R: BufRead>(
+    r: &mut R,
+    format: Format,
+    el: &Element,
+    ascii: &mut AsciiTokens,
+) -> Result<()> {
+    for _ in 0..el.count {
+        for p in &el.props {
+            match p {
+                Property::Scalar(t, _) => {
+                    value(r, format, *t, ascii)?;
+                }
+                Property::List(ct, it, _) => {
+                    let n = value(r, format, *ct, ascii)? as usize;
+                    for _ in 0..n {
+                        value(r, format, *it, ascii)?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes positions and triangles as binary little-endian PLY (`float x y z`, `uchar uint
+/// vertex_indices`), through a temporary name renamed at the end.
+pub fn write_binary(path: &Path, positions: &[[f32; 3]], indices: &[[u32; 3]]) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let tmp = path.with_extension("ply.tmp");
+    {
+        let mut w = BufWriter::with_capacity(1 << 20, File::create(&tmp)?);
+        write!(
+            w,
+            "ply\nformat binary_little_endian 1.0\ncomment written by luz\n\
+             element vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
+             element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+            positions.len(),
+            indices.len()
+        )?;
+        for p in positions {
+            for c in p {
+                w.write_all(&c.to_le_bytes())?;
+            }
+        }
+        for t in indices {
+            w.write_all(&[3u8])?;
+            for i in t {
+                w.write_all(&i.to_le_bytes())?;
+            }
+        }
+        w.flush()?;
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ASCII: &str = "ply\nformat ascii 1.0\ncomment x\nelement vertex 4\n\
+        property float x\nproperty float y\nproperty float z\nproperty float confidence\n\
+        property float u\nproperty float v\n\
+        element face 2\nproperty list uchar int vertex_indices\nproperty uchar flags\n\
+        end_header\n0 0 0 1 0 0\n1 0 0 1 1 0\n1 1 0 1 1 1\n0 1 0 1 0 1\n4 0 1 2 3 7\n3 0 2 1 0\n";
+
+    #[test]
+    fn ascii_quads_are_fan_triangulated_and_extra_properties_skipped() {
+        let m = read_from(&mut ASCII.as_bytes()).unwrap();
+        assert_eq!(m.positions.len(), 4);
+        assert!(m.positions.capacity() > 4, "room for the padding vertex");
+        assert_eq!(m.indices, vec![[0, 1, 2], [0, 2, 3], [0, 2, 1]]);
+        assert_eq!(m.uvs.as_ref().unwrap()[2], Vec2::new(1.0, 1.0));
+        assert!(m.normals.is_none());
+    }
+
+    #[test]
+    fn binary_round_trip_and_big_endian() {
+        let pos = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.5], [0.0, 2.0, -1.0]];
+        let idx = vec![[0, 1, 2], [2, 1, 0]];
+        let dir = std::env::temp_dir().join(format!("luz-ply-{}", std::process::id()));
+        let p = dir.join("t.ply");
+        write_binary(&p, &pos, &idx).unwrap();
+        let m = read(&p).unwrap();
+        assert_eq!(m.positions, pos);
+        assert_eq!(m.indices, idx);
+        // The same mesh, big-endian with double positions and a ushort-count list.
+        let mut be = b"ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty double x\n\
+            property double y\nproperty double z\nelement face 2\n\
+            property list ushort uint vertex_indices\nend_header\n"
+            .to_vec();
+        for p in &pos {
+            for c in p {
+                be.extend_from_slice(&(*c as f64).to_be_bytes());
+            }
+        }
+        for t in &idx {
+            be.extend_from_slice(&3u16.to_be_bytes());
+            for i in t {
+                be.extend_from_slice(&i.to_be_bytes());
+            }
+        }
+        let m = read_from(&mut be.as_slice()).unwrap();
+        assert_eq!(m.positions, pos);
+        assert_eq!(m.indices, idx);
+        // gzip.
+        let gz = dir.join("t.ply.gz");
+        let mut enc = flate2::write::GzEncoder::new(File::create(&gz).unwrap(), Default::default());
+        enc.write_all(ASCII.as_bytes()).unwrap();
+        enc.finish().unwrap();
+        assert_eq!(read(&gz).unwrap().indices.len(), 3);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn bad_files_are_errors() {
+        assert!(read_from(&mut "obj\n".as_bytes()).is_err());
+        let short = ASCII.replace("3 0 2 1 0\n", "");
+        assert!(read_from(&mut short.as_bytes()).is_err());
+        let bad = ASCII.replace("3 0 2 1 0", "3 0 2 9 0");
+        let e = read_from(&mut bad.as_bytes()).err().unwrap();
+        assert!(format!("{e}").contains("indexes vertex 9"), "{e}");
+    }
+}
