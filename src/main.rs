@@ -62,7 +62,7 @@ struct BenchArgs {
     #[arg(long)]
     small: bool,
     /// Scene for the renderer/raw-Embree ratio (needs a point light).
-    #[arg(long, default_value = "scenes/dragon.toml")]
+    #[arg(long, default_value = "benches/dragon.toml")]
     scene: PathBuf,
     #[arg(long, value_parser = ["low", "medium", "high"])]
     bvh_quality: Option<String>,

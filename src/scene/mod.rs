@@ -587,6 +587,9 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     Vec2::new(0.0, 1.0),
                 ]);
                 let tris = Arc::new(TriangleBuffers::new(pos, vec![[0, 1, 2], [0, 2, 3]])?);
+                stats.mesh_bytes += tris.bytes() as u64;
+                stats.stored_triangles += 2;
+                stats.instanced_triangles += 2;
                 builder.add_triangles(tris.clone())?;
                 plan.triangles += 2;
                 let mesh = Mesh {

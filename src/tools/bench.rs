@@ -9,8 +9,9 @@
 //!    camera rays in scanline order) and incoherent (segments between random surface points),
 //!    all cores, and the ratio.
 //! 3. Renderer efficiency: a scene rendered with the renderer's own rays/s, over raw Embree
-//!    rays/s on the same ray distribution (the scene's jittered camera rays, plus a shadow ray
-//!    from each hit to the scene's point light: what the direct integrator traces there).
+//!    rays/s on the same ray distribution: the scene's jittered camera rays and, from each
+//!    hit, a shadow ray to the scene's point light and a cosine-distributed bounce ray (what
+//!    the direct integrator traces there: light sample plus BSDF sample).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -18,7 +19,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use glam::Mat4;
+use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 
 use crate::accel::embree::{self, BuildOptions, TriangleBuffers};
@@ -182,7 +183,21 @@ pub fn renderer_ratio(scene_path: &Path, spp: u32) -> Result<(f64, f64)> {
                     let o = p + off;
                     let shadow = Ray::segment(o, light - o, 1.0 - 1e-4);
                     std::hint::black_box(scene.accel.occluded(&shadow));
-                    n += 1;
+                    // Cosine-weighted bounce on the side the ray came from.
+                    let side = if ng.dot(ray.d) < 0.0 { ng } else { -ng };
+                    let h =
+                        crate::sampling::rng::hash(&[n, c.len() as u64, ray.d.x.to_bits() as u64]);
+                    let (u1, u2) = (
+                        (h >> 40) as f32 / 16_777_216.0,
+                        (h & 0xff_ffff) as f32 / 16_777_216.0,
+                    );
+                    let f = crate::geometry::Frame::from_normal(side);
+                    let (r, phi) = (u1.sqrt(), std::f32::consts::TAU * u2);
+                    let local = Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u1).max(0.0).sqrt());
+                    let d = f.s * local.x + f.t * local.y + f.n * local.z;
+                    let bounce = Ray::new(p + side * 1e-4, d);
+                    std::hint::black_box(scene.accel.intersect(&bounce));
+                    n += 2;
                 }
             }
             n
