@@ -273,7 +273,7 @@ pub fn rays(
 ) -> Vec<Ray> {
     let (lo, hi) = bounds(tris.positions());
     let diag = (hi - lo).length();
-    let s = mix64(seed ^ kind as u64 * 0x9e37_79b9);
+    let s = mix64(seed ^ (kind as u64 * 0x9e37_79b9));
     match kind {
         RayKind::Primary => {
             let aspect = camera.width as f64 / camera.height as f64;
@@ -321,6 +321,18 @@ fn bounds(p: &[[f32; 3]]) -> (Vec3, Vec3) {
         |(lo, hi), v| (lo.min(Vec3::from(*v)), hi.max(Vec3::from(*v))),
     )
 }
+
+/// Each engine's closest hit (t, primitive), |Δt|·|d| when on the same primitive, and the
+/// disagreements of one ray.
+type RayOutcome = (
+    Option<(f32, u32)>,
+    Option<(f32, u32)>,
+    f64,
+    Vec<Disagreement>,
+);
+
+/// Positions, triangles and the camera of the primary rays.
+pub type CheckInput = (Vec<[f32; 3]>, Vec<[u32; 3]>, Camera);
 
 struct Ctx<'a> {
     tris: &'a TriangleBuffers,
@@ -445,63 +457,55 @@ pub fn check(
     let mut all = Vec::new();
     for kind in RayKind::ALL {
         let rs = rays(kind, opts.rays, opts.seed, camera, &tris);
-        let per_ray: Vec<(
-            Option<(f32, u32)>,
-            Option<(f32, u32)>,
-            f64,
-            Vec<Disagreement>,
-        )> = rs
+        let per_ray: Vec<RayOutcome> = rs
             .par_iter()
-            .map_init(
-                || crate::accel::embree::enable_flush_to_zero(),
-                |_, ray| {
-                    let e = scene.intersect(ray).map(|h| (h.t, h.prim_id));
-                    let o = obvhs.intersect(ray);
-                    let mut out = Vec::new();
-                    let mut dt = 0.0;
-                    let mut push = |query, class| {
-                        out.push(Disagreement {
-                            kind,
-                            query,
-                            class,
-                            ray: *ray,
-                            embree: e,
-                            obvhs: o,
-                        })
-                    };
-                    match (e, o) {
-                        (None, None) => {}
-                        (Some(eh), None) => push(
-                            Query::HitMiss,
-                            ctx.one_sided(ray, eh.1, Class::EdgeLeakObvhs),
-                        ),
-                        (None, Some(oh)) => push(
-                            Query::HitMiss,
-                            ctx.one_sided(ray, oh.1, Class::EdgeLeakEmbree),
-                        ),
-                        (Some(eh), Some(oh)) => {
-                            if eh.1 == oh.1 {
-                                dt = ctx.dist(ray, eh.0 as f64 - oh.0 as f64);
-                            }
-                            if let Some((q, c)) = ctx.classify_hits(ray, eh, oh) {
-                                push(q, c);
-                            }
+            .map_init(crate::accel::embree::enable_flush_to_zero, |_, ray| {
+                let e = scene.intersect(ray).map(|h| (h.t, h.prim_id));
+                let o = obvhs.intersect(ray);
+                let mut out = Vec::new();
+                let mut dt = 0.0;
+                let mut push = |query, class| {
+                    out.push(Disagreement {
+                        kind,
+                        query,
+                        class,
+                        ray: *ray,
+                        embree: e,
+                        obvhs: o,
+                    })
+                };
+                match (e, o) {
+                    (None, None) => {}
+                    (Some(eh), None) => push(
+                        Query::HitMiss,
+                        ctx.one_sided(ray, eh.1, Class::EdgeLeakObvhs),
+                    ),
+                    (None, Some(oh)) => push(
+                        Query::HitMiss,
+                        ctx.one_sided(ray, oh.1, Class::EdgeLeakEmbree),
+                    ),
+                    (Some(eh), Some(oh)) => {
+                        if eh.1 == oh.1 {
+                            dt = ctx.dist(ray, eh.0 as f64 - oh.0 as f64);
+                        }
+                        if let Some((q, c)) = ctx.classify_hits(ray, eh, oh) {
+                            push(q, c);
                         }
                     }
-                    let eo = scene.occluded(ray);
-                    let oo = obvhs.occluded(ray);
-                    if eo != oo {
-                        // The occluding engine's closest hit says what it saw.
-                        let class = match (eo, e, o) {
-                            (true, Some(eh), _) => ctx.one_sided(ray, eh.1, Class::EdgeLeakObvhs),
-                            (false, _, Some(oh)) => ctx.one_sided(ray, oh.1, Class::EdgeLeakEmbree),
-                            _ => Class::Real,
-                        };
-                        push(Query::Occlusion, class);
-                    }
-                    (e, o, dt, out)
-                },
-            )
+                }
+                let eo = scene.occluded(ray);
+                let oo = obvhs.occluded(ray);
+                if eo != oo {
+                    // The occluding engine's closest hit says what it saw.
+                    let class = match (eo, e, o) {
+                        (true, Some(eh), _) => ctx.one_sided(ray, eh.1, Class::EdgeLeakObvhs),
+                        (false, _, Some(oh)) => ctx.one_sided(ray, oh.1, Class::EdgeLeakEmbree),
+                        _ => Class::Real,
+                    };
+                    push(Query::Occlusion, class);
+                }
+                (e, o, dt, out)
+            })
             .collect();
         let mut st = KindStats {
             rays: rs.len(),
@@ -543,7 +547,7 @@ pub fn check(
 
 /// Triangles and a camera from a scene file (`.toml`: its camera, all meshes in world space,
 /// instances expanded) or a bare mesh file (`.ply`, `.ply.gz`, `.obj`: a framing camera).
-pub fn load_input(path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]>, Camera)> {
+pub fn load_input(path: &Path) -> Result<CheckInput> {
     let is_scene = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
