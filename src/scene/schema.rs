@@ -14,6 +14,9 @@ pub struct SceneFile {
     pub render: RenderDesc,
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
+    /// Named meshes, loaded once and placed by `instance` shapes.
+    #[serde(default)]
+    pub meshes: BTreeMap<String, MeshDesc>,
     #[serde(default)]
     pub shapes: Vec<ShapeDesc>,
     #[serde(default)]
@@ -83,6 +86,10 @@ pub struct RenderDesc {
     /// where f32 has the most precision (needed at 1e7 and beyond).
     #[serde(default)]
     pub rebase: bool,
+    /// Embree BVH build quality: `low`, `medium` (default) or `high`.
+    pub bvh_quality: Option<String>,
+    /// Embree compact BVH (`RTC_SCENE_FLAG_COMPACT`): less memory, somewhat slower rays.
+    pub bvh_compact: Option<bool>,
 }
 
 #[derive(Debug, Deserialize, Clone)]
@@ -90,6 +97,17 @@ pub struct RenderDesc {
 pub enum OffsetDesc {
     Named(String),
     Fixed(f32),
+}
+
+/// A named mesh (`[meshes.NAME]`): a PLY or OBJ file (all OBJ objects together), stored once
+/// and placed by `instance` shapes.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDesc {
+    pub file: String,
+    /// Applied to the mesh's own vertices (its object space), before any instance transform.
+    #[serde(default)]
+    pub transform: Vec<TransformOp>,
 }
 
 fn default_true() -> bool {
@@ -192,6 +210,23 @@ pub enum ShapeDesc {
         transform: Vec<TransformOp>,
         /// Makes the shape an area light.
         emitter: Option<EmitterDesc>,
+    },
+    /// Stanford PLY (ASCII or binary, `.gz` too), one mesh.
+    Ply {
+        file: String,
+        material: Option<String>,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+        /// Makes the shape an area light.
+        emitter: Option<EmitterDesc>,
+    },
+    /// A placement of a named mesh (`[meshes.NAME]`) through an Embree instance: the mesh's
+    /// data and BVH are stored once however many instances there are.
+    Instance {
+        mesh: String,
+        material: Option<String>,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
     },
     Sphere {
         #[serde(default)]
