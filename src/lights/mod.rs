@@ -47,6 +47,19 @@ pub struct LightSample {
     pub delta: bool,
 }
 
+/// Unit direction, distance and squared distance from `from` to `to`, in f64 where it matters
+/// (for 1e30 W/sr at tiny distances the square of an f32 distance overflows); `None` when the
+/// points coincide.
+pub fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f64, f64)> {
+    let d = (to - from).as_dvec3();
+    let d2 = d.length_squared();
+    if d2 == 0.0 {
+        return None;
+    }
+    let dist = d2.sqrt();
+    Some(((d / dist).as_vec3(), dist, d2))
+}
+
 impl LightSample {
     /// A sample of a delta light at `p_light` (point-like: no surface normal).
     pub fn delta_from_point(radiance: Rgb, wi: Vec3, dist: f32, p_light: Vec3) -> Self {

@@ -39,15 +39,8 @@ impl PointLight {
     }
 
     pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
-        let to_light = self.position - ctx.p;
-        // In f64: for 1e30 W/sr at tiny distances the square of an f32 distance overflows.
-        let d2 = to_light.as_dvec3().length_squared();
-        if d2 == 0.0 {
-            return None;
-        }
-        let dist = d2.sqrt();
+        let (wi, dist, d2) = super::towards(ctx.p, self.position)?;
         let radiance = (self.intensity.as_dvec3() / d2).as_vec3();
-        let wi = (to_light.as_dvec3() / dist).as_vec3();
         Some(LightSample::delta_from_point(
             radiance,
             wi,

@@ -85,13 +85,7 @@ impl SpotLight {
     }
 
     pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
-        let to_light = self.position - ctx.p;
-        let d2 = to_light.as_dvec3().length_squared();
-        if d2 == 0.0 {
-            return None;
-        }
-        let dist = d2.sqrt();
-        let wi = (to_light.as_dvec3() / dist).as_vec3();
+        let (wi, dist, d2) = super::towards(ctx.p, self.position)?;
         let i = self.i(-wi);
         if i == Rgb::ZERO {
             return None;

@@ -511,6 +511,22 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
 
     let mut lights = Vec::new();
     let mut light_names = Vec::new();
+    // Makes a mesh's area light when it emits; returns the light's index.
+    let add_area_light = |e: Option<&EmitterDesc>,
+                          mesh: &Mesh,
+                          label: &str,
+                          images: &mut Images,
+                          lights: &mut Vec<Light>,
+                          names: &mut Vec<String>|
+     -> Result<Option<usize>> {
+        let Some(e) = e else {
+            return Ok(None);
+        };
+        let (l, name) = area_light(e, mesh, label, base, opts, images)?;
+        lights.push(Light::Area(l));
+        names.push(name);
+        Ok(Some(lights.len() - 1))
+    };
     let build_opts = build_options(&file.render, opts.build)?;
     let mut stats = LoadStats::default();
     let device = embree::Device::new()?;
@@ -621,15 +637,14 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     normals: None,
                     uvs: Some(uvs),
                 };
-                let light = match emitter {
-                    Some(e) => {
-                        let (l, name) = area_light(e, &mesh, &what, base, opts, &mut images)?;
-                        lights.push(Light::Area(l));
-                        light_names.push(name);
-                        Some(lights.len() - 1)
-                    }
-                    None => None,
-                };
+                let light = add_area_light(
+                    emitter.as_ref(),
+                    &mesh,
+                    &what,
+                    &mut images,
+                    &mut lights,
+                    &mut light_names,
+                )?;
                 shapes.push(Shape {
                     name: what.clone(),
                     geom: ShapeGeom::Mesh(mesh),
@@ -652,15 +667,14 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 count_mesh(&mut stats, &mesh, 1);
                 builder.add_triangles(mesh.tris.clone())?;
                 plan.triangles += mesh.tris.indices().len();
-                let light = match emitter {
-                    Some(e) => {
-                        let (l, name) = area_light(e, &mesh, &what, base, opts, &mut images)?;
-                        lights.push(Light::Area(l));
-                        light_names.push(name);
-                        Some(lights.len() - 1)
-                    }
-                    None => None,
-                };
+                let light = add_area_light(
+                    emitter.as_ref(),
+                    &mesh,
+                    &what,
+                    &mut images,
+                    &mut lights,
+                    &mut light_names,
+                )?;
                 shapes.push(Shape {
                     name: what.clone(),
                     geom: ShapeGeom::Mesh(mesh),
@@ -758,16 +772,16 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                         name: None,
                         sampling: None,
                     });
-                    let light = match emitter.as_ref().or(mtl_emitter.as_ref()) {
-                        Some(e) => {
-                            let label = format!("{what}/{name}");
-                            let (l, lname) = area_light(e, &mesh, &label, base, opts, &mut images)?;
-                            lights.push(Light::Area(l));
-                            light_names.push(lname);
-                            Some(lights.len() - 1)
-                        }
-                        None => None,
-                    };
+                    let label = format!("{what}/{name}");
+                    let e = emitter.as_ref().or(mtl_emitter.as_ref());
+                    let light = add_area_light(
+                        e,
+                        &mesh,
+                        &label,
+                        &mut images,
+                        &mut lights,
+                        &mut light_names,
+                    )?;
                     shapes.push(Shape {
                         name,
                         geom: ShapeGeom::Mesh(mesh),
