@@ -17,7 +17,7 @@ pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
     let film = ctx.render(&ctx.load("degenerate.toml", &ov)?, spp, 2)?;
     let (m, s) = image_mean(&film);
     out.push(Outcome::new(
-        "emitter with zero-area/needle/duplicate tris",
+        "emitter with degenerate triangles",
         "image mean vs the clean emitter",
         m0,
         m,

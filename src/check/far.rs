@@ -60,7 +60,7 @@ pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
             true,
         ),
         (
-            "translated by 1e5, fixed ε = 1e-4",
+            "1e5, fixed ε 1e-4 (must fail)",
             &[
                 "world=[{ translate = [1e5, 1e5, 1e5] }]",
                 "render.ray_offset=1e-4",

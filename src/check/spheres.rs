@@ -97,12 +97,8 @@ pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
     );
     let c = light.center;
     let cases = [
-        (
-            "on the surface, normal outwards",
-            c + Vec3::X * 0.5,
-            Vec3::X,
-        ),
-        ("on the surface, normal tangent", c + Vec3::Y * 0.5, Vec3::X),
+        ("on surface, n outwards", c + Vec3::X * 0.5, Vec3::X),
+        ("on surface, n tangent", c + Vec3::Y * 0.5, Vec3::X),
         ("inside", c + Vec3::new(0.1, 0.2, -0.05), Vec3::Y),
         ("at the centre", c, Vec3::Z),
     ];
@@ -125,7 +121,7 @@ pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
         }
         // From the surface or inside, every visible point of the sphere faces away: E = 0.
         out.push(Outcome::new(
-            &format!("sphere light: point {what}"),
+            &format!("sphere light: p {what}"),
             "E from 20000 light samples",
             0.0,
             sum / n_samples as f64,
