@@ -100,12 +100,6 @@ impl RayOffset {
     }
 }
 
-/// [`offset_ray_origin_scaled`] for a scene of unit size.
-#[inline]
-pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
-    offset_ray_origin_scaled(p, n, 1.0)
-}
-
 /// Offsets a point leaving a surface along `n` (pointing to the side the ray leaves to) by a
 /// distance that scales with the floating-point spacing of `p` (Wächter & Binder, "A Fast and
 /// Robust Method for Avoiding Self-Intersection", Ray Tracing Gems ch. 6): 8 ulps along each
@@ -147,7 +141,7 @@ mod tests {
         let n = Vec3::new(0.0, 1.0, 0.0);
         for scale in [0.0f32, 1e-3, 1.0, 1e3, 1e5, 1e7] {
             let p = Vec3::new(scale, -scale, 0.5 * scale);
-            let q = offset_ray_origin(p, n);
+            let q = offset_ray_origin_scaled(p, n, 1.0);
             assert!(q.y > p.y, "scale {scale}: {q:?} not above {p:?}");
             assert_eq!(q.x, p.x);
         }

@@ -469,12 +469,9 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     if file.render.rebase {
         world = Mat4::from_translation(-world.transform_point3(Vec3::from(c.from))) * world;
     }
-    let (world_scale, world_rotation, _) = world.to_scale_rotation_translation();
-    if (world_scale.x - world_scale.y).abs() > 1e-5 * world_scale.x.abs()
-        || (world_scale.x - world_scale.z).abs() > 1e-5 * world_scale.x.abs()
-    {
-        bail!("field `world`: the whole-scene transform must scale uniformly, got {world_scale}");
-    }
+    uniform_scale(&world)
+        .ok_or_else(|| anyhow!("field `world`: the whole-scene transform must scale uniformly"))?;
+    let world_rotation = world.to_scale_rotation_translation().1;
     let camera = Camera::look_at(
         world.transform_point3(Vec3::from(c.from)),
         world.transform_point3(Vec3::from(c.to)),
@@ -547,13 +544,9 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 let m = world * transform::compose(transform);
                 let center = m.transform_point3(Vec3::from(*center));
                 // A sphere stays a sphere under similarity transforms only.
-                let scale = Mat4::to_scale_rotation_translation(&m).0;
-                if (scale.x - scale.y).abs() > 1e-5 * scale.x.abs()
-                    || (scale.x - scale.z).abs() > 1e-5 * scale.x.abs()
-                {
-                    bail!("{what}: a sphere's transform must scale uniformly, got {scale}");
-                }
-                let radius = radius * scale.x.abs();
+                let scale = uniform_scale(&m)
+                    .ok_or_else(|| anyhow!("{what}: a sphere's transform must scale uniformly"))?;
+                let radius = radius * scale;
                 if radius.is_nan() || radius <= 0.0 {
                     bail!("{what}: field `radius` must be positive, got {radius}");
                 }
@@ -1191,6 +1184,13 @@ fn is_srgb_encoded(path: &Path) -> bool {
         .unwrap_or("")
         .to_ascii_lowercase();
     matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "bmp" | "tga" | "gif")
+}
+
+/// The scale factor of a similarity transform; `None` when it scales axes differently.
+fn uniform_scale(m: &Mat4) -> Option<f32> {
+    let s = m.to_scale_rotation_translation().0;
+    let tol = 1e-5 * s.x.abs();
+    ((s.x - s.y).abs() <= tol && (s.x - s.z).abs() <= tol).then_some(s.x.abs())
 }
 
 /// The area light of an emissive mesh (sharing its triangle and UV buffers).
