@@ -27,6 +27,13 @@ pub fn normal_matrix(m: &Mat4) -> Mat3 {
     Mat3::from_mat4(*m).inverse().transpose()
 }
 
+/// The scale factor of a similarity transform; `None` when it scales axes differently.
+pub fn uniform_scale(m: &Mat4) -> Option<f32> {
+    let s = m.to_scale_rotation_translation().0;
+    let tol = 1e-5 * s.x.abs();
+    ((s.x - s.y).abs() <= tol && (s.x - s.z).abs() <= tol).then_some(s.x.abs())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,125 @@
+//! Scene-wide settings: the camera and the whole-scene transform, BVH build options, the
+//! integrator and light selection, each read from its table of the scene file and checked.
+
+use anyhow::{Result, anyhow, bail};
+use glam::{Mat4, Vec3};
+
+use super::schema::{self, SceneFile};
+use super::transform;
+use crate::accel::embree::{BuildOptions, BuildQuality};
+use crate::camera::Camera;
+use crate::geometry::RayOffset;
+use crate::integrator::{Heuristic, IntegratorKind, PathSettings, Strategy};
+use crate::lights::selection::Selection;
+
+/// The camera, in world space, and the whole-scene transform: `world`, then (with `rebase`)
+/// the shift that puts the camera at the origin, where f32 coordinates are finest.
+pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4)> {
+    let c = &file.camera;
+    if c.resolution[0] == 0 || c.resolution[1] == 0 {
+        bail!(
+            "field `camera.resolution` must be at least 1×1, got {:?}",
+            c.resolution
+        );
+    }
+    if c.fov.is_nan() || c.fov <= 0.0 || c.fov >= 180.0 {
+        bail!(
+            "field `camera.fov` must be in (0, 180) degrees, got {}",
+            c.fov
+        );
+    }
+    let mut world = transform::compose(&file.world);
+    if file.render.rebase {
+        world = Mat4::from_translation(-world.transform_point3(Vec3::from(c.from))) * world;
+    }
+    transform::uniform_scale(&world)
+        .ok_or_else(|| anyhow!("field `world`: the whole-scene transform must scale uniformly"))?;
+    let camera = Camera::look_at(
+        world.transform_point3(Vec3::from(c.from)),
+        world.transform_point3(Vec3::from(c.to)),
+        world.transform_vector3(Vec3::from(c.up)),
+        c.fov,
+        c.resolution[0],
+        c.resolution[1],
+    );
+    Ok((camera, world))
+}
+
+/// Effective BVH build options: the scene's `[render] bvh_quality` / `bvh_compact` (which
+/// `--bvh-quality` / `--bvh-compact` set through overrides) over the caller's defaults.
+pub fn build_options(r: &schema::RenderDesc, defaults: BuildOptions) -> Result<BuildOptions> {
+    let mut b = defaults;
+    if let Some(q) = &r.bvh_quality {
+        b.quality = parse_quality(q).ok_or_else(|| {
+            anyhow!("field `render.bvh_quality`: `{q}` is not one of low, medium, high")
+        })?;
+    }
+    if let Some(c) = r.bvh_compact {
+        b.compact = c;
+    }
+    Ok(b)
+}
+
+/// `low`, `medium` or `high`.
+pub fn parse_quality(q: &str) -> Option<BuildQuality> {
+    match q {
+        "low" => Some(BuildQuality::Low),
+        "medium" => Some(BuildQuality::Medium),
+        "high" => Some(BuildQuality::High),
+        _ => None,
+    }
+}
+
+/// `render.light_selection`: `power` (default) or `uniform`.
+pub fn light_selection(r: &schema::RenderDesc) -> Result<Selection> {
+    match &r.light_selection {
+        None => Ok(Selection::Power),
+        Some(n) => Selection::parse(n).ok_or_else(|| {
+            anyhow!("field `render.light_selection`: `{n}` is not one of power, uniform")
+        }),
+    }
+}
+
+pub fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, PathSettings)> {
+    let kind = match &r.integrator {
+        None => IntegratorKind::Path,
+        Some(n) => IntegratorKind::parse(n).ok_or_else(|| {
+            anyhow!("field `render.integrator`: `{n}` is not one of path, direct")
+        })?,
+    };
+    let strategy = match &r.strategy {
+        None => Strategy::Mis,
+        Some(n) => Strategy::parse(n).ok_or_else(|| {
+            anyhow!("field `render.strategy`: `{n}` is not one of light, bsdf, mis")
+        })?,
+    };
+    let heuristic = match r.heuristic.as_deref() {
+        None | Some("power") => Heuristic::Power,
+        Some("balance") => Heuristic::Balance,
+        Some(n) => bail!("field `render.heuristic`: `{n}` is not one of power, balance"),
+    };
+    let max_depth = match kind {
+        IntegratorKind::Direct => 1,
+        IntegratorKind::Path => r.max_depth.unwrap_or(8),
+    };
+    let rr_depth = r.rr_depth.unwrap_or(3);
+    let offset = match &r.ray_offset {
+        None => RayOffset::default(),
+        Some(schema::OffsetDesc::Named(n)) if n == "scaled" => RayOffset::default(),
+        Some(schema::OffsetDesc::Named(n)) => {
+            bail!("field `render.ray_offset`: `{n}` is not `scaled` or a number")
+        }
+        Some(schema::OffsetDesc::Fixed(e)) if *e >= 0.0 => RayOffset::Fixed(*e),
+        Some(schema::OffsetDesc::Fixed(e)) => bail!("field `render.ray_offset`: {e} is negative"),
+    };
+    Ok((
+        kind,
+        PathSettings {
+            strategy,
+            heuristic,
+            max_depth,
+            rr_depth,
+            offset,
+        },
+    ))
+}
