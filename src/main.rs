@@ -519,7 +519,7 @@ fn part_cmd(
     {
         anyhow::bail!("--checkpoint takes a number of seconds ≥ 0, got {s}");
     }
-    let hash = parts::scene_hash(&args.scene, opts, &scene.plan.images)?;
+    let hash = parts::scene_hash(scene, opts);
     let index = args.part.unwrap_or(PartIndex { index: 0, count: 1 });
     let split = if args.part.is_some() {
         args.split

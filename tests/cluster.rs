@@ -256,7 +256,7 @@ fn scene_hash_covers_referenced_files() {
     let hash = || {
         let opts = luz::scene::LoadOptions::default();
         let sc = luz::scene::Scene::load(&scene, &opts).unwrap();
-        parts::scene_hash(&scene, &opts, &sc.plan.images).unwrap()
+        parts::scene_hash(&sc, &opts)
     };
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     let a = hash();

@@ -44,6 +44,83 @@ use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap};
 use crate::sampling::AliasTable;
 use crate::sampling::warp::uniform_triangle;
+use anyhow::{Result, bail};
+use serde::Deserialize;
+
+use super::Light;
+use crate::materials::ColorDesc;
+use crate::scene::LoadCtx;
+
+/// What makes a shape an area light: the `[shapes.emitter]` table below a mesh shape
+/// (parameters above; below a `sphere` it makes a sphere light instead).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct EmitterDesc {
+    /// Emitted radiance: RGB, or `{ texture = "file" }` on the shape's UVs.
+    pub emission: ColorDesc,
+    /// Multiplies the emission (handy with textures).
+    #[serde(default = "default_one")]
+    pub emission_scale: f32,
+    /// Emit from both faces (default: the side the normal points to).
+    #[serde(default)]
+    pub two_sided: bool,
+    /// The light's name for `--light-sampling NAME=STRATEGY`.
+    pub name: Option<String>,
+    /// Sampling strategy (spheres: `solid_angle` (default) or `area`; meshes: `area`).
+    pub sampling: Option<String>,
+}
+
+fn default_one() -> f32 {
+    1.0
+}
+
+impl EmitterDesc {
+    /// The area light of a mesh (sharing its triangle and UV buffers), and its name (the
+    /// emitter's, else `what`).
+    pub fn area_light(
+        &self,
+        tris: &Arc<TriangleBuffers>,
+        uvs: &Option<Arc<[Vec2]>>,
+        what: &str,
+        cx: &LoadCtx,
+    ) -> Result<(Light, String)> {
+        let name = self.name.clone().unwrap_or_else(|| what.to_string());
+        match cx.sampling(&name, "area", &self.sampling).as_deref() {
+            None | Some("area") => {}
+            Some(n) => bail!("{what}: area light sampling `{n}` is not `area`"),
+        }
+        let emission = match &self.emission {
+            ColorDesc::Rgb(c) => EmissionTexture::Constant(Vec3::from(*c)),
+            ColorDesc::Texture { texture } => {
+                if uvs.is_none() {
+                    bail!("{what}: textured emission needs UVs, and this mesh has none");
+                }
+                let path = cx.resolve(texture);
+                cx.record(&path);
+                // Lookups clamp bad values to 0; read the image once to warn about them.
+                let mut whole = crate::image::read_image_rgb(&path)?;
+                let report = super::envmap::sanitize_texels(&mut whole);
+                match super::envmap::bad_texel_warning(&path.display().to_string(), &report) {
+                    // OpenImageIO's bilinear would spread a bad texel over its neighbours:
+                    // serve the sanitised copy instead (same convention, Rust bilinear).
+                    Some(w) => {
+                        eprintln!("{w}");
+                        EmissionTexture::InMemory(Arc::new(whole))
+                    }
+                    None => EmissionTexture::Image(cx.texture(&path)?),
+                }
+            }
+        };
+        let light = AreaLight::new(
+            tris.clone(),
+            uvs.clone(),
+            emission,
+            self.emission_scale,
+            self.two_sided,
+        );
+        Ok((Light::Area(light), name))
+    }
+}
 
 /// Source of an area light's emitted radiance (before `scale`).
 #[derive(Clone, Debug)]

@@ -26,6 +26,37 @@ use super::envmap::EnvSampling;
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::{Frame, Rgb};
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
+use anyhow::{Result, bail};
+use serde::Deserialize;
+
+use super::{BuildLight, Light};
+use crate::scene::LoadCtx;
+
+/// A `[[lights]]` entry of `type = "constant"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub name: Option<String>,
+    pub radiance: [f32; 3],
+    /// `uniform` (default) or `cosine`.
+    pub sampling: Option<String>,
+}
+
+impl BuildLight for Desc {
+    fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+
+    fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light> {
+        let sampling = match cx.sampling(name, "constant", &self.sampling).as_deref() {
+            None | Some("uniform") => EnvSampling::Uniform,
+            Some("cosine") => EnvSampling::Cosine,
+            Some(n) => bail!("constant light sampling `{n}` is not one of uniform, cosine"),
+        };
+        let radiance = Vec3::from(self.radiance);
+        Ok(Light::Constant(ConstantEnv::new(radiance, sampling)))
+    }
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConstantEnv {

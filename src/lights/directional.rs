@@ -23,9 +23,47 @@ use std::f32::consts::PI;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::Rgb;
+use anyhow::{Result, bail};
+use serde::Deserialize;
+
+use super::{BuildLight, Light};
+use crate::scene::LoadCtx;
 
 /// Distance of the stand-in `p_light` along `wi`.
 pub const FAR: f32 = 1e30;
+
+/// A `[[lights]]` entry of `type = "directional"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub name: Option<String>,
+    /// Direction the light travels; or `from`/`to`.
+    pub direction: Option<[f32; 3]>,
+    pub from: Option<[f32; 3]>,
+    pub to: Option<[f32; 3]>,
+    /// Irradiance on a surface facing the light (W/m²).
+    pub irradiance: [f32; 3],
+}
+
+impl BuildLight for Desc {
+    fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+
+    fn build(&self, cx: &LoadCtx, _name: &str) -> Result<Light> {
+        let world = cx.world;
+        let dir = match (self.direction, self.from, self.to) {
+            (Some(d), None, None) => world.transform_vector3(Vec3::from(d)),
+            (None, Some(f), Some(t)) => world.transform_vector3(Vec3::from(t) - Vec3::from(f)),
+            _ => bail!("a directional light takes `direction`, or `from` and `to`"),
+        };
+        if dir.length_squared() == 0.0 {
+            bail!("the light's direction has zero length");
+        }
+        let irradiance = Vec3::from(self.irradiance);
+        Ok(Light::Directional(DirectionalLight::new(dir, irradiance)))
+    }
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct DirectionalLight {

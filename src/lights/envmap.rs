@@ -54,6 +54,71 @@ use crate::geometry::{Frame, Rgb, luminance};
 use crate::image::{ImageError, ImageF32, Texture, TextureSystem, Wrap, read_image_rgb};
 use crate::sampling::Distribution2D;
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
+use anyhow::{Context, Result, anyhow, bail};
+use glam::Mat4;
+use serde::Deserialize;
+
+use super::{BuildLight, Light};
+use crate::scene::schema::TransformOp;
+use crate::scene::{LoadCtx, transform};
+
+/// A `[[lights]]` entry of `type = "envmap"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub name: Option<String>,
+    pub file: String,
+    #[serde(default = "default_scale")]
+    pub scale: f32,
+    /// Rotation from the map's frame to the world (only rotations are meaningful).
+    #[serde(default)]
+    pub transform: Vec<TransformOp>,
+    /// `importance` (default), `cosine` or `uniform`.
+    pub sampling: Option<String>,
+    /// Importance-table resolution (0: min(w, 512) × min(h, 256)).
+    #[serde(default)]
+    pub table: [u32; 2],
+}
+
+fn default_scale() -> f32 {
+    1.0
+}
+
+impl BuildLight for Desc {
+    fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+
+    fn images(&self) -> Vec<&str> {
+        vec![&self.file]
+    }
+
+    fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light> {
+        let sampling = match cx.sampling(name, "envmap", &self.sampling).as_deref() {
+            None => EnvSampling::Importance,
+            Some(n) => EnvSampling::from_name(n).ok_or_else(|| {
+                anyhow!("envmap sampling `{n}` is not one of importance, cosine, uniform")
+            })?,
+        };
+        let world_rotation = cx.world.to_scale_rotation_translation().1;
+        let m = Mat4::from_quat(world_rotation) * transform::compose(&self.transform);
+        let (scale_part, rotation, _) = m.to_scale_rotation_translation();
+        if (scale_part - Vec3::ONE).abs().max_element() > 1e-4 {
+            bail!("an environment map's transform may only rotate");
+        }
+        let system = cx.image_system()?;
+        let path = cx.open(&self.file);
+        let table = EnvTable {
+            width: self.table[0] as usize,
+            height: self.table[1] as usize,
+            ..Default::default()
+        };
+        let rotation = Mat3::from_quat(rotation);
+        let env = EnvMap::from_file(system, &path, rotation, self.scale, sampling, table)
+            .context("environment map")?;
+        Ok(Light::EnvMap(env))
+    }
+}
 
 /// Sampling strategy of an environment light (scene names `"uniform"`, `"cosine"`,
 /// `"importance"`).

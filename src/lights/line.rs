@@ -37,6 +37,46 @@ use std::f32::consts::PI;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::Rgb;
+use anyhow::{Result, anyhow, bail};
+use serde::Deserialize;
+
+use super::{BuildLight, Light};
+use crate::scene::LoadCtx;
+
+/// A `[[lights]]` entry of `type = "line"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub name: Option<String>,
+    pub p0: [f32; 3],
+    pub p1: [f32; 3],
+    /// Intensity per unit length, W/(sr·m), emitted isotropically.
+    pub intensity: [f32; 3],
+    pub sampling: Option<String>,
+}
+
+impl BuildLight for Desc {
+    fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+
+    fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light> {
+        let sampling = match cx.sampling(name, "line", &self.sampling).as_deref() {
+            None => LineSampling::Angle,
+            Some(n) => LineSampling::from_name(n)
+                .ok_or_else(|| anyhow!("line light sampling `{n}` is not one of angle, uniform"))?,
+        };
+        if self.p0 == self.p1 {
+            bail!("the line light's endpoints coincide");
+        }
+        Ok(Light::Line(LineLight::new(
+            cx.world.transform_point3(Vec3::from(self.p0)),
+            cx.world.transform_point3(Vec3::from(self.p1)),
+            Vec3::from(self.intensity),
+            sampling,
+        )))
+    }
+}
 
 /// How [`LineLight::sample_li`] picks points on the segment.
 /// Deserialises from its scene name (`serde(rename_all = "snake_case")`).

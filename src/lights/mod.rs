@@ -12,10 +12,13 @@ pub mod selection;
 pub mod sphere;
 pub mod spot;
 
+use anyhow::Result;
 use glam::Vec3;
+use serde::Deserialize;
 
 use crate::geometry::{Rgb, luminance};
-pub use area::{AreaLight, EmissionTexture};
+use crate::scene::LoadCtx;
+pub use area::{AreaLight, EmissionTexture, EmitterDesc};
 pub use constant::ConstantEnv;
 pub use directional::DirectionalLight;
 pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
@@ -102,6 +105,55 @@ pub struct EmitterHit {
 pub struct SceneSphere {
     pub center: Vec3,
     pub radius: f32,
+}
+
+/// What every light type's scene-file `Desc` (one `[[lights]]` entry, in the type's file)
+/// provides to the loader.
+pub trait BuildLight {
+    /// The light's `name` (for `--light-sampling NAME=…`), if the entry gives one.
+    fn name(&self) -> Option<&str>;
+    /// Image files the light reads, as written in the scene (the loader's plan loads
+    /// OpenImageIO only when some entry has one).
+    fn images(&self) -> Vec<&str> {
+        Vec::new()
+    }
+    /// Checks the parameters and makes the light; `name` is its resolved name (the entry's,
+    /// else `lights[i]`). Errors name the field; the loader prefixes the entry.
+    fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light>;
+}
+
+/// Registers light types for `[[lights]]`: `"type" => Variant(module)` makes `type = "type"`
+/// read `module::Desc`.
+macro_rules! light_descs {
+    ($($tag:literal => $variant:ident($module:ident)),* $(,)?) => {
+        /// One `[[lights]]` entry: `type` selects the light's `Desc`.
+        #[derive(Debug, Deserialize)]
+        #[serde(tag = "type")]
+        pub enum LightDesc {
+            $(#[serde(rename = $tag)] $variant($module::Desc),)*
+        }
+
+        impl LightDesc {
+            /// The `type` of the entry, as written in the scene file.
+            pub fn type_name(&self) -> &'static str {
+                match self { $(Self::$variant(_) => $tag,)* }
+            }
+
+            /// The entry's parameters.
+            pub fn desc(&self) -> &dyn BuildLight {
+                match self { $(Self::$variant(d) => d,)* }
+            }
+        }
+    };
+}
+
+light_descs! {
+    "point" => Point(point),
+    "spot" => Spot(spot),
+    "directional" => Directional(directional),
+    "envmap" => Envmap(envmap),
+    "constant" => Constant(constant),
+    "line" => Line(line),
 }
 
 /// Every light of luz; match-dispatched.

@@ -18,6 +18,36 @@ use glam::{Vec2, Vec3};
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::Rgb;
+use anyhow::{Result, bail};
+use serde::Deserialize;
+
+use super::{BuildLight, Light};
+use crate::scene::LoadCtx;
+
+/// A `[[lights]]` entry of `type = "point"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub name: Option<String>,
+    pub position: [f32; 3],
+    pub intensity: Option<[f32; 3]>,
+    pub power: Option<[f32; 3]>,
+}
+
+impl BuildLight for Desc {
+    fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+
+    fn build(&self, cx: &LoadCtx, _name: &str) -> Result<Light> {
+        let position = cx.world.transform_point3(Vec3::from(self.position));
+        Ok(Light::Point(match (self.intensity, self.power) {
+            (Some(i), None) => PointLight::new(position, Vec3::from(i)),
+            (None, Some(p)) => PointLight::from_power(position, Vec3::from(p)),
+            _ => bail!("a point light takes exactly one of `intensity` and `power`"),
+        }))
+    }
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointLight {

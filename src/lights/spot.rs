@@ -28,6 +28,59 @@ use std::f32::consts::TAU;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::{Frame, Rgb};
+use anyhow::{Result, bail};
+use serde::Deserialize;
+
+use super::{BuildLight, Light};
+use crate::scene::LoadCtx;
+
+/// A `[[lights]]` entry of `type = "spot"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub name: Option<String>,
+    pub position: [f32; 3],
+    pub direction: Option<[f32; 3]>,
+    pub to: Option<[f32; 3]>,
+    pub intensity: [f32; 3],
+    #[serde(default = "default_cone")]
+    pub cone_angle: f32,
+    pub falloff_start: Option<f32>,
+}
+
+fn default_cone() -> f32 {
+    30.0
+}
+
+impl BuildLight for Desc {
+    fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+
+    fn build(&self, cx: &LoadCtx, _name: &str) -> Result<Light> {
+        let world = cx.world;
+        let position = world.transform_point3(Vec3::from(self.position));
+        let axis = match (self.direction, self.to) {
+            (Some(d), None) => world.transform_vector3(Vec3::from(d)),
+            (None, Some(t)) => world.transform_point3(Vec3::from(t)) - position,
+            _ => bail!("a spot light takes exactly one of `direction` and `to`"),
+        };
+        if axis.length_squared() == 0.0 {
+            bail!("the spot light's axis has zero length");
+        }
+        let start = self
+            .falloff_start
+            .unwrap_or((self.cone_angle - 5.0).max(0.0));
+        let intensity = Vec3::from(self.intensity);
+        Ok(Light::Spot(SpotLight::new(
+            position,
+            axis,
+            intensity,
+            self.cone_angle,
+            start,
+        )))
+    }
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpotLight {

@@ -40,6 +40,80 @@ use super::BsdfSample;
 use super::fresnel::{fr_complex_rgb, schlick};
 use super::microfacet::{TrowbridgeReitz, reflect};
 use crate::geometry::Rgb;
+use anyhow::{Result, anyhow, bail};
+use serde::Deserialize;
+
+use super::{BuildMaterial, Material, check_roughness};
+use crate::scene::LoadCtx;
+
+/// A `[materials.NAME]` table of `type = "conductor"` (parameters above): GGX, with Fresnel
+/// from exactly one of `metal`, `eta` + `k`, `specular` (Schlick).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    /// Isotropic GGX α (default 0.1); excludes `roughness_u`/`roughness_v`.
+    pub roughness: Option<f32>,
+    pub roughness_u: Option<f32>,
+    pub roughness_v: Option<f32>,
+    /// `"gold"`, `"silver"`, `"copper"` or `"aluminium"`.
+    pub metal: Option<String>,
+    pub eta: Option<[f32; 3]>,
+    pub k: Option<[f32; 3]>,
+    pub specular: Option<[f32; 3]>,
+}
+
+impl Desc {
+    fn distribution(&self) -> Result<TrowbridgeReitz> {
+        Ok(match (self.roughness, self.roughness_u, self.roughness_v) {
+            (r, None, None) => {
+                TrowbridgeReitz::isotropic(check_roughness("roughness", r.unwrap_or(0.1))?)
+            }
+            (None, Some(u), Some(v)) => TrowbridgeReitz::new(
+                check_roughness("roughness_u", u)?,
+                check_roughness("roughness_v", v)?,
+            ),
+            _ => {
+                bail!("give either `roughness` or both `roughness_u` and `roughness_v`, not a mix")
+            }
+        })
+    }
+
+    fn fresnel(&self) -> Result<ConductorFresnel> {
+        Ok(match (&self.metal, self.eta, self.k, self.specular) {
+            (Some(m), None, None, None) => {
+                ConductorFresnel::metal(Metal::from_name(m).ok_or_else(|| {
+                    anyhow!("unknown metal `{m}` (known: gold, silver, copper, aluminium)")
+                })?)
+            }
+            (None, Some(e), Some(k), None) => {
+                if e.iter().chain(k.iter()).any(|&x| x < 0.0) {
+                    bail!("fields `eta` and `k` must be ≥ 0");
+                }
+                ConductorFresnel::Complex {
+                    eta: Vec3::from(e),
+                    k: Vec3::from(k),
+                }
+            }
+            (None, None, None, Some(s)) => {
+                if s.iter().any(|&x| !(0.0..=1.0).contains(&x)) {
+                    bail!("field `specular` must be in [0, 1], got {s:?}");
+                }
+                ConductorFresnel::Schlick(Vec3::from(s))
+            }
+            _ => bail!("a conductor takes exactly one of `metal`, `eta` with `k`, or `specular`"),
+        })
+    }
+}
+
+impl BuildMaterial for Desc {
+    fn build(&self, _cx: &LoadCtx) -> Result<Material> {
+        let distrib = self.distribution()?;
+        Ok(Material::Conductor(Conductor::new(
+            distrib,
+            self.fresnel()?,
+        )))
+    }
+}
 
 /// Named metals with RGB complex IOR (η, k).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

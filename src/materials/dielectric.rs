@@ -23,6 +23,25 @@ use glam::Vec3;
 use super::BsdfSample;
 use super::fresnel::{fr_dielectric, refract};
 use crate::geometry::Rgb;
+use anyhow::Result;
+use serde::Deserialize;
+
+use super::{BuildMaterial, Material, check_ior, default_ior};
+use crate::scene::LoadCtx;
+
+/// A `[materials.NAME]` table of `type = "dielectric"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default = "default_ior")]
+    pub ior: f32,
+}
+
+impl BuildMaterial for Desc {
+    fn build(&self, _cx: &LoadCtx) -> Result<Material> {
+        Ok(Material::Dielectric(Dielectric::new(check_ior(self.ior)?)))
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct Dielectric {

@@ -18,6 +18,34 @@ use std::f32::consts::FRAC_1_PI;
 use super::{BsdfSample, Texture};
 use crate::geometry::Rgb;
 use crate::sampling::warp::{cosine_hemisphere, cosine_hemisphere_pdf};
+use anyhow::Result;
+use serde::Deserialize;
+
+use super::{BuildMaterial, ColorDesc, Material, default_reflectance};
+use crate::scene::LoadCtx;
+
+/// A `[materials.NAME]` table of `type = "diffuse"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default = "default_reflectance")]
+    pub reflectance: ColorDesc,
+    #[serde(default)]
+    pub two_sided: bool,
+}
+
+impl BuildMaterial for Desc {
+    fn images(&self) -> Vec<&str> {
+        self.reflectance.image().into_iter().collect()
+    }
+
+    fn build(&self, cx: &LoadCtx) -> Result<Material> {
+        Ok(Material::Diffuse(Diffuse {
+            reflectance: self.reflectance.texture(cx)?,
+            two_sided: self.two_sided,
+        }))
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct Diffuse {

@@ -21,12 +21,16 @@ pub mod fresnel;
 pub mod microfacet;
 pub mod plastic;
 
+use std::path::Path;
 use std::sync::Arc;
 
+use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
+use serde::Deserialize;
 
 use crate::geometry::Rgb;
 use crate::image::{Texture as ImageTexture, oiio::srgb_to_linear};
+use crate::scene::LoadCtx;
 pub use conductor::{Conductor, ConductorFresnel, Metal};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
@@ -55,6 +59,113 @@ impl Texture {
             }
         }
     }
+}
+
+/// Where a colour comes from in the scene file: an RGB triple or an image file on the shape's
+/// UVs (`{ texture = "file" }`, relative to the scene file).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum ColorDesc {
+    Rgb([f32; 3]),
+    Texture { texture: String },
+}
+
+impl ColorDesc {
+    /// The image file it names, if any.
+    pub fn image(&self) -> Option<&str> {
+        match self {
+            ColorDesc::Rgb(_) => None,
+            ColorDesc::Texture { texture } => Some(texture),
+        }
+    }
+
+    /// The texture, its image opened through `cx`.
+    pub fn texture(&self, cx: &LoadCtx) -> Result<Texture> {
+        match self {
+            ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
+            ColorDesc::Texture { texture } => image_texture(cx, &cx.resolve(texture)),
+        }
+    }
+}
+
+/// The image at `path` as a texture (8-bit formats decoded from sRGB).
+pub fn image_texture(cx: &LoadCtx, path: &Path) -> Result<Texture> {
+    Ok(Texture::Image {
+        image: cx.texture(path)?,
+        srgb: is_srgb_encoded(path),
+    })
+}
+
+/// 8-bit image formats store sRGB-encoded values; float formats store linear ones.
+fn is_srgb_encoded(path: &Path) -> bool {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "bmp" | "tga" | "gif")
+}
+
+fn default_reflectance() -> ColorDesc {
+    ColorDesc::Rgb([0.5, 0.5, 0.5])
+}
+
+fn default_ior() -> f32 {
+    1.5
+}
+
+/// A GGX roughness parameter: ≥ 0.
+fn check_roughness(name: &str, a: f32) -> Result<f32> {
+    if a.is_nan() || a < 0.0 {
+        bail!("field `{name}` must be ≥ 0, got {a}");
+    }
+    Ok(a)
+}
+
+/// An index of refraction: > 0.
+fn check_ior(ior: f32) -> Result<f32> {
+    if ior.is_nan() || ior <= 0.0 {
+        bail!("field `ior` must be positive, got {ior}");
+    }
+    Ok(ior)
+}
+
+/// What every material type's scene-file `Desc` (one `[materials.NAME]` table, in the type's
+/// file) provides to the loader.
+pub trait BuildMaterial {
+    /// Image files it reads, as written in the scene (for the loader's plan).
+    fn images(&self) -> Vec<&str> {
+        Vec::new()
+    }
+    /// Checks the parameters and makes the material.
+    fn build(&self, cx: &LoadCtx) -> Result<Material>;
+}
+
+/// Registers material types: `"type" => Variant(module)` makes `type = "type"` read
+/// `module::Desc`.
+macro_rules! material_descs {
+    ($($tag:literal => $variant:ident($module:ident)),* $(,)?) => {
+        /// One `[materials.NAME]` table: `type` selects the material's `Desc`.
+        #[derive(Debug, Deserialize)]
+        #[serde(tag = "type")]
+        pub enum MaterialDesc {
+            $(#[serde(rename = $tag)] $variant($module::Desc),)*
+        }
+
+        impl MaterialDesc {
+            /// The table's parameters.
+            pub fn desc(&self) -> &dyn BuildMaterial {
+                match self { $(Self::$variant(d) => d,)* }
+            }
+        }
+    };
+}
+
+material_descs! {
+    "diffuse" => Diffuse(diffuse),
+    "conductor" => Conductor(conductor),
+    "dielectric" => Dielectric(dielectric),
+    "plastic" => Plastic(plastic),
 }
 
 /// One sampled direction.
@@ -162,6 +273,105 @@ impl Material {
             Material::Conductor(m) => m.fresnel.eval(1.0),
             Material::Dielectric(_) => Rgb::ONE,
             Material::Plastic(m) => m.reflectance.eval(uv),
+        }
+    }
+}
+
+#[cfg(test)]
+mod desc_tests {
+    use super::*;
+    use crate::scene::{LoadCtx, parse};
+    use anyhow::Result;
+    use glam::Mat4;
+
+    const CAMERA: &str = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n";
+
+    fn materials_of(toml: &str) -> Result<Vec<(String, Material)>> {
+        let file = parse(&format!("{CAMERA}{toml}"), &[])?;
+        let cx = LoadCtx::new(Mat4::IDENTITY, std::path::Path::new("."), &[]);
+        file.materials
+            .iter()
+            .map(|(n, d)| Ok((n.clone(), d.desc().build(&cx)?)))
+            .collect()
+    }
+
+    #[test]
+    fn every_material_type_parses_and_maps() {
+        let ms = materials_of(
+            r#"
+[materials.a_gold]
+type = "conductor"
+metal = "gold"
+roughness = 0.2
+[materials.b_complex]
+type = "conductor"
+eta = [0.2, 0.9, 1.1]
+k = [3.9, 2.4, 2.1]
+roughness_u = 0.1
+roughness_v = 0.4
+[materials.c_schlick]
+type = "conductor"
+specular = [0.9, 0.8, 0.7]
+[materials.d_glass]
+type = "dielectric"
+[materials.e_plastic]
+type = "plastic"
+reflectance = [0.6, 0.1, 0.1]
+roughness = 0.3
+ior = 1.4
+"#,
+        )
+        .unwrap();
+        match &ms[0].1 {
+            Material::Conductor(c) => {
+                assert_eq!(c.distrib, TrowbridgeReitz::isotropic(0.2));
+                let (eta, _) = Metal::Gold.eta_k();
+                assert!(matches!(c.fresnel, ConductorFresnel::Complex { eta: e, .. } if e == eta));
+            }
+            m => panic!("{m:?}"),
+        }
+        match &ms[1].1 {
+            Material::Conductor(c) => assert_eq!(c.distrib, TrowbridgeReitz::new(0.1, 0.4)),
+            m => panic!("{m:?}"),
+        }
+        match &ms[2].1 {
+            Material::Conductor(c) => {
+                assert_eq!(c.distrib, TrowbridgeReitz::isotropic(0.1));
+                assert!(matches!(c.fresnel, ConductorFresnel::Schlick(_)));
+            }
+            m => panic!("{m:?}"),
+        }
+        assert!(matches!(&ms[3].1, Material::Dielectric(d) if d.eta == 1.5));
+        assert!(
+            matches!(&ms[4].1, Material::Plastic(p) if p.eta == 1.4 && p.distrib.alpha_x == 0.3)
+        );
+    }
+
+    #[test]
+    fn bad_material_parameters_are_errors() {
+        for (toml, what) in [
+            (
+                "type = \"conductor\"\nmetal = \"gold\"\nspecular = [1, 1, 1]",
+                "exactly one",
+            ),
+            ("type = \"conductor\"", "exactly one"),
+            (
+                "type = \"conductor\"\nmetal = \"unobtainium\"",
+                "unknown metal",
+            ),
+            (
+                "type = \"conductor\"\nmetal = \"gold\"\nroughness = 0.1\nroughness_u = 0.2",
+                "either `roughness`",
+            ),
+            ("type = \"plastic\"\nroughness = -1", "must be ≥ 0"),
+            ("type = \"dielectric\"\nior = 0", "must be positive"),
+            ("type = \"dielectric\"\nroughness = 0.1", "unknown field"),
+        ] {
+            let err = materials_of(&format!("[materials.m]\n{toml}\n"))
+                .err()
+                .unwrap_or_else(|| panic!("`{toml}` was accepted"));
+            let msg = format!("{err:#}");
+            assert!(msg.contains(what), "`{toml}`: {msg}");
         }
     }
 }

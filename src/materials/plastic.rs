@@ -44,6 +44,47 @@ use super::microfacet::{SMOOTH_ALPHA, TrowbridgeReitz, reflect};
 use super::{BsdfSample, Texture};
 use crate::geometry::{Rgb, luminance};
 use crate::sampling::warp::cosine_hemisphere;
+use anyhow::Result;
+use serde::Deserialize;
+
+use super::{
+    BuildMaterial, ColorDesc, Material, check_ior, check_roughness, default_ior,
+    default_reflectance,
+};
+use crate::scene::LoadCtx;
+
+/// A `[materials.NAME]` table of `type = "plastic"` (parameters above).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default = "default_reflectance")]
+    pub reflectance: ColorDesc,
+    #[serde(default = "default_roughness")]
+    pub roughness: f32,
+    #[serde(default = "default_ior")]
+    pub ior: f32,
+    #[serde(default)]
+    pub two_sided: bool,
+}
+
+fn default_roughness() -> f32 {
+    0.1
+}
+
+impl BuildMaterial for Desc {
+    fn images(&self) -> Vec<&str> {
+        self.reflectance.image().into_iter().collect()
+    }
+
+    fn build(&self, cx: &LoadCtx) -> Result<Material> {
+        Ok(Material::Plastic(Plastic::new(
+            self.reflectance.texture(cx)?,
+            check_roughness("roughness", self.roughness)?,
+            check_ior(self.ior)?,
+            self.two_sided,
+        )))
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct Plastic {

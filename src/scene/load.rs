@@ -1,119 +1,67 @@
-//! Loading: the plan of what a scene needs, then the build that makes only that (materials,
-//! shapes with their area lights, the Embree scene, the other lights, the light selector).
+//! Loading: the plan of what a scene needs, then the build that makes only that. Each entry
+//! of the scene file is built by its type's `Desc` (`src/lights`, `src/materials`,
+//! `src/scene/shapes`) through one [`LoadCtx`]; this module orchestrates: materials, shapes
+//! (into the Embree scene, named meshes once), lights, the light selector and the `-v` log.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Context, Result, anyhow, bail};
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
-use super::materials::{Images, material};
-use super::schema::{ColorDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc};
-use super::{LoadOptions, LoadStats, Mesh, Plan, Scene, Shape, settings, transform};
+use super::schema::SceneFile;
+use super::shapes::{Built, Geom, MaterialRef};
+use super::{
+    Instance, LoadCtx, LoadOptions, LoadStats, Mesh, Plan, Scene, Shape, ShapeGeom, settings,
+    transform,
+};
 use crate::accel::embree::{self, BuildOptions};
 use crate::geometry::{RayOffset, Rgb};
 use crate::lights::selection::LightSelector;
-use crate::lights::{
-    ConstantEnv, DirectionalLight, EnvMap, EnvSampling, EnvTable, Light, LineLight, LineSampling,
-    PointLight, SceneSphere, SpotLight,
-};
+use crate::lights::{Light, SceneSphere};
 use crate::materials::{Diffuse, Material, Texture};
 
-pub(super) fn resolve(base: &Path, file: &str) -> PathBuf {
-    let p = Path::new(file);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base.join(p)
-    }
-}
-
 /// Decides what the scene needs before building anything heavy.
-pub(super) fn plan(file: &SceneFile, base: &Path) -> Plan {
+pub(super) fn plan(file: &SceneFile, cx: &LoadCtx) -> Plan {
     let mut plan = Plan::default();
-    let texture_of = |c: &ColorDesc, plan: &mut Plan| {
-        if let ColorDesc::Texture { texture } = c {
-            plan.images.push(resolve(base, texture));
-        }
-    };
     for m in file.materials.values() {
-        match m {
-            MaterialDesc::Diffuse { reflectance, .. }
-            | MaterialDesc::Plastic { reflectance, .. } => texture_of(reflectance, &mut plan),
-            MaterialDesc::Conductor { .. } | MaterialDesc::Dielectric { .. } => {}
-        }
+        plan.images
+            .extend(m.desc().images().into_iter().map(|f| cx.resolve(f)));
     }
-    let mut counts: HashMap<&str, usize> = HashMap::new();
     for s in &file.shapes {
-        match s {
-            ShapeDesc::Instance { .. } => plan.instances += 1,
-            ShapeDesc::Obj { emitter, .. }
-            | ShapeDesc::Quad { emitter, .. }
-            | ShapeDesc::Ply { emitter, .. } => {
-                plan.meshes += 1;
-                if let Some(e) = emitter {
-                    texture_of(&e.emission, &mut plan);
-                    *counts.entry("area").or_default() += 1;
-                }
-            }
-            ShapeDesc::Sphere { emitter, .. } => {
-                plan.spheres += 1;
-                if emitter.is_some() {
-                    *counts.entry("sphere").or_default() += 1;
-                }
-            }
-        }
+        s.desc().plan(&mut plan, cx);
     }
     for l in &file.lights {
-        let name = match l {
-            LightDesc::Point { .. } => "point",
-            LightDesc::Spot { .. } => "spot",
-            LightDesc::Directional { .. } => "directional",
-            LightDesc::Line { .. } => "line",
-            LightDesc::Envmap { file: map, .. } => {
-                plan.images.push(resolve(base, map));
-                "envmap"
-            }
-            LightDesc::Constant { .. } => "constant",
-        };
-        *counts.entry(name).or_default() += 1;
+        plan.images
+            .extend(l.desc().images().into_iter().map(|f| cx.resolve(f)));
+        plan.count_light(l.type_name());
     }
-    plan.lights_by_type = counts
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
     plan.lights_by_type.sort();
     plan
 }
 
-/// What the build of one scene accumulates: shapes, materials and lights as they are made,
-/// the Embree scene under construction and the named meshes already loaded.
-pub(super) struct Loader<'a> {
-    pub base: &'a Path,
-    pub opts: &'a LoadOptions,
-    pub file: &'a SceneFile,
-    /// The whole-scene transform (with `rebase`, the camera moved to the origin).
-    pub world: Mat4,
-    pub images: Images,
-    pub materials: Vec<Material>,
-    pub material_ids: HashMap<String, usize>,
-    pub default_material: usize,
-    pub lights: Vec<Light>,
-    pub light_names: Vec<String>,
-    pub shapes: Vec<Shape>,
-    pub device: Arc<embree::Device>,
-    pub build_opts: BuildOptions,
-    pub builder: embree::SceneBuilder,
-    /// Named meshes, loaded and built (as their own Embree scene) on first use.
-    pub named: HashMap<String, (Arc<Vec<Mesh>>, Arc<embree::Scene>)>,
-    pub stats: LoadStats,
-    pub triangles: usize,
+/// The Embree scene under construction, the shapes and lights made so far, and the named
+/// meshes already loaded.
+struct Builder<'a> {
+    file: &'a SceneFile,
+    materials: Vec<Material>,
+    material_ids: HashMap<String, usize>,
+    default_material: usize,
+    lights: Vec<Light>,
+    light_names: Vec<String>,
+    shapes: Vec<Shape>,
+    device: Arc<embree::Device>,
+    build_opts: BuildOptions,
+    accel: embree::SceneBuilder,
+    named: HashMap<String, (Arc<Vec<Mesh>>, Arc<embree::Scene>)>,
+    stats: LoadStats,
+    triangles: usize,
 }
 
-impl Loader<'_> {
+impl Builder<'_> {
     /// The index of the material a shape names (the default grey when it names none).
-    pub fn lookup(&self, name: &Option<String>, what: &str) -> Result<usize> {
+    fn lookup(&self, name: &Option<String>, what: &str) -> Result<usize> {
         match name {
             None => Ok(self.default_material),
             Some(n) => self
@@ -124,70 +72,119 @@ impl Loader<'_> {
         }
     }
 
-    /// Adds a light under `name`; returns its index.
-    pub fn push_light(&mut self, light: Light, name: String) -> usize {
-        self.lights.push(light);
-        self.light_names.push(name);
-        self.lights.len() - 1
+    /// Adds the parts of one shape entry, in order (Embree geometry IDs are shape indices).
+    fn add(&mut self, built: Built, what: &str, cx: &LoadCtx) -> Result<()> {
+        let first_own = self.materials.len();
+        self.materials.extend(built.materials);
+        for part in built.parts {
+            let light = part.light.map(|(l, name)| {
+                self.lights.push(l);
+                self.light_names.push(name);
+                self.lights.len() - 1
+            });
+            let geom = match part.geom {
+                Geom::Mesh(mesh) => {
+                    count_mesh(&mut self.stats, &mesh, 1);
+                    self.accel.add_triangles(mesh.tris.clone())?;
+                    self.triangles += mesh.tris.indices().len();
+                    ShapeGeom::Mesh(mesh)
+                }
+                Geom::Sphere(s) => {
+                    self.accel.add_sphere(s)?;
+                    ShapeGeom::Sphere(s)
+                }
+                Geom::Instance { mesh, to_world } => self.instance(&mesh, to_world, what, cx)?,
+            };
+            let material = match part.material {
+                MaterialRef::Named(n) => self.lookup(&n, what)?,
+                MaterialRef::Own(i) => first_own + i,
+            };
+            self.shapes.push(Shape {
+                name: part.name,
+                geom,
+                material,
+                light,
+            });
+        }
+        Ok(())
+    }
+
+    /// Places the named mesh `name`, loading it and building its Embree scene on first use.
+    fn instance(
+        &mut self,
+        name: &str,
+        to_world: glam::Mat4,
+        what: &str,
+        cx: &LoadCtx,
+    ) -> Result<ShapeGeom> {
+        if !self.named.contains_key(name) {
+            let desc = self
+                .file
+                .meshes
+                .get(name)
+                .ok_or_else(|| anyhow!("{what}: no mesh named `{name}` in [meshes]"))?;
+            let t = std::time::Instant::now();
+            let meshes = desc.load(name, cx)?;
+            self.stats.parse_s += t.elapsed().as_secs_f64();
+            let mut child = embree::SceneBuilder::new(self.device.clone(), self.build_opts)?;
+            for m in &meshes {
+                child.add_triangles(m.tris.clone())?;
+                count_mesh(&mut self.stats, m, 0);
+            }
+            let t = std::time::Instant::now();
+            let child = Arc::new(child.commit()?);
+            self.stats.build_s += t.elapsed().as_secs_f64();
+            self.named
+                .insert(name.to_string(), (Arc::new(meshes), child));
+        }
+        let (meshes, child) = &self.named[name];
+        self.accel.add_instance(child.clone(), &to_world)?;
+        let tris: usize = meshes.iter().map(|m| m.tris.indices().len()).sum();
+        self.triangles += tris;
+        self.stats.instanced_triangles += tris as u64;
+        Ok(ShapeGeom::Instance(Instance {
+            name: name.to_string(),
+            meshes: meshes.clone(),
+            to_world,
+            normal_matrix: transform::normal_matrix(&to_world),
+        }))
     }
 }
 
-pub(super) fn build(
-    path: &Path,
-    base: &Path,
-    file: SceneFile,
-    opts: &LoadOptions,
-) -> Result<Scene> {
-    let mut plan = plan(&file, base);
-    let (camera, world) = settings::camera(&file)?;
-    let mut images = Images::default();
-    // Materials: named ones from the file, plus a default grey for shapes that name none.
+/// Adds a stored mesh to the load statistics; `placements` is how many times it counts in
+/// the scene's triangle total (1 for a plain shape, 0 for a named mesh counted per instance).
+fn count_mesh(stats: &mut LoadStats, m: &Mesh, placements: u64) {
+    let n = m.tris.indices().len() as u64;
+    stats.mesh_bytes += m.tris.bytes() as u64;
+    stats.attribute_bytes += m.normals.as_ref().map_or(0, |v| v.capacity() * 12) as u64
+        + m.uvs.as_ref().map_or(0, |v| v.len() * 8) as u64;
+    stats.stored_triangles += n;
+    stats.instanced_triangles += n * placements;
+}
+
+/// Materials: the named ones of the file, then a default grey for shapes that name none.
+fn materials(file: &SceneFile, cx: &LoadCtx) -> Result<(Vec<Material>, HashMap<String, usize>)> {
     let mut materials = Vec::new();
-    let mut material_ids = HashMap::new();
+    let mut ids = HashMap::new();
     for (name, desc) in &file.materials {
-        material_ids.insert(name.clone(), materials.len());
-        materials.push(
-            material(desc, base, &mut images).with_context(|| format!("in material `{name}`"))?,
-        );
+        ids.insert(name.clone(), materials.len());
+        let m = desc
+            .desc()
+            .build(cx)
+            .with_context(|| format!("in material `{name}`"))?;
+        materials.push(m);
     }
-    let default_material = materials.len();
     materials.push(Material::Diffuse(Diffuse {
         reflectance: Texture::Constant(Rgb::splat(0.5)),
         two_sided: false,
     }));
-    let build_opts = settings::build_options(&file.render, opts.build)?;
-    let device = embree::Device::new()?;
-    let builder = embree::SceneBuilder::new(device.clone(), build_opts)?;
-    let mut ld = Loader {
-        base,
-        opts,
-        file: &file,
-        world,
-        images,
-        materials,
-        material_ids,
-        default_material,
-        lights: Vec::new(),
-        light_names: Vec::new(),
-        shapes: Vec::new(),
-        device,
-        build_opts,
-        builder,
-        named: HashMap::new(),
-        stats: LoadStats::default(),
-        triangles: 0,
-    };
-    for (i, desc) in file.shapes.iter().enumerate() {
-        ld.shape(desc, &format!("shapes[{i}]"))?;
-    }
+    Ok((materials, ids))
+}
 
-    let t = std::time::Instant::now();
-    let accel = ld.builder.commit()?;
-    ld.stats.build_s += t.elapsed().as_secs_f64();
-    drop(std::mem::take(&mut ld.named));
-    plan.triangles = ld.triangles;
+/// The bounding sphere of the committed scene (zero for an empty one).
+fn bounding_sphere(accel: &embree::Scene) -> SceneSphere {
     let (lo, hi) = accel.bounds();
-    let sphere = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
+    if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
         SceneSphere {
             center: (lo + hi) * 0.5,
             radius: (hi - lo).length() * 0.5,
@@ -197,23 +194,57 @@ pub(super) fn build(
             center: Vec3::ZERO,
             radius: 0.0,
         }
-    };
+    }
+}
 
+pub(super) fn build(
+    path: &Path,
+    base: &Path,
+    file: SceneFile,
+    opts: &LoadOptions,
+) -> Result<Scene> {
+    let (camera, world) = settings::camera(&file)?;
+    let resolved = format!("{file:?}");
+    let cx = LoadCtx::new(world, base, &opts.light_sampling);
+    let mut plan = plan(&file, &cx);
+    let (materials, material_ids) = materials(&file, &cx)?;
+    let build_opts = settings::build_options(&file.render, opts.build)?;
+    let device = embree::Device::new()?;
+    let mut b = Builder {
+        file: &file,
+        default_material: materials.len() - 1,
+        materials,
+        material_ids,
+        lights: Vec::new(),
+        light_names: Vec::new(),
+        shapes: Vec::new(),
+        accel: embree::SceneBuilder::new(device.clone(), build_opts)?,
+        device,
+        build_opts,
+        named: HashMap::new(),
+        stats: LoadStats::default(),
+        triangles: 0,
+    };
+    for (i, desc) in file.shapes.iter().enumerate() {
+        let what = format!("shapes[{i}]");
+        let t = std::time::Instant::now();
+        let built = desc.desc().build(&cx, &what)?;
+        b.stats.parse_s += t.elapsed().as_secs_f64();
+        b.add(built, &what, &cx)?;
+    }
+    let t = std::time::Instant::now();
+    let accel = b.accel.commit()?;
+    b.stats.build_s += t.elapsed().as_secs_f64();
+    plan.triangles = b.triangles;
+    let sphere = bounding_sphere(&accel);
+    let (mut lights, mut light_names) = (b.lights, b.light_names);
     for (i, l) in file.lights.iter().enumerate() {
         let what = format!("lights[{i}]");
-        let (light, name) = light(l, &what, ld.world, base, opts, &mut ld.images)?;
-        ld.lights.push(light);
-        ld.light_names.push(name);
+        let d = l.desc();
+        let name = d.name().map_or_else(|| what.clone(), str::to_string);
+        lights.push(d.build(&cx, &name).with_context(|| what)?);
+        light_names.push(name);
     }
-    let Loader {
-        images,
-        materials,
-        lights,
-        light_names,
-        shapes,
-        stats,
-        ..
-    } = ld;
     check_light_selectors(&opts.light_sampling, &lights, &light_names)?;
 
     let (integrator_kind, mut integrator) = settings::integrator_settings(&file.render)?;
@@ -238,7 +269,7 @@ pub(super) fn build(
         "geometry: {} meshes ({} triangles), {} spheres; bounding sphere radius {:.4}",
         plan.meshes, plan.triangles, plan.spheres, sphere.radius
     )];
-    log.push(if images.loaded() {
+    log.push(if cx.images_loaded() {
         format!("OpenImageIO: loaded for {} image(s)", plan.images.len())
     } else {
         "OpenImageIO: not loaded (the scene references no image)".to_string()
@@ -256,11 +287,11 @@ pub(super) fn build(
         path: path.to_path_buf(),
         camera,
         spp: file.film.spp,
-        output: file.film.output.as_deref().map(|o| resolve(base, o)),
+        output: file.film.output.as_deref().map(|o| cx.resolve(o)),
         jitter: file.film.jitter,
         seed: file.render.seed,
-        shapes,
-        materials,
+        shapes: b.shapes,
+        materials: b.materials,
         lights,
         light_names,
         infinite_lights,
@@ -271,10 +302,11 @@ pub(super) fn build(
         sphere,
         plan,
         log,
-        stats,
+        stats: b.stats,
+        files: cx.files(),
+        resolved,
     })
 }
-
 /// One `-v` line per light: type, strategy, what was built for it, power and selection pmf.
 fn log_lights(
     log: &mut Vec<String>,
@@ -299,190 +331,6 @@ fn log_lights(
             selector.pmf(i)
         ));
     }
-}
-
-/// One entry of `[[lights]]`, and its name.
-fn light(
-    l: &LightDesc,
-    what: &str,
-    world: Mat4,
-    base: &Path,
-    opts: &LoadOptions,
-    images: &mut Images,
-) -> Result<(Light, String)> {
-    let what = what.to_string();
-    Ok(match l {
-        LightDesc::Point {
-            name,
-            position,
-            intensity,
-            power,
-        } => {
-            let light = match (intensity, power) {
-                (Some(i), None) => PointLight::new(
-                    world.transform_point3(Vec3::from(*position)),
-                    Vec3::from(*i),
-                ),
-                (None, Some(p)) => PointLight::from_power(
-                    world.transform_point3(Vec3::from(*position)),
-                    Vec3::from(*p),
-                ),
-                _ => {
-                    bail!("{what}: a point light takes exactly one of `intensity` and `power`")
-                }
-            };
-            (Light::Point(light), name.clone().unwrap_or(what))
-        }
-        LightDesc::Spot {
-            name,
-            position,
-            direction,
-            to,
-            intensity,
-            cone_angle,
-            falloff_start,
-        } => {
-            let position = world.transform_point3(Vec3::from(*position));
-            let axis = match (direction, to) {
-                (Some(d), None) => world.transform_vector3(Vec3::from(*d)),
-                (None, Some(t)) => world.transform_point3(Vec3::from(*t)) - position,
-                _ => bail!("{what}: a spot light takes exactly one of `direction` and `to`"),
-            };
-            if axis.length_squared() == 0.0 {
-                bail!("{what}: the spot light's axis has zero length");
-            }
-            let start = falloff_start.unwrap_or((cone_angle - 5.0).max(0.0));
-            let light = SpotLight::new(position, axis, Vec3::from(*intensity), *cone_angle, start);
-            (Light::Spot(light), name.clone().unwrap_or(what))
-        }
-        LightDesc::Directional {
-            name,
-            direction,
-            from,
-            to,
-            irradiance,
-        } => {
-            let dir = match (direction, from, to) {
-                (Some(d), None, None) => world.transform_vector3(Vec3::from(*d)),
-                (None, Some(f), Some(t)) => {
-                    world.transform_vector3(Vec3::from(*t) - Vec3::from(*f))
-                }
-                _ => bail!("{what}: a directional light takes `direction`, or `from` and `to`"),
-            };
-            if dir.length_squared() == 0.0 {
-                bail!("{what}: the light's direction has zero length");
-            }
-            let light = DirectionalLight::new(dir, Vec3::from(*irradiance));
-            (Light::Directional(light), name.clone().unwrap_or(what))
-        }
-        LightDesc::Envmap {
-            name,
-            file: map,
-            scale,
-            transform,
-            sampling,
-            table,
-        } => {
-            let label = name.clone().unwrap_or(what.clone());
-            let sampling = match sampling_choice(&opts.light_sampling, &label, "envmap", sampling)
-                .as_deref()
-            {
-                None => EnvSampling::Importance,
-                Some(n) => EnvSampling::from_name(n).ok_or_else(|| {
-                    anyhow!(
-                        "{what}: envmap sampling `{n}` is not one of importance, cosine, uniform"
-                    )
-                })?,
-            };
-            let world_rotation = world.to_scale_rotation_translation().1;
-            let m = Mat4::from_quat(world_rotation) * transform::compose(transform);
-            let (scale_part, rotation, _) = m.to_scale_rotation_translation();
-            if (scale_part - Vec3::ONE).abs().max_element() > 1e-4 {
-                bail!("{what}: an environment map's transform may only rotate");
-            }
-            let path = resolve(base, map);
-            let table = EnvTable {
-                width: table[0] as usize,
-                height: table[1] as usize,
-                ..Default::default()
-            };
-            let env = EnvMap::from_file(
-                images.system()?,
-                &path,
-                glam::Mat3::from_quat(rotation),
-                *scale,
-                sampling,
-                table,
-            )
-            .with_context(|| format!("{what}: environment map"))?;
-            (Light::EnvMap(env), label)
-        }
-        LightDesc::Constant {
-            name,
-            radiance,
-            sampling,
-        } => {
-            let label = name.clone().unwrap_or(what.clone());
-            let sampling = match sampling_choice(&opts.light_sampling, &label, "constant", sampling)
-                .as_deref()
-            {
-                None | Some("uniform") => EnvSampling::Uniform,
-                Some("cosine") => EnvSampling::Cosine,
-                Some(n) => {
-                    bail!("{what}: constant light sampling `{n}` is not one of uniform, cosine")
-                }
-            };
-            let light = ConstantEnv::new(Vec3::from(*radiance), sampling);
-            (Light::Constant(light), label)
-        }
-        LightDesc::Line {
-            name,
-            p0,
-            p1,
-            intensity,
-            sampling,
-        } => {
-            let label = name.clone().unwrap_or(what.clone());
-            let sampling =
-                match sampling_choice(&opts.light_sampling, &label, "line", sampling).as_deref() {
-                    None => LineSampling::Angle,
-                    Some(n) => LineSampling::from_name(n).ok_or_else(|| {
-                        anyhow!("{what}: line light sampling `{n}` is not one of angle, uniform")
-                    })?,
-                };
-            if p0 == p1 {
-                bail!("{what}: the line light's endpoints coincide");
-            }
-            let light = LineLight::new(
-                world.transform_point3(Vec3::from(*p0)),
-                world.transform_point3(Vec3::from(*p1)),
-                Vec3::from(*intensity),
-                sampling,
-            );
-            (Light::Line(light), label)
-        }
-    })
-}
-
-/// The sampling strategy of one light: `--light-sampling` by name beats by type, which beats
-/// the scene file's `sampling`.
-pub(super) fn sampling_choice(
-    cli: &[String],
-    name: &str,
-    type_name: &str,
-    scene: &Option<String>,
-) -> Option<String> {
-    let mut choice = scene.clone();
-    for want in [type_name, name] {
-        for entry in cli {
-            if let Some((sel, strategy)) = entry.split_once('=')
-                && sel == want
-            {
-                choice = Some(strategy.to_string());
-            }
-        }
-    }
-    choice
 }
 
 /// Every `--light-sampling` selector must name a light or a light type of the scene.

@@ -3,17 +3,19 @@
 //!
 //! This module holds the loaded scene's types and ray queries; the loader is split by concern:
 //! [`overrides`] (the one TOML parse and `--set`), [`load`] (plan and build), [`settings`]
-//! (camera, integrator, BVH options), `shapes`, `materials`, [`obj`] and [`ply`] (mesh files),
-//! [`schema`] (the scene format) and [`transform`].
+//! (camera, integrator, BVH options), [`shapes`] (one file per shape type), [`obj`] and
+//! [`ply`] (mesh files), [`schema`] (the scene-wide tables) and [`transform`]. Each light,
+//! material and shape type reads its own entry: a `Desc` in its file, built through the
+//! [`LoadCtx`] ([`ctx`]), which records every file the load opens.
 
+pub mod ctx;
 pub mod load;
-mod materials;
 pub mod obj;
 pub mod overrides;
 pub mod ply;
 pub mod schema;
 pub mod settings;
-mod shapes;
+pub mod shapes;
 pub mod transform;
 
 use std::path::{Path, PathBuf};
@@ -30,11 +32,12 @@ use crate::lights::selection::LightSelector;
 use crate::lights::{Light, SceneSphere};
 use crate::materials::Material;
 
-pub use materials::Images;
+pub use ctx::LoadCtx;
 pub use obj::{ObjObject, alpha_from_phong};
-pub use overrides::{parse, resolved_table};
+pub use overrides::parse;
 pub use settings::{build_options, parse_quality};
-pub use shapes::{load_mesh_file, load_ply};
+pub use shapes::instance::load_mesh_file;
+pub use shapes::ply::load_ply;
 
 /// A triangle mesh: positions and indices shared with Embree, optional shading normals and UVs.
 pub struct Mesh {
@@ -99,6 +102,16 @@ pub struct Plan {
     pub images: Vec<PathBuf>,
 }
 
+impl Plan {
+    /// Counts one light of type `ty`.
+    pub fn count_light(&mut self, ty: &str) {
+        match self.lights_by_type.iter_mut().find(|(t, _)| t == ty) {
+            Some((_, n)) => *n += 1,
+            None => self.lights_by_type.push((ty.to_string(), 1)),
+        }
+    }
+}
+
 /// A loaded scene, ready to render.
 pub struct Scene {
     pub path: PathBuf,
@@ -122,6 +135,12 @@ pub struct Scene {
     /// What loading built and what it skipped, for `-v`.
     pub log: Vec<String>,
     pub stats: LoadStats,
+    /// Every file the load read (mesh files, MTL files, textures, environment maps), in the
+    /// order it first opened them: what the scene hash covers besides the scene itself.
+    pub files: Vec<PathBuf>,
+    /// The scene as the loader read it (every entry after overrides and defaults), in a
+    /// canonical text form: what the scene hash covers besides the files.
+    pub resolved: String,
 }
 
 /// Local geometry at a ray hit.

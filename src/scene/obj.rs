@@ -6,20 +6,27 @@ use std::sync::Arc;
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{Mat4, Vec2, Vec3};
 
-use super::materials::{Images, color};
-use super::schema::ColorDesc;
-use super::{Mesh, transform};
+use super::ctx::resolve_in;
+use super::{LoadCtx, Mesh, transform};
 use crate::accel::embree::TriangleBuffers;
 use crate::geometry::Rgb;
 use crate::materials::{
     Conductor, ConductorFresnel, Diffuse, Material, Plastic, Texture, TrowbridgeReitz,
+    image_texture,
 };
 
-/// One OBJ object, as [`load_obj`] returns it.
+/// An OBJ file as [`load_obj`] returns it: its objects and (when asked for) the luz
+/// materials of its MTL, then a default grey for objects without one.
+pub struct ObjFile {
+    pub objects: Vec<ObjObject>,
+    pub materials: Vec<Material>,
+}
+
+/// One OBJ object.
 pub struct ObjObject {
     pub name: String,
     pub mesh: Mesh,
-    /// Index into the scene's materials.
+    /// Index into [`ObjFile::materials`] (0 when the MTL was not asked for).
     pub material: usize,
     /// Emitted radiance from the MTL (`Ke`, or `Ka` with `emission_from_ka`), when nonzero.
     /// Parsed only: turning it into an area light is the caller's job.
@@ -54,41 +61,29 @@ fn mtl_material(mat: &tobj::Material, reflectance: Texture, has_diffuse: bool) -
     })
 }
 
-/// Loads every object of an OBJ as its own mesh, transformed to world space. Unless
-/// `override_material` is given, each MTL material becomes a luz material (see
-/// [`mtl_material`]). Each object's emission comes from `Ke` (or `Ka` if `emission_from_ka`),
-/// also with `override_material`.
+/// Loads every object of an OBJ as its own mesh, transformed to world space by `m`. With
+/// `with_mtl`, each MTL material becomes a luz material (see [`mtl_material`]). Each object's
+/// emission comes from `Ke` (or `Ka` if `emission_from_ka`) either way. The OBJ, its MTL
+/// files and their textures are read through `cx`, which records them.
 pub fn load_obj(
     path: &Path,
     m: &Mat4,
-    override_material: Option<usize>,
+    with_mtl: bool,
     emission_from_ka: bool,
-    materials: &mut Vec<Material>,
-    images: &mut Images,
-) -> Result<Vec<ObjObject>> {
+    cx: &LoadCtx,
+) -> Result<ObjFile> {
     if !path.exists() {
         bail!("file not found");
     }
-    let opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
-    let (models, mtl) = tobj::load_obj(path, &opts).map_err(|e| anyhow!("cannot parse: {e}"))?;
+    let (models, mtl) = read_obj(path, cx).map_err(|e| anyhow!("cannot parse: {e}"))?;
     let mtl = mtl.unwrap_or_default();
-    let first_mtl = materials.len();
-    if override_material.is_none() {
+    let mut materials = Vec::new();
+    if with_mtl {
         let dir = path.parent().unwrap_or(Path::new("."));
         for mat in &mtl {
             let reflectance = match &mat.diffuse_texture {
-                Some(file) => color(
-                    &ColorDesc::Texture {
-                        texture: file.clone(),
-                    },
-                    dir,
-                    images,
-                )
-                .with_context(|| format!("MTL material `{}`", mat.name))?,
+                Some(file) => image_texture(cx, &resolve_in(dir, file))
+                    .with_context(|| format!("MTL material `{}`", mat.name))?,
                 None => Texture::Constant(Vec3::from(mat.diffuse.unwrap_or([0.5; 3]))),
             };
             let has_diffuse = mat.diffuse_texture.is_some()
@@ -108,7 +103,7 @@ pub fn load_obj(
         })
         .collect();
     let default_id = materials.len();
-    if override_material.is_none() {
+    if with_mtl {
         materials.push(Material::Diffuse(Diffuse {
             reflectance: Texture::Constant(Rgb::splat(0.5)),
             two_sided: false,
@@ -152,10 +147,11 @@ pub fn load_obj(
                 .map(|t| Vec2::new(t[0], t[1]))
                 .collect()
         });
-        let mat = override_material.unwrap_or_else(|| match mesh.material_id {
-            Some(id) if id < mtl.len() => first_mtl + id,
+        let mat = match mesh.material_id {
+            _ if !with_mtl => 0,
+            Some(id) if id < mtl.len() => id,
             _ => default_id,
-        });
+        };
         let emission = match mesh.material_id {
             Some(id) if id < mtl.len() => emissions[id],
             _ => None,
@@ -168,14 +164,32 @@ pub fn load_obj(
             emission,
         });
     }
-    Ok(out)
+    Ok(ObjFile {
+        objects: out,
+        materials,
+    })
+}
+
+/// `tobj::load_obj`, with each MTL file recorded in `cx` as tobj opens it.
+fn read_obj(path: &Path, cx: &LoadCtx) -> tobj::LoadResult {
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let file = std::fs::File::open(path).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |mtl| {
+        let full = dir.join(mtl);
+        cx.record(&full);
+        tobj::load_mtl(full)
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::materials::{ConductorFresnel, Material};
-    use crate::scene::materials::Images;
 
     #[test]
     fn mtl_materials_map_to_diffuse_plastic_conductor_and_emission() {
@@ -196,17 +210,10 @@ mod tests {
         }
         std::fs::write(dir.join("m.obj"), obj).unwrap();
         for from_ka in [false, true] {
-            let mut materials = Vec::new();
-            let mut images = Images::default();
-            let objs = load_obj(
-                &dir.join("m.obj"),
-                &Mat4::IDENTITY,
-                None,
-                from_ka,
-                &mut materials,
-                &mut images,
-            )
-            .unwrap();
+            let cx = LoadCtx::new(Mat4::IDENTITY, &dir, &[]);
+            let file = load_obj(&dir.join("m.obj"), &Mat4::IDENTITY, true, from_ka, &cx).unwrap();
+            assert_eq!(cx.files(), [dir.join("m.mtl")], "the MTL is recorded");
+            let (objs, materials) = (&file.objects, &file.materials);
             assert_eq!(objs.len(), 5);
             let m = |i: usize| &materials[objs[i].material];
             assert!(matches!(m(0), Material::Diffuse(_)));

@@ -26,14 +26,6 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<SceneFile> {
     })
 }
 
-/// The scene's TOML table after `--set` overrides: what a render actually uses (and what a
-/// scene hash covers).
-pub fn resolved_table(text: &str, overrides: &[String]) -> Result<toml::Table> {
-    let wrapped = wrap(overrides);
-    let doc = resolve(text, overrides, &wrapped)?;
-    toml::Table::deserialize(toml::de::Deserializer::from(doc)).map_err(|e| anyhow!("{e}"))
-}
-
 /// Each override's value as the TOML line `v = VALUE`, parsed later in place.
 fn wrap(overrides: &[String]) -> Vec<Option<String>> {
     overrides

@@ -1,8 +1,15 @@
 //! The TOML scene format, as serde types. Unknown fields are errors so typos never pass
 //! silently; every number is checked finite after parsing (TOML allows `nan` and `inf`).
+//! Scene-wide tables live here; each light, material and shape type's entry is its `Desc`, in
+//! the type's own file (registered in `LightDesc`, `MaterialDesc`, `ShapeDesc`).
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
+
+pub use super::shapes::ShapeDesc;
+pub use super::shapes::instance::MeshDesc;
+pub use crate::lights::{EmitterDesc, LightDesc};
+pub use crate::materials::{ColorDesc, MaterialDesc};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -99,78 +106,8 @@ pub enum OffsetDesc {
     Fixed(f32),
 }
 
-/// A named mesh (`[meshes.NAME]`): a PLY or OBJ file (all OBJ objects together), stored once
-/// and placed by `instance` shapes.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MeshDesc {
-    pub file: String,
-    /// Applied to the mesh's own vertices (its object space), before any instance transform.
-    #[serde(default)]
-    pub transform: Vec<TransformOp>,
-}
-
 fn default_true() -> bool {
     true
-}
-
-/// Where a colour comes from: an RGB triple or an image file on the shape's UVs.
-#[derive(Debug, Deserialize, Clone)]
-#[serde(untagged)]
-pub enum ColorDesc {
-    Rgb([f32; 3]),
-    Texture { texture: String },
-}
-
-/// A material; see `src/materials/*.rs` for each type's model and parameters.
-#[derive(Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum MaterialDesc {
-    Diffuse {
-        #[serde(default = "default_reflectance")]
-        reflectance: ColorDesc,
-        #[serde(default)]
-        two_sided: bool,
-    },
-    /// GGX conductor. Fresnel from exactly one of `metal`, `eta` + `k`, `specular` (Schlick).
-    Conductor {
-        /// Isotropic GGX α (default 0.1); excludes `roughness_u`/`roughness_v`.
-        roughness: Option<f32>,
-        roughness_u: Option<f32>,
-        roughness_v: Option<f32>,
-        /// `"gold"`, `"silver"`, `"copper"` or `"aluminium"`.
-        metal: Option<String>,
-        eta: Option<[f32; 3]>,
-        k: Option<[f32; 3]>,
-        specular: Option<[f32; 3]>,
-    },
-    /// Smooth glass.
-    Dielectric {
-        #[serde(default = "default_ior")]
-        ior: f32,
-    },
-    /// Diffuse base under a rough dielectric coating.
-    Plastic {
-        #[serde(default = "default_reflectance")]
-        reflectance: ColorDesc,
-        #[serde(default = "default_plastic_roughness")]
-        roughness: f32,
-        #[serde(default = "default_ior")]
-        ior: f32,
-        #[serde(default)]
-        two_sided: bool,
-    },
-}
-
-fn default_ior() -> f32 {
-    1.5
-}
-fn default_plastic_roughness() -> f32 {
-    0.1
-}
-
-fn default_reflectance() -> ColorDesc {
-    ColorDesc::Rgb([0.5, 0.5, 0.5])
 }
 
 /// One step of a transform; a list of them applies in order (first listed, first applied).
@@ -193,150 +130,4 @@ pub enum TransformOp {
 pub enum ScaleDesc {
     Uniform(f32),
     PerAxis([f32; 3]),
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ShapeDesc {
-    /// Wavefront OBJ (with its MTL unless `material` overrides it).
-    Obj {
-        file: String,
-        material: Option<String>,
-        /// Read each MTL material's emission from `Ka` instead of `Ke` (the Cornell box of
-        /// Embree's tutorials stores the light's radiance there).
-        #[serde(default)]
-        emission_from_ka: bool,
-        #[serde(default)]
-        transform: Vec<TransformOp>,
-        /// Makes the shape an area light.
-        emitter: Option<EmitterDesc>,
-    },
-    /// Stanford PLY (ASCII or binary, `.gz` too), one mesh.
-    Ply {
-        file: String,
-        material: Option<String>,
-        #[serde(default)]
-        transform: Vec<TransformOp>,
-        /// Makes the shape an area light.
-        emitter: Option<EmitterDesc>,
-    },
-    /// A placement of a named mesh (`[meshes.NAME]`) through an Embree instance: the mesh's
-    /// data and BVH are stored once however many instances there are.
-    Instance {
-        mesh: String,
-        material: Option<String>,
-        #[serde(default)]
-        transform: Vec<TransformOp>,
-    },
-    Sphere {
-        #[serde(default)]
-        center: [f32; 3],
-        #[serde(default = "default_radius")]
-        radius: f32,
-        material: Option<String>,
-        #[serde(default)]
-        transform: Vec<TransformOp>,
-        /// Makes the shape an area light.
-        emitter: Option<EmitterDesc>,
-    },
-    /// A planar quad: `vertices` in order around it, default the rectangle [-1,1]² at z = 0
-    /// facing +z (Mitsuba's `rectangle`).
-    Quad {
-        vertices: Option<[[f32; 3]; 4]>,
-        material: Option<String>,
-        #[serde(default)]
-        transform: Vec<TransformOp>,
-        /// Makes the shape an area light.
-        emitter: Option<EmitterDesc>,
-    },
-}
-
-/// What makes a shape an area light: `[shapes.emitter]` below the shape.
-#[derive(Debug, Deserialize, Clone)]
-#[serde(deny_unknown_fields)]
-pub struct EmitterDesc {
-    /// Emitted radiance: RGB, or `{ texture = "file" }` on the shape's UVs.
-    pub emission: ColorDesc,
-    /// Multiplies the emission (handy with textures).
-    #[serde(default = "default_one")]
-    pub emission_scale: f32,
-    /// Emit from both faces (default: the side the normal points to).
-    #[serde(default)]
-    pub two_sided: bool,
-    /// The light's name for `--light-sampling NAME=STRATEGY`.
-    pub name: Option<String>,
-    /// Sampling strategy (spheres: `solid_angle` (default) or `area`; meshes: `area`).
-    pub sampling: Option<String>,
-}
-
-fn default_one() -> f32 {
-    1.0
-}
-
-fn default_radius() -> f32 {
-    1.0
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum LightDesc {
-    Point {
-        name: Option<String>,
-        position: [f32; 3],
-        intensity: Option<[f32; 3]>,
-        power: Option<[f32; 3]>,
-    },
-    Spot {
-        name: Option<String>,
-        position: [f32; 3],
-        direction: Option<[f32; 3]>,
-        to: Option<[f32; 3]>,
-        intensity: [f32; 3],
-        #[serde(default = "default_cone")]
-        cone_angle: f32,
-        falloff_start: Option<f32>,
-    },
-    Directional {
-        name: Option<String>,
-        /// Direction the light travels; or `from`/`to`.
-        direction: Option<[f32; 3]>,
-        from: Option<[f32; 3]>,
-        to: Option<[f32; 3]>,
-        /// Irradiance on a surface facing the light (W/m²).
-        irradiance: [f32; 3],
-    },
-    /// Equirectangular environment map (any format OpenImageIO reads).
-    Envmap {
-        name: Option<String>,
-        file: String,
-        #[serde(default = "default_one")]
-        scale: f32,
-        /// Rotation from the map's frame to the world (only rotations are meaningful).
-        #[serde(default)]
-        transform: Vec<TransformOp>,
-        /// `importance` (default), `cosine` or `uniform`.
-        sampling: Option<String>,
-        /// Importance-table resolution (0: min(w, 512) × min(h, 256)).
-        #[serde(default)]
-        table: [u32; 2],
-    },
-    /// Constant radiance from every direction at infinity.
-    Constant {
-        name: Option<String>,
-        radiance: [f32; 3],
-        /// `uniform` (default) or `cosine`.
-        sampling: Option<String>,
-    },
-    Line {
-        name: Option<String>,
-        p0: [f32; 3],
-        p1: [f32; 3],
-        /// Intensity per unit length, W/(sr·m), emitted isotropically.
-        intensity: [f32; 3],
-        sampling: Option<String>,
-    },
-}
-
-fn default_cone() -> f32 {
-    30.0
 }

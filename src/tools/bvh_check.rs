@@ -556,7 +556,8 @@ pub fn load_input(path: &Path) -> Result<CheckInput> {
         let (p, i) = scene.world_triangles();
         Ok((p, i, scene.camera.clone()))
     } else {
-        let meshes = crate::scene::load_mesh_file(path, &glam::Mat4::IDENTITY)?;
+        let cx = crate::scene::LoadCtx::new(glam::Mat4::IDENTITY, Path::new("."), &[]);
+        let meshes = crate::scene::load_mesh_file(path, &glam::Mat4::IDENTITY, &cx)?;
         let mut pos = Vec::new();
         let mut idx = Vec::new();
         for m in &meshes {

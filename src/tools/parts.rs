@@ -18,7 +18,8 @@
 //! and `luz:` text attributes: `format`, `scene_hash` (16 hex digits), `part`, `parts`,
 //! `split`, `seed`, `spp` (of the whole render), `sample_start`, `sample_end` (this part's
 //! range), `spp_done` (samples done so far: below the range's length in a checkpoint),
-//! `width`, `height` (whole image), `window` (`x0,y0,x1,y1`), `nonfinite`, `version`.
+//! `width`, `height` (whole image), `window` (`x0,y0,x1,y1`), `nonfinite`, `version`,
+//! `hash_version`.
 //!
 //! **Merge exactness.** `tiles`: each pixel is rendered by exactly one part, and its sums are
 //! copied, so the merged sums and image are bit-identical to a single render. `samples`: a
@@ -34,13 +35,15 @@
 //! continues each pixel's sequential sum with the next sample index, so a resumed render is
 //! bit-identical to an uninterrupted one.
 //!
-//! **Scene hash**: 64-bit FNV-1a over the resolved scene TOML (after every `--set` and CLI
-//! override, re-serialised), the `--light-sampling` options, and the length and bytes of every
-//! file the scene references (textures and environment maps, OBJ files, their `mtllib` MTL
-//! files and the MTL's `map_*` textures), in a fixed order. It detects parts rendered from a
-//! different scene, different overrides or a changed asset; it is not a cryptographic hash.
-//! Paths enter only as written in the TOML, so parts may be rendered in different folders as
-//! long as the relative layout is the same.
+//! **Scene hash** (version [`HASH_VERSION`]): 64-bit FNV-1a over the version, the resolved
+//! scene (the scene file's every entry after `--set` and CLI overrides and defaults, as the
+//! loader read it), the `--light-sampling` options, and the length and bytes of every file the
+//! load opened (the loader's record: PLY and OBJ files, `[meshes]` files, MTL files and their
+//! textures, textures and environment maps), in the order it opened them. It detects parts
+//! rendered from a different scene, different overrides or a changed asset; it is not a
+//! cryptographic hash. Paths enter only as written in the scene, so parts may be rendered in
+//! different folders as long as the relative layout is the same. Part files carry the version
+//! (`luz:hash_version`, 1 when absent): parts and checkpoints of another version are refused.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -56,6 +59,10 @@ use crate::render::{Control, RenderResult, RenderSettings, render_with};
 use crate::scene::{LoadOptions, Scene};
 
 pub const FORMAT: &str = "luz-part-1";
+
+/// The version of the scene hash: raised whenever what the hash covers changes. Version 1 (no
+/// `luz:hash_version` attribute) hashed the scene TOML and only some referenced files.
+pub const HASH_VERSION: u32 = 2;
 
 /// How the work of one render is divided among parts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -214,6 +221,7 @@ impl PartMeta {
             ("window", format!("{},{},{},{}", w[0], w[1], w[2], w[3])),
             ("nonfinite", self.nonfinite.to_string()),
             ("version", env!("CARGO_PKG_VERSION").to_string()),
+            ("hash_version", HASH_VERSION.to_string()),
         ] {
             m.insert(k.into(), v);
         }
@@ -234,6 +242,17 @@ impl PartMeta {
             Some(f) if f == FORMAT => {}
             Some(f) => bail!("part file format `{f}`, this luz reads `{FORMAT}`"),
             None => bail!("not a luz part file (no `luz:format` attribute)"),
+        }
+        let hash_version: u32 = match m.get("hash_version") {
+            Some(v) => num("hash_version", v)?,
+            None => 1,
+        };
+        if hash_version != HASH_VERSION {
+            bail!(
+                "the part was rendered with scene hash version {hash_version}; this luz computes \
+                 version {HASH_VERSION}, so it cannot check that the part belongs to the scene: \
+                 render it again"
+            );
         }
         let window: Vec<u32> = get("window")?
             .split(',')
@@ -660,72 +679,22 @@ impl Fnv {
     }
 }
 
-/// The files a scene references, in a fixed order: `images` (the loader's plan: textures and
-/// environment maps), then each OBJ, its MTL files and the MTL's textures.
-pub fn referenced_files(table: &toml::Table, base: &Path, images: &[PathBuf]) -> Vec<PathBuf> {
-    let resolve = |dir: &Path, f: &str| {
-        let p = Path::new(f);
-        if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            dir.join(p)
-        }
-    };
-    let mut files: Vec<PathBuf> = images.to_vec();
-    let shapes = table.get("shapes").and_then(|s| s.as_array());
-    for shape in shapes.into_iter().flatten() {
-        let is_obj = shape.get("type").and_then(|t| t.as_str()) == Some("obj");
-        let Some(file) = shape
-            .get("file")
-            .and_then(|f| f.as_str())
-            .filter(|_| is_obj)
-        else {
-            continue;
-        };
-        let obj = resolve(base, file);
-        let dir = obj.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let text = std::fs::read(&obj).unwrap_or_default();
-        files.push(obj);
-        for line in String::from_utf8_lossy(&text).lines() {
-            let Some(rest) = line.trim_start().strip_prefix("mtllib") else {
-                continue;
-            };
-            let mtl = resolve(&dir, rest.trim());
-            let mtext = std::fs::read_to_string(&mtl).unwrap_or_default();
-            files.push(mtl);
-            for l in mtext.lines() {
-                let l = l.trim_start();
-                if l.starts_with("map_")
-                    && let Some(tex) = l.split_whitespace().last()
-                {
-                    files.push(resolve(&dir, tex));
-                }
-            }
-        }
-    }
-    files
-}
-
-/// The scene hash of a scene file loaded with `opts` (see the module docs); `images` is the
-/// loaded scene's `plan.images`.
-pub fn scene_hash(path: &Path, opts: &LoadOptions, images: &[PathBuf]) -> Result<u64> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scene file {}", path.display()))?;
-    let table = crate::scene::resolved_table(&text, &opts.overrides)?;
+/// The scene hash of a loaded scene (see the module docs): `opts` are the options it was
+/// loaded with.
+pub fn scene_hash(scene: &Scene, opts: &LoadOptions) -> u64 {
     let mut h = Fnv::new();
-    h.field(b"luz scene hash 1");
-    h.field(toml::to_string(&table)?.as_bytes());
+    h.field(format!("luz scene hash {HASH_VERSION}").as_bytes());
+    h.field(scene.resolved.as_bytes());
     for ls in &opts.light_sampling {
         h.field(ls.as_bytes());
     }
-    let base = path.parent().unwrap_or(Path::new("."));
-    for f in referenced_files(&table, base, images) {
-        match std::fs::read(&f) {
+    for f in &scene.files {
+        match std::fs::read(f) {
             Ok(bytes) => h.field(&bytes),
             Err(_) => h.field(b"<missing>"),
         }
     }
-    Ok(h.0)
+    h.0
 }
 
 /// How two images differ: the largest absolute difference and the largest distance in f32
@@ -788,4 +757,24 @@ pub fn compare(a: &RgbImage, b: &RgbImage) -> Result<Comparison> {
 pub fn samples_merge_bound(single: DVec3, samples: u32) -> DVec3 {
     let s = samples.max(1) as f64;
     single.abs() * (2.0 * (s - 1.0) * f64::EPSILON / 2.0) * (1.0 + 1e-9)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parts_of_another_hash_version_are_refused_naming_both() {
+        let p = PartIndex { index: 0, count: 1 };
+        let meta = PartMeta::plan(p, Split::Samples, 7, 0, 4, 8, 8).unwrap();
+        let mut m = meta.to_metadata();
+        assert_eq!(PartMeta::from_metadata(&m).unwrap(), meta);
+        m.remove("hash_version");
+        let this = format!("version {HASH_VERSION}");
+        let err = PartMeta::from_metadata(&m).unwrap_err().to_string();
+        assert!(err.contains("version 1") && err.contains(&this), "{err}");
+        m.insert("hash_version".into(), "99".into());
+        let err = PartMeta::from_metadata(&m).unwrap_err().to_string();
+        assert!(err.contains("version 99") && err.contains(&this), "{err}");
+    }
 }

@@ -1,0 +1,86 @@
+//! `instance` shape: a placement of a named mesh (`[meshes.NAME]`, a PLY or OBJ file) through
+//! an Embree instance: the mesh's data and BVH are stored once however many instances there
+//! are. The loader loads each named mesh on its first use ([`MeshDesc::load`]).
+//!
+//! Parameters: `mesh` (the name), `material`, `transform` (the instance's, object to world).
+//! `[meshes.NAME]`: `file`, `transform` (applied to the mesh's own vertices first).
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use glam::Mat4;
+use serde::Deserialize;
+
+use super::{BuildShape, Built, Geom, MaterialRef, Part};
+use crate::scene::obj::load_obj;
+use crate::scene::schema::TransformOp;
+use crate::scene::{LoadCtx, Mesh, Plan, transform};
+
+/// A `[[shapes]]` entry of `type = "instance"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub mesh: String,
+    pub material: Option<String>,
+    #[serde(default)]
+    pub transform: Vec<TransformOp>,
+}
+
+impl BuildShape for Desc {
+    fn plan(&self, plan: &mut Plan, _cx: &LoadCtx) {
+        plan.instances += 1;
+    }
+
+    fn build(&self, _cx: &LoadCtx, what: &str) -> Result<Built> {
+        let m = transform::compose(&self.transform);
+        if !m.is_finite() || m.determinant() == 0.0 {
+            bail!("{what}: the instance transform is singular or not finite");
+        }
+        Ok(Built {
+            parts: vec![Part {
+                name: format!("{what} ({})", self.mesh),
+                geom: Geom::Instance {
+                    mesh: self.mesh.clone(),
+                    to_world: m,
+                },
+                material: MaterialRef::Named(self.material.clone()),
+                light: None,
+            }],
+            materials: Vec::new(),
+        })
+    }
+}
+
+/// A named mesh (`[meshes.NAME]`): a PLY or OBJ file (all OBJ objects together), stored once
+/// and placed by `instance` shapes.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDesc {
+    pub file: String,
+    /// Applied to the mesh's own vertices (its object space), before any instance transform.
+    #[serde(default)]
+    pub transform: Vec<TransformOp>,
+}
+
+impl MeshDesc {
+    /// Loads the mesh `name` (its file read through `cx`).
+    pub fn load(&self, name: &str, cx: &LoadCtx) -> Result<Vec<Mesh>> {
+        let path = cx.open(&self.file);
+        load_mesh_file(&path, &transform::compose(&self.transform), cx)
+            .with_context(|| format!("mesh `{name}`: file {}", path.display()))
+    }
+}
+
+/// Loads a mesh file by extension: `.ply` / `.ply.gz` as one mesh, `.obj` as one mesh per
+/// object (MTL materials ignored: an instance's `material` applies).
+pub fn load_mesh_file(path: &Path, m: &Mat4, cx: &LoadCtx) -> Result<Vec<Mesh>> {
+    let name = path.to_string_lossy().to_ascii_lowercase();
+    if name.ends_with(".ply") || name.ends_with(".ply.gz") {
+        Ok(vec![super::ply::load_ply(path, m)?])
+    } else if name.ends_with(".obj") {
+        let objs = load_obj(path, m, false, false, cx)?;
+        Ok(objs.objects.into_iter().map(|o| o.mesh).collect())
+    } else {
+        bail!("unknown mesh format (expected .ply, .ply.gz or .obj)")
+    }
+}

@@ -1,0 +1,107 @@
+//! Shapes: one file per `[[shapes]]` type, each with its `Desc` (parameters, checks, `build`).
+//! A shape's `build` returns its [`Part`]s (an OBJ has one per object) with their geometry,
+//! material and area light; the loader adds them to the Embree scene in order.
+//!
+//! | `type` | file | geometry |
+//! |---|---|---|
+//! | `sphere` | [`sphere`] | an analytic sphere (f64 user geometry), optionally a sphere light |
+//! | `quad` | [`quad`] | two triangles, UVs over [0,1]² |
+//! | `ply` | [`ply`] | one triangle mesh from a PLY file |
+//! | `obj` | [`obj`] | one mesh per OBJ object, MTL materials and emission |
+//! | `instance` | [`instance`] | a placement of a named mesh (`[meshes.NAME]`) |
+
+pub mod instance;
+pub mod obj;
+pub mod ply;
+pub mod quad;
+pub mod sphere;
+
+use anyhow::Result;
+use glam::Mat4;
+use serde::Deserialize;
+
+use super::{LoadCtx, Mesh, Plan};
+use crate::accel::embree::SphereGeom;
+use crate::lights::Light;
+use crate::materials::Material;
+
+/// What one shape entry makes.
+#[derive(Default)]
+pub struct Built {
+    pub parts: Vec<Part>,
+    /// Materials the shape brings (an OBJ's MTL), referenced by [`MaterialRef::Own`].
+    pub materials: Vec<Material>,
+}
+
+/// One piece of geometry with its material and, if it emits, its light and the light's name.
+pub struct Part {
+    pub name: String,
+    pub geom: Geom,
+    pub material: MaterialRef,
+    pub light: Option<(Light, String)>,
+}
+
+pub enum Geom {
+    Mesh(Mesh),
+    Sphere(SphereGeom),
+    /// A placement of the named mesh `mesh` (loaded once, by the loader).
+    Instance {
+        mesh: String,
+        to_world: Mat4,
+    },
+}
+
+pub enum MaterialRef {
+    /// A `[materials.NAME]` by name; `None` is the default grey.
+    Named(Option<String>),
+    /// Index into [`Built::materials`].
+    Own(usize),
+}
+
+/// What every shape type's scene-file `Desc` provides to the loader.
+pub trait BuildShape {
+    /// Counts the shape (and its emitter and images) into the plan.
+    fn plan(&self, plan: &mut Plan, cx: &LoadCtx);
+    /// Checks the parameters, reads its files through `cx` and makes the parts; `what` is
+    /// the entry's place (`shapes[i]`), for messages and default names.
+    fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built>;
+}
+
+/// Registers shape types: `"type" => Variant(module)` makes `type = "type"` read
+/// `module::Desc`.
+macro_rules! shape_descs {
+    ($($tag:literal => $variant:ident($module:ident)),* $(,)?) => {
+        /// One `[[shapes]]` entry: `type` selects the shape's `Desc`.
+        #[derive(Debug, Deserialize)]
+        #[serde(tag = "type")]
+        pub enum ShapeDesc {
+            $(#[serde(rename = $tag)] $variant($module::Desc),)*
+        }
+
+        impl ShapeDesc {
+            /// The entry's parameters.
+            pub fn desc(&self) -> &dyn BuildShape {
+                match self { $(Self::$variant(d) => d,)* }
+            }
+        }
+    };
+}
+
+shape_descs! {
+    "obj" => Obj(obj),
+    "ply" => Ply(ply),
+    "instance" => Instance(instance),
+    "sphere" => Sphere(sphere),
+    "quad" => Quad(quad),
+}
+
+/// Counts a mesh shape and its emitter (an area light, perhaps textured) into the plan.
+fn plan_mesh(plan: &mut Plan, cx: &LoadCtx, emitter: Option<&crate::lights::area::EmitterDesc>) {
+    plan.meshes += 1;
+    if let Some(e) = emitter {
+        if let Some(t) = e.emission.image() {
+            plan.images.push(cx.resolve(t));
+        }
+        plan.count_light("area");
+    }
+}

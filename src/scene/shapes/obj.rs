@@ -1,0 +1,82 @@
+//! `obj` shape: a Wavefront OBJ, one mesh per object (the reader is `src/scene/obj.rs`), with
+//! its MTL materials unless `material` overrides them, and each object's MTL emission (`Ke`,
+//! or `Ka` with `emission_from_ka`) as an area light unless `emitter` is given.
+//!
+//! Parameters: `file` (relative to the scene file), `material`, `emission_from_ka`,
+//! `transform`, `emitter` (an area light, `src/lights/area.rs`).
+
+use anyhow::{Context, Result};
+use serde::Deserialize;
+
+use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
+use crate::lights::area::EmitterDesc;
+use crate::materials::ColorDesc;
+use crate::scene::obj::{ObjObject, load_obj};
+use crate::scene::schema::TransformOp;
+use crate::scene::{LoadCtx, Plan, transform};
+
+/// A `[[shapes]]` entry of `type = "obj"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub file: String,
+    /// Overrides every MTL material.
+    pub material: Option<String>,
+    /// Read each MTL material's emission from `Ka` instead of `Ke` (the Cornell box of
+    /// Embree's tutorials stores the light's radiance there).
+    #[serde(default)]
+    pub emission_from_ka: bool,
+    #[serde(default)]
+    pub transform: Vec<TransformOp>,
+    /// Makes every object an area light (instead of its MTL emission).
+    pub emitter: Option<EmitterDesc>,
+}
+
+impl BuildShape for Desc {
+    fn plan(&self, plan: &mut Plan, cx: &LoadCtx) {
+        plan_mesh(plan, cx, self.emitter.as_ref());
+    }
+
+    fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
+        let path = cx.open(&self.file);
+        let m = cx.world * transform::compose(&self.transform);
+        let with_mtl = self.material.is_none();
+        let loaded = load_obj(&path, &m, with_mtl, self.emission_from_ka, cx)
+            .with_context(|| format!("{what}: OBJ file {}", path.display()))?;
+        let mut parts = Vec::new();
+        for ObjObject {
+            name,
+            mesh,
+            material,
+            emission,
+        } in loaded.objects
+        {
+            // An explicit emitter wins; otherwise the MTL's emission (Ke, or Ka).
+            let mtl_emitter = emission.map(|c| EmitterDesc {
+                emission: ColorDesc::Rgb(c.to_array()),
+                emission_scale: 1.0,
+                two_sided: false,
+                name: None,
+                sampling: None,
+            });
+            let label = format!("{what}/{name}");
+            let light = match self.emitter.as_ref().or(mtl_emitter.as_ref()) {
+                Some(e) => Some(e.area_light(&mesh.tris, &mesh.uvs, &label, cx)?),
+                None => None,
+            };
+            parts.push(Part {
+                name,
+                geom: Geom::Mesh(mesh),
+                material: match with_mtl {
+                    true => MaterialRef::Own(material),
+                    false => MaterialRef::Named(self.material.clone()),
+                },
+                light,
+            });
+        }
+        Ok(Built {
+            parts,
+            materials: loaded.materials,
+        })
+    }
+}

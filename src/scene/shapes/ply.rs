@@ -1,0 +1,98 @@
+//! `ply` shape: one triangle mesh from a Stanford PLY file (ASCII or binary, `.gz` too; the
+//! reader is `src/scene/ply.rs`), with its normals and UVs when the file has them.
+//!
+//! Parameters: `file` (relative to the scene file), `material`, `transform`, `emitter` (an
+//! area light, `src/lights/area.rs`).
+
+use std::path::Path;
+use std::sync::Arc;
+
+use anyhow::{Context, Result, bail};
+use glam::{Mat4, Vec3};
+use rayon::prelude::*;
+use serde::Deserialize;
+
+use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
+use crate::accel::embree::TriangleBuffers;
+use crate::lights::area::EmitterDesc;
+use crate::scene::schema::TransformOp;
+use crate::scene::{LoadCtx, Mesh, Plan, ply, transform};
+
+/// A `[[shapes]]` entry of `type = "ply"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub file: String,
+    pub material: Option<String>,
+    #[serde(default)]
+    pub transform: Vec<TransformOp>,
+    /// Makes the shape an area light.
+    pub emitter: Option<EmitterDesc>,
+}
+
+impl BuildShape for Desc {
+    fn plan(&self, plan: &mut Plan, cx: &LoadCtx) {
+        plan_mesh(plan, cx, self.emitter.as_ref());
+    }
+
+    fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
+        let path = cx.open(&self.file);
+        let m = transform::compose(&self.transform);
+        let mesh =
+            load_ply(&path, &m).with_context(|| format!("{what}: PLY file {}", path.display()))?;
+        let light = match &self.emitter {
+            Some(e) => Some(e.area_light(&mesh.tris, &mesh.uvs, what, cx)?),
+            None => None,
+        };
+        Ok(Built {
+            parts: vec![Part {
+                name: what.to_string(),
+                geom: Geom::Mesh(mesh),
+                material: MaterialRef::Named(self.material.clone()),
+                light,
+            }],
+            materials: Vec::new(),
+        })
+    }
+}
+
+/// Loads a PLY file as one mesh transformed by `m` (in place: positions and normals are the
+/// arrays the parser filled, handed on without a copy).
+pub fn load_ply(path: &Path, m: &Mat4) -> Result<Mesh> {
+    if !path.exists() {
+        bail!("file not found");
+    }
+    let ply::PlyMesh {
+        mut positions,
+        indices,
+        normals,
+        uvs,
+    } = ply::read(path)?;
+    if indices.is_empty() {
+        bail!("the file has no faces");
+    }
+    if *m != Mat4::IDENTITY {
+        positions
+            .par_iter_mut()
+            .for_each(|p| *p = m.transform_point3(Vec3::from(*p)).to_array());
+        if let Some((i, p)) = positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+        {
+            bail!("vertex {i} is not finite after the transform ({p:?})");
+        }
+    }
+    let normals = normals.map(|mut n| {
+        let nm = transform::normal_matrix(m);
+        n.par_iter_mut()
+            .for_each(|v| *v = (nm * *v).normalize_or_zero());
+        n
+    });
+    let tris = Arc::new(TriangleBuffers::new(positions, indices)?);
+    Ok(Mesh {
+        tris,
+        normals,
+        uvs: uvs.map(Arc::from),
+    })
+}

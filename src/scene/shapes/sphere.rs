@@ -1,0 +1,95 @@
+//! `sphere` shape: an analytic sphere (Embree user geometry intersected in f64), placed by
+//! its `transform` (similarities only); with an `[shapes.emitter]` it is a sphere light
+//! (`src/lights/sphere.rs`).
+//!
+//! Parameters: `center = [0, 0, 0]`, `radius = 1`, `material`, `transform`, `emitter`.
+
+use anyhow::{Result, anyhow, bail};
+use glam::Vec3;
+use serde::Deserialize;
+
+use super::{BuildShape, Built, Geom, MaterialRef, Part};
+use crate::accel::embree::SphereGeom;
+use crate::lights::area::EmitterDesc;
+use crate::lights::{Light, SphereLight, SphereSampling};
+use crate::materials::ColorDesc;
+use crate::scene::schema::TransformOp;
+use crate::scene::{LoadCtx, Plan, transform};
+
+/// A `[[shapes]]` entry of `type = "sphere"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default)]
+    pub center: [f32; 3],
+    #[serde(default = "default_radius")]
+    pub radius: f32,
+    pub material: Option<String>,
+    #[serde(default)]
+    pub transform: Vec<TransformOp>,
+    /// Makes the shape a sphere light.
+    pub emitter: Option<EmitterDesc>,
+}
+
+fn default_radius() -> f32 {
+    1.0
+}
+
+impl BuildShape for Desc {
+    fn plan(&self, plan: &mut Plan, _cx: &LoadCtx) {
+        plan.spheres += 1;
+        if self.emitter.is_some() {
+            plan.count_light("sphere");
+        }
+    }
+
+    fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
+        let m = cx.world * transform::compose(&self.transform);
+        let center = m.transform_point3(Vec3::from(self.center));
+        // A sphere stays a sphere under similarity transforms only.
+        let scale = transform::uniform_scale(&m)
+            .ok_or_else(|| anyhow!("{what}: a sphere's transform must scale uniformly"))?;
+        let radius = self.radius * scale;
+        if radius.is_nan() || radius <= 0.0 {
+            bail!("{what}: field `radius` must be positive, got {radius}");
+        }
+        let light = match &self.emitter {
+            None => None,
+            Some(e) => Some(sphere_light(e, center, radius, cx, what)?),
+        };
+        Ok(Built {
+            parts: vec![Part {
+                name: what.to_string(),
+                geom: Geom::Sphere(SphereGeom { center, radius }),
+                material: MaterialRef::Named(self.material.clone()),
+                light,
+            }],
+            materials: Vec::new(),
+        })
+    }
+}
+
+fn sphere_light(
+    e: &EmitterDesc,
+    center: Vec3,
+    radius: f32,
+    cx: &LoadCtx,
+    what: &str,
+) -> Result<(Light, String)> {
+    let ColorDesc::Rgb(c) = &e.emission else {
+        bail!("{what}: textured emission needs a mesh (quad or obj), not a sphere");
+    };
+    let name = e.name.clone().unwrap_or_else(|| what.to_string());
+    let sampling = match cx.sampling(&name, "sphere", &e.sampling).as_deref() {
+        None => SphereSampling::SolidAngle,
+        Some(n) => SphereSampling::from_name(n).ok_or_else(|| {
+            anyhow!("{what}: sphere light sampling `{n}` is not one of solid_angle, area")
+        })?,
+    };
+    if e.two_sided {
+        bail!("{what}: a sphere light emits outwards only (`two_sided` is for meshes)");
+    }
+    let radiance = Vec3::from(*c) * e.emission_scale;
+    let light = SphereLight::new(center, radius, radiance, sampling);
+    Ok((Light::Sphere(light), name))
+}
