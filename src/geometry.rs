@@ -98,6 +98,17 @@ impl RayOffset {
             RayOffset::Fixed(eps) => p + n * eps,
         }
     }
+
+    /// [`Self::apply`] for a point known to within `err` per coordinate (so within √3·err of
+    /// its surface): moved 2·err along the unit `n` first, then offset as usual. A `Fixed`
+    /// offset ignores `err`: it is the comparison that must fail far from the origin.
+    #[inline]
+    pub fn apply_with_error(self, p: Vec3, err: f32, n: Vec3) -> Vec3 {
+        match self {
+            RayOffset::Scaled { .. } if err > 0.0 => self.apply(p + n * (2.0 * err), n),
+            _ => self.apply(p, n),
+        }
+    }
 }
 
 /// Offsets a point leaving a surface along `n` (pointing to the side the ray leaves to) by a

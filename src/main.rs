@@ -93,6 +93,13 @@ struct BenchArgs {
     bvh_quality: Option<String>,
     #[arg(long)]
     bvh_compact: bool,
+    /// Only the replay benchmark: this scene's renderer rays/s over raw Embree's on exactly
+    /// the rays the renderer traced (recorded, then replayed), 1 thread.
+    #[arg(long, value_name = "SCENE")]
+    replay: Option<PathBuf>,
+    /// Interleaved repetitions of the replay benchmark.
+    #[arg(long, default_value_t = 5)]
+    reps: usize,
 }
 
 #[derive(clap::Args)]
@@ -276,6 +283,10 @@ fn run() -> Result<()> {
             Ok(())
         }
         Command::Bench(a) => {
+            if let Some(scene) = &a.replay {
+                print!("{}", luz::tools::replay::run(scene, a.reps.max(1))?);
+                return Ok(());
+            }
             let dragon = shared_data().join("meshes/dragon_vrip.ply.gz");
             let mut meshes = vec![a.meshes.join("dragon_3.5m.ply")];
             if !a.small {
@@ -440,6 +451,7 @@ fn load_options(args: &RenderArgs) -> LoadOptions {
     LoadOptions {
         overrides: cli_overrides(args),
         light_sampling: args.light_sampling.clone(),
+        threads: args.threads,
         ..Default::default()
     }
 }

@@ -40,7 +40,8 @@ pub struct RenderSettings {
     pub crop: Option<[u32; 4]>,
     /// Stop after the first whole pass that ends past this many seconds.
     pub time_limit: Option<f64>,
-    /// Samples per pixel in one pass (checked against time and Ctrl-C between passes).
+    /// Samples per pixel in one pass (time, Ctrl-C and checkpoints act between passes); 0
+    /// chooses it by [`next_pass_spp`]'s rule.
     pub pass_spp: u32,
 }
 
@@ -55,7 +56,7 @@ impl Default for RenderSettings {
             integrator: PathSettings::default(),
             crop: None,
             time_limit: None,
-            pass_spp: 1,
+            pass_spp: 0,
         }
     }
 }
@@ -161,24 +162,33 @@ pub fn render_with(
             t.film.copy_from(init, t.x0 - cx0, t.y0 - cy0);
         }
     }
-    let pass = settings.pass_spp.max(1);
-    let total_passes = settings.spp.div_ceil(pass);
-    let bar = progress_bar(settings, total_passes as u64 * tiles.len() as u64);
+    let bar = progress_bar(settings, settings.spp as u64 * tiles.len() as u64);
     let rays = AtomicU64::new(0);
     let start = Instant::now();
     let mut done = 0u32;
     let mut interrupted = false;
+    let mut n = settings.pass_spp.max(1);
     while done < settings.spp {
-        let n = pass.min(settings.spp - done);
+        n = n.min(settings.spp - done);
         let first = settings.sample_start + done;
+        let pass_start = Instant::now();
         pool.install(|| {
             tiles.par_iter_mut().for_each(|tile| {
                 let r = render_tile(scene, settings, tile, first, n);
                 rays.fetch_add(r, Ordering::Relaxed);
-                bar.inc(1);
+                bar.inc(n as u64);
             })
         });
         done += n;
+        let left = settings
+            .time_limit
+            .map(|t| t - start.elapsed().as_secs_f64());
+        n = next_pass_spp(
+            settings.pass_spp,
+            n,
+            pass_start.elapsed().as_secs_f64(),
+            left,
+        );
         if INTERRUPTED.load(Ordering::Relaxed) {
             interrupted = true;
             break;
@@ -211,6 +221,30 @@ pub fn render_with(
         rays: rays.into_inner(),
         interrupted,
     })
+}
+
+/// Seconds an adaptive pass aims at.
+pub const PASS_SECONDS: f64 = 0.25;
+
+/// Samples per pixel of the next pass, after a pass of `n` took `secs` (`time_left`: seconds
+/// before `--time`). A fixed `pass_spp` > 0 is kept. Otherwise (the one rule for `--time`,
+/// Ctrl-C and checkpoints, which all act between passes): the first pass is 1 spp; each next
+/// one is as many spp as the measured rate fits in [`PASS_SECONDS`], at most twice the last
+/// (a noisy first measurement cannot overshoot) and at most what fits in the time left, and at
+/// least 1. Passes then end every ≤ 2 × 0.25 s (unless one spp takes longer), while a render
+/// of many spp has few barriers: each barrier costs at most the last tile's time, a small
+/// fraction of a 0.25 s pass. The pass size never changes a pixel (see the module docs).
+pub fn next_pass_spp(pass_spp: u32, n: u32, secs: f64, time_left: Option<f64>) -> u32 {
+    if pass_spp > 0 {
+        return pass_spp;
+    }
+    let per_spp = secs / n as f64;
+    if per_spp <= 0.0 || !per_spp.is_finite() {
+        return n.saturating_mul(2);
+    }
+    let budget = time_left.map_or(PASS_SECONDS, |t| t.min(PASS_SECONDS));
+    let fit = (budget / per_spp).floor().min(u32::MAX as f64) as u32;
+    fit.min(n.saturating_mul(2)).max(1)
 }
 
 fn progress_bar(settings: &RenderSettings, len: u64) -> indicatif::ProgressBar {

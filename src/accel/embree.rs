@@ -112,6 +112,12 @@ impl Device {
         Self::with_config("")
     }
 
+    /// A device configured for a render on `threads` threads (0: Embree chooses), with
+    /// huge pages where the kernel allows them (see [`device_config`]).
+    pub fn for_threads(threads: usize) -> Result<Arc<Self>, EmbreeError> {
+        Self::with_config(&device_config(threads))
+    }
+
     pub fn with_config(config: &str) -> Result<Arc<Self>, EmbreeError> {
         let cfg = std::ffi::CString::new(config)
             .map_err(|_| EmbreeError::Device("configuration string contains NUL".into()))?;
@@ -159,6 +165,21 @@ impl Drop for Device {
         // SAFETY: we own one reference to a live device; scenes hold an Arc so none outlive it.
         unsafe { ffi::rtcReleaseDevice(self.raw.as_ptr()) }
     }
+}
+
+/// Embree's device configuration string: `threads=N` for its build tasks when `threads` > 0,
+/// and `hugepages=1` unless `/sys/kernel/mm/transparent_hugepage/enabled` says `[never]`
+/// (Embree then allocates its BVH in 2 MB pages: fewer TLB misses in both build and traversal).
+pub fn device_config(threads: usize) -> String {
+    let mut parts = Vec::new();
+    if threads > 0 {
+        parts.push(format!("threads={threads}"));
+    }
+    let thp = std::fs::read_to_string("/sys/kernel/mm/transparent_hugepage/enabled");
+    if thp.is_ok_and(|t| !t.contains("[never]")) {
+        parts.push("hugepages=1".to_string());
+    }
+    parts.join(",")
 }
 
 /// Triangle data shared with Embree without a copy. Positions carry one trailing padding
@@ -227,6 +248,9 @@ impl SphereGeom {
     /// Nearest root of |o + t d − c|² = r² inside (tmin, tmax).
     /// Solved in f64 with the numerically stable form of the quadratic.
     pub fn intersect(&self, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> Option<f32> {
+        if self.misses_f32(o, d) {
+            return None;
+        }
         let oc = o.as_dvec3() - self.center.as_dvec3();
         let dd = d.as_dvec3();
         let a = dd.length_squared();
@@ -253,6 +277,25 @@ impl SphereGeom {
             }
         }
         None
+    }
+}
+
+impl SphereGeom {
+    /// A cheap f32 test that proves a miss: the line passes farther from the centre than r by
+    /// more than the f32 error of that distance. oc = o − c is rounded once (relative error
+    /// ε), and perp = oc − d·(oc·d/|d|²) adds a few more roundings of terms no larger than
+    /// |oc|, so |perp| is within 8ε·|oc| ≈ 4.8e-7·|oc| of its exact value; the margin
+    /// 1e-5·(|oc| + r) is 20 times that. Everything it does not reject is solved in f64.
+    #[inline]
+    fn misses_f32(&self, o: Vec3, d: Vec3) -> bool {
+        let oc = o - self.center;
+        let a = d.length_squared();
+        if !(a > 0.0 && a.is_finite()) {
+            return false;
+        }
+        let perp = oc - d * (oc.dot(d) / a);
+        let reach = self.radius + 1e-5 * (oc.length() + self.radius);
+        perp.length_squared() > reach * reach
     }
 }
 
@@ -531,6 +574,9 @@ impl Scene {
 
     /// Closest hit along the ray within `[tmin, tmax]`.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        if super::record::active() {
+            super::record::push(ray, false);
+        }
         let mut ctx = intersect_context();
         let mut rh = ffi::RTCRayHit {
             ray: raw_ray(ray),
@@ -560,6 +606,9 @@ impl Scene {
 
     /// Whether anything blocks the ray within `[tmin, tmax]`.
     pub fn occluded(&self, ray: &Ray) -> bool {
+        if super::record::active() {
+            super::record::push(ray, true);
+        }
         let mut ctx = intersect_context();
         let mut r = raw_ray(ray);
         // SAFETY: as in `intersect`; RTCRay is 16-byte aligned.

@@ -2,3 +2,4 @@
 
 pub mod embree;
 pub mod obvhs;
+pub mod record;

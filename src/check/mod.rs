@@ -9,6 +9,7 @@ mod degenerate;
 mod emitters;
 mod envmaps;
 mod far;
+mod hits;
 mod spheres;
 
 use std::path::{Path, PathBuf};
@@ -155,6 +156,7 @@ pub fn groups() -> Vec<(&'static str, Group)> {
         ("emitters", emitters::run as Group),
         ("camera", camera::run as Group),
         ("far", far::run as Group),
+        ("hits", hits::run as Group),
         ("envmaps", envmaps::run as Group),
         ("degenerate", degenerate::run as Group),
     ]

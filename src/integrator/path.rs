@@ -171,7 +171,7 @@ pub fn li(
                     let f = material.eval(wo, wi, hit.uv);
                     if ls.pdf > 0.0 && ls.radiance != Rgb::ZERO && f != Rgb::ZERO {
                         stats.rays += 1;
-                        if !shadowed(scene, s.offset, hit.p, ng, &ls) {
+                        if !shadowed(scene, s.offset, (hit.p, hit.p_err), ng, &ls) {
                             let pdf_l = sel_pmf * ls.pdf;
                             let w = if ls.delta || s.strategy == Strategy::Light {
                                 1.0
@@ -199,6 +199,13 @@ pub fn li(
             break;
         }
         beta *= bs.weight;
+        depth += 1;
+        // The ray at `max_depth` is traced only for the emission it may reach: skip it where
+        // that emission is zero or weighted zero (the image is unchanged), and never trace a
+        // path whose throughput is zero.
+        if beta == Rgb::ZERO || (depth >= s.max_depth && !last_ray_counts(scene, s, bs.delta)) {
+            break;
+        }
         let wi_world = frame.to_world(bs.wi);
         prev = Bounce {
             ctx,
@@ -206,8 +213,7 @@ pub fn li(
             specular: bs.delta,
         };
         let side = if ng.dot(wi_world) >= 0.0 { ng } else { -ng };
-        ray = Ray::new(s.offset.apply(hit.p, side), wi_world);
-        depth += 1;
+        ray = Ray::new(s.offset.apply_with_error(hit.p, hit.p_err, side), wi_world);
 
         if depth > s.rr_depth {
             let q = (1.0 - beta.max_element()).max(0.05);
@@ -218,6 +224,12 @@ pub fn li(
         }
     }
     l
+}
+
+/// Whether emission found by a BSDF-sampled ray can count: some light can be hit, and the
+/// strategy weights it (`light` counts it only after a specular bounce).
+fn last_ray_counts(scene: &Scene, s: &PathSettings, specular: bool) -> bool {
+    scene.emission_reachable && (specular || s.strategy != Strategy::Light)
 }
 
 /// MIS weight of emission reached by BSDF sampling (the light pdf is computed only if needed).
@@ -240,13 +252,19 @@ fn emitter_hit(hit: &SurfaceHit) -> EmitterHit {
     }
 }
 
-/// Whether the segment from a surface point towards a light sample is blocked. Both ends are
-/// offset off their surfaces so neither re-hits its own geometry; lights at infinity get a ray
-/// that must escape the scene.
-pub fn shadowed(scene: &Scene, offset: RayOffset, p: Vec3, ng: Vec3, ls: &LightSample) -> bool {
+/// Whether the segment from a surface point (with its error bound) towards a light sample is
+/// blocked. Both ends are offset off their surfaces so neither re-hits its own geometry; lights
+/// at infinity get a ray that must escape the scene.
+pub fn shadowed(
+    scene: &Scene,
+    offset: RayOffset,
+    (p, p_err): (Vec3, f32),
+    ng: Vec3,
+    ls: &LightSample,
+) -> bool {
     let (wi, p_light, n_light, dist) = (ls.wi, ls.p_light, ls.n_light, ls.dist);
     let side = if ng.dot(wi) >= 0.0 { ng } else { -ng };
-    let o = offset.apply(p, side);
+    let o = offset.apply_with_error(p, p_err, side);
     let ray = if dist.is_finite() {
         let target = if n_light == Vec3::ZERO {
             p_light

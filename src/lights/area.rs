@@ -79,6 +79,9 @@ pub struct AreaLight {
     two_sided: bool,
     /// Per-triangle area (f64 cross product, stored f32).
     areas: Vec<f32>,
+    /// Per-triangle unit normal on the emitting side (f64 cross product, stored f32; zero for
+    /// a degenerate triangle): computed once, not on every `sample_li`, `pdf_li` and `l`.
+    normals: Vec<Vec3>,
     total_area: f32,
     /// Area-proportional selection; `None` when every triangle is degenerate.
     table: Option<AliasTable>,
@@ -103,6 +106,17 @@ fn tri_area(t: &[Vec3; 3]) -> f32 {
     (0.5 * (b - a).cross(c - a).length()) as f32
 }
 
+fn tri_normal(t: &[Vec3; 3]) -> Vec3 {
+    let [a, b, c] = t.map(|v| v.as_dvec3());
+    let n: DVec3 = (b - a).cross(c - a);
+    let len = n.length();
+    if len > 0.0 {
+        (n / len).as_vec3()
+    } else {
+        Vec3::ZERO
+    }
+}
+
 impl AreaLight {
     /// `uvs`, when given, has one entry per vertex of `mesh`.
     pub fn new(
@@ -122,6 +136,9 @@ impl AreaLight {
                 if a.is_finite() { a } else { 0.0 }
             })
             .collect();
+        let normals = (0..n as u32)
+            .map(|i| tri_normal(&mesh.triangle(i)))
+            .collect();
         let total_area = areas.iter().map(|&a| a as f64).sum::<f64>() as f32;
         let table = AliasTable::new(&areas);
         let mut light = AreaLight {
@@ -131,6 +148,7 @@ impl AreaLight {
             scale,
             two_sided,
             areas,
+            normals,
             total_area,
             table,
             mean_emission: Rgb::ZERO,
@@ -215,15 +233,9 @@ impl AreaLight {
     }
 
     /// Unit geometric normal of triangle `prim` (the emitting side's).
+    #[inline]
     pub fn face_normal(&self, prim: u32) -> Vec3 {
-        let [a, b, c] = self.mesh.triangle(prim).map(|v| v.as_dvec3());
-        let n: DVec3 = (b - a).cross(c - a);
-        let len = n.length();
-        if len > 0.0 {
-            (n / len).as_vec3()
-        } else {
-            Vec3::ZERO
-        }
+        self.normals[prim as usize]
     }
 
     fn uv_at(&self, prim: u32, b: (f32, f32, f32)) -> Vec2 {
@@ -354,7 +366,11 @@ impl AreaLight {
         if !self.two_sided && n.dot(w) <= 0.0 {
             return Rgb::ZERO;
         }
-        self.emission_at(hit.prim, self.barycentrics(hit.prim, hit.p))
+        match &self.emission {
+            // Constant emission needs no barycentrics (and so no fetch of the triangle).
+            EmissionTexture::Constant(c) => *c * self.scale,
+            _ => self.emission_at(hit.prim, self.barycentrics(hit.prim, hit.p)),
+        }
     }
 
     pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {

@@ -28,6 +28,10 @@ pub struct Distribution1D {
     func_int: f32,
     /// 1 / Σ f (or 0 when the sum is 0): the pmf of bucket i is f[i] · inv_sum.
     inv_sum: f64,
+    /// Guide table (Chen & Wu's cutpoint method): `guide[j]` = [`Self::find_slow`] of j/n.
+    /// A search for u starts at `guide[⌊u·n⌋]` and steps forward: O(1) expected steps, and the
+    /// same bucket as the binary search (so the same samples).
+    guide: Vec<u32>,
 }
 
 impl Distribution1D {
@@ -53,11 +57,22 @@ impl Distribution1D {
         cdf[n] = 1.0;
         let func_int = (sum / n as f64) as f32;
         let inv_sum = if sum > 0.0 { 1.0 / sum } else { 0.0 };
+        let mut guide = Vec::with_capacity(n);
+        let mut i = 0usize;
+        for j in 0..n {
+            // Last i with cdf[i] ≤ j/n (compared exactly in f64), found by a forward sweep.
+            let x = j as f64 / n as f64;
+            while i + 1 < n && cdf[i + 1] as f64 <= x {
+                i += 1;
+            }
+            guide.push(i as u32);
+        }
         Distribution1D {
             func,
             cdf,
             func_int,
             inv_sum,
+            guide,
         }
     }
 
@@ -80,8 +95,24 @@ impl Distribution1D {
     }
 
     /// Bucket containing `u`: the last i with cdf[i] ≤ u, so zero-width buckets are skipped.
+    /// Through the guide table: u·n is exact in f64 (a 24-bit u times n < 2²⁹), so j/n ≤ u
+    /// and the guide's bucket is at or before the answer.
     #[inline]
     fn find(&self, u: f32) -> usize {
+        let n = self.count();
+        if !(0.0..1.0).contains(&u) {
+            return self.find_slow(u);
+        }
+        let j = ((u as f64 * n as f64) as usize).min(n - 1);
+        let mut i = self.guide[j] as usize;
+        while i + 1 < n && self.cdf[i + 1] <= u {
+            i += 1;
+        }
+        i
+    }
+
+    /// [`Self::find`] by binary search (the definition the guide table reproduces).
+    fn find_slow(&self, u: f32) -> usize {
         let n = self.count();
         self.cdf
             .partition_point(|&c| c <= u)
@@ -219,6 +250,28 @@ mod tests {
         }
         let s: f32 = (0..7).map(|i| d.pmf(i)).sum();
         assert!((s - 1.0).abs() < 1e-6);
+    }
+
+    /// The guide table finds the binary search's bucket for every u, including u on a CDF
+    /// step, in runs of zero-weight buckets, and next to 0 and 1.
+    #[test]
+    fn guide_table_finds_the_binary_search_bucket() {
+        let mut w: Vec<f32> = (0..997).map(|i| ((i * 7919) % 13) as f32).collect();
+        w[0] = 0.0;
+        w[996] = 0.0;
+        w[400..520].iter_mut().for_each(|x| *x = 0.0);
+        w[600] = 1e6;
+        for weights in [w, vec![1.0], vec![0.0, 0.0, 5.0], vec![0.0; 5]] {
+            let d = Distribution1D::new(&weights);
+            let mut us: Vec<f32> = d.cdf.clone();
+            us.extend(d.cdf.iter().map(|c| c.next_down()).filter(|c| *c >= 0.0));
+            us.extend([0.0, f32::MIN_POSITIVE, 0.5, ONE_MINUS_EPSILON]);
+            let mut r = SampleStream::new(9, 0, 0, 0);
+            us.extend((0..100_000).map(|_| r.next_f32()));
+            for u in us {
+                assert_eq!(d.find(u), d.find_slow(u), "u = {u}");
+            }
+        }
     }
 
     #[test]

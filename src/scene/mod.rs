@@ -107,6 +107,9 @@ pub struct Scene {
     pub light_names: Vec<String>,
     /// Lights seen by rays that escape the scene (environment maps).
     pub infinite_lights: Vec<usize>,
+    /// Whether a ray can reach any emission (a non-delta light): if not, a path's last ray,
+    /// traced only for the emission it finds, is not traced.
+    pub emission_reachable: bool,
     pub selector: LightSelector,
     pub integrator: PathSettings,
     pub integrator_kind: IntegratorKind,
@@ -122,6 +125,9 @@ pub struct Scene {
 #[derive(Clone, Copy, Debug)]
 pub struct SurfaceHit {
     pub p: Vec3,
+    /// Bound on the absolute error of each coordinate of `p` (0 where `p` is reprojected onto
+    /// the exact surface): rays leaving `p` are offset past it.
+    pub p_err: f32,
     /// Unit geometric normal, as the shape orients it (not flipped towards the ray).
     pub ng: Vec3,
     /// Unit shading normal, on the same side as `ng`.
@@ -140,6 +146,8 @@ pub struct LoadOptions {
     /// `SELECTOR=STRATEGY`: a light's name or a light type, and its sampling strategy.
     pub light_sampling: Vec<String>,
     pub build: BuildOptions,
+    /// Render threads (0: one per core): Embree's device is configured for as many.
+    pub threads: usize,
 }
 
 impl Scene {
@@ -160,9 +168,12 @@ impl Scene {
         let shape = if direct { hit.geom_id } else { hit.inst_id } as usize;
         Some(match &self.shapes[shape].geom {
             ShapeGeom::Mesh(mesh) => {
-                let (p, ng, ns, uv) = mesh_hit(mesh, &hit);
+                let (p, p_err) = ray_point(ray, hit.t);
+                let ng = hit.ng.normalize_or_zero();
+                let (ns, uv) = mesh_shading(mesh, &hit, ng);
                 SurfaceHit {
                     p,
+                    p_err,
                     ng,
                     ns,
                     uv,
@@ -172,10 +183,14 @@ impl Scene {
                 }
             }
             ShapeGeom::Instance(inst) => {
-                let (p, ng, ns, uv) = mesh_hit(&inst.meshes[hit.geom_id as usize], &hit);
+                // Embree's t is along the world ray and its Ng in the mesh's object space.
+                let (p, p_err) = ray_point(ray, hit.t);
+                let mesh = &inst.meshes[hit.geom_id as usize];
+                let (ns, uv) = mesh_shading(mesh, &hit, hit.ng.normalize_or_zero());
                 SurfaceHit {
-                    p: inst.to_world.transform_point3(p),
-                    ng: (inst.normal_matrix * ng).normalize_or_zero(),
+                    p,
+                    p_err,
+                    ng: (inst.normal_matrix * hit.ng).normalize_or_zero(),
                     ns: (inst.normal_matrix * ns).normalize_or_zero(),
                     uv,
                     shape,
@@ -195,6 +210,7 @@ impl Scene {
                 );
                 SurfaceHit {
                     p,
+                    p_err: 0.0,
                     ng: n,
                     ns: n,
                     uv,
@@ -257,15 +273,30 @@ pub fn resolved_table(text: &str, overrides: &[String]) -> Result<toml::Table> {
     Ok(value)
 }
 
-/// Point, unit geometric and shading normals and UV of a hit on a mesh, in the mesh's space.
-fn mesh_hit(mesh: &Mesh, hit: &embree::Hit) -> (Vec3, Vec3, Vec3, Vec2) {
-    let [a, b, c] = mesh.tris.triangle(hit.prim_id);
+/// The hit point o + t·d and a bound on its error per coordinate. Nothing about the triangle
+/// is fetched (on a large mesh those loads are cache misses). Embree's robust triangle test
+/// computes t from vertex coordinates taken relative to the origin, so t·d is off by a few
+/// ulps of |o| + |t·d|; the sum adds one rounding. γ₁₆·(|o|∞ + |t·d|∞) bounds both with room.
+#[inline]
+pub fn ray_point(ray: &Ray, t: f32) -> (Vec3, f32) {
+    const GAMMA_16: f32 = 16.0 * f32::EPSILON * 0.5 / (1.0 - 16.0 * f32::EPSILON * 0.5);
+    let td = ray.d * t;
+    let p = ray.o + td;
+    (
+        p,
+        GAMMA_16 * (ray.o.abs().max_element() + td.abs().max_element()),
+    )
+}
+
+/// Unit shading normal (on `ng`'s side) and UV of a mesh hit, in the mesh's space: the
+/// triangle's indices are read only when the mesh has normals or UVs.
+#[inline]
+fn mesh_shading(mesh: &Mesh, hit: &embree::Hit, ng: Vec3) -> (Vec3, Vec2) {
     let (u, v) = (hit.u, hit.v);
+    if mesh.normals.is_none() && mesh.uvs.is_none() {
+        return (ng, Vec2::new(u, v));
+    }
     let w = 1.0 - u - v;
-    // From barycentrics, not o + t·d: the point then lies on the triangle's plane to
-    // within a few ulps of its vertices, whatever t's error.
-    let p = a * w + b * u + c * v;
-    let ng = (b - a).cross(c - a).normalize_or_zero();
     let idx = mesh.tris.indices()[hit.prim_id as usize];
     let ns = match &mesh.normals {
         Some(n) => {
@@ -285,7 +316,7 @@ fn mesh_hit(mesh: &Mesh, hit: &embree::Hit) -> (Vec3, Vec3, Vec3, Vec2) {
         Some(t) => t[idx[0] as usize] * w + t[idx[1] as usize] * u + t[idx[2] as usize] * v,
         None => Vec2::new(u, v),
     };
-    (p, ng, ns, uv)
+    (ns, uv)
 }
 
 /// Parses the TOML text, applying `--set` overrides. Without overrides, errors keep the line
@@ -526,7 +557,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     };
     let build_opts = build_options(&file.render, opts.build)?;
     let mut stats = LoadStats::default();
-    let device = embree::Device::new()?;
+    let device = embree::Device::for_threads(opts.threads)?;
     let mut builder = embree::SceneBuilder::new(device.clone(), build_opts)?;
     let mut shapes = Vec::new();
     // Named meshes, loaded and built (as their own Embree scene) on first use.
@@ -989,6 +1020,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].is_infinite())
         .collect();
+    let emission_reachable = lights.iter().any(|l| !l.is_delta());
 
     let mut log = Vec::new();
     log.push(format!(
@@ -1036,6 +1068,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         lights,
         light_names,
         infinite_lights,
+        emission_reachable,
         selector,
         integrator,
         integrator_kind,

@@ -82,11 +82,17 @@ struct Element {
     props: Vec<Property>,
 }
 
-/// Reads a PLY file (gzip-compressed or not).
+mod parallel;
+
+/// Reads a PLY file (gzip-compressed or not). A binary file whose rows all have one size is
+/// parsed in parallel from a memory map ([`parallel`]); anything else sequentially.
 pub fn read(path: &Path) -> Result<PlyMesh> {
     let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     let mut buf = BufReader::with_capacity(1 << 20, file);
     let gz = buf.fill_buf()?.starts_with(&[0x1f, 0x8b]);
+    if !gz && let Some(mesh) = parallel::read(buf.get_ref())? {
+        return Ok(mesh);
+    }
     if gz {
         let dec = flate2::bufread::MultiGzDecoder::new(buf);
         read_from(&mut BufReader::with_capacity(1 << 20, dec))
@@ -526,6 +532,64 @@ mod tests {
         enc.write_all(ASCII.as_bytes()).unwrap();
         enc.finish().unwrap();
         assert_eq!(read(&gz).unwrap().indices.len(), 3);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// The parallel reader (uniform rows, memory-mapped) and the sequential one agree on a
+    /// mesh of several chunks; a file with a quad among its faces, or any other size, falls
+    /// back to the sequential reader; bad indices are errors in both.
+    #[test]
+    fn parallel_and_sequential_readers_agree() {
+        let n = 40_000u32;
+        let pos: Vec<[f32; 3]> = (0..n)
+            .map(|i| [i as f32, (i % 7) as f32 * 0.5, -(i as f32) * 1e-3])
+            .collect();
+        let idx: Vec<[u32; 3]> = (0..n - 2).map(|i| [i, (i * 7919) % n, i + 2]).collect();
+        let dir = std::env::temp_dir().join(format!("luz-ply-par-{}", std::process::id()));
+        let p = dir.join("big.ply");
+        write_binary(&p, &pos, &idx).unwrap();
+        let file = File::open(&p).unwrap();
+        let par = parallel::read(&file)
+            .unwrap()
+            .expect("uniform rows take the parallel path");
+        let seq = read_from(&mut BufReader::new(File::open(&p).unwrap())).unwrap();
+        assert_eq!(par.positions, seq.positions);
+        assert_eq!(par.indices, seq.indices);
+        assert!(par.positions.capacity() > par.positions.len());
+        assert_eq!(read(&p).unwrap().indices, idx);
+        // One quad and one line instead of two triangles: same size, not uniform.
+        let mut bytes = std::fs::read(&p).unwrap();
+        let body = bytes.len() - (n as usize - 2) * 13;
+        let mut mixed = vec![4u8];
+        for i in [0u32, 1, 2, 3] {
+            mixed.extend_from_slice(&i.to_le_bytes());
+        }
+        mixed.push(2);
+        for i in [2u32, 4] {
+            mixed.extend_from_slice(&i.to_le_bytes());
+        }
+        assert_eq!(mixed.len(), 26);
+        bytes[body..body + 26].copy_from_slice(&mixed);
+        std::fs::write(&p, &bytes).unwrap();
+        assert!(parallel::read(&File::open(&p).unwrap()).unwrap().is_none());
+        let m = read(&p).unwrap();
+        assert_eq!(
+            m.indices[..2],
+            [[0, 1, 2], [0, 2, 3]],
+            "the quad, fan-triangulated"
+        );
+        assert_eq!(
+            m.indices.len(),
+            idx.len(),
+            "two triangles from the quad, none from the line"
+        );
+        // A bad index is an error on the parallel path.
+        bytes[body] = 3;
+        bytes[body + 13] = 3;
+        bytes[body + 1..body + 5].copy_from_slice(&(n + 5).to_le_bytes());
+        std::fs::write(&p, &bytes).unwrap();
+        let e = read(&p).err().unwrap();
+        assert!(format!("{e}").contains("indexes vertex"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -70,7 +70,7 @@ pub fn build_row(path: &Path, build: BuildOptions) -> Result<BuildRow> {
     let parse_s = t.elapsed().as_secs_f64();
     let tris = mesh.tris.clone();
     drop(mesh);
-    let device = embree::Device::new()?;
+    let device = embree::Device::for_threads(0)?;
     let mut b = embree::SceneBuilder::new(device.clone(), build)?;
     b.add_triangles(tris.clone())?;
     let t = Instant::now();

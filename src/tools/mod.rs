@@ -17,3 +17,4 @@ pub mod gen_mesh;
 pub mod parts;
 pub mod plot;
 pub mod reference;
+pub mod replay;
