@@ -240,11 +240,12 @@ pub fn next_pass_spp(pass_spp: u32, n: u32, secs: f64, time_left: Option<f64>) -
     }
     let per_spp = secs / n as f64;
     if per_spp <= 0.0 || !per_spp.is_finite() {
-        return n.saturating_mul(2);
+        return n.max(1).saturating_mul(2);
     }
     let budget = time_left.map_or(PASS_SECONDS, |t| t.min(PASS_SECONDS));
     let fit = (budget / per_spp).floor().min(u32::MAX as f64) as u32;
-    fit.min(n.saturating_mul(2)).max(1)
+    // The cap is ≥ 2, so the clamp's bounds are ordered.
+    fit.clamp(1, n.max(1).saturating_mul(2))
 }
 
 fn progress_bar(settings: &RenderSettings, len: u64) -> indicatif::ProgressBar {

@@ -117,3 +117,16 @@ fn pass_size_rule() {
         "an unmeasurably fast pass doubles"
     );
 }
+
+/// Embree's device configuration follows `--threads` and the kernel's transparent huge pages.
+#[test]
+fn embree_device_config_from_threads_and_huge_pages() {
+    use luz::accel::embree::{Device, device_config};
+    let thp = std::fs::read_to_string("/sys/kernel/mm/transparent_hugepage/enabled");
+    let huge = thp.is_ok_and(|t| !t.contains("[never]"));
+    let c = device_config(2);
+    assert!(c.starts_with("threads=2"), "{c}");
+    assert_eq!(c.contains("hugepages=1"), huge, "{c}");
+    assert!(!device_config(0).contains("threads"));
+    assert!(Device::for_threads(2).is_ok(), "Embree accepts `{c}`");
+}

@@ -22,6 +22,7 @@ const FAR: &str = r#"
 [camera]
 from = [100000, 10000, 100000]
 to = [100000, 0, 100000]
+up = [0, 0, 1]
 resolution = [4, 4]
 
 [[shapes]]

@@ -388,30 +388,16 @@ impl EnvMap {
             }
         };
         let wi = wi.normalize();
-        // The density of the returned direction, evaluated exactly as `pdf_li` does, and its
-        // radiance as `le` does: both from one chart point.
-        let l = self.to_local * wi;
-        let uv = dir_to_uv(l);
-        let pdf = self.pdf_chart(ctx, wi, l, uv);
+        // The density of the returned direction, evaluated exactly as `pdf_li` does.
+        let pdf = self.pdf_li(ctx, wi, None);
         if !(pdf.is_finite() && pdf > 0.0 && wi.is_finite()) {
             return None;
         }
-        Some(LightSample::at_infinity(ctx, self.radiance_uv(uv), wi, pdf))
+        Some(LightSample::at_infinity(ctx, self.le(wi), wi, pdf))
     }
 
     pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         let wi = wi.normalize();
-        let l = self.to_local * wi;
-        let uv = match self.sampling {
-            EnvSampling::Importance => dir_to_uv(l),
-            _ => Vec2::ZERO,
-        };
-        self.pdf_chart(ctx, wi, l, uv)
-    }
-
-    /// `pdf_li` of the unit world direction `wi`, given its local direction `l` and chart point
-    /// `uv` = `dir_to_uv(l)` (read only by importance sampling).
-    fn pdf_chart(&self, ctx: &LightSampleContext, wi: Vec3, l: Vec3, uv: Vec2) -> f32 {
         match self.sampling {
             EnvSampling::Uniform => 1.0 / (4.0 * PI),
             EnvSampling::Cosine if ctx.n != Vec3::ZERO => ctx.n.normalize().dot(wi).max(0.0) / PI,
@@ -420,11 +406,12 @@ impl EnvMap {
                 let Some(d) = &self.distribution else {
                     return 0.0;
                 };
+                let l = self.to_local * wi;
                 let sin_theta = (l.x * l.x + l.z * l.z).sqrt();
                 if sin_theta.is_nan() || sin_theta <= 0.0 {
                     return 0.0;
                 }
-                let p = d.pdf(uv) / (2.0 * PI * PI * sin_theta);
+                let p = d.pdf(dir_to_uv(l)) / (2.0 * PI * PI * sin_theta);
                 if p.is_finite() { p } else { 0.0 }
             }
         }

@@ -127,7 +127,7 @@ pub fn run(path: &Path, reps: usize) -> Result<String> {
 fn stats(v: &[f64], k: f64) -> String {
     let mut s: Vec<f64> = v.iter().map(|x| x * k).collect();
     s.sort_by(|a, b| a.total_cmp(b));
-    let med = if s.len() % 2 == 1 {
+    let med = if !s.len().is_multiple_of(2) {
         s[s.len() / 2]
     } else {
         0.5 * (s[s.len() / 2 - 1] + s[s.len() / 2])
