@@ -209,7 +209,7 @@ pub(super) fn build(
     let mut plan = plan(&file, &cx);
     let (materials, material_ids) = materials(&file, &cx)?;
     let build_opts = settings::build_options(&file.render, opts.build)?;
-    let device = embree::Device::new()?;
+    let device = embree::Device::for_threads(opts.threads)?;
     let mut b = Builder {
         file: &file,
         default_material: materials.len() - 1,
@@ -264,6 +264,7 @@ pub(super) fn build(
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].is_infinite())
         .collect();
+    let emission_reachable = lights.iter().any(|l| !l.is_delta());
 
     let mut log = vec![format!(
         "geometry: {} meshes ({} triangles), {} spheres; bounding sphere radius {:.4}",
@@ -295,6 +296,7 @@ pub(super) fn build(
         lights,
         light_names,
         infinite_lights,
+        emission_reachable,
         selector,
         integrator,
         integrator_kind,
