@@ -96,9 +96,13 @@ pub struct ConvergeArgs {
     /// Output folder (convergence.csv, convergence.png, convergence.svg, summary.txt).
     #[arg(long, default_value = "out/converge")]
     pub out: PathBuf,
-    /// Report the time each variant needs to reach this relMSE.
+    /// Report the time each variant needs to reach this relMSE: from the error curves, and
+    /// by renders stopped with `--target-relmse` (their time, stop spp and true error).
     #[arg(long)]
     pub target_relmse: Option<f64>,
+    /// Ceiling of the `--target-relmse` runs, in spp.
+    #[arg(long, default_value_t = 16384)]
+    pub target_max_spp: u32,
     /// ε of relMSE and MAPE.
     #[arg(long, default_value_t = DEFAULT_EPSILON)]
     pub epsilon: f64,
@@ -201,7 +205,14 @@ pub fn converge_cmd(a: ConvergeArgs) -> Result<()> {
     };
     let png = a.out.join("convergence.png");
     plot::plot(&rows, &info, &png, &a.out.join("convergence.svg"))?;
-    let summary = converge::summary(&rows, &opts);
+    let stops = match a.target_relmse {
+        Some(x) => {
+            eprintln!("luz: converge: runs stopped by --target-relmse {x:e}");
+            converge::target_runs(&variants, &reference, &opts, x, a.target_max_spp)?
+        }
+        None => Vec::new(),
+    };
+    let summary = converge::summary_with_stops(&rows, &opts, &stops);
     std::fs::write(a.out.join("summary.txt"), &summary)?;
     print!("{summary}");
     eprintln!("luz: wrote {}, {} and .svg", csv.display(), png.display());

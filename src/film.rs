@@ -1,9 +1,13 @@
 //! Film: per-pixel sums, sums of squares and sample counts, so every pixel's mean and variance
 //! (and merges of partial renders) can be computed exactly.
 
+pub mod aov;
+
 use glam::DVec3;
 
 use crate::geometry::Rgb;
+use crate::integrator::aov::AovSample;
+use aov::AovSums;
 
 #[derive(Clone, Debug)]
 pub struct Film {
@@ -14,6 +18,8 @@ pub struct Film {
     pub count: Vec<u32>,
     /// Sample contributions that were NaN or infinite, dropped as zero.
     pub nonfinite: u64,
+    /// Sums of the albedo, normal and depth layers, when a render asks for them.
+    pub aov: Option<AovSums>,
 }
 
 impl Film {
@@ -26,6 +32,24 @@ impl Film {
             sum_sq: vec![DVec3::ZERO; n],
             count: vec![0; n],
             nonfinite: 0,
+            aov: None,
+        }
+    }
+
+    /// A film that also sums the per-sample AOV layers when `per_sample_aovs` is set.
+    pub fn with_aovs(width: u32, height: u32, per_sample_aovs: bool) -> Self {
+        let mut f = Film::new(width, height);
+        if per_sample_aovs {
+            f.aov = Some(AovSums::new(f.count.len()));
+        }
+        f
+    }
+
+    /// Adds one sample's AOV record (the film must have been made with AOV sums).
+    #[inline]
+    pub fn add_aov(&mut self, idx: usize, s: &AovSample) {
+        if let Some(a) = &mut self.aov {
+            a.add(idx, s);
         }
     }
 
@@ -82,6 +106,9 @@ impl Film {
     /// Copies this film's window at (`x0`, `y0`) of `whole` into self (the inverse of
     /// `merge_tile`, used to resume a render into tiles).
     pub fn copy_from(&mut self, whole: &Film, x0: u32, y0: u32) {
+        if whole.aov.is_some() && self.aov.is_none() {
+            self.aov = Some(AovSums::new(self.count.len()));
+        }
         for ty in 0..self.height {
             for tx in 0..self.width {
                 let dst = self.index(tx, ty);
@@ -89,12 +116,18 @@ impl Film {
                 self.sum[dst] = whole.sum[src];
                 self.sum_sq[dst] = whole.sum_sq[src];
                 self.count[dst] = whole.count[src];
+                if let (Some(a), Some(b)) = (&mut self.aov, &whole.aov) {
+                    a.copy_pixel(dst, b, src);
+                }
             }
         }
     }
 
     /// Adds the pixels of `tile` (rendered separately) into place.
     pub fn merge_tile(&mut self, tile: &Film, x0: u32, y0: u32) {
+        if tile.aov.is_some() && self.aov.is_none() {
+            self.aov = Some(AovSums::new(self.count.len()));
+        }
         for ty in 0..tile.height {
             for tx in 0..tile.width {
                 let src = tile.index(tx, ty);
@@ -102,6 +135,9 @@ impl Film {
                 self.sum[dst] += tile.sum[src];
                 self.sum_sq[dst] += tile.sum_sq[src];
                 self.count[dst] += tile.count[src];
+                if let (Some(a), Some(b)) = (&mut self.aov, &tile.aov) {
+                    a.add_pixel(dst, b, src);
+                }
             }
         }
         self.nonfinite += tile.nonfinite;

@@ -10,6 +10,7 @@ use luz::render::{RenderSettings, render};
 use luz::scene::{LoadOptions, Scene};
 use luz::tools::parts::{self, PartIndex, PartJob, PartMeta, Split};
 
+mod cli_outputs;
 mod cli_tools;
 
 #[derive(Parser)]
@@ -219,6 +220,8 @@ struct RenderArgs {
     /// Log what was built and how long each stage took, and memory per triangle.
     #[arg(short, long)]
     verbose: bool,
+    #[command(flatten)]
+    outputs: cli_outputs::OutputArgs,
 }
 
 fn main() {
@@ -379,16 +382,40 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
         let stem = out.file_stem().unwrap_or_default().to_string_lossy();
         out = out.with_file_name(format!("{stem}.part-{}-of-{}.exr", p.index, p.count));
     }
+    let target = args.outputs.target()?;
+    if target.is_some() && args.part.is_some() {
+        anyhow::bail!(
+            "--target-relmse cannot be combined with --part: an exact merge needs fixed sample ranges (render the parts with --spp)"
+        );
+    }
+    cli_outputs::check_output(&out, scene.aovs)?;
+    let preview = args.outputs.preview(settings.seed)?;
     if args.part.is_some() || args.checkpoint.is_some() || args.resume.is_some() {
         return part_cmd(&args, &scene, &opts, settings, &out);
     }
-    let result = render(&scene, &settings)?;
+    let mut meta = Metadata::new();
+    let result = match &target {
+        Some(t) => {
+            let r = luz::render::target::render_to_target(&scene, &settings, t, None, &mut |_, _| {
+                luz::render::Control::Continue
+            })?;
+            cli_outputs::target_metadata(&mut meta, t, r.spp, r.estimate, r.reached);
+            eprintln!(
+                "luz: target relMSE {:e}: {} at {} spp (estimate {:.3e})",
+                t.relmse,
+                if r.reached { "reached" } else { "not reached" },
+                r.spp,
+                r.estimate
+            );
+            r.result
+        }
+        None => render(&scene, &settings)?,
+    };
     let img = RgbImage {
         width: result.film.width as usize,
         height: result.film.height as usize,
         pixels: result.film.image(),
     };
-    let mut meta = Metadata::new();
     meta.insert("spp".into(), result.spp.to_string());
     meta.insert("seconds".into(), format!("{:.6}", result.seconds));
     meta.insert("seed".into(), settings.seed.to_string());
@@ -401,15 +428,14 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
         "nonfinite_samples".into(),
         result.film.nonfinite.to_string(),
     );
-    let is_png = out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    if is_png {
-        output::write_png(&out, &img)?;
-    } else {
-        output::write_exr(&out, &img, &meta)?;
-        output::write_png(&out.with_extension("png"), &img)?;
-    }
+    cli_outputs::write_render(
+        &out,
+        &result.film,
+        scene.aovs,
+        &meta,
+        &preview,
+        args.outputs.error_map,
+    )?;
     if result.film.nonfinite > 0 {
         eprintln!(
             "luz: warning: {} non-finite sample contributions were dropped as zero",
@@ -450,10 +476,14 @@ fn load_scene(args: &RenderArgs) -> Result<Scene> {
 
 fn render_settings(args: &RenderArgs, scene: &Scene) -> RenderSettings {
     RenderSettings {
-        spp: args
-            .spp
-            .or(scene.spp)
-            .unwrap_or(if args.time.is_some() { u32::MAX } else { 64 }),
+        spp: match args.outputs.target_relmse {
+            Some(_) => args.outputs.max_spp,
+            None => args.spp.or(scene.spp).unwrap_or(if args.time.is_some() {
+                u32::MAX
+            } else {
+                64
+            }),
+        },
         seed: args.seed.or(scene.seed).unwrap_or(0),
         threads: args.threads,
         progress: true,
@@ -494,6 +524,7 @@ fn cli_overrides(args: &RenderArgs) -> Vec<String> {
     if args.bvh_compact {
         out.push("render.bvh_compact=true".into());
     }
+    out.extend(args.outputs.overrides());
     out.extend(args.overrides.iter().cloned());
     out
 }
@@ -551,6 +582,7 @@ fn part_cmd(
         meta,
         checkpoint,
         resume,
+        target: args.outputs.target()?,
     })?;
     let m = &part.meta;
     let secs = result.as_ref().map_or(0.0, |r| r.seconds);
@@ -572,29 +604,30 @@ fn part_cmd(
         m.sample_end - m.sample_start,
         state.display()
     );
-    if args.part.is_none() && m.complete() {
-        let img = parts::film_image(&part.film);
+    let target = args.outputs.target()?;
+    let target_met = target.is_some_and(|t| t.stops_at(m.spp_done, &part.film));
+    if args.part.is_none() && (m.complete() || target_met) {
         let mut meta = Metadata::new();
-        meta.insert("spp".into(), m.spp.to_string());
+        if let Some(t) = &target {
+            let e = luz::render::target::estimate(&part.film);
+            cli_outputs::target_metadata(&mut meta, t, m.spp_done, e, e <= t.relmse);
+        }
+        meta.insert("spp".into(), m.spp_done.to_string());
         meta.insert("seed".into(), m.seed.to_string());
         meta.insert("scene_hash".into(), format!("{:016x}", m.scene_hash));
         meta.insert("version".into(), env!("CARGO_PKG_VERSION").into());
         meta.insert("nonfinite_samples".into(), m.nonfinite.to_string());
-        write_image(out, &img, &meta)?;
+        let preview = args.outputs.preview(m.seed)?;
+        cli_outputs::write_render(
+            out,
+            &part.film,
+            m.aovs,
+            &meta,
+            &preview,
+            args.outputs.error_map,
+        )?;
     }
     Ok(())
-}
-
-fn write_image(out: &Path, img: &RgbImage, meta: &Metadata) -> Result<()> {
-    if out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
-    {
-        output::write_png(out, img)
-    } else {
-        output::write_exr(out, img, meta)?;
-        output::write_png(&out.with_extension("png"), img)
-    }
 }
 
 fn merge_cmd(args: MergeArgs) -> Result<()> {
@@ -612,7 +645,11 @@ fn merge_cmd(args: MergeArgs) -> Result<()> {
     meta.insert("merged_parts".into(), loaded.len().to_string());
     meta.insert("version".into(), env!("CARGO_PKG_VERSION").into());
     meta.insert("nonfinite_samples".into(), m.nonfinite.to_string());
-    write_image(&args.output, &img, &meta)?;
+    let preview = luz::output::preview::Preview {
+        dither_seed: Some(m.seed),
+        ..Default::default()
+    };
+    cli_outputs::write_render(&args.output, &merged.film, m.aovs, &meta, &preview, false)?;
     if let Some(acc) = &args.accumulation {
         parts::write_part(acc, &merged)?;
     }

@@ -7,6 +7,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
+use crate::film::aov::Channel;
+
+pub mod preview;
+
 /// An RGB float image, row-major from the top row.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RgbImage {
@@ -69,6 +73,86 @@ pub fn write_exr(path: &Path, img: &RgbImage, meta: &Metadata) -> Result<()> {
     })
 }
 
+/// An EXR of the beauty pass `img` (`R`, `G`, `B`) plus the named float channels `extra` (AOV
+/// layers such as `albedo.R`) in one layer; the same as [`write_exr`] when `extra` is empty.
+pub fn write_exr_layers(
+    path: &Path,
+    img: &RgbImage,
+    extra: &[Channel],
+    meta: &Metadata,
+) -> Result<()> {
+    use exr::meta::attribute::{AttributeValue, Text};
+    use exr::prelude::*;
+    if extra.is_empty() {
+        return write_exr(path, img, meta);
+    }
+    let n = img.width * img.height;
+    if let Some(c) = extra.iter().find(|c| c.data.len() != n) {
+        bail!("channel `{}` has {} values for {n} pixels", c.name, c.data.len());
+    }
+    atomic_write(path, |tmp| {
+        let mut attrs = LayerAttributes::default();
+        attrs.software_name = Some(Text::from(
+            format!("luz {}", env!("CARGO_PKG_VERSION")).as_str(),
+        ));
+        for (k, v) in meta {
+            attrs.other.insert(
+                Text::from(format!("luz:{k}").as_str()),
+                AttributeValue::Text(Text::from(v.as_str())),
+            );
+        }
+        let mut channels: Vec<AnyChannel<FlatSamples>> = ["R", "G", "B"]
+            .iter()
+            .enumerate()
+            .map(|(c, name)| {
+                AnyChannel::new(
+                    *name,
+                    FlatSamples::F32(img.pixels.iter().map(|p| p[c]).collect()),
+                )
+            })
+            .collect();
+        for c in extra {
+            channels.push(AnyChannel::new(
+                c.name.as_str(),
+                FlatSamples::F32(c.data.clone()),
+            ));
+        }
+        let layer = Layer::new(
+            (img.width, img.height),
+            attrs,
+            Encoding::SMALL_LOSSLESS,
+            AnyChannels::sort(channels.into()),
+        );
+        Image::from_layer(layer)
+            .write()
+            .to_file(tmp)
+            .with_context(|| format!("writing EXR {}", path.display()))
+    })
+}
+
+/// The named channels of the first layer of an EXR (for tests and tools reading AOV layers).
+pub fn read_exr_channels(path: &Path) -> Result<Vec<Channel>> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .with_context(|| format!("reading EXR {}", path.display()))?;
+    Ok(image
+        .layer_data
+        .channel_data
+        .list
+        .iter()
+        .map(|c| Channel {
+            name: c.name.to_string(),
+            data: c.sample_data.values_as_f32().collect(),
+        })
+        .collect())
+}
+
 /// Reads the first RGB(A) layer of an EXR and its `luz:` metadata.
 pub fn read_exr(path: &Path) -> Result<(RgbImage, Metadata)> {
     use exr::meta::attribute::AttributeValue;
@@ -95,30 +179,17 @@ pub fn read_exr(path: &Path) -> Result<(RgbImage, Metadata)> {
     Ok((image.layer_data.channel_data.pixels, meta))
 }
 
-/// sRGB transfer function of a linear value in [0, 1].
-pub fn linear_to_srgb(x: f32) -> f32 {
-    if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
-    }
+pub use preview::linear_to_srgb;
+
+/// 8-bit sRGB PNG of the preview of `img` (see [`preview`]: exposure, tone curve, dither).
+pub fn write_png(path: &Path, img: &RgbImage, p: &preview::Preview) -> Result<()> {
+    write_rgb8(path, img.width, img.height, preview::srgb8(img, p))
 }
 
-/// 8-bit sRGB PNG; values are clamped to [0, 1] (non-finite as 0).
-pub fn write_png(path: &Path, img: &RgbImage) -> Result<()> {
-    let mut buf = Vec::with_capacity(img.pixels.len() * 3);
-    for px in &img.pixels {
-        for c in px {
-            let c = if c.is_finite() {
-                c.clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            buf.push((linear_to_srgb(c) * 255.0 + 0.5) as u8);
-        }
-    }
-    let Some(png) = image::RgbImage::from_raw(img.width as u32, img.height as u32, buf) else {
-        bail!("image buffer does not match {}x{}", img.width, img.height);
+/// Writes 8-bit RGB bytes (row-major) as a PNG, atomically.
+pub fn write_rgb8(path: &Path, width: usize, height: usize, buf: Vec<u8>) -> Result<()> {
+    let Some(png) = image::RgbImage::from_raw(width as u32, height as u32, buf) else {
+        bail!("image buffer does not match {width}x{height}");
     };
     atomic_write(path, |tmp| {
         png.save_with_format(tmp, image::ImageFormat::Png)

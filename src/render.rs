@@ -15,9 +15,12 @@ use rayon::prelude::*;
 
 use crate::accel::embree::enable_flush_to_zero;
 use crate::film::Film;
+use crate::integrator::aov::AovSample;
 use crate::integrator::path::{self, PathSettings, PathStats};
 use crate::sampling::rng::SampleStream;
 use crate::scene::Scene;
+
+pub mod target;
 
 pub const TILE: u32 = 16;
 
@@ -102,7 +105,8 @@ pub enum Control {
 }
 
 fn assemble(tiles: &[Tile], (cx0, cy0): (u32, u32), (w, h): (u32, u32)) -> Film {
-    let mut film = Film::new(w, h);
+    let per_sample_aovs = tiles.iter().any(|t| t.film.aov.is_some());
+    let mut film = Film::with_aovs(w, h, per_sample_aovs);
     for t in tiles {
         film.merge_tile(&t.film, t.x0 - cx0, t.y0 - cy0);
     }
@@ -142,7 +146,7 @@ pub fn render_with(
             tiles.push(Tile {
                 x0: tx,
                 y0: ty,
-                film: Film::new(x1 - tx, y1 - ty),
+                film: Film::with_aovs(x1 - tx, y1 - ty, scene.aovs.per_sample()),
             });
         }
     }
@@ -230,6 +234,7 @@ fn progress_bar(settings: &RenderSettings, len: u64) -> indicatif::ProgressBar {
 /// Renders samples `[first, first + n)` of every pixel of the tile; returns rays traced.
 fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n: u32) -> u64 {
     let mut stats = PathStats::default();
+    let record_aovs = tile.film.aov.is_some();
     for ty in 0..tile.film.height {
         for tx in 0..tile.film.width {
             let (x, y) = (tile.x0 + tx, tile.y0 + ty);
@@ -242,8 +247,15 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
                     Vec2::splat(0.5)
                 };
                 let ray = scene.camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
-                let l = path::li(scene, ray, &s.integrator, &mut stream, &mut stats);
-                tile.film.add(idx, l);
+                if record_aovs {
+                    let mut a = AovSample::default();
+                    let l = path::li_aov(scene, ray, &s.integrator, &mut stream, &mut stats, &mut a);
+                    tile.film.add(idx, l);
+                    tile.film.add_aov(idx, &a);
+                } else {
+                    let l = path::li(scene, ray, &s.integrator, &mut stream, &mut stats);
+                    tile.film.add(idx, l);
+                }
             }
         }
     }

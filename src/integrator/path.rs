@@ -16,6 +16,7 @@
 use glam::Vec3;
 
 use crate::geometry::{Frame, Ray, RayOffset, Rgb};
+use crate::integrator::aov::{AovSink, NoAov};
 use crate::lights::{EmitterHit, LightSample, LightSampleContext};
 use crate::sampling::rng::SampleStream;
 use crate::sampling::{balance_heuristic, power_heuristic};
@@ -101,6 +102,19 @@ pub fn li(
     stream: &mut SampleStream,
     stats: &mut PathStats,
 ) -> Rgb {
+    li_aov(scene, ray, s, stream, stats, &mut NoAov)
+}
+
+/// [`li`], showing every surface the path reaches to `aov` (for the AOV layers); the radiance
+/// and the random numbers used do not depend on `aov`.
+pub fn li_aov<A: AovSink>(
+    scene: &Scene,
+    ray: Ray,
+    s: &PathSettings,
+    stream: &mut SampleStream,
+    stats: &mut PathStats,
+    aov: &mut A,
+) -> Rgb {
     let mut l = Rgb::ZERO;
     let mut beta = Rgb::ONE;
     let mut ray = ray;
@@ -128,6 +142,7 @@ pub fn li(
             }
             break;
         };
+        aov.surface(scene, &ray, &hit, beta);
         let wo_world = -dir;
         // Emission of the surface reached.
         if let Some(li_idx) = scene.shapes[hit.shape].light {

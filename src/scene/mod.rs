@@ -100,6 +100,8 @@ pub struct Scene {
     pub spp: Option<u32>,
     pub output: Option<PathBuf>,
     pub jitter: bool,
+    /// AOV layers to write (`film.aovs`).
+    pub aovs: crate::film::aov::Aovs,
     pub seed: Option<u64>,
     pub shapes: Vec<Shape>,
     pub materials: Vec<Material>,
@@ -1030,6 +1032,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         spp: file.film.spp,
         output: file.film.output.as_deref().map(|o| resolve(base, o)),
         jitter: file.film.jitter,
+        aovs: crate::film::aov::Aovs::parse(&file.film.aovs).context("film.aovs")?,
         seed: file.render.seed,
         shapes,
         materials,

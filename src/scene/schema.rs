@@ -61,6 +61,10 @@ pub struct FilmDesc {
     /// Jitter samples inside the pixel (box filter); `false` samples pixel centres only.
     #[serde(default = "default_true")]
     pub jitter: bool,
+    /// AOV layers written beside the beauty pass: `albedo`, `normal`, `depth`, `variance`,
+    /// `samples` (see `film::aov`).
+    #[serde(default)]
+    pub aovs: Vec<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -15,6 +15,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 
 use crate::output::RgbImage;
+use crate::render::target::{Target, render_to_target};
 use crate::render::{Control, RenderSettings, render_with};
 use crate::scene::Scene;
 use crate::tools::diff::{self, Accumulator, Metrics};
@@ -496,8 +497,69 @@ fn table(title: &str, rows: &[AtX]) -> String {
     out
 }
 
+/// One run stopped by `--target-relmse` (the estimate from the film's own variance), and its
+/// true error against the reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetRun {
+    pub strategy: String,
+    pub seed: u64,
+    /// Where it stopped.
+    pub spp: u32,
+    pub seconds: f64,
+    pub reached: bool,
+    /// Its estimated relMSE at the stop.
+    pub estimate: f64,
+    /// Its relMSE against the reference.
+    pub relmse: f64,
+}
+
+/// Renders every variant with every seed under a target-error stop at `target` (checked on
+/// the fixed schedule, ceiling `max_spp`), timing each run whole: checks included.
+pub fn target_runs(
+    variants: &[Variant],
+    reference: &RgbImage,
+    opts: &Options,
+    target: f64,
+    max_spp: u32,
+) -> Result<Vec<TargetRun>> {
+    let t = Target::new(target, crate::render::target::FIRST_CHECK, max_spp)?;
+    let mut out = Vec::new();
+    for v in variants {
+        let (w, h) = (v.scene.camera.width as usize, v.scene.camera.height as usize);
+        let reference = match v.settings.crop {
+            Some(c) if (reference.width, reference.height) == (w, h) => crop_image(reference, c),
+            _ => reference.clone(),
+        };
+        for k in 0..opts.seeds {
+            let mut s = v.settings.clone();
+            s.seed = v.settings.seed.wrapping_add(k as u64);
+            s.progress = false;
+            s.time_limit = None;
+            let r = render_to_target(&v.scene, &s, &t, None, &mut |_, _| Control::Continue)
+                .with_context(|| format!("target run of variant {} seed {}", v.name, s.seed))?;
+            let m = film_metrics(&r.result.film, &reference, opts.epsilon);
+            out.push(TargetRun {
+                strategy: v.name.clone(),
+                seed: s.seed,
+                spp: r.spp,
+                seconds: r.result.seconds,
+                reached: r.reached,
+                estimate: r.estimate,
+                relmse: m.relmse,
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// The text summary: equal-time and equal-spp tables and the time to the target relMSE.
 pub fn summary(rows: &[Checkpoint], opts: &Options) -> String {
+    summary_with_stops(rows, opts, &[])
+}
+
+/// [`summary`] whose time-to-target table has a column for the runs stopped by
+/// `--target-relmse` (`stops`, from [`target_runs`]).
+pub fn summary_with_stops(rows: &[Checkpoint], opts: &Options, stops: &[TargetRun]) -> String {
     let seeds = opts.seeds;
     let t = match opts.budget {
         Budget::Seconds(t) => t.min(common_end(rows, Axis::Seconds)),
@@ -516,24 +578,48 @@ pub fn summary(rows: &[Checkpoint], opts: &Options) -> String {
         &at(rows, Axis::Spp, spp),
     );
     if let Some(target) = opts.target_relmse {
-        let _ = writeln!(out, "time to relMSE {target:.3e}");
+        let _ = writeln!(
+            out,
+            "time to relMSE {target:.3e}: from the curves (true error) | with --target-relmse (estimated error): time, stop spp, true relMSE at the stop"
+        );
         for r in time_to_target(rows, target) {
-            if r.reached == 0 {
-                let _ = writeln!(
-                    out,
-                    "  {:<16} not reached (0/{} seeds)",
-                    r.strategy, r.seeds
-                );
+            let curve = if r.reached == 0 {
+                format!("not reached (0/{} seeds)", r.seeds)
             } else {
-                let _ = writeln!(
-                    out,
-                    "  {:<16} {:>10.3} s ± {:.3} ({}/{} seeds)",
-                    r.strategy, r.seconds_mean, r.seconds_std, r.reached, r.seeds
-                );
-            }
+                format!(
+                    "{:.3} s ± {:.3} ({}/{} seeds)",
+                    r.seconds_mean, r.seconds_std, r.reached, r.seeds
+                )
+            };
+            let _ = writeln!(
+                out,
+                "  {:<16} {:<32}{}",
+                r.strategy,
+                curve,
+                stop_column(stops, &r.strategy)
+            );
         }
     }
     out
+}
+
+/// The `--target-relmse` column of one strategy: mean time, spp range and true relMSE.
+fn stop_column(stops: &[TargetRun], strategy: &str) -> String {
+    let runs: Vec<&TargetRun> = stops.iter().filter(|r| r.strategy == strategy).collect();
+    if runs.is_empty() {
+        return String::new();
+    }
+    let secs: Vec<f64> = runs.iter().map(|r| r.seconds).collect();
+    let err: Vec<f64> = runs.iter().map(|r| r.relmse).collect();
+    let (t, t_sd) = mean_std(&secs);
+    let (e, _) = mean_std(&err);
+    let lo = runs.iter().map(|r| r.spp).min().unwrap_or(0);
+    let hi = runs.iter().map(|r| r.spp).max().unwrap_or(0);
+    let reached = runs.iter().filter(|r| r.reached).count();
+    format!(
+        " | {t:.3} s ± {t_sd:.3}, {lo}–{hi} spp, relMSE {e:.3e} ({reached}/{} reached)",
+        runs.len()
+    )
 }
 
 #[cfg(test)]

@@ -14,6 +14,7 @@
 use anyhow::{Result, bail};
 
 use crate::output::RgbImage;
+use crate::output::preview::inferno;
 
 /// ε of relMSE and MAPE: keeps black reference pixels from dominating the average.
 pub const DEFAULT_EPSILON: f64 = 1e-2;
@@ -173,30 +174,13 @@ pub fn heatmap(test: &RgbImage, reference: &RgbImage, epsilon: f64) -> Result<(V
     for e in err {
         let rgb = if e.is_finite() {
             let t = ((e.max(1e-300) / top).log10() / 4.0 + 1.0).clamp(0.0, 1.0);
-            ramp(t)
+            inferno(t)
         } else {
             [0, 255, 255]
         };
         out.extend_from_slice(&rgb);
     }
     Ok((out, top))
-}
-
-/// A piecewise-linear approximation of matplotlib's "inferno" at t ∈ [0, 1].
-fn ramp(t: f64) -> [u8; 3] {
-    const STOPS: [[f64; 3]; 6] = [
-        [0.0, 0.0, 4.0],
-        [40.0, 11.0, 84.0],
-        [101.0, 21.0, 110.0],
-        [188.0, 55.0, 84.0],
-        [249.0, 142.0, 9.0],
-        [252.0, 255.0, 164.0],
-    ];
-    let x = t * (STOPS.len() - 1) as f64;
-    let i = (x.floor() as usize).min(STOPS.len() - 2);
-    let f = x - i as f64;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    [0, 1, 2].map(|c| (a[c] + (b[c] - a[c]) * f).round() as u8)
 }
 
 #[cfg(test)]
@@ -226,7 +210,7 @@ mod tests {
 
     #[test]
     fn ramp_ends() {
-        assert_eq!(ramp(0.0), [0, 0, 4]);
-        assert_eq!(ramp(1.0), [252, 255, 164]);
+        assert_eq!(inferno(0.0), [0, 0, 4]);
+        assert_eq!(inferno(1.0), [252, 255, 164]);
     }
 }

@@ -14,11 +14,15 @@
 //!   of the IEEE-754 bit pattern of each f64 sum and sum of squares, so the accumulation is
 //!   stored **bit-exactly** (no f32 rounding of sums at all);
 //! - `count` (u32): samples per pixel;
+//! - with per-sample AOV layers (`film.aovs` has `albedo`, `normal` or `depth`), their f64
+//!   sums the same way: `aov.albedo.{R,G,B}`, `aov.normal.{X,Y,Z}` and `aov.depth`, each with
+//!   `.hi` / `.lo`, so merges and resumes keep the layers as exact as the beauty pass;
 //!
 //! and `luz:` text attributes: `format`, `scene_hash` (16 hex digits), `part`, `parts`,
 //! `split`, `seed`, `spp` (of the whole render), `sample_start`, `sample_end` (this part's
 //! range), `spp_done` (samples done so far: below the range's length in a checkpoint),
-//! `width`, `height` (whole image), `window` (`x0,y0,x1,y1`), `nonfinite`, `version`.
+//! `width`, `height` (whole image), `window` (`x0,y0,x1,y1`), `nonfinite`, `aovs` (the AOV
+//! layers asked for, comma-separated; absent: none), `version`.
 //!
 //! **Merge exactness.** `tiles`: each pixel is rendered by exactly one part, and its sums are
 //! copied, so the merged sums and image are bit-identical to a single render. `samples`: a
@@ -51,8 +55,10 @@ use anyhow::{Context, Result, anyhow, bail};
 use glam::DVec3;
 
 use crate::film::Film;
+use crate::film::aov::{AovSums, Aovs};
+use crate::render::target::{Target, render_to_target};
 use crate::output::{self, Metadata, RgbImage};
-use crate::render::{Control, RenderResult, RenderSettings, render_with};
+use crate::render::{Control, Progress, RenderResult, RenderSettings, render_with};
 use crate::scene::{LoadOptions, Scene};
 
 pub const FORMAT: &str = "luz-part-1";
@@ -136,6 +142,8 @@ pub struct PartMeta {
     /// This part's pixel window `[x0, y0, x1, y1)`.
     pub window: [u32; 4],
     pub nonfinite: u64,
+    /// The AOV layers the render writes (set from the scene by [`render_part`]).
+    pub aovs: Aovs,
 }
 
 impl PartMeta {
@@ -188,6 +196,7 @@ impl PartMeta {
             height,
             window,
             nonfinite: 0,
+            aovs: Aovs::default(),
         })
     }
 
@@ -213,6 +222,7 @@ impl PartMeta {
             ("height", self.height.to_string()),
             ("window", format!("{},{},{},{}", w[0], w[1], w[2], w[3])),
             ("nonfinite", self.nonfinite.to_string()),
+            ("aovs", self.aovs.names().join(",")),
             ("version", env!("CARGO_PKG_VERSION").to_string()),
         ] {
             m.insert(k.into(), v);
@@ -257,6 +267,11 @@ impl PartMeta {
             height: num("height", get("height")?)?,
             window,
             nonfinite: num("nonfinite", get("nonfinite")?)?,
+            aovs: match m.get("aovs").map(|v| v.trim()).filter(|v| !v.is_empty()) {
+                Some(v) => Aovs::parse(&v.split(',').collect::<Vec<_>>())
+                    .map_err(|e| anyhow!("attribute `luz:aovs`: {e}"))?,
+                None => Aovs::default(),
+            },
         })
     }
 
@@ -311,6 +326,11 @@ pub fn write_part(path: &Path, part: &Part) -> Result<()> {
         }
     }
     channels.push(AnyChannel::new("count", FlatSamples::U32(f.count.clone())));
+    if let Some(a) = &f.aov {
+        for (name, values) in aov_columns(a) {
+            push_f64(&mut channels, &name, &values);
+        }
+    }
     let mut attrs = LayerAttributes::named("luz-part");
     attrs.software_name = Some(Text::from(
         format!("luz {}", env!("CARGO_PKG_VERSION")).as_str(),
@@ -388,8 +408,63 @@ pub fn read_part(path: &Path) -> Result<Part> {
             }
         }
     }
+    if layer
+        .channel_data
+        .list
+        .iter()
+        .any(|c| c.name.to_string() == "aov.depth.hi")
+    {
+        let mut sums = AovSums::new(film.count.len());
+        let names: Vec<String> = aov_columns(&sums).into_iter().map(|c| c.0).collect();
+        for (k, name) in names.iter().enumerate() {
+            let hi = channel(&format!("{name}.hi")).with_context(ctx)?;
+            let lo = channel(&format!("{name}.lo")).with_context(ctx)?;
+            for i in 0..sums.depth.len() {
+                let v = f64::from_bits(((hi[i] as u64) << 32) | lo[i] as u64);
+                match k {
+                    0..=2 => sums.albedo[i][k] = v,
+                    3..=5 => sums.normal[i][k - 3] = v,
+                    _ => sums.depth[i] = v,
+                }
+            }
+        }
+        film.aov = Some(sums);
+    }
     film.nonfinite = meta.nonfinite;
     Ok(Part { meta, film })
+}
+
+const AOV3: [(&str, [&str; 3]); 2] = [("albedo", ["R", "G", "B"]), ("normal", ["X", "Y", "Z"])];
+
+/// The part-file columns of the AOV sums: (channel stem, one f64 per pixel).
+fn aov_columns(a: &AovSums) -> Vec<(String, Vec<f64>)> {
+    let mut out = Vec::new();
+    for (layer, names) in AOV3 {
+        let data = if layer == "albedo" { &a.albedo } else { &a.normal };
+        for (c, n) in names.iter().enumerate() {
+            out.push((format!("aov.{layer}.{n}"), data.iter().map(|v| v[c]).collect()));
+        }
+    }
+    out.push(("aov.depth".into(), a.depth.clone()));
+    out
+}
+
+/// Pushes an f64 column as the `.hi` / `.lo` u32 halves of its bit patterns.
+fn push_f64(
+    channels: &mut Vec<exr::prelude::AnyChannel<exr::prelude::FlatSamples>>,
+    name: &str,
+    values: &[f64],
+) {
+    use exr::prelude::*;
+    let bits: Vec<u64> = values.iter().map(|v| v.to_bits()).collect();
+    channels.push(AnyChannel::new(
+        format!("{name}.hi").as_str(),
+        FlatSamples::U32(bits.iter().map(|b| (b >> 32) as u32).collect()),
+    ));
+    channels.push(AnyChannel::new(
+        format!("{name}.lo").as_str(),
+        FlatSamples::U32(bits.iter().map(|&b| b as u32).collect()),
+    ));
 }
 
 /// Checks that `parts` are the complete set of parts of one render, naming what is wrong.
@@ -525,6 +600,9 @@ pub struct PartJob<'a> {
     pub checkpoint: Option<(f64, PathBuf)>,
     /// A checkpoint of this same part to continue.
     pub resume: Option<Part>,
+    /// Stop at a target error (a whole render only: `meta` is part 0/1 and `spp` the
+    /// target's ceiling).
+    pub target: Option<Target>,
 }
 
 /// Renders (the rest of) a part; returns its accumulation and the render's statistics (of
@@ -536,7 +614,13 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
         meta,
         checkpoint,
         resume,
+        target,
     } = job;
+    if target.is_some() && meta.parts != 1 {
+        bail!("a target-error stop cannot be split into parts: an exact merge needs fixed sample ranges");
+    }
+    let mut meta = meta;
+    meta.aovs = scene.aovs;
     let [x0, y0, x1, y1] = meta.window;
     let (start_film, mut meta) = match resume {
         Some(r) => {
@@ -598,34 +682,40 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
     settings.crop = Some(meta.window);
     let mut last = Instant::now();
     let mut error = None;
-    let result = render_with(
-        scene,
-        &settings,
-        (done0 > 0).then_some(&start_film),
-        &mut |p| {
-            let Some((every, path)) = &checkpoint else {
-                return Control::Continue;
-            };
-            if last.elapsed().as_secs_f64() < *every || done0 + p.spp_done >= range {
-                return Control::Continue;
-            }
-            let film = p.film();
-            let snapshot = Part {
-                meta: PartMeta {
-                    spp_done: done0 + p.spp_done,
-                    nonfinite: nonfinite0 + film.nonfinite,
-                    ..meta.clone()
-                },
-                film,
-            };
-            if let Err(e) = write_part(path, &snapshot) {
-                error = Some(e);
-                return Control::Stop;
-            }
-            last = Instant::now();
-            Control::Continue
-        },
-    )?;
+    let mut on_pass = |total: u32, p: &Progress| {
+        let Some((every, path)) = &checkpoint else {
+            return Control::Continue;
+        };
+        if last.elapsed().as_secs_f64() < *every || total >= range {
+            return Control::Continue;
+        }
+        let film = p.film();
+        let snapshot = Part {
+            meta: PartMeta {
+                spp_done: total,
+                nonfinite: nonfinite0 + film.nonfinite,
+                ..meta.clone()
+            },
+            film,
+        };
+        if let Err(e) = write_part(path, &snapshot) {
+            error = Some(e);
+            return Control::Stop;
+        }
+        last = Instant::now();
+        Control::Continue
+    };
+    let initial = (done0 > 0).then_some(&start_film);
+    let result = match &target {
+        Some(t) => {
+            settings.sample_start = meta.sample_start;
+            render_to_target(scene, &settings, t, initial.map(|f| (f, done0)), &mut on_pass)?
+                .result
+        }
+        None => render_with(scene, &settings, initial, &mut |p| {
+            on_pass(done0 + p.spp_done, p)
+        })?,
+    };
     if let Some(e) = error {
         return Err(e.context("writing a checkpoint"));
     }

@@ -1,0 +1,158 @@
+//! CLI glue of the production outputs: `--aov`, `--target-relmse` (with `--min-spp`,
+//! `--max-spp`), and the preview flags `--exposure`, `--tonemap`, `--error-map`. The logic
+//! lives in `luz::film::aov`, `luz::render::target` and `luz::output::preview`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+
+use luz::film::Film;
+use luz::film::aov::{self, Aovs};
+use luz::output::preview::{self, Preview, Tonemap};
+use luz::output::{self, Metadata, RgbImage};
+use luz::render::target::{self, Target};
+use luz::tools::diff::DEFAULT_EPSILON;
+
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct OutputArgs {
+    /// AOV layers written as EXR channels beside the beauty pass: albedo, normal, depth,
+    /// variance, samples (comma-separated; scene field `film.aovs`).
+    #[arg(long = "aov", value_delimiter = ',', value_name = "LAYERS")]
+    pub aov: Vec<String>,
+    /// Stop at the first scheduled spp (16, then ×1.25 rounded up) where the estimated relMSE
+    /// (mean of Var(pixel mean)/(mean² + 0.01)) is at most this.
+    #[arg(long, value_name = "X", conflicts_with = "spp")]
+    pub target_relmse: Option<f64>,
+    /// With --target-relmse: no check before this many spp.
+    #[arg(long, default_value_t = target::FIRST_CHECK, requires = "target_relmse")]
+    pub min_spp: u32,
+    /// With --target-relmse: stop here even if the target is not reached.
+    #[arg(long, default_value_t = 16384, requires = "target_relmse")]
+    pub max_spp: u32,
+    /// Exposure of the PNG preview in stops (the EXR stays linear).
+    #[arg(long, default_value_t = 0.0, value_name = "EV", allow_negative_numbers = true)]
+    pub exposure: f32,
+    /// Tone curve of the PNG preview: clamp (default), reinhard or aces.
+    #[arg(long, default_value = "clamp", value_name = "clamp|reinhard|aces")]
+    pub tonemap: Tonemap,
+    /// Also write OUTPUT.error.png: each pixel's estimated relative error in false colour.
+    #[arg(long)]
+    pub error_map: bool,
+}
+
+impl OutputArgs {
+    /// `--aov` as a scene override, so the resolved scene (and its hash) says what is written.
+    pub fn overrides(&self) -> Vec<String> {
+        if self.aov.is_empty() {
+            return Vec::new();
+        }
+        let list: Vec<toml::Value> = self
+            .aov
+            .iter()
+            .map(|a| toml::Value::String(a.trim().to_string()))
+            .collect();
+        vec![format!("film.aovs={}", toml::Value::Array(list))]
+    }
+
+    pub fn target(&self) -> Result<Option<Target>> {
+        self.target_relmse
+            .map(|x| Target::new(x, self.min_spp, self.max_spp))
+            .transpose()
+    }
+
+    pub fn preview(&self, seed: u64) -> Result<Preview> {
+        if !self.exposure.is_finite() {
+            bail!("--exposure takes a finite number of stops, got {}", self.exposure);
+        }
+        Ok(Preview {
+            exposure: self.exposure,
+            tonemap: self.tonemap,
+            dither_seed: Some(seed),
+        })
+    }
+}
+
+fn is_png(out: &Path) -> bool {
+    out.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+}
+
+/// Refuses, before rendering, an output that cannot hold the layers asked for.
+pub fn check_output(out: &Path, aovs: Aovs) -> Result<()> {
+    if is_png(out) && !aovs.is_empty() {
+        bail!(
+            "AOV layers ({}) need an .exr output, not {}",
+            aovs.names().join(", "),
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// Where `--error-map` writes: `OUT.error.png` beside the output.
+pub fn error_map_path(out: &Path) -> PathBuf {
+    let mut name = out.file_stem().unwrap_or_default().to_os_string();
+    name.push(".error.png");
+    out.with_file_name(name)
+}
+
+/// Records a target-error stop in the EXR metadata.
+pub fn target_metadata(meta: &mut Metadata, t: &Target, spp: u32, estimate: f64, reached: bool) {
+    meta.insert("target_relmse".into(), format!("{:e}", t.relmse));
+    meta.insert("relmse_estimate".into(), format!("{estimate:.6e}"));
+    meta.insert("relmse_estimate_epsilon".into(), DEFAULT_EPSILON.to_string());
+    meta.insert("target_reached".into(), reached.to_string());
+    meta.insert("target_stop_spp".into(), spp.to_string());
+    meta.insert(
+        "target_schedule".into(),
+        format!(
+            "checks at {} then x{} rounded up, from {} spp; ceiling {} spp",
+            target::FIRST_CHECK,
+            target::GROWTH,
+            t.min_spp,
+            t.max_spp
+        ),
+    );
+}
+
+/// Writes a finished render: an EXR with the AOV layers and a PNG preview beside it (or only
+/// the PNG for a .png output), and the error map when asked.
+pub fn write_render(
+    out: &Path,
+    film: &Film,
+    aovs: Aovs,
+    meta: &Metadata,
+    preview: &Preview,
+    error_map: bool,
+) -> Result<()> {
+    check_output(out, aovs)?;
+    let img = RgbImage {
+        width: film.width as usize,
+        height: film.height as usize,
+        pixels: film.image(),
+    };
+    if is_png(out) {
+        output::write_png(out, &img, preview)?;
+    } else {
+        let layers = aov::channels(film, aovs)?;
+        output::write_exr_layers(out, &img, &layers, meta)?;
+        output::write_png(&out.with_extension("png"), &img, preview)?;
+    }
+    if error_map {
+        let path = error_map_path(out);
+        output::write_rgb8(
+            &path,
+            img.width,
+            img.height,
+            preview::error_map(film, DEFAULT_EPSILON),
+        )?;
+        let (lo, hi) = preview::ERROR_MAP_RANGE;
+        eprintln!(
+            "luz: error map {}: relative standard error per pixel, log scale, black {:.1} % to white {:.0} %; cyan: too few samples",
+            path.display(),
+            lo * 100.0,
+            hi * 100.0
+        );
+    }
+    Ok(())
+}
