@@ -30,7 +30,12 @@ pub struct OutputArgs {
     #[arg(long, default_value_t = 16384, requires = "target_relmse")]
     pub max_spp: u32,
     /// Exposure of the PNG preview in stops (the EXR stays linear).
-    #[arg(long, default_value_t = 0.0, value_name = "EV", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        value_name = "EV",
+        allow_negative_numbers = true
+    )]
     pub exposure: f32,
     /// Tone curve of the PNG preview: clamp (default), reinhard or aces.
     #[arg(long, default_value = "clamp", value_name = "clamp|reinhard|aces")]
@@ -62,7 +67,10 @@ impl OutputArgs {
 
     pub fn preview(&self, seed: u64) -> Result<Preview> {
         if !self.exposure.is_finite() {
-            bail!("--exposure takes a finite number of stops, got {}", self.exposure);
+            bail!(
+                "--exposure takes a finite number of stops, got {}",
+                self.exposure
+            );
         }
         Ok(Preview {
             exposure: self.exposure,
@@ -100,7 +108,10 @@ pub fn error_map_path(out: &Path) -> PathBuf {
 pub fn target_metadata(meta: &mut Metadata, t: &Target, spp: u32, estimate: f64, reached: bool) {
     meta.insert("target_relmse".into(), format!("{:e}", t.relmse));
     meta.insert("relmse_estimate".into(), format!("{estimate:.6e}"));
-    meta.insert("relmse_estimate_epsilon".into(), DEFAULT_EPSILON.to_string());
+    meta.insert(
+        "relmse_estimate_epsilon".into(),
+        DEFAULT_EPSILON.to_string(),
+    );
     meta.insert("target_reached".into(), reached.to_string());
     meta.insert("target_stop_spp".into(), spp.to_string());
     meta.insert(

@@ -396,9 +396,10 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
     let mut meta = Metadata::new();
     let result = match &target {
         Some(t) => {
-            let r = luz::render::target::render_to_target(&scene, &settings, t, None, &mut |_, _| {
-                luz::render::Control::Continue
-            })?;
+            let r =
+                luz::render::target::render_to_target(&scene, &settings, t, None, &mut |_, _| {
+                    luz::render::Control::Continue
+                })?;
             cli_outputs::target_metadata(&mut meta, t, r.spp, r.estimate, r.reached);
             eprintln!(
                 "luz: target relMSE {:e}: {} at {} spp (estimate {:.3e})",
@@ -478,11 +479,11 @@ fn render_settings(args: &RenderArgs, scene: &Scene) -> RenderSettings {
     RenderSettings {
         spp: match args.outputs.target_relmse {
             Some(_) => args.outputs.max_spp,
-            None => args.spp.or(scene.spp).unwrap_or(if args.time.is_some() {
-                u32::MAX
-            } else {
-                64
-            }),
+            None => {
+                args.spp
+                    .or(scene.spp)
+                    .unwrap_or(if args.time.is_some() { u32::MAX } else { 64 })
+            }
         },
         seed: args.seed.or(scene.seed).unwrap_or(0),
         threads: args.threads,

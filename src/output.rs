@@ -88,7 +88,11 @@ pub fn write_exr_layers(
     }
     let n = img.width * img.height;
     if let Some(c) = extra.iter().find(|c| c.data.len() != n) {
-        bail!("channel `{}` has {} values for {n} pixels", c.name, c.data.len());
+        bail!(
+            "channel `{}` has {} values for {n} pixels",
+            c.name,
+            c.data.len()
+        );
     }
     atomic_write(path, |tmp| {
         let mut attrs = LayerAttributes::default();

@@ -249,7 +249,8 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
                 let ray = scene.camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
                 if record_aovs {
                     let mut a = AovSample::default();
-                    let l = path::li_aov(scene, ray, &s.integrator, &mut stream, &mut stats, &mut a);
+                    let l =
+                        path::li_aov(scene, ray, &s.integrator, &mut stream, &mut stats, &mut a);
                     tile.film.add(idx, l);
                     tile.film.add_aov(idx, &a);
                 } else {

@@ -34,7 +34,10 @@ fn fails_with(args: &[&str], needle: &str) {
     let out = luz(args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "luz {args:?}: {err}");
-    assert!(err.contains(needle), "luz {args:?}: expected `{needle}` in: {err}");
+    assert!(
+        err.contains(needle),
+        "luz {args:?}: expected `{needle}` in: {err}"
+    );
 }
 
 fn s(p: &Path) -> String {
@@ -114,7 +117,10 @@ fn albedo_normal_and_depth_follow_specular_chains() {
     let depth = aov.depth[c] / n;
     // Through a mirror of reflectance 1: the wall's albedo and normal (facing the ray), and
     // the distance to the mirror, the first hit.
-    assert!((albedo - DVec3::new(0.2, 0.7, 0.3)).abs().max_element() < 1e-6, "{albedo}");
+    assert!(
+        (albedo - DVec3::new(0.2, 0.7, 0.3)).abs().max_element() < 1e-6,
+        "{albedo}"
+    );
     assert!((normal - DVec3::X).abs().max_element() < 1e-6, "{normal}");
     assert!((depth - 1.0).abs() < 1e-5, "{depth}");
 }
@@ -164,7 +170,10 @@ intensity = [1.0, 1.0, 1.0]
                 assert!((aov.normal[i] / n - DVec3::Y).length() < 1e-6);
                 // Camera height 2 over the floor: distance 2 / cos.
                 let want = 2.0 / -d.y;
-                assert!((aov.depth[i] / n - want).abs() < 1e-5 * want, "pixel {x},{y}");
+                assert!(
+                    (aov.depth[i] / n - want).abs() < 1e-5 * want,
+                    "pixel {x},{y}"
+                );
             } else {
                 assert_eq!(aov.albedo[i], DVec3::ZERO);
                 assert_eq!(aov.normal[i], DVec3::ZERO);
@@ -176,10 +185,16 @@ intensity = [1.0, 1.0, 1.0]
 
 #[test]
 fn aovs_keep_the_beauty_bit_identical_and_are_deterministic() {
-    let plain = load_path(&repo().join("scenes/cornell.toml"), &["camera.resolution=[24,20]"]);
+    let plain = load_path(
+        &repo().join("scenes/cornell.toml"),
+        &["camera.resolution=[24,20]"],
+    );
     let with = load_path(
         &repo().join("scenes/cornell.toml"),
-        &["camera.resolution=[24,20]", "film.aovs=[\"albedo\",\"normal\",\"depth\"]"],
+        &[
+            "camera.resolution=[24,20]",
+            "film.aovs=[\"albedo\",\"normal\",\"depth\"]",
+        ],
     );
     assert!(!plain.aovs.per_sample() && with.aovs.per_sample());
     let a = render(&plain, &settings(&plain, 5, 3)).unwrap().film;
@@ -253,15 +268,30 @@ fn cli_writes_every_layer_as_named_exr_channels() {
     let mut names: Vec<&str> = chs.iter().map(|c| c.name.as_str()).collect();
     names.sort();
     let want = [
-        "B", "G", "R", "albedo.B", "albedo.G", "albedo.R", "depth.Z", "normal.X", "normal.Y",
-        "normal.Z", "samples", "variance.B", "variance.G", "variance.R",
+        "B",
+        "G",
+        "R",
+        "albedo.B",
+        "albedo.G",
+        "albedo.R",
+        "depth.Z",
+        "normal.X",
+        "normal.Y",
+        "normal.Z",
+        "samples",
+        "variance.B",
+        "variance.G",
+        "variance.R",
     ];
     assert_eq!(names, want);
     // The beauty still reads as RGB, and the layers agree with a library render.
     let (img, _) = luz::output::read_exr(&out).unwrap();
     let scene = load_path(
         &repo().join("scenes/cornell.toml"),
-        &["camera.resolution=[20,16]", "film.aovs=[\"albedo\",\"normal\",\"depth\"]"],
+        &[
+            "camera.resolution=[20,16]",
+            "film.aovs=[\"albedo\",\"normal\",\"depth\"]",
+        ],
     );
     let film = render(&scene, &settings(&scene, 6, 4)).unwrap().film;
     assert_eq!(img.pixels, film.image());
@@ -281,7 +311,14 @@ fn cli_writes_every_layer_as_named_exr_channels() {
     // Bad requests: an unknown layer, layers into a PNG.
     let c = cornell();
     fails_with(
-        &["render", &c, "-o", &s(&dir.join("x.exr")), "--aov", "albedo,nromal"],
+        &[
+            "render",
+            &c,
+            "-o",
+            &s(&dir.join("x.exr")),
+            "--aov",
+            "albedo,nromal",
+        ],
         "nromal",
     );
     fails_with(
@@ -338,7 +375,11 @@ fn part_files_carry_the_layers_and_merge_them() {
                     assert_eq!(a.to_bits(), b.to_bits(), "{split} {}", c.name);
                 } else {
                     // Bounded: the same f64 sums added in another order (README).
-                    assert!((a - b).abs() <= 1e-5 * b.abs().max(1e-3), "{} {a} {b}", c.name);
+                    assert!(
+                        (a - b).abs() <= 1e-5 * b.abs().max(1e-3),
+                        "{} {a} {b}",
+                        c.name
+                    );
                 }
             }
         }
@@ -381,7 +422,7 @@ radius = 0.5
 material = "black"
 [shapes.emitter]
 emission = [4.0, 4.0, 4.0]
-sampling = "area"
+sampling = "solid_angle"
 "#;
 
 const L: f64 = 4.0;
@@ -438,7 +479,11 @@ fn target_stop_meets_the_true_error_of_an_exact_image() {
         let t = Target::new(x, 16, 1 << 16).unwrap();
         let r = to_target(&scene, &settings(&scene, 0, 11), &t);
         assert!(r.reached, "target {x} not reached by {} spp", r.spp);
-        assert!(t.is_check(r.spp), "stopped at {} spp, not a scheduled check", r.spp);
+        assert!(
+            t.is_check(r.spp),
+            "stopped at {} spp, not a scheduled check",
+            r.spp
+        );
         assert!(r.estimate <= x);
         let truth = true_relmse(&r.result.film, &exact);
         eprintln!(
@@ -455,14 +500,41 @@ fn target_stop_meets_the_true_error_of_an_exact_image() {
             assert!(r.checks[r.checks.len() - 2].1 > x);
         }
     }
+    // Planted mutation: an estimate divided by n once too often (s²/n² instead of s²/n)
+    // stops far too early, and the same bound catches it.
+    let x = 1e-3;
+    let mut spp = target::next_scheduled(0);
+    let film = loop {
+        let film = render(&scene, &settings(&scene, spp, 11)).unwrap().film;
+        if target::estimate(&film) / spp as f64 <= x {
+            break film;
+        }
+        spp = target::next_scheduled(spp + 1);
+    };
+    let truth = true_relmse(&film, &exact);
+    assert!(
+        truth > 1.5 * x,
+        "the mutated stop went unnoticed: {truth:.3e} at {spp} spp"
+    );
 }
 
 #[test]
 fn target_stop_is_the_same_for_threads_pass_sizes_and_a_resume() {
-    let scene = load_toml("target-det", SPHERE_OVER_PLANE, &["camera.resolution=[20,20]"]);
+    let scene = load_toml(
+        "target-det",
+        SPHERE_OVER_PLANE,
+        &["camera.resolution=[20,20]"],
+    );
     let t = Target::new(2e-3, 16, 4096).unwrap();
     let base = settings(&scene, 0, 3);
-    let one = to_target(&scene, &RenderSettings { threads: 1, ..base.clone() }, &t);
+    let one = to_target(
+        &scene,
+        &RenderSettings {
+            threads: 1,
+            ..base.clone()
+        },
+        &t,
+    );
     assert!(one.reached && one.spp > 16, "stop {} spp", one.spp);
     for (threads, pass) in [(2, 1), (2, 7), (1, 64)] {
         let s = RenderSettings {
@@ -477,7 +549,15 @@ fn target_stop_is_the_same_for_threads_pass_sizes_and_a_resume() {
     }
     // Resume from a film of 23 samples (between two checks) and from one of exactly 20.
     for k in [23, 20] {
-        let part = render(&scene, &RenderSettings { spp: k, ..base.clone() }).unwrap().film;
+        let part = render(
+            &scene,
+            &RenderSettings {
+                spp: k,
+                ..base.clone()
+            },
+        )
+        .unwrap()
+        .film;
         let r = render_to_target(&scene, &base, &t, Some((&part, k)), &mut |_, _| {
             Control::Continue
         })
@@ -493,7 +573,11 @@ fn target_stop_is_the_same_for_threads_pass_sizes_and_a_resume() {
     let mut n = 0;
     let r = render_to_target(&scene, &base, &t, None, &mut |_, _| {
         n += 1;
-        if n == 3 { Control::Stop } else { Control::Continue }
+        if n == 3 {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
     })
     .unwrap();
     assert_eq!(r.spp, 3);
@@ -507,8 +591,16 @@ fn cli_target_stop_records_the_estimate_and_resumes_to_the_same_stop() {
     let sc = s(&scene);
     let whole = dir.join("whole.exr");
     let err = ok(&[
-        "render", &sc, "-o", &s(&whole), "--target-relmse", "3e-3", "--threads", "2",
-        "--aov", "depth,samples",
+        "render",
+        &sc,
+        "-o",
+        &s(&whole),
+        "--target-relmse",
+        "3e-3",
+        "--threads",
+        "2",
+        "--aov",
+        "depth,samples",
     ]);
     assert!(err.contains("target relMSE"), "{err}");
     let (img, meta) = luz::output::read_exr(&whole).unwrap();
@@ -521,16 +613,36 @@ fn cli_target_stop_records_the_estimate_and_resumes_to_the_same_stop() {
     // Killed early (a time budget of 0 s ends after the first pass), then resumed.
     let out = dir.join("resumed.exr");
     ok(&[
-        "render", &sc, "-o", &s(&out), "--target-relmse", "3e-3", "--threads", "1",
-        "--checkpoint", "0", "--time", "0", "--aov", "depth,samples",
+        "render",
+        &sc,
+        "-o",
+        &s(&out),
+        "--target-relmse",
+        "3e-3",
+        "--threads",
+        "1",
+        "--checkpoint",
+        "0",
+        "--time",
+        "0",
+        "--aov",
+        "depth,samples",
     ]);
     assert!(!out.exists(), "an unfinished render writes no image");
     let ck = dir.join("resumed.checkpoint.exr");
     let part = luz::tools::parts::read_part(&ck).unwrap();
     assert!(part.meta.spp_done < spp);
     ok(&[
-        "render", &sc, "-o", &s(&out), "--target-relmse", "3e-3", "--resume", &s(&ck),
-        "--aov", "depth,samples",
+        "render",
+        &sc,
+        "-o",
+        &s(&out),
+        "--target-relmse",
+        "3e-3",
+        "--resume",
+        &s(&ck),
+        "--aov",
+        "depth,samples",
     ]);
     let (img2, meta2) = luz::output::read_exr(&out).unwrap();
     assert_eq!(meta2["spp"], spp.to_string());
@@ -542,11 +654,27 @@ fn cli_target_stop_records_the_estimate_and_resumes_to_the_same_stop() {
     assert_eq!(channel(&b, "samples")[0], spp as f32);
     // Refused with --part, and with a bad value.
     fails_with(
-        &["render", &sc, "-o", &s(&dir.join("p.exr")), "--target-relmse", "1e-3", "--part", "0/2"],
+        &[
+            "render",
+            &sc,
+            "-o",
+            &s(&dir.join("p.exr")),
+            "--target-relmse",
+            "1e-3",
+            "--part",
+            "0/2",
+        ],
         "--target-relmse cannot be combined with --part",
     );
     fails_with(
-        &["render", &sc, "-o", &s(&dir.join("p.exr")), "--target-relmse", "-1"],
+        &[
+            "render",
+            &sc,
+            "-o",
+            &s(&dir.join("p.exr")),
+            "--target-relmse",
+            "0",
+        ],
         "positive",
     );
 }
@@ -560,20 +688,38 @@ fn cli_preview_tone_curves_exposure_dither_and_error_map() {
         let mut args = vec!["render", &c, "-o"];
         let o = s(&out);
         args.push(&o);
-        args.extend_from_slice(&["--spp", "2", "--seed", "8", "--set", "camera.resolution=[20,16]"]);
+        args.extend_from_slice(&[
+            "--spp",
+            "2",
+            "--seed",
+            "8",
+            "--set",
+            "camera.resolution=[20,16]",
+        ]);
         args.extend_from_slice(extra);
         ok(&args);
         out
     };
     let plain = run("plain.exr", &[]);
-    let aces = run("aces.exr", &["--tonemap", "aces", "--exposure", "1.5", "--error-map"]);
+    let aces = run(
+        "aces.exr",
+        &["--tonemap", "aces", "--exposure", "1.5", "--error-map"],
+    );
     let again = run("again.exr", &["--tonemap", "aces", "--exposure", "1.5"]);
-    let reinhard = run("reinhard.exr", &["--tonemap", "reinhard", "--exposure", "-1"]);
+    let reinhard = run(
+        "reinhard.exr",
+        &["--tonemap", "reinhard", "--exposure", "-1"],
+    );
     // The EXR stays linear whatever the preview.
     let px = |p: &Path| luz::output::read_exr(p).unwrap().0.pixels;
     assert_eq!(px(&plain), px(&aces));
     assert_eq!(px(&plain), px(&reinhard));
-    let png = |p: &Path| image::open(p.with_extension("png")).unwrap().to_rgb8().into_raw();
+    let png = |p: &Path| {
+        image::open(p.with_extension("png"))
+            .unwrap()
+            .to_rgb8()
+            .into_raw()
+    };
     assert_ne!(png(&plain), png(&aces));
     assert_ne!(png(&aces), png(&reinhard));
     assert_eq!(png(&aces), png(&again), "same seed, same PNG bytes");
@@ -589,7 +735,14 @@ fn cli_preview_tone_curves_exposure_dither_and_error_map() {
     assert_eq!((map.width(), map.height()), (20, 16));
     assert!(!dir.join("plain.error.png").exists());
     fails_with(
-        &["render", &c, "-o", &s(&dir.join("x.exr")), "--tonemap", "filmic"],
+        &[
+            "render",
+            &c,
+            "-o",
+            &s(&dir.join("x.exr")),
+            "--tonemap",
+            "filmic",
+        ],
         "filmic",
     );
 }
@@ -597,7 +750,11 @@ fn cli_preview_tone_curves_exposure_dither_and_error_map() {
 #[test]
 fn converge_reports_the_time_of_target_stopped_runs() {
     use luz::tools::converge::{self, Budget, Options, Variant};
-    let scene = load_toml("converge-target", SPHERE_OVER_PLANE, &["camera.resolution=[16,16]"]);
+    let scene = load_toml(
+        "converge-target",
+        SPHERE_OVER_PLANE,
+        &["camera.resolution=[16,16]"],
+    );
     let exact = exact_image(&scene);
     let reference = luz::output::RgbImage {
         width: 16,
@@ -605,7 +762,7 @@ fn converge_reports_the_time_of_target_stopped_runs() {
         pixels: exact.iter().map(|p| p.map(|v| v as f32)).collect(),
     };
     let variants = vec![Variant {
-        name: "area".into(),
+        name: "cone".into(),
         settings: settings(&scene, 64, 1),
         scene,
     }];

@@ -48,10 +48,7 @@ impl Aovs {
                 "depth" => &mut a.depth,
                 "variance" => &mut a.variance,
                 "samples" => &mut a.samples,
-                _ => bail!(
-                    "unknown AOV layer `{name}` (known: {})",
-                    NAMES.join(", ")
-                ),
+                _ => bail!("unknown AOV layer `{name}` (known: {})", NAMES.join(", ")),
             };
             *flag = true;
         }
@@ -164,9 +161,7 @@ pub fn channels(film: &super::Film, aovs: Aovs) -> Result<Vec<Channel>> {
         }
     }
     if aovs.variance {
-        push3("variance", ["R", "G", "B"], &|i| {
-            film.variance(i) * inv(i)
-        });
+        push3("variance", ["R", "G", "B"], &|i| film.variance(i) * inv(i));
     }
     if let (true, Some(s)) = (aovs.depth, &film.aov) {
         out.push(Channel {

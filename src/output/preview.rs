@@ -76,7 +76,10 @@ pub fn aces(x: f32) -> f32 {
 
 /// The display value in [0, 1]³ of a linear pixel (non-finite or negative channels as 0).
 pub fn tone(c: Rgb, p: &Preview) -> Rgb {
-    let c = Rgb::from_array(c.to_array().map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }));
+    let c = Rgb::from_array(
+        c.to_array()
+            .map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }),
+    );
     let c = c * p.exposure.exp2();
     let mapped = match p.tonemap {
         Tonemap::Clamp => c,
@@ -146,7 +149,10 @@ pub fn pixel_relative_error(film: &Film, epsilon: f64) -> Vec<f64> {
             }
             let var = film.variance(i) / n as f64;
             let m = film.mean(i);
-            let rel = (0..3).map(|c| var[c] / (m[c] * m[c] + epsilon)).sum::<f64>() / 3.0;
+            let rel = (0..3)
+                .map(|c| var[c] / (m[c] * m[c] + epsilon))
+                .sum::<f64>()
+                / 3.0;
             rel.sqrt()
         })
         .collect()

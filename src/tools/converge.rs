@@ -525,7 +525,10 @@ pub fn target_runs(
     let t = Target::new(target, crate::render::target::FIRST_CHECK, max_spp)?;
     let mut out = Vec::new();
     for v in variants {
-        let (w, h) = (v.scene.camera.width as usize, v.scene.camera.height as usize);
+        let (w, h) = (
+            v.scene.camera.width as usize,
+            v.scene.camera.height as usize,
+        );
         let reference = match v.settings.crop {
             Some(c) if (reference.width, reference.height) == (w, h) => crop_image(reference, c),
             _ => reference.clone(),

@@ -56,8 +56,8 @@ use glam::DVec3;
 
 use crate::film::Film;
 use crate::film::aov::{AovSums, Aovs};
-use crate::render::target::{Target, render_to_target};
 use crate::output::{self, Metadata, RgbImage};
+use crate::render::target::{Target, render_to_target};
 use crate::render::{Control, Progress, RenderResult, RenderSettings, render_with};
 use crate::scene::{LoadOptions, Scene};
 
@@ -440,9 +440,16 @@ const AOV3: [(&str, [&str; 3]); 2] = [("albedo", ["R", "G", "B"]), ("normal", ["
 fn aov_columns(a: &AovSums) -> Vec<(String, Vec<f64>)> {
     let mut out = Vec::new();
     for (layer, names) in AOV3 {
-        let data = if layer == "albedo" { &a.albedo } else { &a.normal };
+        let data = if layer == "albedo" {
+            &a.albedo
+        } else {
+            &a.normal
+        };
         for (c, n) in names.iter().enumerate() {
-            out.push((format!("aov.{layer}.{n}"), data.iter().map(|v| v[c]).collect()));
+            out.push((
+                format!("aov.{layer}.{n}"),
+                data.iter().map(|v| v[c]).collect(),
+            ));
         }
     }
     out.push(("aov.depth".into(), a.depth.clone()));
@@ -617,7 +624,9 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
         target,
     } = job;
     if target.is_some() && meta.parts != 1 {
-        bail!("a target-error stop cannot be split into parts: an exact merge needs fixed sample ranges");
+        bail!(
+            "a target-error stop cannot be split into parts: an exact merge needs fixed sample ranges"
+        );
     }
     let mut meta = meta;
     meta.aovs = scene.aovs;
@@ -709,8 +718,14 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
     let result = match &target {
         Some(t) => {
             settings.sample_start = meta.sample_start;
-            render_to_target(scene, &settings, t, initial.map(|f| (f, done0)), &mut on_pass)?
-                .result
+            render_to_target(
+                scene,
+                &settings,
+                t,
+                initial.map(|f| (f, done0)),
+                &mut on_pass,
+            )?
+            .result
         }
         None => render_with(scene, &settings, initial, &mut |p| {
             on_pass(done0 + p.spp_done, p)
