@@ -95,10 +95,12 @@ pub fn write_exr_layers(
         );
     }
     atomic_write(path, |tmp| {
-        let mut attrs = LayerAttributes::default();
-        attrs.software_name = Some(Text::from(
-            format!("luz {}", env!("CARGO_PKG_VERSION")).as_str(),
-        ));
+        let mut attrs = LayerAttributes {
+            software_name: Some(Text::from(
+                format!("luz {}", env!("CARGO_PKG_VERSION")).as_str(),
+            )),
+            ..Default::default()
+        };
         for (k, v) in meta {
             attrs.other.insert(
                 Text::from(format!("luz:{k}").as_str()),
