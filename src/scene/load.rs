@@ -290,6 +290,7 @@ pub(super) fn build(
         spp: file.film.spp,
         output: file.film.output.as_deref().map(|o| cx.resolve(o)),
         jitter: file.film.jitter,
+        aovs: crate::film::aov::Aovs::parse(&file.film.aovs).context("film.aovs")?,
         seed: file.render.seed,
         shapes: b.shapes,
         materials: b.materials,

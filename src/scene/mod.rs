@@ -119,6 +119,8 @@ pub struct Scene {
     pub spp: Option<u32>,
     pub output: Option<PathBuf>,
     pub jitter: bool,
+    /// AOV layers to write (`film.aovs`).
+    pub aovs: crate::film::aov::Aovs,
     pub seed: Option<u64>,
     pub shapes: Vec<Shape>,
     pub materials: Vec<Material>,
