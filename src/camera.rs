@@ -13,6 +13,9 @@ pub struct Camera {
     tan_half_fov: f32,
     pub width: u32,
     pub height: u32,
+    /// Near and far clip distances along the view axis (Mitsuba's `near_clip`/`far_clip`);
+    /// `None`: rays start at the eye and are unbounded.
+    clip: Option<(f32, f32)>,
 }
 
 impl Camera {
@@ -33,7 +36,14 @@ impl Camera {
             tan_half_fov: (fov_deg.to_radians() * 0.5).tan(),
             width,
             height,
+            clip: None,
         }
+    }
+
+    /// Clips rays to `near..far` measured along the view axis, as Mitsuba's perspective
+    /// camera does (the ray starts on the near plane).
+    pub fn set_clip(&mut self, near: f32, far: f32) {
+        self.clip = Some((near, far));
     }
 
     /// Ray through film position (`x`, `y`) in pixels, (0, 0) at the top-left corner.
@@ -42,6 +52,12 @@ impl Camera {
         let sx = (2.0 * x / self.width as f32 - 1.0) * self.tan_half_fov * aspect;
         let sy = (1.0 - 2.0 * y / self.height as f32) * self.tan_half_fov;
         let d = (self.forward + self.right * sx + self.up * sy).normalize();
-        Ray::new(self.origin, d)
+        match self.clip {
+            None => Ray::new(self.origin, d),
+            Some((near, far)) => {
+                let inv_z = 1.0 / d.dot(self.forward);
+                Ray::segment(self.origin + d * (near * inv_z), d, (far - near) * inv_z)
+            }
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! The pipeline, in the order a render runs through it:
 //! scene loading ([`scene`]) → acceleration ([`accel`]: Embree, and obvhs for checks) →
 //! lights ([`lights`]) → integrator ([`integrator`]) → film and output ([`film`]) → CLI
-//! (`src/main.rs`).
+//! (`src/main.rs`). [`mitsuba`] reads Mitsuba 3 XML scenes into the same scene.
 
 pub mod accel;
 pub mod camera;
@@ -14,6 +14,7 @@ pub mod image;
 pub mod integrator;
 pub mod lights;
 pub mod materials;
+pub mod mitsuba;
 pub mod output;
 pub mod render;
 pub mod sampling;

@@ -46,6 +46,9 @@ enum Command {
     BvhCheck(BvhCheckArgs),
     /// Embree vs obvhs ray throughput, renderer efficiency, build time and bytes/triangle.
     Bench(BenchArgs),
+    /// Mitsuba 3's render test (z-test against its references) on every scene of a
+    /// mitsuba-data folder that has references, plus planted defects that must fail.
+    MitsubaTest(MitsubaTestArgs),
     /// Make large meshes from the Stanford dragon: 1:4 subdivisions (3.5M, 13.9M triangles)
     /// and 16 flattened copies, as binary PLY.
     GenMesh(GenMeshArgs),
@@ -93,6 +96,25 @@ struct BenchArgs {
     bvh_quality: Option<String>,
     #[arg(long)]
     bvh_compact: bool,
+}
+
+#[derive(clap::Args)]
+struct MitsubaTestArgs {
+    /// The mitsuba-data folder (with `tests/scenes/*/refs`).
+    #[arg(default_value = "../shared/data/mitsuba")]
+    dir: PathBuf,
+    /// Worker threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Where failing scenes' images go.
+    #[arg(long, default_value = "target/mitsuba-suite")]
+    out: PathBuf,
+    /// Only scenes whose name contains this.
+    #[arg(long, default_value = "")]
+    filter: String,
+    /// Skip the planted defects.
+    #[arg(long)]
+    no_planted: bool,
 }
 
 #[derive(clap::Args)]
@@ -149,8 +171,11 @@ struct MergeArgs {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Scene file (TOML).
+    /// Scene file (TOML, or Mitsuba 3 XML by the `.xml` extension).
     scene: PathBuf,
+    /// `-D name=value`: a parameter of a Mitsuba XML scene (`$name`), over its `<default>`.
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    define: Vec<String>,
     /// Output file (.exr writes a .png beside it; .png writes only the PNG).
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -235,6 +260,19 @@ fn run() -> Result<()> {
         Command::Diff(a) => cli_tools::diff_cmd(a),
         Command::Converge(a) => cli_tools::converge_cmd(a),
         Command::Merge(args) => merge_cmd(args),
+        Command::MitsubaTest(a) => {
+            let ok = luz::tools::mitsuba_test::run_suite(
+                &a.dir,
+                a.threads,
+                &a.out,
+                &a.filter,
+                !a.no_planted,
+            )?;
+            if !ok {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
         Command::Check(a) => {
             let ctx = luz::check::CheckContext::new(&a.repo);
             let rows = luz::check::run_all(&ctx, &a.filter)?;
@@ -440,6 +478,7 @@ fn load_options(args: &RenderArgs) -> LoadOptions {
     LoadOptions {
         overrides: cli_overrides(args),
         light_sampling: args.light_sampling.clone(),
+        defines: args.define.clone(),
         ..Default::default()
     }
 }

@@ -148,7 +148,12 @@ pub fn li(
         // The shading frame keeps the shape's orientation (one-sided materials and dielectrics
         // need to know the side); the light context's normal faces the arriving ray.
         let ng = hit.ng;
-        let frame = Frame::from_normal(hit.ns);
+        // Anisotropic materials need the surface's own tangent (Mitsuba's ∂p/∂u frame).
+        let frame = if material.needs_tangent_frame() {
+            scene.tangent_frame(&hit)
+        } else {
+            Frame::from_normal(hit.ns)
+        };
         let wo = frame.to_local(wo_world);
         let n_facing = if hit.ns.dot(wo_world) < 0.0 {
             -hit.ns

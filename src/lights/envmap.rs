@@ -95,12 +95,35 @@ pub enum TableBound {
     RawTexels,
 }
 
-/// Resolution (0 = default) and bound of the importance table.
+/// Where the image's rows sit in v.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RowPlacement {
+    /// Row y centred at v = (y + ½)/h (luz's TOML maps, OpenImageIO's convention).
+    #[default]
+    Centres,
+    /// Row y at v = y/(h − 1): the first and last rows lie on the poles (Mitsuba 3.9.1's
+    /// `envmap`, used for XML scenes). Columns are centred in both placements.
+    Poles,
+}
+
+impl RowPlacement {
+    /// The texture coordinate t (luz's convention) that puts chart point v on this placement.
+    pub fn t_of_v(self, v: f32, h: usize) -> f32 {
+        match self {
+            RowPlacement::Centres => v,
+            RowPlacement::Poles if h > 1 => (v * (h - 1) as f32 + 0.5) / h as f32,
+            RowPlacement::Poles => 0.5,
+        }
+    }
+}
+
+/// Resolution (0 = default) and bound of the importance table, and the row placement.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct EnvTable {
     pub width: usize,
     pub height: usize,
     pub bound: TableBound,
+    pub rows: RowPlacement,
 }
 
 /// Where the radiance comes from.
@@ -124,6 +147,8 @@ pub struct EnvMap {
     distribution: Option<Arc<Distribution2D>>,
     /// ∫ L dω over the sphere (RGB, before `scale`).
     integral: Rgb,
+    rows: RowPlacement,
+    height: usize,
 }
 
 /// Replaces negative values by 0 and NaN/Inf by 0; warns once with the count.
@@ -191,6 +216,18 @@ pub fn dir_to_uv(d: Vec3) -> Vec2 {
 /// The importance weights (row-major, row = v) for a sanitised image: luminance bound per cell
 /// times the max of sin θ over the cell's row.
 pub fn importance_weights(img: &ImageF32, tw: usize, th: usize, bound: TableBound) -> Vec<f32> {
+    importance_weights_placed(img, tw, th, bound, RowPlacement::Centres)
+}
+
+/// [`importance_weights`] for either row placement: with [`RowPlacement::Poles`] a cell's
+/// rows are those whose bilinear support overlaps its v range mapped to t.
+pub fn importance_weights_placed(
+    img: &ImageF32,
+    tw: usize,
+    th: usize,
+    bound: TableBound,
+    rows: RowPlacement,
+) -> Vec<f32> {
     let (w, h) = (img.width as i64, img.height as i64);
     let lum: Vec<f32> = img.rgb.iter().map(|p| luminance(Vec3::from(*p))).collect();
     // Texel range [lo, hi] (inclusive, unwrapped) that can influence [c0, c1] of n cells.
@@ -211,7 +248,17 @@ pub fn importance_weights(img: &ImageF32, tw: usize, th: usize, bound: TableBoun
     };
     let mut out = vec![0.0f32; tw * th];
     for j in 0..th {
-        let (y0, y1) = range(j, th, h);
+        let (y0, y1) = match rows {
+            RowPlacement::Centres => range(j, th, h),
+            RowPlacement::Poles => {
+                // v ∈ [j/th, (j+1)/th] reads rows around y = v (h − 1).
+                let s = (h - 1).max(0) as f64;
+                (
+                    (j as f64 / th as f64 * s).floor() as i64,
+                    ((j + 1) as f64 / th as f64 * s).floor() as i64 + 1,
+                )
+            }
+        };
         let (t0, t1) = (j as f32 / th as f32 * PI, (j + 1) as f32 / th as f32 * PI);
         let sin_max = if t0 <= PI / 2.0 && t1 >= PI / 2.0 {
             1.0
@@ -261,6 +308,7 @@ impl EnvMap {
         let image = Arc::new(image);
         let dist = (sampling == EnvSampling::Importance).then(|| Self::build_table(&image, table));
         let integral = sphere_integral(&image);
+        let height = image.height;
         Self::assemble(
             EnvSource::Image(image),
             to_world,
@@ -269,6 +317,7 @@ impl EnvMap {
             dist.flatten(),
             integral,
         )
+        .placed(table.rows, height)
     }
 
     /// From a file: lookups through an OpenImageIO texture. With `importance` the image is also
@@ -295,15 +344,17 @@ impl EnvMap {
             None
         };
         let integral = sphere_integral(&image);
+        let height = image.height;
         let source = if bad > 0 {
             EnvSource::Image(Arc::new(image))
         } else {
             drop(image);
             EnvSource::Texture(Arc::new(texsys.open(path, Wrap::Periodic, Wrap::Clamp)?))
         };
-        Ok(Self::assemble(
-            source, to_world, scale, sampling, dist, integral,
-        ))
+        Ok(
+            Self::assemble(source, to_world, scale, sampling, dist, integral)
+                .placed(table.rows, height),
+        )
     }
 
     fn build_table(image: &ImageF32, table: EnvTable) -> Option<Arc<Distribution2D>> {
@@ -317,7 +368,8 @@ impl EnvMap {
         } else {
             table.height
         };
-        let weights = importance_weights(image, tw.max(1), th.max(1), table.bound);
+        let weights =
+            importance_weights_placed(image, tw.max(1), th.max(1), table.bound, table.rows);
         let d = Distribution2D::new(&weights, tw.max(1), th.max(1));
         (d.integral() > 0.0).then(|| Arc::new(d))
     }
@@ -338,7 +390,15 @@ impl EnvMap {
             sampling,
             distribution,
             integral,
+            rows: RowPlacement::Centres,
+            height: 1,
         }
+    }
+
+    fn placed(mut self, rows: RowPlacement, height: usize) -> Self {
+        self.rows = rows;
+        self.height = height;
+        self
     }
 
     pub fn sampling(&self) -> EnvSampling {
@@ -356,11 +416,10 @@ impl EnvMap {
 
     /// Radiance (times `scale`) at chart point (u, v).
     pub fn radiance_uv(&self, uv: Vec2) -> Rgb {
+        let t = self.rows.t_of_v(uv.y, self.height);
         let c = match &self.source {
-            EnvSource::Texture(t) => Vec3::from(t.lookup(uv.x, uv.y)),
-            EnvSource::Image(img) => {
-                Vec3::from(img.bilinear(uv.x, uv.y, Wrap::Periodic, Wrap::Clamp))
-            }
+            EnvSource::Texture(tex) => Vec3::from(tex.lookup(uv.x, t)),
+            EnvSource::Image(img) => Vec3::from(img.bilinear(uv.x, t, Wrap::Periodic, Wrap::Clamp)),
         };
         c.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 }) * self.scale
     }

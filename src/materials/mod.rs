@@ -13,13 +13,33 @@
 //! | `conductor` | [`conductor`] | GGX reflection, visible-normal sampling, complex/Schlick Fresnel |
 //! | `dielectric` | [`dielectric`] | smooth glass: delta reflection + delta refraction |
 //! | `plastic` | [`plastic`] | GGX dielectric coating over a Lambertian base |
+//!
+//! Mitsuba 3's models, for XML scenes (`src/mitsuba/`), each as Mitsuba 3.9.1 defines it:
+//!
+//! | Mitsuba plugin | file |
+//! |---|---|
+//! | `conductor`, `roughconductor` | [`roughconductor`] |
+//! | `roughdielectric` | [`roughdielectric`] (`dielectric` maps to [`dielectric`]) |
+//! | `plastic` | [`smoothplastic`] |
+//! | `roughplastic` | [`roughplastic`] |
+//! | `twosided` | [`twosided`] |
+//! | `mask` | [`mask`] |
+//! | textures `bitmap`, `checkerboard` | [`textures`] |
 
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
+pub mod mask;
+pub mod mi_microfacet;
 pub mod microfacet;
 pub mod plastic;
+pub mod roughconductor;
+pub mod roughdielectric;
+pub mod roughplastic;
+pub mod smoothplastic;
+pub mod textures;
+pub mod twosided;
 
 use std::sync::Arc;
 
@@ -30,8 +50,15 @@ use crate::image::{Texture as ImageTexture, oiio::srgb_to_linear};
 pub use conductor::{Conductor, ConductorFresnel, Metal};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
+pub use mask::Mask;
 pub use microfacet::TrowbridgeReitz;
 pub use plastic::Plastic;
+pub use roughconductor::{RoughConductor, Roughness};
+pub use roughdielectric::RoughDielectric;
+pub use roughplastic::RoughPlastic;
+pub use smoothplastic::SmoothPlastic;
+pub use textures::{Bitmap, Checkerboard};
+pub use twosided::TwoSided;
 
 /// A colour that may vary over the surface.
 #[derive(Clone, Debug)]
@@ -43,6 +70,10 @@ pub enum Texture {
         image: Arc<ImageTexture>,
         srgb: bool,
     },
+    /// Mitsuba's `bitmap`, on Mitsuba's UVs (see [`textures`]).
+    Bitmap(Arc<Bitmap>),
+    /// Mitsuba's `checkerboard`.
+    Checkerboard(Arc<Checkerboard>),
 }
 
 impl Texture {
@@ -53,6 +84,39 @@ impl Texture {
                 let c = Vec3::from(image.lookup(uv.x, 1.0 - uv.y));
                 if *srgb { c.map(srgb_to_linear) } else { c }
             }
+            Texture::Bitmap(b) => b.eval(uv),
+            Texture::Checkerboard(c) => c.eval(uv),
+        }
+    }
+
+    /// A scalar lookup (roughness, opacity) as Mitsuba's `eval_1`: the luminance of the colour,
+    /// except for the checkerboard's swapped colours.
+    pub fn eval_1(&self, uv: Vec2) -> f32 {
+        match self {
+            Texture::Checkerboard(c) => c.eval_1(uv),
+            _ => textures::mi_luminance(self.eval(uv)),
+        }
+    }
+
+    /// The mean colour over the texture (for lobe sampling weights); image textures served by
+    /// OpenImageIO report their centre value.
+    pub fn mean(&self) -> Rgb {
+        match self {
+            Texture::Constant(c) => *c,
+            Texture::Image { .. } => self.eval(Vec2::splat(0.5)),
+            Texture::Bitmap(b) => b.mean(),
+            Texture::Checkerboard(c) => c.mean(),
+        }
+    }
+
+    /// Whether two textures are the same object (or equal constants).
+    pub fn same_as(&self, other: &Texture) -> bool {
+        match (self, other) {
+            (Texture::Constant(a), Texture::Constant(b)) => a == b,
+            (Texture::Image { image: a, .. }, Texture::Image { image: b, .. }) => Arc::ptr_eq(a, b),
+            (Texture::Bitmap(a), Texture::Bitmap(b)) => Arc::ptr_eq(a, b),
+            (Texture::Checkerboard(a), Texture::Checkerboard(b)) => Arc::ptr_eq(a, b),
+            _ => false,
         }
     }
 }
@@ -111,6 +175,12 @@ pub enum Material {
     Conductor(Conductor),
     Dielectric(Dielectric),
     Plastic(Plastic),
+    RoughConductor(RoughConductor),
+    RoughDielectric(RoughDielectric),
+    SmoothPlastic(SmoothPlastic),
+    RoughPlastic(Box<RoughPlastic>),
+    TwoSided(Box<TwoSided>),
+    Mask(Box<Mask>),
 }
 
 impl Material {
@@ -121,6 +191,12 @@ impl Material {
             Material::Conductor(m) => m.eval(wo, wi),
             Material::Dielectric(_) => Rgb::ZERO,
             Material::Plastic(m) => m.eval(wo, wi, uv),
+            Material::RoughConductor(m) => m.eval(wo, wi, uv),
+            Material::RoughDielectric(m) => m.eval(wo, wi, uv),
+            Material::SmoothPlastic(m) => m.eval(wo, wi, uv),
+            Material::RoughPlastic(m) => m.eval(wo, wi, uv),
+            Material::TwoSided(m) => m.eval(wo, wi, uv),
+            Material::Mask(m) => m.eval(wo, wi, uv),
         }
     }
 
@@ -131,6 +207,12 @@ impl Material {
             Material::Conductor(m) => m.pdf(wo, wi),
             Material::Dielectric(_) => 0.0,
             Material::Plastic(m) => m.pdf(wo, wi, uv),
+            Material::RoughConductor(m) => m.pdf(wo, wi, uv),
+            Material::RoughDielectric(m) => m.pdf(wo, wi, uv),
+            Material::SmoothPlastic(m) => m.pdf(wo, wi),
+            Material::RoughPlastic(m) => m.pdf(wo, wi),
+            Material::TwoSided(m) => m.pdf(wo, wi, uv),
+            Material::Mask(m) => m.pdf(wo, wi, uv),
         }
     }
 
@@ -141,6 +223,24 @@ impl Material {
             Material::Conductor(m) => m.sample(wo, u),
             Material::Dielectric(m) => m.sample(wo, u_lobe),
             Material::Plastic(m) => m.sample(wo, uv, u_lobe, u),
+            Material::RoughConductor(m) => m.sample(wo, uv, u),
+            Material::RoughDielectric(m) => m.sample(wo, uv, u_lobe, u),
+            Material::SmoothPlastic(m) => m.sample(wo, uv, u_lobe, u),
+            Material::RoughPlastic(m) => m.sample(wo, uv, u_lobe, u),
+            Material::TwoSided(m) => m.sample(wo, uv, u_lobe, u),
+            Material::Mask(m) => m.sample(wo, uv, u_lobe, u),
+        }
+    }
+
+    /// True when the material is anisotropic in the tangent plane, so that the shading frame
+    /// must follow the surface's ∂p/∂u (as Mitsuba's) rather than an arbitrary tangent.
+    pub fn needs_tangent_frame(&self) -> bool {
+        match self {
+            Material::RoughConductor(m) => m.rough.as_ref().is_some_and(|r| r.anisotropic()),
+            Material::RoughDielectric(m) => m.rough.anisotropic(),
+            Material::TwoSided(m) => m.front.needs_tangent_frame() || m.back.needs_tangent_frame(),
+            Material::Mask(m) => m.nested.needs_tangent_frame(),
+            _ => false,
         }
     }
 
@@ -152,6 +252,12 @@ impl Material {
             Material::Diffuse(_) | Material::Plastic(_) => false,
             Material::Conductor(m) => m.distrib.effectively_smooth(),
             Material::Dielectric(_) => true,
+            Material::RoughConductor(m) => m.is_delta(),
+            Material::RoughDielectric(_)
+            | Material::SmoothPlastic(_)
+            | Material::RoughPlastic(_) => false,
+            Material::TwoSided(m) => m.front.is_delta() && m.back.is_delta(),
+            Material::Mask(m) => m.nested.is_delta(),
         }
     }
 
@@ -162,6 +268,12 @@ impl Material {
             Material::Conductor(m) => m.fresnel.eval(1.0),
             Material::Dielectric(_) => Rgb::ONE,
             Material::Plastic(m) => m.reflectance.eval(uv),
+            Material::RoughConductor(m) => m.eta.map(|_| 1.0),
+            Material::RoughDielectric(_) => Rgb::ONE,
+            Material::SmoothPlastic(m) => m.diffuse.eval(uv),
+            Material::RoughPlastic(m) => m.diffuse.eval(uv),
+            Material::TwoSided(m) => m.front.albedo_hint(uv),
+            Material::Mask(m) => m.nested.albedo_hint(uv),
         }
     }
 }

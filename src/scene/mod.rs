@@ -140,10 +140,21 @@ pub struct LoadOptions {
     /// `SELECTOR=STRATEGY`: a light's name or a light type, and its sampling strategy.
     pub light_sampling: Vec<String>,
     pub build: BuildOptions,
+    /// `-D name=value`: parameters of a Mitsuba XML scene (`$name`), over its `<default>`s.
+    pub defines: Vec<String>,
 }
 
 impl Scene {
     pub fn load(path: &Path, opts: &LoadOptions) -> Result<Scene> {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("xml"))
+        {
+            return crate::mitsuba::load(path, opts, crate::mitsuba::Plant::None);
+        }
+        if !opts.defines.is_empty() {
+            bail!("-D applies to Mitsuba XML scenes; use --set for TOML scenes");
+        }
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read scene file {}", path.display()))?;
         let file = parse(&text, &opts.overrides)
@@ -240,6 +251,38 @@ impl Scene {
 
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
+    }
+
+    /// The shading frame Mitsuba uses at a mesh hit: the shading normal with its tangent
+    /// along ∂p/∂u (from the triangle's UVs; any tangent when there are none).
+    pub fn tangent_frame(&self, hit: &SurfaceHit) -> crate::geometry::Frame {
+        let n = hit.ns;
+        let fallback = crate::geometry::Frame::from_normal(n);
+        let ShapeGeom::Mesh(mesh) = &self.shapes[hit.shape].geom else {
+            return fallback;
+        };
+        let Some(uvs) = &mesh.uvs else {
+            return fallback;
+        };
+        let [p0, p1, p2] = mesh.tris.triangle(hit.prim);
+        let idx = mesh.tris.indices()[hit.prim as usize];
+        let [t0, t1, t2] = idx.map(|i| uvs[i as usize]);
+        let (duv0, duv1) = (t1 - t0, t2 - t0);
+        let (dp0, dp1) = (p1 - p0, p2 - p0);
+        let det = duv0.x * duv1.y - duv0.y * duv1.x;
+        if det == 0.0 || !det.is_finite() {
+            return fallback;
+        }
+        let dpdu = (dp0 * duv1.y - dp1 * duv0.y) / det;
+        let s = (dpdu - n * n.dot(dpdu)).normalize_or_zero();
+        if s == Vec3::ZERO {
+            return fallback;
+        }
+        crate::geometry::Frame {
+            s,
+            t: n.cross(s),
+            n,
+        }
     }
 
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {

@@ -1,0 +1,99 @@
+//! Mitsuba 3's `plastic`: a smooth dielectric coating (interior IOR `int_ior`, default
+//! polypropylene 1.49, over `ext_ior`, default air) on a diffuse base, with internal
+//! scattering between coating and base (Weidlich–Wilkie with Mitsuba's diffuse Fresnel
+//! reflectance fit F_dr). Front side only.
+//!
+//! * specular: delta reflection with weight F(cos θo) (× `specular_reflectance`);
+//! * diffuse: f = ρ / (1 − F_dr·k) · (1 − F(cos θo)) (1 − F(cos θi)) / (η² π), with k = 1, or
+//!   k = ρ when `nonlinear` (Mitsuba's nonlinear colour shift).
+//!
+//! The lobe is picked with probability ∝ F·w_s against (1 − F)·(1 − w_s), w_s the mean
+//! specular over mean specular plus mean diffuse reflectance.
+
+use glam::{Vec2, Vec3};
+
+use super::mi_microfacet::{fresnel_dielectric, fresnel_diffuse_reflectance};
+use super::{BsdfSample, Texture};
+use crate::geometry::Rgb;
+use crate::sampling::warp::cosine_hemisphere;
+
+#[derive(Clone, Debug)]
+pub struct SmoothPlastic {
+    pub diffuse: Texture,
+    pub specular: Option<Texture>,
+    pub eta: f32,
+    pub nonlinear: bool,
+    fdr_int: f32,
+    spec_weight: f32,
+}
+
+/// Mitsuba's sampling weight of the specular lobe: mean specular over the sum of means.
+pub fn specular_sampling_weight(diffuse: &Texture, specular: &Option<Texture>) -> f32 {
+    let d = diffuse.mean().element_sum() / 3.0;
+    let s = specular
+        .as_ref()
+        .map_or(1.0, |s| s.mean().element_sum() / 3.0);
+    s / (d + s)
+}
+
+impl SmoothPlastic {
+    pub fn new(diffuse: Texture, specular: Option<Texture>, eta: f32, nonlinear: bool) -> Self {
+        let spec_weight = specular_sampling_weight(&diffuse, &specular);
+        SmoothPlastic {
+            diffuse,
+            specular,
+            eta,
+            nonlinear,
+            fdr_int: fresnel_diffuse_reflectance(1.0 / eta),
+            spec_weight,
+        }
+    }
+
+    fn prob_specular(&self, f_o: f32) -> f32 {
+        let ps = f_o * self.spec_weight;
+        let pd = (1.0 - f_o) * (1.0 - self.spec_weight);
+        ps / (ps + pd)
+    }
+
+    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return Rgb::ZERO;
+        }
+        let f_o = fresnel_dielectric(wo.z, self.eta).0;
+        let f_i = fresnel_dielectric(wi.z, self.eta).0;
+        let rho = self.diffuse.eval(uv);
+        let k = if self.nonlinear {
+            rho * self.fdr_int
+        } else {
+            Rgb::splat(self.fdr_int)
+        };
+        rho / (Rgb::ONE - k)
+            * ((1.0 - f_o) * (1.0 - f_i) / (self.eta * self.eta * std::f32::consts::PI))
+    }
+
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return 0.0;
+        }
+        let f_o = fresnel_dielectric(wo.z, self.eta).0;
+        (1.0 - self.prob_specular(f_o)) * wi.z / std::f32::consts::PI
+    }
+
+    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        let f_o = fresnel_dielectric(wo.z, self.eta).0;
+        let ps = self.prob_specular(f_o);
+        if u_lobe < ps {
+            let wi = Vec3::new(-wo.x, -wo.y, wo.z);
+            let tint = self.specular.as_ref().map_or(Rgb::ONE, |s| s.eval(uv));
+            return BsdfSample::delta(wi, tint * (f_o / wi.z), ps);
+        }
+        let wi = cosine_hemisphere(u);
+        if wi.z <= 0.0 {
+            return None;
+        }
+        BsdfSample::new(wi, self.eval(wo, wi, uv), self.pdf(wo, wi))
+    }
+}

@@ -1,0 +1,188 @@
+//! Mitsuba 3's `bitmap` and `checkerboard` textures, on Mitsuba's UV convention: (0, 0) is the
+//! image's top-left corner (the OBJ loader flips v with `flip_tex_coords`, so the image still
+//! appears upright on the mesh).
+//!
+//! `bitmap` (parameters `filename`, `filter_type` = bilinear | nearest, `wrap_mode` = repeat |
+//! mirror | clamp, `raw`, `to_uv`): 8-bit images are sRGB-encoded and decoded to linear per
+//! texel *before* interpolation (unless `raw`), as Mitsuba does; bilinear with texel centres at
+//! ((x + ½)/w, (y + ½)/h). A scalar lookup (roughness, opacity) is the luminance of the colour.
+//!
+//! `checkerboard` (`color0` = 0.4, `color1` = 0.2, `to_uv`): with (s, t) = frac(to_uv · uv),
+//! colour lookups return `color0` where (s > ½) = (t > ½) and `color1` elsewhere; scalar
+//! lookups swap the two (Mitsuba 3.9.1's `eval` and `eval_1` differ exactly so).
+
+use glam::{Affine2, Vec2};
+
+use super::Texture;
+use crate::geometry::Rgb;
+use crate::image::ImageF32;
+
+/// Mitsuba's luminance weights (the Y row of its sRGB → XYZ matrix).
+pub fn mi_luminance(c: Rgb) -> f32 {
+    0.212671 * c.x + 0.715160 * c.y + 0.072169 * c.z
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WrapMode {
+    Repeat,
+    Mirror,
+    Clamp,
+}
+
+impl WrapMode {
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "repeat" => Some(WrapMode::Repeat),
+            "mirror" => Some(WrapMode::Mirror),
+            "clamp" => Some(WrapMode::Clamp),
+            _ => None,
+        }
+    }
+
+    fn index(self, i: i64, n: usize) -> usize {
+        let n = n as i64;
+        (match self {
+            WrapMode::Repeat => i.rem_euclid(n),
+            WrapMode::Clamp => i.clamp(0, n - 1),
+            WrapMode::Mirror => {
+                let p = i.rem_euclid(2 * n);
+                if p < n { p } else { 2 * n - 1 - p }
+            }
+        }) as usize
+    }
+}
+
+/// An image texture held in memory as linear RGB.
+#[derive(Clone, Debug)]
+pub struct Bitmap {
+    pub image: ImageF32,
+    pub wrap: WrapMode,
+    pub nearest: bool,
+    pub to_uv: Affine2,
+}
+
+impl Bitmap {
+    /// `image` must already be linear (decode sRGB before).
+    pub fn new(image: ImageF32, wrap: WrapMode, nearest: bool, to_uv: Affine2) -> Self {
+        Bitmap {
+            image,
+            wrap,
+            nearest,
+            to_uv,
+        }
+    }
+
+    fn texel(&self, x: i64, y: i64) -> Rgb {
+        let (w, h) = (self.image.width, self.image.height);
+        Rgb::from(
+            self.image
+                .pixel(self.wrap.index(x, w), self.wrap.index(y, h)),
+        )
+    }
+
+    pub fn eval(&self, uv: Vec2) -> Rgb {
+        let uv = self.to_uv.transform_point2(uv);
+        let (w, h) = (self.image.width as f32, self.image.height as f32);
+        if self.nearest {
+            return self.texel((uv.x * w).floor() as i64, (uv.y * h).floor() as i64);
+        }
+        let (x, y) = (uv.x * w - 0.5, uv.y * h - 0.5);
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let top = self.texel(x0, y0) * (1.0 - fx) + self.texel(x0 + 1, y0) * fx;
+        let bottom = self.texel(x0, y0 + 1) * (1.0 - fx) + self.texel(x0 + 1, y0 + 1) * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+
+    /// Mean of the texels (Mitsuba's `mean()`, for sampling weights).
+    pub fn mean(&self) -> Rgb {
+        let n = self.image.rgb.len().max(1) as f64;
+        let s: glam::DVec3 = self
+            .image
+            .rgb
+            .iter()
+            .map(|p| Rgb::from(*p).as_dvec3())
+            .sum();
+        (s / n).as_vec3()
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Checkerboard {
+    pub color0: Texture,
+    pub color1: Texture,
+    pub to_uv: Affine2,
+}
+
+impl Checkerboard {
+    /// True where the colour lookup returns `color0`.
+    fn first(&self, uv: Vec2) -> bool {
+        let p = self.to_uv.transform_point2(uv);
+        let f = p - p.floor();
+        (f.x > 0.5) == (f.y > 0.5)
+    }
+
+    pub fn eval(&self, uv: Vec2) -> Rgb {
+        if self.first(uv) {
+            self.color0.eval(uv)
+        } else {
+            self.color1.eval(uv)
+        }
+    }
+
+    pub fn eval_1(&self, uv: Vec2) -> f32 {
+        if self.first(uv) {
+            self.color1.eval_1(uv)
+        } else {
+            self.color0.eval_1(uv)
+        }
+    }
+
+    pub fn mean(&self) -> Rgb {
+        (self.color0.mean() + self.color1.mean()) * 0.5
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(w: usize, h: usize) -> ImageF32 {
+        ImageF32 {
+            width: w,
+            height: h,
+            rgb: (0..w * h).map(|i| [i as f32, 0.0, 1.0]).collect(),
+        }
+    }
+
+    #[test]
+    fn bitmap_texel_centres_and_wraps() {
+        let b = Bitmap::new(image(4, 2), WrapMode::Repeat, false, Affine2::IDENTITY);
+        // Texel (1, 0) centre, top row at v = 0.
+        assert_eq!(b.eval(Vec2::new(1.5 / 4.0, 0.25)).x, 1.0);
+        // Between texels 3 and 0 (wrap) in the bottom row.
+        let v = b.eval(Vec2::new(0.0, 0.75)).x;
+        assert!((v - 0.5 * (7.0 + 4.0)).abs() < 1e-5, "{v}");
+        let c = Bitmap::new(image(4, 2), WrapMode::Clamp, false, Affine2::IDENTITY);
+        assert!((c.eval(Vec2::new(0.0, 0.75)).x - 4.0).abs() < 1e-5);
+        let m = Bitmap::new(image(4, 2), WrapMode::Mirror, true, Affine2::IDENTITY);
+        assert_eq!(m.eval(Vec2::new(-0.1, 0.25)).x, 0.0);
+        assert_eq!(m.eval(Vec2::new(1.1, 0.25)).x, 3.0);
+    }
+
+    #[test]
+    fn checkerboard_colour_and_scalar_lookups_swap() {
+        let c = Checkerboard {
+            color0: Texture::Constant(Rgb::splat(0.05)),
+            color1: Texture::Constant(Rgb::splat(0.3)),
+            to_uv: Affine2::from_scale(Vec2::splat(25.0)),
+        };
+        let uv = Vec2::new(0.1 / 25.0, 0.1 / 25.0);
+        assert_eq!(c.eval(uv), Rgb::splat(0.05));
+        assert!((c.eval_1(uv) - 0.3).abs() < 1e-5);
+        let uv = Vec2::new(0.7 / 25.0, 0.1 / 25.0);
+        assert_eq!(c.eval(uv), Rgb::splat(0.3));
+        assert!((c.eval_1(uv) - 0.05).abs() < 1e-5);
+    }
+}
