@@ -95,13 +95,35 @@ impl Microfacet {
         self.g1(wi, m) * self.g1(wo, m)
     }
 
+    /// The exact Smith G1 (Beckmann: 1/(1 + Λ) with Λ from erf), the one the visible-normal
+    /// sampler draws from. [`Microfacet::g1`] keeps Mitsuba's rational fit for the BSDF
+    /// value, so images match Mitsuba's; the density uses this one, so it is exactly the
+    /// sampler's (the fit is off by up to 0.35 %, which a χ² test sees at grazing angles).
+    pub fn g1_exact(&self, v: Vec3, m: Vec3) -> f32 {
+        match self.kind {
+            MicrofacetKind::Ggx => self.g1(v, m),
+            MicrofacetKind::Beckmann => {
+                if v.dot(m) * v.z <= 0.0 {
+                    return 0.0;
+                }
+                let xy = (self.alpha_u * v.x).powi(2) + (self.alpha_v * v.y).powi(2);
+                if xy == 0.0 {
+                    return 1.0;
+                }
+                let a = (v.z as f64).abs() / (xy as f64).sqrt();
+                let lambda = 0.5 * (erf(a) - 1.0) + (-a * a).exp() / (2.0 * a * PI64.sqrt());
+                (1.0 / (1.0 + lambda)) as f32
+            }
+        }
+    }
+
     /// Density of [`Microfacet::sample`] producing `m` seen from `w` (w.z > 0): the
-    /// distribution of visible normals D(m) G1(w, m) |w·m| / cos θw.
+    /// distribution of visible normals D(m) G1(w, m) |w·m| / cos θw (exact G1).
     pub fn pdf(&self, w: Vec3, m: Vec3) -> f32 {
         if w.z <= 0.0 {
             return 0.0;
         }
-        self.d(m) * self.g1(w, m) * w.dot(m).abs() / w.z
+        self.d(m) * self.g1_exact(w, m) * w.dot(m).abs() / w.z
     }
 
     /// Samples a visible normal seen from `w` (w.z > 0); returns it with its density.
@@ -258,8 +280,7 @@ mod tests {
                 }
             }
             assert!((a - 1.0).abs() < 2e-3, "{kind:?} ∫D cos = {a}");
-            // G1 is Mitsuba's fit for Beckmann, so the VNDF is normalised to its accuracy.
-            assert!((b - 1.0).abs() < 5e-3, "{kind:?} ∫VNDF = {b}");
+            assert!((b - 1.0).abs() < 2e-3, "{kind:?} ∫VNDF = {b}");
         }
     }
 

@@ -86,7 +86,7 @@ impl RoughConductor {
             return 0.0;
         }
         let distr = rough.at(uv);
-        distr.d(m) * distr.g1(wo, m) / (4.0 * wo.z)
+        distr.d(m) * distr.g1_exact(wo, m) / (4.0 * wo.z)
     }
 
     pub fn sample(&self, wo: Vec3, uv: Vec2, u: Vec2) -> Option<BsdfSample> {

@@ -185,7 +185,7 @@ impl RoughPlastic {
         }
         let ps = self.prob_specular(wo.z);
         let h = (wo + wi).normalize();
-        let spec = self.distr.d(h) * self.distr.g1(wo, h) / (4.0 * wo.z);
+        let spec = self.distr.d(h) * self.distr.g1_exact(wo, h) / (4.0 * wo.z);
         ps * spec + (1.0 - ps) * wi.z / std::f32::consts::PI
     }
 

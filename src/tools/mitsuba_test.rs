@@ -225,12 +225,15 @@ pub fn plant_name(p: Plant) -> String {
     }
 }
 
-/// The planted defects and the scene (by name suffix) each is applied to.
+/// The planted defects and the scene (by name suffix) each is applied to. The distribution
+/// swap goes on the point-light grid: its sharp highlights on the rough glass spheres (α 0.02
+/// and 0.1) show the tails in which GGX and Beckmann differ; under the smooth museum map the
+/// swap stays within the test's noise (99.97 % pass).
 pub fn planted() -> Vec<(&'static str, Plant)> {
     vec![
         ("test_envmap_path", Plant::MaxDepth(1)),
         ("test_envmap_path", Plant::MaxDepth(-1)),
-        ("test_envmap_path", Plant::SwapRoughDielectric),
+        ("test_pointlight_path", Plant::SwapRoughDielectric),
         ("test_pointlight_path", Plant::ReflectanceScale(1.10)),
     ]
 }

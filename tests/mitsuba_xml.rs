@@ -1,0 +1,300 @@
+//! The Mitsuba XML import: spectra → RGB against Mitsuba 3.9.1's own numbers (its
+//! `spectrum_list_to_srgb` and `xyz_to_srgb` in the `scalar_rgb` variant) for the suite's
+//! spectra; the parser's `<default>`/`$name`/`-D`, `<include>`, `<path>`, `<ref>`, value
+//! forms and transform order; and the errors and warnings, which name file and line.
+
+use std::path::{Path, PathBuf};
+
+use glam::{DMat4, DVec3};
+use luz::mitsuba::spectrum::{SpectrumUse, list_to_srgb, read_spd, uniform_to_srgb};
+use luz::mitsuba::xml::{Value, parse_file};
+use luz::scene::{LoadOptions, Scene};
+
+fn close(a: DVec3, b: [f64; 3], tol: f64) {
+    for c in 0..3 {
+        assert!(
+            (a[c] - b[c]).abs() <= tol * b[c].abs().max(1e-3),
+            "{a:?} vs Mitsuba {b:?}"
+        );
+    }
+}
+
+const W: [f64; 4] = [400.0, 500.0, 600.0, 700.0];
+
+#[test]
+fn reflectance_list_is_d65_weighted_and_bounded() {
+    // The area light's diffuse reflectance in the sphere scenes.
+    let (c, clamped) = list_to_srgb(&W, &[0.78; 4], SpectrumUse::Reflectance);
+    close(c, [0.776368, 0.779809, 0.776029], 2e-5);
+    assert!(!clamped);
+    // A list whose RGB leaves [0, 1] is clamped to it.
+    let (c, clamped) = list_to_srgb(&W, &[0.0, 0.0, 3.0, 3.0], SpectrumUse::Reflectance);
+    assert!(clamped && c.max_element() <= 1.0 && c.min_element() >= 0.0);
+}
+
+#[test]
+fn emitter_list_is_unweighted_and_clamped_at_zero_only() {
+    // The area light's radiance ("400:0, 500:8, 600:15.6, 700:18.4").
+    let (c, _) = list_to_srgb(&W, &[0.0, 8.0, 15.6, 18.4], SpectrumUse::Emitter);
+    close(c, [20.7108, 10.8546, 2.77115], 2e-5);
+}
+
+#[test]
+fn constant_spectrum_in_an_emitter_is_a_tint() {
+    close(
+        uniform_to_srgb(1.0, SpectrumUse::Emitter),
+        [1.20479, 0.948291, 0.908916],
+        2e-5,
+    );
+    close(
+        uniform_to_srgb(0.789, SpectrumUse::Unbounded),
+        [0.789; 3],
+        1e-12,
+    );
+}
+
+#[test]
+fn conductor_ior_files_are_unweighted_and_unbounded() {
+    let ior = Path::new("../shared/data/mitsuba/ior");
+    if !ior.exists() {
+        eprintln!("skipped: ../shared/data/mitsuba/ior is absent");
+        return;
+    }
+    // The textured rough conductor's `material` = a-C.
+    let (w, v) = read_spd(&ior.join("a-C.eta.spd")).unwrap();
+    close(
+        list_to_srgb(&w, &v, SpectrumUse::Unbounded).0,
+        [2.94404, 2.22713, 1.96816],
+        2e-5,
+    );
+    let (w, v) = read_spd(&ior.join("a-C.k.spd")).unwrap();
+    close(
+        list_to_srgb(&w, &v, SpectrumUse::Unbounded).0,
+        [0.887464, 0.799298, 0.81529],
+        2e-5,
+    );
+}
+
+/// A scratch folder with the given files.
+fn scratch(name: &str, files: &[(&str, &str)]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("luz-mitsuba-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    for (f, text) in files {
+        let p = dir.join(f);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, text).unwrap();
+    }
+    dir
+}
+
+const TRI_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n";
+
+#[test]
+fn defaults_substitution_includes_paths_refs_and_transform_order() {
+    let dir = scratch(
+        "parse",
+        &[
+            (
+                "scene.xml",
+                r#"<scene version="3.0.0">
+  <path value="assets"/>
+  <default name="alpha" value="0.25"/>
+  <default name="spp" value="16"/>
+  <include filename="frag.xml"/>
+  <bsdf type="diffuse" id="grey"><rgb name="reflectance" value="0.1, 0.27, 0.36"/></bsdf>
+  <shape type="obj">
+    <string name="filename" value="tri.obj"/>
+    <ref id="grey"/>
+    <transform name="to_world">
+      <scale value="2"/>
+      <translate x="1"/>
+      <rotate z="1" angle="90"/>
+    </transform>
+  </shape>
+  <float name="top" value="$alpha"/>
+</scene>"#,
+            ),
+            (
+                "frag.xml",
+                r#"<scene version="2.0.0"><emitter type="constant" id="env"><float name="scale" value="$spp"/></emitter></scene>"#,
+            ),
+            ("assets/tri.obj", TRI_OBJ),
+        ],
+    );
+    // A top-level property is not allowed: the error names file and line.
+    let err = parse_file(&dir.join("scene.xml"), &[]).unwrap_err();
+    let msg = format!("{err:#}");
+    assert!(
+        msg.contains("scene.xml:16") && msg.contains("<float>"),
+        "{msg}"
+    );
+    // Without it: includes and substitutions resolve, -D beats <default>.
+    let text = std::fs::read_to_string(dir.join("scene.xml")).unwrap();
+    std::fs::write(
+        dir.join("scene.xml"),
+        text.replace(r#"  <float name="top" value="$alpha"/>"#, ""),
+    )
+    .unwrap();
+    let doc = parse_file(&dir.join("scene.xml"), &["spp=64".into()]).unwrap();
+    assert_eq!(doc.files.len(), 2);
+    assert_eq!(
+        doc.objects.len(),
+        3,
+        "emitter (from the include), bsdf, shape"
+    );
+    let env = &doc.objects[0];
+    assert_eq!(env.plugin, "constant");
+    assert_eq!(env.value("scale").unwrap().0, &Value::Float(64.0));
+    let shape = &doc.objects[2];
+    assert!(doc.resolve("tri.obj").unwrap().ends_with("assets/tri.obj"));
+    let bsdf = shape.children_tagged("bsdf").next().unwrap();
+    assert_eq!(bsdf.id.as_deref(), Some("grey"));
+    assert_eq!(
+        bsdf.value("reflectance").unwrap().0,
+        &Value::Rgb(DVec3::new(0.1, 0.27, 0.36))
+    );
+    // Document order: scale, then translate, then rotate (each applied after the previous).
+    let m = shape.transform("to_world").unwrap().unwrap();
+    let expect = DMat4::from_rotation_z(90f64.to_radians())
+        * DMat4::from_translation(DVec3::X)
+        * DMat4::from_scale(DVec3::splat(2.0));
+    assert!(m.abs_diff_eq(expect, 1e-12), "{m:?}");
+    let p = m.transform_point3(DVec3::new(1.0, 0.0, 0.0));
+    assert!((p - DVec3::new(0.0, 3.0, 0.0)).length() < 1e-12, "{p:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn scene_with(body: &str) -> String {
+    format!(
+        r#"<scene version="2.0.0">
+  <sensor type="perspective">
+    <transform name="to_world"><lookat origin="0,0,-4" target="0,0,0" up="0,1,0"/></transform>
+    <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/><rfilter type="box"/></film>
+  </sensor>
+{body}
+</scene>"#
+    )
+}
+
+fn load(dir: &Path) -> anyhow::Result<Scene> {
+    Scene::load(&dir.join("scene.xml"), &LoadOptions::default())
+}
+
+#[test]
+fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter() {
+    for (body, want) in [
+        (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="diffuse"><float name="roughness" value="0.3"/></bsdf></shape>"#,
+            ["scene.xml:6", "bsdf \"diffuse\"", "`roughness`"],
+        ),
+        (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="hair"/></shape>"#,
+            ["scene.xml:6", "bsdf \"hair\"", "not supported"],
+        ),
+        (
+            r#"<emitter type="spot"/>"#,
+            ["scene.xml:6", "emitter \"spot\"", "not supported"],
+        ),
+        (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="dielectric"><string name="int_ior" value="unobtainium"/></bsdf></shape>"#,
+            ["scene.xml:6", "`int_ior`", "bk7"],
+        ),
+    ] {
+        let dir = scratch(
+            "unsupported",
+            &[("scene.xml", &scene_with(body)), ("tri.obj", TRI_OBJ)],
+        );
+        let msg = format!(
+            "{:#}",
+            load(&dir)
+                .err()
+                .unwrap_or_else(|| panic!("accepted: {body}"))
+        );
+        for w in want {
+            assert!(msg.contains(w), "`{w}` not in: {msg}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
+fn film_without_rfilter_is_refused_and_no_op_parameters_are_listed() {
+    let no_filter = scene_with("").replace("<rfilter type=\"box\"/>", "");
+    let dir = scratch("rfilter", &[("scene.xml", &no_filter)]);
+    let msg = format!("{:#}", load(&dir).err().unwrap());
+    assert!(
+        msg.contains("gaussian") && msg.contains("scene.xml:4"),
+        "{msg}"
+    );
+    let with_formats = scene_with("").replace(
+        "<rfilter type=\"box\"/>",
+        "<rfilter type=\"box\"/><string name=\"pixel_format\" value=\"rgb\"/><string name=\"component_format\" value=\"float32\"/>",
+    );
+    std::fs::write(dir.join("scene.xml"), with_formats).unwrap();
+    let scene = load(&dir).unwrap();
+    for p in ["pixel_format", "component_format"] {
+        assert!(
+            scene
+                .log
+                .iter()
+                .any(|l| l.contains(p) && l.contains("accepted")),
+            "{:?}",
+            scene.log
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn out_of_range_reflectance_is_clamped_with_a_warning_naming_the_field() {
+    let body = r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="diffuse"><rgb name="reflectance" value="1.5 0.5 -0.1"/></bsdf></shape>"#;
+    let dir = scratch(
+        "clamp",
+        &[("scene.xml", &scene_with(body)), ("tri.obj", TRI_OBJ)],
+    );
+    let scene = load(&dir).unwrap();
+    let w = scene
+        .log
+        .iter()
+        .find(|l| l.starts_with("warning"))
+        .expect("a warning");
+    assert!(
+        w.contains("scene.xml:6") && w.contains("`reflectance`") && w.contains("clamped"),
+        "{w}"
+    );
+    match &scene.materials[scene.shapes[0].material] {
+        luz::materials::Material::Diffuse(d) => {
+            assert_eq!(
+                d.reflectance.eval(glam::Vec2::ZERO),
+                glam::Vec3::new(1.0, 0.5, 0.0)
+            )
+        }
+        m => panic!("{m:?}"),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn max_depth_units_and_focal_length_default() {
+    let body = r#"<integrator type="path"><integer name="max_depth" value="3"/></integrator>"#;
+    let dir = scratch("depth", &[("scene.xml", &scene_with(body))]);
+    let scene = load(&dir).unwrap();
+    assert_eq!(
+        scene.integrator.max_depth, 2,
+        "Mitsuba's 3 segments are luz's 2 bounces"
+    );
+    assert_eq!(scene.spp, Some(4), "Mitsuba's default sample_count");
+    std::fs::write(dir.join("scene.xml"), scene_with("")).unwrap();
+    let scene = load(&dir).unwrap();
+    assert_eq!(
+        scene.integrator.max_depth,
+        u32::MAX,
+        "default max_depth −1 is unbounded"
+    );
+    // 50 mm on the 36 × 24 mm diagonal, square image: fov_x = 2 atan(43.27/100/√2) ≈ 34.02°.
+    // The corner pixel's ray direction follows from it.
+    let r = scene.camera.generate_ray(0.0, 4.0);
+    let half = (r.d.x.abs() / r.d.z).atan().to_degrees();
+    assert!((2.0 * half - 34.02).abs() < 0.05, "fov_x = {}", 2.0 * half);
+    let _ = std::fs::remove_dir_all(&dir);
+}
