@@ -88,7 +88,7 @@ impl RoughDielectric {
         }
         let up = if wo.z < 0.0 { -wo } else { wo };
         let (m, pdf_m) = self.rough.at(uv).sample(up, u);
-        if !(pdf_m > 0.0) {
+        if pdf_m.is_nan() || pdf_m <= 0.0 {
             return None;
         }
         let (f, cos_t, _, eta_ti) = fresnel_dielectric(wo.dot(m), self.eta);

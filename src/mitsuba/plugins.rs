@@ -385,7 +385,7 @@ impl Cx<'_> {
                 obj.what()
             ),
         };
-        if !(n > 0.0) {
+        if n.is_nan() || n <= 0.0 {
             bail!(
                 "{}: {}: `{name}` must be positive, got {n}",
                 v.1,
@@ -989,7 +989,7 @@ impl Cx<'_> {
                 })?;
                 let file = self.resolve(obj, &obj.loc, &name)?;
                 let scale = obj.float_or("scale", 1.0)?;
-                if !(scale >= 0.0) {
+                if scale.is_nan() || scale < 0.0 {
                     bail!("{}: envmap: `scale` must be ≥ 0, got {scale}", obj.loc);
                 }
                 if obj.bool_or("mis_compensation", false)? {
@@ -1044,7 +1044,7 @@ fn parse_fov(obj: &Obj, aspect: f64) -> Result<f64> {
                     obj.loc
                 )
             })?;
-            if !(v > 0.0) {
+            if v.is_nan() || v <= 0.0 {
                 bail!("{}: perspective: `focal_length` must be positive", obj.loc);
             }
             let diag = (36.0f64 * 36.0 + 24.0 * 24.0).sqrt();
