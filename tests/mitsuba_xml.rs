@@ -298,3 +298,37 @@ fn max_depth_units_and_focal_length_default() {
     assert!((2.0 * half - 34.02).abs() < 0.05, "fov_x = {}", 2.0 * half);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn scene_hash_covers_included_and_referenced_files() {
+    let body = r#"<include filename="frag.xml"/>"#;
+    let frag = |v: &str| {
+        format!(
+            r#"<scene version="2.0.0"><shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="diffuse"><float name="reflectance" value="{v}"/></bsdf></shape></scene>"#
+        )
+    };
+    let dir = scratch(
+        "hash",
+        &[
+            ("scene.xml", &scene_with(body)),
+            ("frag.xml", &frag("0.5")),
+            ("tri.obj", TRI_OBJ),
+        ],
+    );
+    let hash = |defines: &[&str]| {
+        let opts = LoadOptions {
+            defines: defines.iter().map(|s| s.to_string()).collect(),
+            ..Default::default()
+        };
+        luz::tools::parts::scene_hash(&dir.join("scene.xml"), &opts, &[]).unwrap()
+    };
+    let h0 = hash(&[]);
+    assert_eq!(h0, hash(&[]));
+    std::fs::write(dir.join("frag.xml"), frag("0.6")).unwrap();
+    let h1 = hash(&[]);
+    assert_ne!(h0, h1, "an included file changed");
+    std::fs::write(dir.join("tri.obj"), format!("{TRI_OBJ}# changed\n")).unwrap();
+    assert_ne!(h1, hash(&[]), "a mesh changed");
+    assert_ne!(hash(&[]), hash(&["spp=8"]), "a -D parameter");
+    let _ = std::fs::remove_dir_all(&dir);
+}

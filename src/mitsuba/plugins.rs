@@ -654,21 +654,8 @@ impl Cx<'_> {
         }
     }
 
-    /// Mitsuba ships its IOR tables as `data/ior/*.spd`; here they are looked for in `ior/`
-    /// (or `data/ior/`) beside any search folder or any of its ancestors.
     fn find_ior(&self, file: &str) -> Option<PathBuf> {
-        for dir in &self.doc.search {
-            let dir = dir.canonicalize().unwrap_or_else(|_| dir.clone());
-            for anc in dir.ancestors() {
-                for sub in ["ior", "data/ior"] {
-                    let p = anc.join(sub).join(file);
-                    if p.exists() {
-                        return Some(p);
-                    }
-                }
-            }
-        }
-        None
+        find_ior(self.doc, file)
     }
 
     fn sensor(&mut self, obj: &Rc<Obj>) -> Result<(MiCamera, u32)> {
@@ -1012,6 +999,49 @@ impl Cx<'_> {
         obj.finish()?;
         Ok(light)
     }
+}
+
+/// Mitsuba ships its IOR tables as `data/ior/*.spd`; here they are looked for in `ior/` (or
+/// `data/ior/`) beside any search folder or any of its ancestors.
+pub fn find_ior(doc: &Document, file: &str) -> Option<PathBuf> {
+    for dir in &doc.search {
+        let dir = dir.canonicalize().unwrap_or_else(|_| dir.clone());
+        for anc in dir.ancestors() {
+            for sub in ["ior", "data/ior"] {
+                let p = anc.join(sub).join(file);
+                if p.exists() {
+                    return Some(p);
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Every file a scene reads: the XML files, spectrum files, and each `filename` (meshes,
+/// images) and conductor `material` of its objects, resolved as loading resolves them.
+pub fn referenced_files(doc: &Document) -> Vec<PathBuf> {
+    fn walk(doc: &Document, o: &Obj, out: &mut Vec<PathBuf>) {
+        for p in &o.props {
+            match (p.name.as_str(), &p.value) {
+                ("filename", Value::Str(f)) => out.extend(doc.resolve(f)),
+                ("material", Value::Str(m)) if o.tag == "bsdf" => {
+                    for part in ["eta", "k"] {
+                        out.extend(find_ior(doc, &format!("{m}.{part}.spd")));
+                    }
+                }
+                _ => {}
+            }
+        }
+        for c in &o.children {
+            walk(doc, &c.obj, out);
+        }
+    }
+    let mut out = doc.files.clone();
+    for o in &doc.objects {
+        walk(doc, o, &mut out);
+    }
+    out
 }
 
 /// Mitsuba's `parse_fov`: `fov` along `fov_axis` (x, y, diagonal, smaller, larger; default

@@ -709,6 +709,25 @@ pub fn referenced_files(table: &toml::Table, base: &Path, images: &[PathBuf]) ->
 /// The scene hash of a scene file loaded with `opts` (see the module docs); `images` is the
 /// loaded scene's `plan.images`.
 pub fn scene_hash(path: &Path, opts: &LoadOptions, images: &[PathBuf]) -> Result<u64> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("xml"))
+    {
+        // A Mitsuba scene: its -D parameters and the bytes of every file it reads.
+        let doc = crate::mitsuba::xml::parse_file(path, &opts.defines)?;
+        let mut h = Fnv::new();
+        h.field(b"luz scene hash 1 (Mitsuba XML)");
+        for d in opts.defines.iter().chain(&opts.light_sampling) {
+            h.field(d.as_bytes());
+        }
+        for f in crate::mitsuba::plugins::referenced_files(&doc) {
+            match std::fs::read(&f) {
+                Ok(bytes) => h.field(&bytes),
+                Err(_) => h.field(b"<missing>"),
+            }
+        }
+        return Ok(h.0);
+    }
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read scene file {}", path.display()))?;
     let table = crate::scene::resolved_table(&text, &opts.overrides)?;
