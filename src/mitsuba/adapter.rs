@@ -24,12 +24,15 @@ use crate::lights::{
     AreaLight, ConstantEnv, DirectionalLight, EmissionTexture, EnvMap, EnvSampling, EnvTable,
     Light, PointLight, SceneSphere,
 };
-use crate::scene::{LoadOptions, LoadStats, Plan, Scene, Shape, ShapeGeom, load_mesh_file};
+use crate::scene::{LoadCtx, LoadOptions, LoadStats, Plan, Scene, Shape, ShapeGeom, load_mesh_file};
 
 pub fn build(path: &Path, mi: MiScene, opts: &LoadOptions) -> Result<Scene> {
     let mut log = mi.log.clone();
     let camera = camera(&mi)?;
-    let device = embree::Device::new()?;
+    let device = embree::Device::for_threads(opts.threads)?;
+    // Meshes and images open through a LoadCtx, like a TOML scene's (the Mitsuba plugins have
+    // already resolved every path and recorded the files for the scene hash).
+    let cx = LoadCtx::new(glam::Mat4::IDENTITY, path.parent().unwrap_or(Path::new(".")), &opts.light_sampling);
     let mut builder = embree::SceneBuilder::new(device, opts.build)?;
     let mut stats = LoadStats::default();
     let mut plan = Plan::default();
@@ -42,7 +45,7 @@ pub fn build(path: &Path, mi: MiScene, opts: &LoadOptions) -> Result<Scene> {
             bail!("{}: the shape's to_world is singular or not finite", s.loc);
         }
         let t = std::time::Instant::now();
-        let meshes = load_mesh_file(&s.file, &m)
+        let meshes = load_mesh_file(&s.file, &m, &cx)
             .with_context(|| format!("{}: OBJ file {}", s.loc, s.file.display()))?;
         stats.parse_s += t.elapsed().as_secs_f64();
         for (j, mut mesh) in meshes.into_iter().enumerate() {
@@ -99,7 +102,6 @@ pub fn build(path: &Path, mi: MiScene, opts: &LoadOptions) -> Result<Scene> {
             radius: 0.0,
         }
     };
-    let mut images = crate::scene::Images::default();
     for (light, name) in &mi.lights {
         lights.push(match light {
             MiLight::Point {
@@ -127,7 +129,7 @@ pub fn build(path: &Path, mi: MiScene, opts: &LoadOptions) -> Result<Scene> {
                 };
                 Light::EnvMap(
                     EnvMap::from_file(
-                        images.system()?,
+                        cx.image_system()?,
                         file,
                         r,
                         *scale,

@@ -21,7 +21,7 @@ pub mod transform;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
 use crate::accel::embree::{self, BuildOptions, SphereGeom, TriangleBuffers};
