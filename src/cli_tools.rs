@@ -223,7 +223,7 @@ pub fn reference_metadata(meta: &mut Metadata, args: &RenderArgs, scene: &Scene,
     meta.insert(
         "reference".into(),
         format!(
-            "luz reference: strategy mis, integrator {:?}, max_depth {}, seed stream hash(\"reference\", {user_seed}) = {}",
+            "luz reference: strategy mis, sampler independent, integrator {:?}, max_depth {}, seed stream hash(\"reference\", {user_seed}) = {}",
             scene.integrator_kind,
             scene.integrator.max_depth,
             reference_seed(user_seed)

@@ -181,6 +181,9 @@ struct RenderArgs {
     /// Light selection for next-event estimation: `power` (default) or `uniform`.
     #[arg(long)]
     light_selection: Option<String>,
+    /// Sample numbers: `independent` (default) or `sobol` (Owen-scrambled, padded per pair).
+    #[arg(long)]
+    sampler: Option<String>,
     /// A light's sampling strategy: `NAME=STRATEGY` or `TYPE=STRATEGY` (all lights of a type),
     /// e.g. `sphere=area`, `envmap=uniform` (repeatable).
     #[arg(long = "light-sampling", value_name = "SELECTOR=STRATEGY")]
@@ -473,6 +476,7 @@ fn cli_overrides(args: &RenderArgs) -> Vec<String> {
         ("strategy", &args.strategy),
         ("heuristic", &args.heuristic),
         ("light_selection", &args.light_selection),
+        ("sampler", &args.sampler),
     ];
     for (key, value) in strings {
         if let Some(v) = value {

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use crate::accel::embree::enable_flush_to_zero;
 use crate::film::Film;
 use crate::integrator::path::{self, PathSettings, PathStats};
-use crate::sampling::rng::SampleStream;
+use crate::sampling::Sampler;
 use crate::scene::Scene;
 
 pub const TILE: u32 = 16;
@@ -235,7 +235,7 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
             let (x, y) = (tile.x0 + tx, tile.y0 + ty);
             let idx = tile.film.index(tx, ty);
             for sample in first..first + n {
-                let mut stream = SampleStream::new(s.seed, x, y, sample);
+                let mut stream = Sampler::new(s.integrator.sampler, s.seed, x, y, sample);
                 let j = if scene.jitter {
                     stream.next_2d()
                 } else {

@@ -10,6 +10,13 @@ use common::scenes::{
 use glam::DVec3;
 use luz::render::{RenderSettings, render};
 
+/// Every estimator test runs with both samplers: a sampler changes the error, never the mean.
+const SAMPLERS: [&str; 2] = ["independent", "sobol"];
+
+fn sampler_override(sampler: &str) -> String {
+    format!("render.sampler=\"{sampler}\"")
+}
+
 /// Floor, a plastic sphere and a diffuse box-ish sphere; the light is appended per case.
 const STAGE: &str = r#"
 [camera]
@@ -98,13 +105,14 @@ fn light_bsdf_and_mis_agree() {
         ),
     ];
     for (name, light, spp) in cases {
-        for integrator in ["direct", "path"] {
+        for (integrator, sampler) in ["direct", "path"].into_iter().flat_map(|i| SAMPLERS.map(|s| (i, s))) {
             let text = format!("{STAGE}{light}");
             let mut estimates = Vec::new();
             for strategy in ["light", "bsdf", "mis"] {
                 let ov_i = format!("render.integrator=\"{integrator}\"");
                 let ov_s = format!("render.strategy=\"{strategy}\"");
-                let scene = load_toml(&format!("agree-{name}"), &text, &[&ov_i, &ov_s]);
+                let ov_r = sampler_override(sampler);
+                let scene = load_toml(&format!("agree-{name}"), &text, &[&ov_i, &ov_s, &ov_r]);
                 let film = render_film(&scene, spp, 11);
                 assert_finite(&film, name);
                 estimates.push((strategy, image_mean(&film)));
@@ -114,7 +122,7 @@ fn light_bsdf_and_mis_agree() {
                     let (a, b) = (estimates[i], estimates[j]);
                     assert!(
                         agree(a.1, b.1, 3.0),
-                        "{name}/{integrator}: {} {:?} vs {} {:?}",
+                        "{name}/{integrator}/{sampler}: {} {:?} vs {} {:?}",
                         a.0,
                         a.1,
                         b.0,
@@ -194,18 +202,19 @@ emission = [0.5, 0.5, 0.5]
 "#;
     let path = dir.join("furnace.toml");
     std::fs::write(&path, text).unwrap();
-    for strategy in ["light", "bsdf", "mis"] {
-        let scene = load_path(&path, &[&format!("render.strategy=\"{strategy}\"")]);
+    for (strategy, sampler) in ["light", "bsdf", "mis"].into_iter().flat_map(|t| SAMPLERS.map(|s| (t, s))) {
+        let ov = [format!("render.strategy=\"{strategy}\""), sampler_override(sampler)];
+        let scene = load_path(&path, &[&ov[0], &ov[1]]);
         let film = render_film(&scene, 512, 5);
         let (m, se) = image_mean(&film);
         let err = (m - DVec3::ONE).abs();
         assert!(
             err.cmple(se * 3.0 + 1e-9).all(),
-            "{strategy}: mean {m} ± {se}, expected 1"
+            "{strategy}/{sampler}: mean {m} ± {se}, expected 1"
         );
         assert!(
             se.max_element() < 0.01,
-            "{strategy}: σ {se} too large to test anything"
+            "{strategy}/{sampler}: σ {se} too large to test anything"
         );
     }
 }
@@ -235,20 +244,21 @@ type = "constant"
 radiance = [1.0, 1.0, 1.0]
 sampling = "cosine"
 "#;
-    for integrator in ["direct", "path"] {
+    for (integrator, sampler) in ["direct", "path"].into_iter().flat_map(|i| SAMPLERS.map(|s| (i, s))) {
         for strategy in ["light", "bsdf", "mis"] {
             let ov = [
                 format!("render.integrator=\"{integrator}\""),
                 format!("render.strategy=\"{strategy}\""),
+                sampler_override(sampler),
             ];
-            let scene = load_toml("white-furnace", text, &[&ov[0], &ov[1]]);
+            let scene = load_toml("white-furnace", text, &[&ov[0], &ov[1], &ov[2]]);
             let film = render_film(&scene, 64, 3);
             for i in 0..film.sum.len() {
                 let m = film.mean(i);
                 let tol = film.std_error(i) * 4.0 + DVec3::splat(1e-5);
                 assert!(
                     (m - DVec3::ONE).abs().cmple(tol).all(),
-                    "{integrator}/{strategy} pixel {i}: {m}"
+                    "{integrator}/{strategy}/{sampler} pixel {i}: {m}"
                 );
             }
         }
@@ -259,32 +269,42 @@ sampling = "cosine"
 /// render of itself (another seed) within 3σ.
 #[test]
 fn cornell_box_low_spp_agrees_with_high_spp() {
-    let scene = load_path(
-        &repo().join("scenes/cornell.toml"),
-        &["camera.resolution=[48,48]"],
-    );
-    let low = render_film(&scene, 4, 1);
-    let high = render_film(&scene, 64, 2);
-    assert_finite(&low, "cornell 4 spp");
-    assert_finite(&high, "cornell 64 spp");
-    assert!(
-        agree(image_mean(&low), image_mean(&high), 3.0),
-        "{:?} vs {:?}",
-        image_mean(&low),
-        image_mean(&high)
-    );
+    for sampler in SAMPLERS {
+        let scene = load_path(
+            &repo().join("scenes/cornell.toml"),
+            &["camera.resolution=[48,48]", &sampler_override(sampler)],
+        );
+        let low = render_film(&scene, 4, 1);
+        let high = render_film(&scene, 64, 2);
+        assert_finite(&low, "cornell 4 spp");
+        assert_finite(&high, "cornell 64 spp");
+        assert!(
+            agree(image_mean(&low), image_mean(&high), 3.0),
+            "{sampler}: {:?} vs {:?}",
+            image_mean(&low),
+            image_mean(&high)
+        );
+    }
 }
 
-fn cornell_small() -> luz::scene::Scene {
-    load_path(
+fn cornell_small(sampler: &str) -> luz::scene::Scene {
+    let scene = load_path(
         &repo().join("scenes/cornell.toml"),
-        &["camera.resolution=[40,30]"],
-    )
+        &["camera.resolution=[40,30]", &sampler_override(sampler)],
+    );
+    assert_eq!(scene.integrator.sampler.name(), sampler);
+    scene
 }
 
 #[test]
 fn path_tracer_is_deterministic_across_threads_and_crops() {
-    let scene = cornell_small();
+    for sampler in SAMPLERS {
+        deterministic_across_threads_and_crops(sampler);
+    }
+}
+
+fn deterministic_across_threads_and_crops(sampler: &str) {
+    let scene = cornell_small(sampler);
     let mut s = RenderSettings {
         spp: 4,
         seed: 3,
@@ -318,7 +338,13 @@ fn path_tracer_is_deterministic_across_threads_and_crops() {
 /// (≤ 1e-12 relative here), far below f32 output precision.
 #[test]
 fn two_sample_ranges_sum_to_the_whole() {
-    let scene = cornell_small();
+    for sampler in SAMPLERS {
+        sample_ranges_sum_to_the_whole(sampler);
+    }
+}
+
+fn sample_ranges_sum_to_the_whole(sampler: &str) {
+    let scene = cornell_small(sampler);
     let base = RenderSettings {
         seed: 9,
         integrator: scene.integrator,

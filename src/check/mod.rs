@@ -10,6 +10,7 @@ mod emitters;
 mod envmaps;
 mod far;
 mod spheres;
+mod spherical;
 
 use std::path::{Path, PathBuf};
 
@@ -157,6 +158,7 @@ pub fn groups() -> Vec<(&'static str, Group)> {
         ("far", far::run as Group),
         ("envmaps", envmaps::run as Group),
         ("degenerate", degenerate::run as Group),
+        ("spherical", spherical::run as Group),
     ]
 }
 

@@ -17,7 +17,7 @@ use glam::Vec3;
 
 use crate::geometry::{Frame, Ray, RayOffset, Rgb};
 use crate::lights::{EmitterHit, LightSample, LightSampleContext};
-use crate::sampling::rng::SampleStream;
+use crate::sampling::{Sampler, SamplerKind};
 use crate::sampling::{balance_heuristic, power_heuristic};
 use crate::scene::{Scene, SurfaceHit};
 
@@ -57,6 +57,8 @@ pub struct PathSettings {
     pub rr_depth: u32,
     /// How rays leave surfaces.
     pub offset: RayOffset,
+    /// Which uniform numbers the samples use (`render.sampler`).
+    pub sampler: SamplerKind,
 }
 
 impl Default for PathSettings {
@@ -67,6 +69,7 @@ impl Default for PathSettings {
             max_depth: 8,
             rr_depth: 3,
             offset: RayOffset::default(),
+            sampler: SamplerKind::default(),
         }
     }
 }
@@ -98,7 +101,7 @@ pub fn li(
     scene: &Scene,
     ray: Ray,
     s: &PathSettings,
-    stream: &mut SampleStream,
+    stream: &mut Sampler,
     stats: &mut PathStats,
 ) -> Rgb {
     let mut l = Rgb::ZERO;
@@ -160,7 +163,8 @@ pub fn li(
             n: n_facing,
         };
 
-        // Next-event estimation.
+        // Next-event estimation. The bounce's dimensions start here (Sobol's fixed layout).
+        stream.start_bounce(depth);
         if s.strategy != Strategy::Bsdf && !material.is_delta() {
             let u_sel = stream.next_f32();
             let u_light = stream.next_2d();

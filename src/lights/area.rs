@@ -7,7 +7,8 @@
 //!   the shape's UVs (v up: the image's top row is at v = 1; values are linear radiance)
 //! - `emission_scale = 1.0` multiplies the emission
 //! - `two_sided = false`: a one-sided emitter emits on the side of (v1 − v0) × (v2 − v0)
-//! - `name`, and `sampling = "area"` (the only strategy)
+//! - `name`, and `sampling = "area"` (default) or `"spherical"` (solid-angle sampling of
+//!   triangles and rectangles, [`area_spherical`])
 //!
 //! ```toml
 //! [[shapes]]
@@ -38,12 +39,25 @@ use std::sync::Arc;
 
 use glam::{DVec3, Vec2, Vec3};
 
+#[path = "area_spherical.rs"]
+pub mod area_spherical;
+pub use area_spherical::AreaSampling;
+use area_spherical::Rect;
+
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use crate::accel::embree::TriangleBuffers;
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap};
 use crate::sampling::AliasTable;
 use crate::sampling::warp::uniform_triangle;
+
+/// How a sampled point's density is known: per unit area (converted to solid angle at the
+/// receiver), or already per unit solid angle.
+#[derive(Clone, Copy, Debug)]
+enum PointDensity {
+    Area(f64),
+    SolidAngle(f64),
+}
 
 /// Source of an area light's emitted radiance (before `scale`).
 #[derive(Clone, Debug)]
@@ -84,6 +98,9 @@ pub struct AreaLight {
     table: Option<AliasTable>,
     /// Area-weighted mean emission (before `scale`).
     mean_emission: Rgb,
+    pub sampling: AreaSampling,
+    /// The mesh as one rectangle, when it is one (for spherical-rectangle sampling).
+    rect: Option<Rect>,
 }
 
 impl std::fmt::Debug for AreaLight {
@@ -134,7 +151,10 @@ impl AreaLight {
             total_area,
             table,
             mean_emission: Rgb::ZERO,
+            sampling: AreaSampling::Area,
+            rect: None,
         };
+        light.rect = Rect::detect(&light.mesh);
         light.mean_emission = light.integrate_mean_emission();
         light
     }
@@ -285,13 +305,39 @@ impl AreaLight {
         (acc / self.total_area as f64).as_vec3()
     }
 
+    /// The light with the sampling strategy `sampling`.
+    pub fn with_sampling(mut self, sampling: AreaSampling) -> Self {
+        self.sampling = sampling;
+        self
+    }
+
     pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+        match self.sampling {
+            AreaSampling::Area => self.sample_li_area(ctx, u),
+            AreaSampling::Spherical => self.sample_li_spherical(ctx, u),
+        }
+    }
+
+    fn sample_li_area(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         let table = self.table.as_ref()?;
         let (i, pmf, ur) = table.sample(u.x);
         let prim = i as u32;
         let [a, b, c] = self.mesh.triangle(prim);
         let bary = uniform_triangle(Vec2::new(ur, u.y));
         let p = a * bary.0 + b * bary.1 + c * bary.2;
+        let density = PointDensity::Area(pmf as f64 / self.areas[i] as f64);
+        self.light_sample(ctx, prim, p, bary, density)
+    }
+
+    /// The sample at point `p` (barycentrics `bary`) of triangle `prim`, drawn with `density`.
+    fn light_sample(
+        &self,
+        ctx: &LightSampleContext,
+        prim: u32,
+        p: Vec3,
+        bary: (f32, f32, f32),
+        density: PointDensity,
+    ) -> Option<LightSample> {
         let n = self.face_normal(prim);
         let to = (p - ctx.p).as_dvec3();
         let d2 = to.length_squared();
@@ -304,7 +350,10 @@ impl AreaLight {
         if cos_o == 0.0 {
             return None;
         }
-        let pdf = (pmf as f64 / self.areas[i] as f64 * d2 / cos_o.abs() as f64) as f32;
+        let pdf = match density {
+            PointDensity::Area(pa) => (pa * d2 / cos_o.abs() as f64) as f32,
+            PointDensity::SolidAngle(pw) => pw as f32,
+        };
         if !(pdf.is_finite() && pdf > 0.0) {
             return None;
         }
@@ -329,6 +378,13 @@ impl AreaLight {
     /// Density of `sample_li` for the direction `wi` that reached `hit` (triangle `hit.prim` at
     /// `hit.p`); 0 without a hit.
     pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
+        match self.sampling {
+            AreaSampling::Area => self.pdf_li_area(ctx, wi, hit),
+            AreaSampling::Spherical => self.pdf_li_spherical(ctx, wi, hit),
+        }
+    }
+
+    fn pdf_li_area(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
         let Some(hit) = hit else { return 0.0 };
         let area = self.triangle_area(hit.prim);
         let pmf = self.triangle_pmf(hit.prim);

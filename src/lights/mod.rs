@@ -15,7 +15,7 @@ pub mod spot;
 use glam::Vec3;
 
 use crate::geometry::{Rgb, luminance};
-pub use area::{AreaLight, EmissionTexture};
+pub use area::{AreaLight, AreaSampling, EmissionTexture};
 pub use constant::ConstantEnv;
 pub use directional::DirectionalLight;
 pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
@@ -217,7 +217,7 @@ impl Light {
             Light::Line(l) => l.sampling.name(),
             Light::EnvMap(l) => l.sampling().name(),
             Light::Constant(l) => l.sampling().name(),
-            Light::Area(_) => "area",
+            Light::Area(l) => l.sampling.name(),
             Light::Point(_) | Light::Spot(_) | Light::Directional(_) => "delta",
         }
     }

@@ -18,9 +18,10 @@ use crate::camera::Camera;
 use crate::geometry::{Ray, RayOffset, Rgb};
 use crate::image::{TextureSystem, Wrap};
 use crate::integrator::{Heuristic, IntegratorKind, PathSettings, Strategy};
+use crate::sampling::SamplerKind;
 use crate::lights::selection::{LightSelector, Selection};
 use crate::lights::{
-    AreaLight, ConstantEnv, DirectionalLight, EmissionTexture, EnvMap, EnvSampling, EnvTable,
+    AreaLight, AreaSampling, ConstantEnv, DirectionalLight, EmissionTexture, EnvMap, EnvSampling, EnvTable,
     Light, LineLight, LineSampling, PointLight, SceneSphere, SphereLight, SphereSampling,
     SpotLight,
 };
@@ -1203,10 +1204,12 @@ fn area_light(
     images: &mut Images,
 ) -> Result<(AreaLight, String)> {
     let name = e.name.clone().unwrap_or_else(|| what.to_string());
-    match sampling_choice(&opts.light_sampling, &name, "area", &e.sampling).as_deref() {
-        None | Some("area") => {}
-        Some(n) => bail!("{what}: area light sampling `{n}` is not `area`"),
-    }
+    let sampling = match sampling_choice(&opts.light_sampling, &name, "area", &e.sampling) {
+        None => AreaSampling::Area,
+        Some(n) => AreaSampling::parse(&n).ok_or_else(|| {
+            anyhow!("{what}: area light sampling `{n}` is not one of area, spherical")
+        })?,
+    };
     let emission = match &e.emission {
         ColorDesc::Rgb(c) => EmissionTexture::Constant(Vec3::from(*c)),
         ColorDesc::Texture { texture } => {
@@ -1234,7 +1237,8 @@ fn area_light(
         emission,
         e.emission_scale,
         e.two_sided,
-    );
+    )
+    .with_sampling(sampling);
     Ok((light, name))
 }
 
@@ -1304,6 +1308,12 @@ fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, PathSe
         Some(schema::OffsetDesc::Fixed(e)) if *e >= 0.0 => RayOffset::Fixed(*e),
         Some(schema::OffsetDesc::Fixed(e)) => bail!("field `render.ray_offset`: {e} is negative"),
     };
+    let sampler = match &r.sampler {
+        None => SamplerKind::default(),
+        Some(n) => SamplerKind::parse(n).ok_or_else(|| {
+            anyhow!("field `render.sampler`: `{n}` is not one of independent, sobol")
+        })?,
+    };
     Ok((
         kind,
         PathSettings {
@@ -1312,6 +1322,7 @@ fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, PathSe
             max_depth,
             rr_depth,
             offset,
+            sampler,
         },
     ))
 }

@@ -79,6 +79,8 @@ pub struct RenderDesc {
     pub rr_depth: Option<u32>,
     /// Light selection for next-event estimation: `power` (default) or `uniform`.
     pub light_selection: Option<String>,
+    /// The samples' uniform numbers: `independent` (default) or `sobol`.
+    pub sampler: Option<String>,
     /// How rays leave surfaces: `"scaled"` (default, ulp-scaled offsets) or a fixed distance
     /// (only to show why it fails far from the origin).
     pub ray_offset: Option<OffsetDesc>,
@@ -265,7 +267,8 @@ pub struct EmitterDesc {
     pub two_sided: bool,
     /// The light's name for `--light-sampling NAME=STRATEGY`.
     pub name: Option<String>,
-    /// Sampling strategy (spheres: `solid_angle` (default) or `area`; meshes: `area`).
+    /// Sampling strategy (spheres: `solid_angle` (default) or `area`; meshes: `area` (default)
+    /// or `spherical`).
     pub sampling: Option<String>,
 }
 

@@ -11,6 +11,7 @@
 use crate::film::Film;
 use crate::integrator::Strategy;
 use crate::render::RenderSettings;
+use crate::sampling::SamplerKind;
 use crate::sampling::rng::hash;
 
 /// "reference" in ASCII: folded into the seed so reference streams never coincide with a
@@ -22,9 +23,13 @@ pub fn reference_seed(seed: u64) -> u64 {
     hash(&[REFERENCE_TAG, seed])
 }
 
-/// Turns render settings into reference settings: MIS and the reference seed stream.
+/// Turns render settings into reference settings: MIS, independent samples and the reference
+/// seed stream. Independent, because the noise floor is estimated from per-pixel sample
+/// variances, which measure the error of the mean only for independent samples (for Sobol
+/// points they overstate it).
 pub fn reference_settings(mut settings: RenderSettings) -> RenderSettings {
     settings.integrator.strategy = Strategy::Mis;
+    settings.integrator.sampler = SamplerKind::Independent;
     settings.seed = reference_seed(settings.seed);
     settings
 }

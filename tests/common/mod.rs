@@ -4,5 +4,6 @@
 // Each test binary compiles this module and uses only part of it.
 #![allow(dead_code)]
 
+pub mod area;
 pub mod chi2;
 pub mod scenes;

@@ -1,0 +1,131 @@
+//! The Sobol sampler in the renderer: its error falls faster than the independent sampler's on
+//! a smooth direct-lighting integral (a diffuse plane under a sphere light, exact per pixel),
+//! both stay unbiased, and the measured relMSE slopes over 4…1024 spp are printed.
+
+mod common;
+
+use common::scenes::load_toml;
+use glam::DVec3;
+use luz::render::{Control, RenderSettings, render_with};
+
+/// Camera straight down at a diffuse plane (ρ = 0.5) under a sphere light (radius 0.5, centre
+/// 2 above the origin, L = 4): pixel centres only, so each pixel's exact value is
+/// ρ L sin²θmax cos α at its point.
+const PLANE: &str = r#"
+[camera]
+from = [0.0, 6.0, 0.0]
+to = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov = 30
+resolution = [16, 16]
+
+[film]
+jitter = false
+
+[render]
+integrator = "direct"
+
+[materials.plane]
+type = "diffuse"
+reflectance = [0.5, 0.5, 0.5]
+
+[[shapes]]
+type = "quad"
+vertices = [[-10, 0, -10], [-10, 0, 10], [10, 0, 10], [10, 0, -10]]
+material = "plane"
+
+[[shapes]]
+type = "sphere"
+center = [0.4, 2.0, 0.3]
+radius = 0.5
+[shapes.emitter]
+emission = [4.0, 4.0, 4.0]
+"#;
+
+const CENTER: DVec3 = DVec3::new(0.4, 2.0, 0.3);
+
+fn exact(p: DVec3) -> f64 {
+    let to = CENTER - p;
+    let d2 = to.length_squared();
+    let sin2 = 0.25 / d2;
+    0.5 * 4.0 * sin2 * (to.y / d2.sqrt())
+}
+
+const SPP: [u32; 9] = [4, 8, 16, 32, 64, 128, 256, 512, 1024];
+const SEEDS: u64 = 8;
+
+/// Mean over seeds of the relMSE at each spp of `SPP` (prefixes of one render per seed).
+fn relmse_curve(sampler: &str) -> Vec<f64> {
+    let ov = format!("render.sampler=\"{sampler}\"");
+    let scene = load_toml("sobol-plane", PLANE, &[&ov]);
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let want: Vec<f64> = (0..w * h)
+        .map(|i| {
+            let ray = scene
+                .camera
+                .generate_ray((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+            let t = -ray.o.y / ray.d.y;
+            exact(ray.at(t).as_dvec3())
+        })
+        .collect();
+    let mut curve = vec![0.0; SPP.len()];
+    for seed in 0..SEEDS {
+        let settings = RenderSettings {
+            spp: 1024,
+            seed,
+            integrator: scene.integrator,
+            pass_spp: 4,
+            ..Default::default()
+        };
+        let mut k = 0;
+        render_with(&scene, &settings, None, &mut |p| {
+            if k < SPP.len() && p.spp_done == SPP[k] {
+                let film = p.film();
+                let e: f64 = (0..film.sum.len())
+                    .map(|i| ((film.mean(i).x - want[i]) / want[i]).powi(2))
+                    .sum::<f64>()
+                    / film.sum.len() as f64;
+                curve[k] += e / SEEDS as f64;
+                k += 1;
+            }
+            Control::Continue
+        })
+        .unwrap();
+        assert_eq!(k, SPP.len());
+    }
+    curve
+}
+
+/// Least-squares slope of log relMSE against log spp.
+fn slope(curve: &[f64]) -> f64 {
+    let xs: Vec<f64> = SPP.iter().map(|&n| (n as f64).ln()).collect();
+    let ys: Vec<f64> = curve.iter().map(|e| e.ln()).collect();
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+#[test]
+fn sobol_relmse_falls_faster_than_independent_on_the_plane_under_a_sphere() {
+    let ind = relmse_curve("independent");
+    let sob = relmse_curve("sobol");
+    let (si, ss) = (slope(&ind), slope(&sob));
+    for (k, n) in SPP.iter().enumerate() {
+        eprintln!(
+            "spp {n:>5}: relMSE independent {:.3e}, sobol {:.3e}, ratio {:.3}",
+            ind[k],
+            sob[k],
+            sob[k] / ind[k]
+        );
+    }
+    eprintln!("relMSE slope over 4…1024 spp: independent {si:.3}, sobol {ss:.3}");
+    // Independent samples: relMSE ∝ 1/n (8 seeds × 256 pixels: the fitted slope is within a
+    // few hundredths of −1).
+    assert!((si + 1.0).abs() < 0.1, "independent slope {si}");
+    // Sobol on this smooth 2-D integrand (plus the MIS-weighted BSDF strategy's silhouette
+    // edge): clearly steeper than 1/n, and a smaller error at every count past 4.
+    assert!(ss < -1.3, "sobol slope {ss}");
+    assert!(sob[SPP.len() - 1] < 0.2 * ind[SPP.len() - 1]);
+}
