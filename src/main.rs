@@ -395,6 +395,7 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
     meta.insert("spp".into(), result.spp.to_string());
     meta.insert("seconds".into(), format!("{:.6}", result.seconds));
     meta.insert("seed".into(), settings.seed.to_string());
+    meta.insert("sampler".into(), settings.integrator.sampler.name().into());
     if reference {
         cli_tools::reference_metadata(&mut meta, &args, &scene, &result.film);
     }

@@ -47,8 +47,18 @@ intensity = [10.0, 20.0, 30.0]
 
 #[test]
 fn point_light_on_a_diffuse_plane_matches_the_analytic_radiance() {
+    for sampler in ["independent", "sobol"] {
+        point_light_on_a_plane(sampler);
+    }
+}
+
+fn point_light_on_a_plane(sampler: &str) {
     let dir = temp_dir("plane");
-    let scene = Scene::load(&write(&dir, "plane.toml", PLANE), &LoadOptions::default()).unwrap();
+    let opts = LoadOptions {
+        overrides: vec![format!("render.sampler=\"{sampler}\"")],
+        ..Default::default()
+    };
+    let scene = Scene::load(&write(&dir, "plane.toml", PLANE), &opts).unwrap();
     let settings = RenderSettings {
         spp: 1,
         seed: 7,
@@ -76,7 +86,7 @@ fn point_light_on_a_diffuse_plane_matches_the_analytic_radiance() {
             let got = film.mean(film.index(x, y)).as_vec3();
             let err = ((got - expected).abs() / expected).max_element();
             // f32 rounding of the hit point and the direction: a few ulps, well under 1e-4.
-            assert!(err < 1e-4, "pixel ({x},{y}): {got} vs {expected}");
+            assert!(err < 1e-4, "{sampler} pixel ({x},{y}): {got} vs {expected}");
             checked += 1;
         }
     }
@@ -125,6 +135,18 @@ fn bad_scene_files_give_clear_errors() {
             &["gold", "not defined"],
         ),
         ("syntax", format!("{base}[camera\n"), &["line 4"]),
+        (
+            "bad sampler",
+            format!("{base}[render]\nsampler = \"halton\"\n"),
+            &["render.sampler", "halton", "independent, sobol"],
+        ),
+        (
+            "bad area sampling",
+            format!(
+                "{base}[[shapes]]\ntype = \"quad\"\nvertices = [[0,0,0],[1,0,0],[1,1,0],[0,1,0]]\n[shapes.emitter]\nemission = [1, 1, 1]\nsampling = \"cone\"\n"
+            ),
+            &["cone", "area, spherical"],
+        ),
     ];
     for (what, text, needles) in cases {
         let path = write(&dir, "bad.toml", text);
@@ -168,6 +190,7 @@ fn cli_writes_exr_with_metadata_and_png() {
     assert_eq!((img.width, img.height), (32, 24));
     assert_eq!(meta["spp"], "2");
     assert_eq!(meta["seed"], "9");
+    assert_eq!(meta["sampler"], "independent");
     assert_eq!(meta["version"], env!("CARGO_PKG_VERSION"));
     assert!(meta["seconds"].parse::<f64>().unwrap() >= 0.0);
     assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));

@@ -64,10 +64,16 @@ fn relmse_curve(sampler: &str) -> Vec<f64> {
             let ray = scene
                 .camera
                 .generate_ray((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+            // Pixels that see the light itself are left out (NaN: skipped below).
+            let (o, d) = (ray.o.as_dvec3(), ray.d.as_dvec3().normalize());
+            let oc = CENTER - o;
+            let miss = oc.length_squared() - oc.dot(d).powi(2) > 0.25;
             let t = -ray.o.y / ray.d.y;
-            exact(ray.at(t).as_dvec3())
+            if miss { exact(ray.at(t).as_dvec3()) } else { f64::NAN }
         })
         .collect();
+    let plane: Vec<usize> = (0..want.len()).filter(|&i| want[i].is_finite()).collect();
+    assert!(plane.len() > 200);
     let mut curve = vec![0.0; SPP.len()];
     for seed in 0..SEEDS {
         let settings = RenderSettings {
@@ -81,10 +87,11 @@ fn relmse_curve(sampler: &str) -> Vec<f64> {
         render_with(&scene, &settings, None, &mut |p| {
             if k < SPP.len() && p.spp_done == SPP[k] {
                 let film = p.film();
-                let e: f64 = (0..film.sum.len())
-                    .map(|i| ((film.mean(i).x - want[i]) / want[i]).powi(2))
+                let e: f64 = plane
+                    .iter()
+                    .map(|&i| ((film.mean(i).x - want[i]) / want[i]).powi(2))
                     .sum::<f64>()
-                    / film.sum.len() as f64;
+                    / plane.len() as f64;
                 curve[k] += e / SEEDS as f64;
                 k += 1;
             }
@@ -124,8 +131,8 @@ fn sobol_relmse_falls_faster_than_independent_on_the_plane_under_a_sphere() {
     // Independent samples: relMSE ∝ 1/n (8 seeds × 256 pixels: the fitted slope is within a
     // few hundredths of −1).
     assert!((si + 1.0).abs() < 0.1, "independent slope {si}");
-    // Sobol on this smooth 2-D integrand (plus the MIS-weighted BSDF strategy's silhouette
-    // edge): clearly steeper than 1/n, and a smaller error at every count past 4.
-    assert!(ss < -1.3, "sobol slope {ss}");
+    // Sobol on this smooth 2-D integrand: measured −2.09 (seeds 0–7), against −1.00 for
+    // independent samples. The bound leaves room for other seeds, not for 1/n.
+    assert!(ss < -1.7, "sobol slope {ss}");
     assert!(sob[SPP.len() - 1] < 0.2 * ind[SPP.len() - 1]);
 }
