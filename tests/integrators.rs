@@ -105,7 +105,10 @@ fn light_bsdf_and_mis_agree() {
         ),
     ];
     for (name, light, spp) in cases {
-        for (integrator, sampler) in ["direct", "path"].into_iter().flat_map(|i| SAMPLERS.map(|s| (i, s))) {
+        for (integrator, sampler) in ["direct", "path"]
+            .into_iter()
+            .flat_map(|i| SAMPLERS.map(|s| (i, s)))
+        {
             let text = format!("{STAGE}{light}");
             let mut estimates = Vec::new();
             for strategy in ["light", "bsdf", "mis"] {
@@ -202,8 +205,14 @@ emission = [0.5, 0.5, 0.5]
 "#;
     let path = dir.join("furnace.toml");
     std::fs::write(&path, text).unwrap();
-    for (strategy, sampler) in ["light", "bsdf", "mis"].into_iter().flat_map(|t| SAMPLERS.map(|s| (t, s))) {
-        let ov = [format!("render.strategy=\"{strategy}\""), sampler_override(sampler)];
+    for (strategy, sampler) in ["light", "bsdf", "mis"]
+        .into_iter()
+        .flat_map(|t| SAMPLERS.map(|s| (t, s)))
+    {
+        let ov = [
+            format!("render.strategy=\"{strategy}\""),
+            sampler_override(sampler),
+        ];
         let scene = load_path(&path, &[&ov[0], &ov[1]]);
         let film = render_film(&scene, 512, 5);
         let (m, se) = image_mean(&film);
@@ -244,7 +253,10 @@ type = "constant"
 radiance = [1.0, 1.0, 1.0]
 sampling = "cosine"
 "#;
-    for (integrator, sampler) in ["direct", "path"].into_iter().flat_map(|i| SAMPLERS.map(|s| (i, s))) {
+    for (integrator, sampler) in ["direct", "path"]
+        .into_iter()
+        .flat_map(|i| SAMPLERS.map(|s| (i, s)))
+    {
         for strategy in ["light", "bsdf", "mis"] {
             let ov = [
                 format!("render.integrator=\"{integrator}\""),

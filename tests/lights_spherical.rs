@@ -138,7 +138,12 @@ fn spherical_rectangle_and_triangle_chi2() {
         ("triangle, near, no normal", &t, no_normal(near_ctx()), 16),
         ("triangle, tilted receiver", &t, tilted_ctx(), 17),
         ("parallelogram as two triangles", &s, tilted_ctx(), 18),
-        ("unequal mesh", &m, ctx(Vec3::new(0.7, 0.3, 0.4), -Vec3::Z), 19),
+        (
+            "unequal mesh",
+            &m,
+            ctx(Vec3::new(0.7, 0.3, 0.4), -Vec3::Z),
+            19,
+        ),
     ];
     assert_eq!(cases.len(), N_PASS_TESTS);
     for (name, l, c, seed) in cases {
@@ -167,7 +172,10 @@ fn spherical_consistency_and_normalisation() {
             worst = worst.max((q - s.pdf).abs() / s.pdf);
             assert!((hit.p - s.p_light).length() < 1e-4, "{name}: point");
         }
-        assert!(worst <= 1e-4, "{name}: sample pdf vs pdf_li differ by {worst:e}");
+        assert!(
+            worst <= 1e-4,
+            "{name}: sample pdf vs pdf_li differ by {worst:e}"
+        );
         let axis = (centroid(&light) - c.p).normalize();
         let grid = SphericalGrid::cone(axis, cone_cos(&light, c.p, axis), 32, 64);
         let total: f64 = fine_masses(&grid, 2, &area_pdf_fn(&light, &c)).iter().sum();
@@ -201,7 +209,9 @@ fn spherical_square_irradiance_on_axis_beats_area() {
         let (mut sum, mut sq) = (0.0, 0.0);
         for i in 0..n {
             let v = match light.sample_li(&c, u2(41, i)) {
-                Some(smp) => smp.radiance.x as f64 * smp.wi.dot(c.n).max(0.0) as f64 / smp.pdf as f64,
+                Some(smp) => {
+                    smp.radiance.x as f64 * smp.wi.dot(c.n).max(0.0) as f64 / smp.pdf as f64
+                }
                 None => 0.0,
             };
             sum += v;
@@ -213,9 +223,15 @@ fn spherical_square_irradiance_on_axis_beats_area() {
     let (ms, ses) = estimate(&quad(AreaSampling::Spherical));
     let (ma, sea) = estimate(&quad(AreaSampling::Area));
     eprintln!("irradiance {exact:.6}: spherical {ms:.6} ± {ses:.2e}, area {ma:.6} ± {sea:.2e}");
-    assert!((ms - exact).abs() <= 4.0 * ses + 1e-12 * exact, "spherical irradiance off");
+    assert!(
+        (ms - exact).abs() <= 4.0 * ses + 1e-12 * exact,
+        "spherical irradiance off"
+    );
     assert!((ma - exact).abs() <= 4.0 * sea, "area irradiance off");
-    assert!(ses < 0.25 * sea, "spherical σ {ses} not well below area σ {sea}");
+    assert!(
+        ses < 0.25 * sea,
+        "spherical σ {ses} not well below area σ {sea}"
+    );
 }
 
 /// The stiff cases: every sample finite and consistent, `pdf_li` = sample pdf.
@@ -243,18 +259,43 @@ fn spherical_stiff_cases() {
         false,
     ));
     let cases = [
-        ("point almost in the plane", unit_quad(), ctx(Vec3::new(0.9, 0.1, 1e-4), -Vec3::Z)),
-        ("triangle, point almost in the plane", unit_triangle(), ctx(Vec3::new(0.9, 0.1, 1e-4), -Vec3::Z)),
-        ("tiny far quad", tiny, ctx(Vec3::new(3.0, -2.0, 100.0), -Vec3::Z)),
-        ("huge near quad", huge, ctx(Vec3::new(1.0, 2.0, 0.01), -Vec3::Z)),
-        ("huge near triangle", huge_tri, ctx(Vec3::new(1.0, 2.0, 0.01), -Vec3::Z)),
+        (
+            "point almost in the plane",
+            unit_quad(),
+            ctx(Vec3::new(0.9, 0.1, 1e-4), -Vec3::Z),
+        ),
+        (
+            "triangle, point almost in the plane",
+            unit_triangle(),
+            ctx(Vec3::new(0.9, 0.1, 1e-4), -Vec3::Z),
+        ),
+        (
+            "tiny far quad",
+            tiny,
+            ctx(Vec3::new(3.0, -2.0, 100.0), -Vec3::Z),
+        ),
+        (
+            "huge near quad",
+            huge,
+            ctx(Vec3::new(1.0, 2.0, 0.01), -Vec3::Z),
+        ),
+        (
+            "huge near triangle",
+            huge_tri,
+            ctx(Vec3::new(1.0, 2.0, 0.01), -Vec3::Z),
+        ),
     ];
     for (name, light, c) in cases {
         let (mut n_ok, mut worst, mut e) = (0, 0.0f32, 0.0f64);
         let n = 50_000;
         for i in 0..n {
-            let Some(s) = light.sample_li(&c, u2(61, i)) else { continue };
-            assert!(s.pdf.is_finite() && s.pdf > 0.0 && s.wi.is_finite(), "{name}: {s:?}");
+            let Some(s) = light.sample_li(&c, u2(61, i)) else {
+                continue;
+            };
+            assert!(
+                s.pdf.is_finite() && s.pdf > 0.0 && s.wi.is_finite(),
+                "{name}: {s:?}"
+            );
             let Some(hit) = intersect(&light, c.p, s.wi) else {
                 continue;
             };
@@ -263,8 +304,14 @@ fn spherical_stiff_cases() {
             e += s.radiance.x as f64 * s.wi.dot(-Vec3::Z).max(0.0) as f64 / s.pdf as f64;
             n_ok += 1;
         }
-        eprintln!("{name}: {n_ok}/{n} samples, worst pdf mismatch {worst:.2e}, E ≈ {:.4e}", e / n as f64);
-        assert!(n_ok as f64 > 0.99 * n as f64, "{name}: only {n_ok} samples reach the light");
+        eprintln!(
+            "{name}: {n_ok}/{n} samples, worst pdf mismatch {worst:.2e}, E ≈ {:.4e}",
+            e / n as f64
+        );
+        assert!(
+            n_ok as f64 > 0.99 * n as f64,
+            "{name}: only {n_ok} samples reach the light"
+        );
         assert!(worst <= 1e-3, "{name}: pdf mismatch {worst:e}");
         assert!(e.is_finite() && e > 0.0);
     }

@@ -69,7 +69,11 @@ fn relmse_curve(sampler: &str) -> Vec<f64> {
             let oc = CENTER - o;
             let miss = oc.length_squared() - oc.dot(d).powi(2) > 0.25;
             let t = -ray.o.y / ray.d.y;
-            if miss { exact(ray.at(t).as_dvec3()) } else { f64::NAN }
+            if miss {
+                exact(ray.at(t).as_dvec3())
+            } else {
+                f64::NAN
+            }
         })
         .collect();
     let plane: Vec<usize> = (0..want.len()).filter(|&i| want[i].is_finite()).collect();

@@ -1,7 +1,7 @@
 //! Solid-angle sampling of area lights in its stiff regimes, asked of the light directly: the
 //! irradiance estimate E = mean(L |cos θ| / pdf) against Lambert's exact polygon formula, for
 //! a point almost in a quad light's plane, a tiny far quad, a huge near quad and a huge near
-//! triangle (past 6.22 sr, where triangles fall back to area sampling).
+//! triangle (6.19 sr, just inside the range where triangles are sampled by solid angle).
 
 use anyhow::Result;
 use glam::{DVec3, Vec3};
@@ -62,9 +62,10 @@ pub fn run(_ctx: &CheckContext) -> Result<Vec<Outcome>> {
             [0.0, 0.0, -1.0],
         ),
         (
-            "spherical: huge near triangle",
+            // Ω = 6.19 sr, just inside the spherical range.
+            "spherical: huge near triangle (6.19 sr)",
             tri([[-1e3, -1e3, 0.0], [1e3, -1e3, 0.0], [0.0, 1e3, 0.0]]),
-            [1.0, 2.0, 0.01],
+            [1.0, 2.0, 10.0],
             [0.0, 0.0, -1.0],
         ),
     ];

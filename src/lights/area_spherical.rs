@@ -99,7 +99,12 @@ impl Rect {
 
     fn corners(&self) -> [DVec3; 4] {
         // Bilinear order: (0,0), (1,0), (0,1), (1,1).
-        [self.s, self.s + self.ex, self.s + self.ey, self.s + self.ex + self.ey]
+        [
+            self.s,
+            self.s + self.ex,
+            self.s + self.ey,
+            self.s + self.ex + self.ey,
+        ]
     }
 
     /// Which triangle holds the point q of the rectangle.

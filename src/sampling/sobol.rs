@@ -135,10 +135,12 @@ impl Sampler {
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
         match self.sobol_seed(2) {
-            Some((index, seed)) => Vec2::new(
-                sobol_burley::sample(index, 0, seed),
-                sobol_burley::sample(index, 1, seed),
-            ),
+            // One SIMD evaluation of dimensions 0–3 (the crate guarantees the same values as
+            // `sample(index, 0 and 1, seed)`); dimensions 2 and 3 are not used.
+            Some((index, seed)) => {
+                let [x, y, _, _] = sobol_burley::sample_4d(index, 0, seed);
+                Vec2::new(x, y)
+            }
             None => self.stream.next_2d(),
         }
     }
@@ -151,7 +153,10 @@ impl Sampler {
         let d = s.dimension;
         s.dimension = d.saturating_add(width);
         if d.saturating_add(width) <= SOBOL_DIMENSIONS {
-            let z = mix64(s.key.wrapping_add((d as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+            let z = mix64(
+                s.key
+                    .wrapping_add((d as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)),
+            );
             Some((s.index, (z >> 32) as u32))
         } else {
             self.stream.set_dimension(d);
@@ -188,7 +193,10 @@ mod tests {
             for p in pts {
                 let (cx, cy) = ((p.x * nx as f32) as usize, (p.y * ny as f32) as usize);
                 let c = cy * nx + cx;
-                assert!(!seen[c], "{what}: n {n}, cells {nx}×{ny}: two points in cell {c}");
+                assert!(
+                    !seen[c],
+                    "{what}: n {n}, cells {nx}×{ny}: two points in cell {c}"
+                );
                 seen[c] = true;
             }
         }
@@ -207,6 +215,15 @@ mod tests {
                 assert_elementary_intervals(&points(seed, dim, 256, 256), "block 256..512");
             }
         }
+    }
+
+    #[test]
+    fn pairs_are_the_first_two_sobol_dimensions() {
+        let mut s = Sampler::new(SamplerKind::Sobol, 4, 2, 9, 77);
+        let seed = s.sobol_seed(0).unwrap().1;
+        let p = s.next_2d();
+        assert_eq!(p.x, sobol_burley::sample(77, 0, seed));
+        assert_eq!(p.y, sobol_burley::sample(77, 1, seed));
     }
 
     #[test]
@@ -281,7 +298,10 @@ mod tests {
         }
         let sigma = (n as f64 / 144.0).sqrt();
         for (what, v) in [("pixels", px), ("seeds", sd), ("dimensions", dd)] {
-            assert!(v.abs() < 5.0 * sigma, "{what}: correlation sum {v}, σ {sigma}");
+            assert!(
+                v.abs() < 5.0 * sigma,
+                "{what}: correlation sum {v}, σ {sigma}"
+            );
         }
     }
 }

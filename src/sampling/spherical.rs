@@ -339,12 +339,19 @@ mod tests {
             let r = SphRect::new(p, s, ex, ey).unwrap();
             let omega = triangle_solid_angle(&[s, s + ex, s + ex + ey], p)
                 + triangle_solid_angle(&[s, s + ex + ey, s + ey], p);
-            assert!((r.solid_angle - omega).abs() < 1e-10 * omega, "Ω {}", r.solid_angle);
+            assert!(
+                (r.solid_angle - omega).abs() < 1e-10 * omega,
+                "Ω {}",
+                r.solid_angle
+            );
             for i in 0..64 {
                 for j in 0..64 {
                     let u = DVec2::new((i as f64 + 0.5) / 64.0, (j as f64 + 0.5) / 64.0);
                     let q = r.sample(u);
-                    let (a, b) = ((q - s).dot(ex) / ex.length_squared(), (q - s).dot(ey) / ey.length_squared());
+                    let (a, b) = (
+                        (q - s).dot(ex) / ex.length_squared(),
+                        (q - s).dot(ey) / ey.length_squared(),
+                    );
                     assert!((-1e-9..=1.0 + 1e-9).contains(&a) && (-1e-9..=1.0 + 1e-9).contains(&b));
                     assert!((q - s).dot(ex.cross(ey).normalize()).abs() < 1e-9);
                     let back = r.invert(q);

@@ -18,17 +18,17 @@ use crate::camera::Camera;
 use crate::geometry::{Ray, RayOffset, Rgb};
 use crate::image::{TextureSystem, Wrap};
 use crate::integrator::{Heuristic, IntegratorKind, PathSettings, Strategy};
-use crate::sampling::SamplerKind;
 use crate::lights::selection::{LightSelector, Selection};
 use crate::lights::{
-    AreaLight, AreaSampling, ConstantEnv, DirectionalLight, EmissionTexture, EnvMap, EnvSampling, EnvTable,
-    Light, LineLight, LineSampling, PointLight, SceneSphere, SphereLight, SphereSampling,
+    AreaLight, AreaSampling, ConstantEnv, DirectionalLight, EmissionTexture, EnvMap, EnvSampling,
+    EnvTable, Light, LineLight, LineSampling, PointLight, SceneSphere, SphereLight, SphereSampling,
     SpotLight,
 };
 use crate::materials::{
     Conductor, ConductorFresnel, Dielectric, Diffuse, Material, Metal, Plastic, Texture,
     TrowbridgeReitz,
 };
+use crate::sampling::SamplerKind;
 use schema::{ColorDesc, EmitterDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc};
 
 /// A triangle mesh: positions and indices shared with Embree, optional shading normals and UVs.

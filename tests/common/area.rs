@@ -154,10 +154,12 @@ pub fn cone_cos(light: &AreaLight, p: Vec3, axis: Vec3) -> f64 {
     (c.acos() * 1.05).min(PI).cos()
 }
 
-pub fn area_pdf_fn<'a>(light: &'a AreaLight, c: &'a LightSampleContext) -> impl Fn(Vec3) -> f64 + 'a {
+pub fn area_pdf_fn<'a>(
+    light: &'a AreaLight,
+    c: &'a LightSampleContext,
+) -> impl Fn(Vec3) -> f64 + 'a {
     move |d: Vec3| match intersect(light, c.p, d) {
         Some(h) => light.pdf_li(c, d, Some(&h)) as f64,
         None => 0.0,
     }
 }
-
