@@ -179,12 +179,16 @@ fn reference_records_how_it_was_made() {
         TINY,
         "--strategy",
         "light",
+        "--sampler",
+        "sobol",
         "-o",
         r.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{out:?}");
     let (img, meta) = read_exr(&r).unwrap();
     assert!(meta["reference"].contains("strategy mis"), "{meta:?}");
+    // Independent samples, whatever the flags: the noise floor assumes them.
+    assert_eq!(meta["sampler"], "independent");
     assert_eq!(meta["integrator"], "path");
     assert_eq!(meta["max_depth"], "8");
     let floor: f64 = meta["noise_floor_relmse"].parse().unwrap();
