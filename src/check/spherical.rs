@@ -15,8 +15,7 @@ use crate::sampling::SampleStream;
 fn polygon_irradiance(p: DVec3, n: DVec3, verts: &[DVec3], l: f64) -> f64 {
     let u: Vec<DVec3> = verts.iter().map(|v| (*v - p).normalize()).collect();
     let mut sum = 0.0;
-    for i in 0..u.len() {
-        let (a, b) = (u[i], u[(i + 1) % u.len()]);
+    for (&a, &b) in u.iter().zip(u.iter().cycle().skip(1)) {
         let c = a.cross(b);
         // The angle by atan2: accurate for the tiny angles of a far polygon.
         let angle = c.length().atan2(a.dot(b));

@@ -77,7 +77,7 @@ impl Rect {
         // The corner of each triangle that the other lacks; the two shared ones are the diagonal.
         let lone = |t: &[DVec3; 3], other: &[DVec3; 3]| -> Option<usize> {
             let only: Vec<usize> = (0..3).filter(|&i| !other.contains(&t[i])).collect();
-            (only.len() == 1).then(|| only[0])
+            if only.len() == 1 { Some(only[0]) } else { None }
         };
         let (k, l) = (lone(&t0, &t1)?, lone(&t1, &t0)?);
         let (s, far_corner) = (t0[k], t1[l]);

@@ -187,7 +187,7 @@ impl SphRect {
             z = -z;
             z0 = -z0;
         }
-        if !(z0 < 0.0) {
+        if z0.is_nan() || z0 >= 0.0 {
             return None;
         }
         let (x0, y0) = (d.dot(x), d.dot(y));
