@@ -11,6 +11,7 @@ mod envmaps;
 mod far;
 mod hits;
 mod spheres;
+mod spherical;
 
 use std::path::{Path, PathBuf};
 
@@ -159,6 +160,7 @@ pub fn groups() -> Vec<(&'static str, Group)> {
         ("hits", hits::run as Group),
         ("envmaps", envmaps::run as Group),
         ("degenerate", degenerate::run as Group),
+        ("spherical", spherical::run as Group),
     ]
 }
 

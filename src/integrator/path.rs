@@ -18,7 +18,7 @@ use glam::Vec3;
 use crate::geometry::{Frame, Ray, RayOffset, Rgb};
 use crate::integrator::aov::{AovSink, NoAov};
 use crate::lights::{EmitterHit, LightSample, LightSampleContext};
-use crate::sampling::rng::SampleStream;
+use crate::sampling::{Sampler, SamplerKind};
 use crate::sampling::{balance_heuristic, power_heuristic};
 use crate::scene::{Scene, SurfaceHit};
 
@@ -58,6 +58,8 @@ pub struct PathSettings {
     pub rr_depth: u32,
     /// How rays leave surfaces.
     pub offset: RayOffset,
+    /// Which uniform numbers the samples use (`render.sampler`).
+    pub sampler: SamplerKind,
 }
 
 impl Default for PathSettings {
@@ -68,6 +70,7 @@ impl Default for PathSettings {
             max_depth: 8,
             rr_depth: 3,
             offset: RayOffset::default(),
+            sampler: SamplerKind::default(),
         }
     }
 }
@@ -99,7 +102,7 @@ pub fn li(
     scene: &Scene,
     ray: Ray,
     s: &PathSettings,
-    stream: &mut SampleStream,
+    stream: &mut Sampler,
     stats: &mut PathStats,
 ) -> Rgb {
     li_aov(scene, ray, s, stream, stats, &mut NoAov)
@@ -111,7 +114,7 @@ pub fn li_aov<A: AovSink>(
     scene: &Scene,
     ray: Ray,
     s: &PathSettings,
-    stream: &mut SampleStream,
+    stream: &mut Sampler,
     stats: &mut PathStats,
     aov: &mut A,
 ) -> Rgb {
@@ -180,7 +183,8 @@ pub fn li_aov<A: AovSink>(
             n: n_facing,
         };
 
-        // Next-event estimation.
+        // Next-event estimation. The bounce's dimensions start here (Sobol's fixed layout).
+        stream.start_bounce(depth);
         if s.strategy != Strategy::Bsdf && !material.is_delta() {
             let u_sel = stream.next_f32();
             let u_light = stream.next_2d();

@@ -18,7 +18,7 @@ use serde::Deserialize;
 
 use crate::geometry::{Rgb, luminance};
 use crate::scene::LoadCtx;
-pub use area::{AreaLight, EmissionTexture, EmitterDesc};
+pub use area::{AreaLight, AreaSampling, EmissionTexture, EmitterDesc};
 pub use constant::ConstantEnv;
 pub use directional::DirectionalLight;
 pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
@@ -269,7 +269,7 @@ impl Light {
             Light::Line(l) => l.sampling.name(),
             Light::EnvMap(l) => l.sampling().name(),
             Light::Constant(l) => l.sampling().name(),
-            Light::Area(_) => "area",
+            Light::Area(l) => l.sampling.name(),
             Light::Point(_) | Light::Spot(_) | Light::Directional(_) => "delta",
         }
     }

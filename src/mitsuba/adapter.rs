@@ -261,6 +261,9 @@ fn integrator(mi: &MiScene, sphere: &SceneSphere) -> (IntegratorKind, PathSettin
             max_depth,
             rr_depth: (mi.rr_depth.max(1) - 1) as u32,
             offset,
+            // Mitsuba's `sample_count` sets the spp; the streams stay luz's independent ones
+            // (the suite's z-test assumes independent samples).
+            sampler: crate::sampling::SamplerKind::Independent,
         },
     )
 }

@@ -90,6 +90,8 @@ pub struct RenderDesc {
     pub rr_depth: Option<u32>,
     /// Light selection for next-event estimation: `power` (default) or `uniform`.
     pub light_selection: Option<String>,
+    /// The samples' uniform numbers: `independent` (default) or `sobol`.
+    pub sampler: Option<String>,
     /// How rays leave surfaces: `"scaled"` (default, ulp-scaled offsets) or a fixed distance
     /// (only to show why it fails far from the origin).
     pub ray_offset: Option<OffsetDesc>,

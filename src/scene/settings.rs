@@ -11,6 +11,7 @@ use crate::camera::Camera;
 use crate::geometry::RayOffset;
 use crate::integrator::{Heuristic, IntegratorKind, PathSettings, Strategy};
 use crate::lights::selection::Selection;
+use crate::sampling::SamplerKind;
 
 /// The camera, in world space, and the whole-scene transform: `world`, then (with `rebase`)
 /// the shift that puts the camera at the origin, where f32 coordinates are finest.
@@ -112,6 +113,12 @@ pub fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, Pa
         Some(schema::OffsetDesc::Fixed(e)) if *e >= 0.0 => RayOffset::Fixed(*e),
         Some(schema::OffsetDesc::Fixed(e)) => bail!("field `render.ray_offset`: {e} is negative"),
     };
+    let sampler = match &r.sampler {
+        None => SamplerKind::default(),
+        Some(n) => SamplerKind::parse(n).ok_or_else(|| {
+            anyhow!("field `render.sampler`: `{n}` is not one of independent, sobol")
+        })?,
+    };
     Ok((
         kind,
         PathSettings {
@@ -120,6 +127,7 @@ pub fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, Pa
             max_depth,
             rr_depth,
             offset,
+            sampler,
         },
     ))
 }
