@@ -6,6 +6,7 @@ pub mod area;
 pub mod constant;
 pub mod directional;
 pub mod envmap;
+pub mod goniometric;
 pub mod line;
 pub mod point;
 pub mod selection;
@@ -22,6 +23,7 @@ pub use area::{AreaLight, EmissionTexture, EmitterDesc};
 pub use constant::ConstantEnv;
 pub use directional::DirectionalLight;
 pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
+pub use goniometric::GoniometricLight;
 pub use line::{LineLight, LineSampling};
 pub use point::PointLight;
 pub use sphere::{SphereLight, SphereSampling};
@@ -154,6 +156,7 @@ light_descs! {
     "envmap" => Envmap(envmap),
     "constant" => Constant(constant),
     "line" => Line(line),
+    "goniometric" => Goniometric(goniometric),
 }
 
 /// Every light of luz; match-dispatched.
@@ -167,6 +170,7 @@ pub enum Light {
     Area(AreaLight),
     EnvMap(EnvMap),
     Constant(ConstantEnv),
+    Goniometric(GoniometricLight),
 }
 
 impl Light {
@@ -182,6 +186,7 @@ impl Light {
             Light::Area(l) => l.sample_li(ctx, u),
             Light::EnvMap(l) => l.sample_li(ctx, u),
             Light::Constant(l) => l.sample_li(ctx, u),
+            Light::Goniometric(l) => l.sample_li(ctx, u),
         }
     }
 
@@ -196,6 +201,7 @@ impl Light {
             Light::Area(l) => l.pdf_li(ctx, wi, hit),
             Light::EnvMap(l) => l.pdf_li(ctx, wi, hit),
             Light::Constant(l) => l.pdf_li(ctx, wi, hit),
+            Light::Goniometric(l) => l.pdf_li(ctx, wi, hit),
         }
     }
 
@@ -210,6 +216,7 @@ impl Light {
             Light::Area(l) => l.phi(sphere),
             Light::EnvMap(l) => l.phi(sphere),
             Light::Constant(l) => l.phi(sphere),
+            Light::Goniometric(l) => l.phi(sphere),
         }
     }
 
@@ -229,7 +236,8 @@ impl Light {
             | Light::Directional(_)
             | Light::Line(_)
             | Light::EnvMap(_)
-            | Light::Constant(_) => Rgb::ZERO,
+            | Light::Constant(_)
+            | Light::Goniometric(_) => Rgb::ZERO,
         }
     }
 
@@ -244,7 +252,8 @@ impl Light {
             | Light::Spot(_)
             | Light::Directional(_)
             | Light::Line(_)
-            | Light::Area(_) => Rgb::ZERO,
+            | Light::Area(_)
+            | Light::Goniometric(_) => Rgb::ZERO,
         }
     }
 
@@ -256,7 +265,11 @@ impl Light {
     /// Delta lights (no ray can hit them): their samples carry pdf 1 and `pdf_li` is 0.
     pub fn is_delta(&self) -> bool {
         match self {
-            Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Line(_) => true,
+            Light::Point(_)
+            | Light::Spot(_)
+            | Light::Directional(_)
+            | Light::Line(_)
+            | Light::Goniometric(_) => true,
             Light::Sphere(_) | Light::Area(_) | Light::EnvMap(_) | Light::Constant(_) => false,
         }
     }
@@ -270,7 +283,9 @@ impl Light {
             Light::EnvMap(l) => l.sampling().name(),
             Light::Constant(l) => l.sampling().name(),
             Light::Area(_) => "area",
-            Light::Point(_) | Light::Spot(_) | Light::Directional(_) => "delta",
+            Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Goniometric(_) => {
+                "delta"
+            }
         }
     }
 
@@ -284,6 +299,7 @@ impl Light {
             Light::Area(_) => "area",
             Light::EnvMap(_) => "envmap",
             Light::Constant(_) => "constant",
+            Light::Goniometric(_) => "goniometric",
         }
     }
 }
