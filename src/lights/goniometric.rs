@@ -281,13 +281,14 @@ mod tests {
                 .max_element()
                 < 1e-6
         );
-        // Half the texels are inner (the diamond is half the square): Φ = 4π·2·(3+1)/2.
+        // Each texel covers 4π/64 sr; 24 texel centres lie strictly inside the diamond (value 3),
+        // 40 on or outside it (value 1): Φ = 4π · 2 · (3·24 + 40)/64 = 14π.
         let phi = l.phi(&SceneSphere {
             center: Vec3::ZERO,
             radius: 1.0,
         });
         assert!(
-            (phi - Vec3::splat(16.0 * PI)).abs().max_element() < 1e-4,
+            (phi - Vec3::splat(14.0 * PI)).abs().max_element() < 1e-4,
             "{phi}"
         );
     }
