@@ -24,7 +24,9 @@ use crate::lights::{
     AreaLight, ConstantEnv, DirectionalLight, EmissionTexture, EnvMap, EnvSampling, EnvTable,
     Light, PointLight, SceneSphere,
 };
-use crate::scene::{LoadCtx, LoadOptions, LoadStats, Plan, Scene, Shape, ShapeGeom, load_mesh_file};
+use crate::scene::{
+    LoadCtx, LoadOptions, LoadStats, Plan, Scene, Shape, ShapeGeom, load_mesh_file,
+};
 
 pub fn build(path: &Path, mi: MiScene, opts: &LoadOptions) -> Result<Scene> {
     let mut log = mi.log.clone();
@@ -32,7 +34,11 @@ pub fn build(path: &Path, mi: MiScene, opts: &LoadOptions) -> Result<Scene> {
     let device = embree::Device::for_threads(opts.threads)?;
     // Meshes and images open through a LoadCtx, like a TOML scene's (the Mitsuba plugins have
     // already resolved every path and recorded the files for the scene hash).
-    let cx = LoadCtx::new(glam::Mat4::IDENTITY, path.parent().unwrap_or(Path::new(".")), &opts.light_sampling);
+    let cx = LoadCtx::new(
+        glam::Mat4::IDENTITY,
+        path.parent().unwrap_or(Path::new(".")),
+        &opts.light_sampling,
+    );
     let mut builder = embree::SceneBuilder::new(device, opts.build)?;
     let mut stats = LoadStats::default();
     let mut plan = Plan::default();
