@@ -320,7 +320,8 @@ fn scene_hash_covers_included_and_referenced_files() {
             defines: defines.iter().map(|s| s.to_string()).collect(),
             ..Default::default()
         };
-        luz::tools::parts::scene_hash(&dir.join("scene.xml"), &opts, &[]).unwrap()
+        let scene = luz::scene::Scene::load(&dir.join("scene.xml"), &opts).unwrap();
+        luz::tools::parts::scene_hash(&scene, &opts)
     };
     let h0 = hash(&[]);
     assert_eq!(h0, hash(&[]));
