@@ -569,9 +569,14 @@ fn target_stop_is_the_same_for_threads_pass_sizes_and_a_resume() {
     let capped = to_target(&scene, &base, &Target::new(1e-9, 16, 37).unwrap());
     assert!(!capped.reached);
     assert_eq!(capped.spp, 37);
-    // A pass callback asking to stop is obeyed (as Ctrl-C is).
+    // A pass callback asking to stop is obeyed (as Ctrl-C is): with 1-spp passes (the
+    // default pass size adapts), the third pass ends at 3 spp.
     let mut n = 0;
-    let r = render_to_target(&scene, &base, &t, None, &mut |_, _| {
+    let one_spp = RenderSettings {
+        pass_spp: 1,
+        ..base.clone()
+    };
+    let r = render_to_target(&scene, &one_spp, &t, None, &mut |_, _| {
         n += 1;
         if n == 3 {
             Control::Stop
