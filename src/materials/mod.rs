@@ -26,7 +26,7 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 
 use crate::geometry::Rgb;
-use crate::image::{Texture as ImageTexture, oiio::srgb_to_linear};
+use crate::image::{ImageF32, Texture as ImageTexture, Wrap, oiio::srgb_to_linear};
 pub use conductor::{Conductor, ConductorFresnel, Metal};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
@@ -43,6 +43,12 @@ pub enum Texture {
         image: Arc<ImageTexture>,
         srgb: bool,
     },
+    /// The same image held in memory, after bad texels were cleaned (Rust bilinear, same
+    /// convention as `Image`): OpenImageIO's filter would spread a bad texel to its neighbours.
+    InMemory {
+        image: Arc<ImageF32>,
+        srgb: bool,
+    },
 }
 
 impl Texture {
@@ -51,6 +57,10 @@ impl Texture {
             Texture::Constant(c) => *c,
             Texture::Image { image, srgb } => {
                 let c = Vec3::from(image.lookup(uv.x, 1.0 - uv.y));
+                if *srgb { c.map(srgb_to_linear) } else { c }
+            }
+            Texture::InMemory { image, srgb } => {
+                let c = Vec3::from(image.bilinear(uv.x, 1.0 - uv.y, Wrap::Periodic, Wrap::Periodic));
                 if *srgb { c.map(srgb_to_linear) } else { c }
             }
         }

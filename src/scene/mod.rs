@@ -4,6 +4,7 @@
 pub mod ply;
 pub mod schema;
 pub mod transform;
+pub mod validate;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -144,7 +145,7 @@ pub struct LoadOptions {
 
 impl Scene {
     pub fn load(path: &Path, opts: &LoadOptions) -> Result<Scene> {
-        let text = std::fs::read_to_string(path)
+        let text = crate::limits::read_text(path)
             .with_context(|| format!("cannot read scene file {}", path.display()))?;
         let file = parse(&text, &opts.overrides)
             .with_context(|| format!("in scene file {}", path.display()))?;
@@ -361,6 +362,10 @@ fn check_finite(v: &toml::Value, path: &str) -> Result<()> {
         toml::Value::Float(f) if !f.is_finite() => {
             bail!("field `{path}` is {f}: numbers in a scene must be finite")
         }
+        // Scene numbers are f32: a larger value would become infinite when converted.
+        toml::Value::Float(f) if f.abs() > f32::MAX as f64 => {
+            bail!("field `{path}` is {f}: beyond the f32 range (±3.4e38)")
+        }
         toml::Value::Table(t) => {
             for (k, v) in t {
                 let p = if path.is_empty() {
@@ -449,6 +454,7 @@ fn plan(file: &SceneFile, base: &Path) -> Plan {
 }
 
 fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Result<Scene> {
+    validate::check_file(&file)?;
     let mut plan = plan(&file, base);
     let c = &file.camera;
     if c.resolution[0] == 0 || c.resolution[1] == 0 {
@@ -469,17 +475,17 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     if file.render.rebase {
         world = Mat4::from_translation(-world.transform_point3(Vec3::from(c.from))) * world;
     }
-    uniform_scale(&world)
-        .ok_or_else(|| anyhow!("field `world`: the whole-scene transform must scale uniformly"))?;
+    uniform_scale(&world).context("field `world`")?;
     let world_rotation = world.to_scale_rotation_translation().1;
-    let camera = Camera::look_at(
+    let (camera, camera_note) = Camera::checked(
         world.transform_point3(Vec3::from(c.from)),
         world.transform_point3(Vec3::from(c.to)),
-        world.transform_vector3(Vec3::from(c.up)),
+        c.up.map(|u| world.transform_vector3(Vec3::from(u))),
         c.fov,
         c.resolution[0],
         c.resolution[1],
-    );
+    )?;
+    crate::film::check_size(c.resolution[0], c.resolution[1]).context("field `camera.resolution`")?;
 
     let mut images = Images::default();
     // Materials: named ones from the file, plus a default grey for shapes that name none.
@@ -545,11 +551,13 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 let center = m.transform_point3(Vec3::from(*center));
                 // A sphere stays a sphere under similarity transforms only.
                 let scale = uniform_scale(&m)
-                    .ok_or_else(|| anyhow!("{what}: a sphere's transform must scale uniformly"))?;
+                    .with_context(|| format!("{what}: a sphere's transform"))?;
                 let radius = radius * scale;
                 if radius.is_nan() || radius <= 0.0 {
                     bail!("{what}: field `radius` must be positive, got {radius}");
                 }
+                crate::limits::check_point(&format!("{what}: the sphere's centre"), center)?;
+                crate::limits::check_length(&format!("{what}: the sphere's radius"), radius)?;
                 let geom = SphereGeom { center, radius };
                 builder.add_sphere(geom)?;
                 let light = match emitter {
@@ -619,6 +627,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     Vec2::new(1.0, 1.0),
                     Vec2::new(0.0, 1.0),
                 ]);
+                check_positions(&what, &pos)?;
                 let tris = Arc::new(TriangleBuffers::new(pos, vec![[0, 1, 2], [0, 2, 3]])?);
                 stats.mesh_bytes += tris.bytes() as u64;
                 stats.stored_triangles += 2;
@@ -652,7 +661,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 emitter,
             } => {
                 let ply_path = resolve(base, ply_file);
-                let m = transform::compose(transform);
+                let m = world * transform::compose(transform);
                 let t = std::time::Instant::now();
                 let mesh = load_ply(&ply_path, &m)
                     .with_context(|| format!("{what}: PLY file {}", ply_path.display()))?;
@@ -703,7 +712,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                     named.insert(mesh_name.clone(), (Arc::new(meshes), child));
                 }
                 let (meshes, child) = &named[mesh_name];
-                let m = transform::compose(transform);
+                let m = world * transform::compose(transform);
                 if !m.is_finite() || m.determinant() == 0.0 {
                     bail!("{what}: the instance transform is singular or not finite");
                 }
@@ -791,6 +800,10 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
     stats.build_s += t.elapsed().as_secs_f64();
     drop(named);
     let (lo, hi) = accel.bounds();
+    if lo.cmple(hi).all() {
+        crate::limits::check_point("the scene's geometry (bounding box corner)", lo)?;
+        crate::limits::check_point("the scene's geometry (bounding box corner)", hi)?;
+    }
     let sphere = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
         SceneSphere {
             center: (lo + hi) * 0.5,
@@ -825,6 +838,10 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                         bail!("{what}: a point light takes exactly one of `intensity` and `power`")
                     }
                 };
+                crate::limits::check_point(
+                    &format!("{what}: field `position`"),
+                    world.transform_point3(Vec3::from(*position)),
+                )?;
                 lights.push(Light::Point(light));
                 light_names.push(name.clone().unwrap_or(what));
             }
@@ -838,6 +855,7 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 falloff_start,
             } => {
                 let position = world.transform_point3(Vec3::from(*position));
+                crate::limits::check_point(&format!("{what}: field `position`"), position)?;
                 let axis = match (direction, to) {
                     (Some(d), None) => world.transform_vector3(Vec3::from(*d)),
                     (None, Some(t)) => world.transform_point3(Vec3::from(*t)) - position,
@@ -951,7 +969,13 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                         anyhow!("{what}: line light sampling `{n}` is not one of angle, uniform")
                     })?,
                 };
-                if p0 == p1 {
+                let (q0, q1) = (
+                    world.transform_point3(Vec3::from(*p0)),
+                    world.transform_point3(Vec3::from(*p1)),
+                );
+                crate::limits::check_point(&format!("{what}: field `p0`"), q0)?;
+                crate::limits::check_point(&format!("{what}: field `p1`"), q1)?;
+                if q0 == q1 {
                     bail!("{what}: the line light's endpoints coincide");
                 }
                 let light = LineLight::new(
@@ -985,12 +1009,23 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         })?,
     };
     let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
+    for (p, name) in powers.iter().zip(&light_names) {
+        if !p.is_finite() {
+            bail!("light `{name}`: its power is {p} (the emission overflows f32): lower it");
+        }
+    }
     let selector = LightSelector::new(&powers, selection);
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].is_infinite())
         .collect();
 
-    let mut log = Vec::new();
+    let mut log: Vec<String> = camera_note.into_iter().collect();
+    if lights.is_empty() {
+        eprintln!(
+            "luz: warning: {}: the scene has no lights (no [[lights]] and no emitters): the image will be black",
+            path.display()
+        );
+    }
     log.push(format!(
         "geometry: {} meshes ({} triangles), {} spheres; bounding sphere radius {:.4}",
         plan.meshes, plan.triangles, plan.spheres, sphere.radius
@@ -1110,6 +1145,7 @@ pub fn load_ply(path: &Path, m: &Mat4) -> Result<Mesh> {
             bail!("vertex {i} is not finite after the transform ({p:?})");
         }
     }
+    check_positions("the mesh", &positions)?;
     let normals = normals.map(|mut n| {
         let nm = transform::normal_matrix(m);
         n.par_iter_mut()
@@ -1149,6 +1185,19 @@ pub fn load_mesh_file(path: &Path, m: &Mat4) -> Result<Vec<Mesh>> {
     }
 }
 
+/// What a scene texture's texels may be (see [`Images::scene_texture`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TexelRange {
+    Reflectance,
+    Radiance,
+}
+
+/// A loaded scene texture: through OpenImageIO, or the cleaned copy in memory.
+pub enum SceneImage {
+    Oiio(Arc<crate::image::Texture>),
+    Memory(Arc<crate::image::ImageF32>),
+}
+
 /// Image resources, created on first need: a scene without images never loads OpenImageIO.
 #[derive(Default)]
 pub struct Images {
@@ -1161,6 +1210,32 @@ impl Images {
             self.system = Some(TextureSystem::new()?);
         }
         Ok(self.system.as_ref().expect("created above"))
+    }
+
+    /// A scene texture, read whole now (so a truncated or unreadable file is an error at load,
+    /// not black pixels), its bad texels cleaned with a warning (`Reflectance`: clamped to
+    /// [0, 1]; `Radiance`: negative and non-finite set to 0, as for environment maps). A clean
+    /// image is served by OpenImageIO; a cleaned one from memory, since OpenImageIO's bilinear
+    /// would spread a bad texel over its neighbours.
+    pub fn scene_texture(&mut self, path: &Path, range: TexelRange) -> Result<SceneImage> {
+        let mut whole = crate::image::read_image_rgb(path)?;
+        let warning = match range {
+            TexelRange::Reflectance => {
+                let r = validate::sanitize_reflectance(&mut whole);
+                validate::reflectance_warning(&path.display().to_string(), &r)
+            }
+            TexelRange::Radiance => {
+                let r = crate::lights::envmap::sanitize_texels(&mut whole);
+                crate::lights::envmap::bad_texel_warning(&path.display().to_string(), &r)
+            }
+        };
+        match warning {
+            Some(w) => {
+                eprintln!("{w}");
+                Ok(SceneImage::Memory(Arc::new(whole)))
+            }
+            None => Ok(SceneImage::Oiio(self.texture(path)?)),
+        }
     }
 
     pub fn texture(&mut self, path: &Path) -> Result<Arc<crate::image::Texture>> {
@@ -1186,11 +1261,38 @@ fn is_srgb_encoded(path: &Path) -> bool {
     matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "bmp" | "tga" | "gif")
 }
 
-/// The scale factor of a similarity transform; `None` when it scales axes differently.
-fn uniform_scale(m: &Mat4) -> Option<f32> {
-    let s = m.to_scale_rotation_translation().0;
-    let tol = 1e-5 * s.x.abs();
-    ((s.x - s.y).abs() <= tol && (s.x - s.z).abs() <= tol).then_some(s.x.abs())
+/// The scale factor of a similarity transform; an error naming the problem when it is
+/// singular, not finite, or scales axes differently (column lengths compared in f64, so a
+/// uniform 1e30 is not mistaken for a non-uniform one).
+fn uniform_scale(m: &Mat4) -> Result<f32> {
+    if !m.is_finite() {
+        bail!("the transform is not finite");
+    }
+    let l = Mat3::from_mat4(*m).as_dmat3();
+    let s = [l.x_axis.length(), l.y_axis.length(), l.z_axis.length()];
+    if s.iter().any(|&v| v == 0.0) || l.determinant() == 0.0 {
+        bail!("the transform scales by 0 (singular): the scene would collapse to a point");
+    }
+    let tol = 1e-5 * s[0];
+    if (s[0] - s[1]).abs() > tol || (s[0] - s[2]).abs() > tol {
+        bail!("the transform must scale uniformly, but scales the axes by {s:?}");
+    }
+    let f = m.to_scale_rotation_translation().0.x.abs();
+    if !f.is_finite() || f == 0.0 {
+        bail!("the transform's scale {} is outside the f32 range", s[0]);
+    }
+    Ok(f)
+}
+
+/// Refuses mesh vertices outside the coordinate range (see [`crate::limits`]).
+fn check_positions(what: &str, pos: &[[f32; 3]]) -> Result<()> {
+    if let Some((i, p)) = pos.iter().enumerate().find(|(_, p)| {
+        let v = Vec3::from(**p);
+        !v.is_finite() || v.abs().max_element() > crate::limits::COORD_LIMIT
+    }) {
+        crate::limits::check_point(&format!("{what}: vertex {i}"), Vec3::from(*p))?;
+    }
+    Ok(())
 }
 
 /// The area light of an emissive mesh (sharing its triangle and UV buffers).
@@ -1214,17 +1316,9 @@ fn area_light(
                 bail!("{what}: textured emission needs UVs, and this mesh has none");
             }
             let path = resolve(base, texture);
-            // Lookups clamp bad values to 0; read the image once to warn about them.
-            let mut whole = crate::image::read_image_rgb(&path)?;
-            let report = crate::lights::envmap::sanitize_texels(&mut whole);
-            match crate::lights::envmap::bad_texel_warning(&path.display().to_string(), &report) {
-                // OpenImageIO's bilinear would spread a bad texel over its neighbours: serve
-                // the sanitised copy instead (same convention, Rust bilinear).
-                Some(w) => {
-                    eprintln!("{w}");
-                    EmissionTexture::InMemory(Arc::new(whole))
-                }
-                None => EmissionTexture::Image(images.texture(&path)?),
+            match images.scene_texture(&path, TexelRange::Radiance)? {
+                SceneImage::Oiio(t) => EmissionTexture::Image(t),
+                SceneImage::Memory(img) => EmissionTexture::InMemory(img),
             }
         }
     };
@@ -1321,9 +1415,10 @@ fn color(desc: &ColorDesc, base: &Path, images: &mut Images) -> Result<Texture> 
         ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
         ColorDesc::Texture { texture } => {
             let p = resolve(base, texture);
-            Ok(Texture::Image {
-                image: images.texture(&p)?,
-                srgb: is_srgb_encoded(&p),
+            let srgb = is_srgb_encoded(&p);
+            Ok(match images.scene_texture(&p, TexelRange::Reflectance)? {
+                SceneImage::Oiio(image) => Texture::Image { image, srgb },
+                SceneImage::Memory(image) => Texture::InMemory { image, srgb },
             })
         }
     }
@@ -1415,6 +1510,19 @@ fn material(desc: &MaterialDesc, base: &Path, images: &mut Images) -> Result<Mat
     })
 }
 
+/// Every `usemtl NAME` of the OBJ must name a material of its MTL files.
+fn check_usemtl(text: &[u8], mtl: &[tobj::Material]) -> Result<()> {
+    for line in String::from_utf8_lossy(text).lines() {
+        if let Some(name) = line.trim_start().strip_prefix("usemtl ") {
+            let name = name.trim();
+            if !mtl.iter().any(|m| m.name == name) {
+                bail!("`usemtl {name}` names no material of its MTL files (missing `mtllib`, or the MTL lacks it)");
+            }
+        }
+    }
+    Ok(())
+}
+
 /// One OBJ object, as [`load_obj`] returns it.
 pub struct ObjObject {
     pub name: String,
@@ -1474,11 +1582,39 @@ fn load_obj(
         single_index: true,
         ..Default::default()
     };
-    let (models, mtl) = tobj::load_obj(path, &opts).map_err(|e| anyhow!("cannot parse: {e}"))?;
-    let mtl = mtl.unwrap_or_default();
+    // Read with a bound (a FIFO or /dev/zero cannot grow a buffer without end); every MTL
+    // failure is kept, since tobj reports one only when no other MTL loaded.
+    let limit = crate::limits::max_memory();
+    let text = crate::limits::read_bounded(path, limit)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mtl_errors = std::cell::RefCell::new(Vec::new());
+    let (models, mtl) = tobj::load_obj_buf(&mut text.as_slice(), &opts, |p| {
+        let full = dir.join(p);
+        match crate::limits::read_bounded(&full, limit) {
+            Ok(bytes) => tobj::load_mtl_buf(&mut bytes.as_slice()).inspect_err(|e| {
+                mtl_errors
+                    .borrow_mut()
+                    .push(format!("MTL file {}: cannot parse: {e}", full.display()))
+            }),
+            Err(e) => {
+                mtl_errors.borrow_mut().push(format!("MTL file: {e:#}"));
+                Err(tobj::LoadError::OpenFileFailed)
+            }
+        }
+    })
+    .map_err(|e| anyhow!("cannot parse: {e}"))?;
+    // A missing or unparsable MTL is an error even where its materials are overridden (an
+    // instance's mesh): the file set is broken, and its emission may be read.
+    let mtl = mtl.map_err(|e| anyhow!("cannot load its MTL: {e}"))?;
+    if let Some(e) = mtl_errors.borrow().first() {
+        bail!("{e}");
+    }
+    for m in &mtl {
+        validate::check_mtl(m, emission_from_ka)?;
+    }
+    check_usemtl(&text, &mtl)?;
     let first_mtl = materials.len();
     if override_material.is_none() {
-        let dir = path.parent().unwrap_or(Path::new("."));
         for mat in &mtl {
             let reflectance = match &mat.diffuse_texture {
                 Some(file) => color(
@@ -1530,6 +1666,7 @@ fn load_obj(
         {
             bail!("object `{}`: vertex {i} is not finite ({p:?})", model.name);
         }
+        check_positions(&format!("object `{}`", model.name), &positions)?;
         let indices: Vec<[u32; 3]> = mesh
             .indices
             .chunks_exact(3)

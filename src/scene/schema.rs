@@ -33,8 +33,9 @@ pub struct SceneFile {
 pub struct CameraDesc {
     pub from: [f32; 3],
     pub to: [f32; 3],
-    #[serde(default = "default_up")]
-    pub up: [f32; 3],
+    /// Default +Y; when +Y is parallel to the view, the loader picks ±Z and says so under `-v`.
+    /// A degenerate `up` written in the file is an error.
+    pub up: Option<[f32; 3]>,
     /// Vertical field of view in degrees.
     #[serde(default = "default_fov")]
     pub fov: f32,
@@ -42,9 +43,6 @@ pub struct CameraDesc {
     pub resolution: [u32; 2],
 }
 
-fn default_up() -> [f32; 3] {
-    [0.0, 1.0, 0.0]
-}
 fn default_fov() -> f32 {
     40.0
 }
@@ -52,7 +50,7 @@ fn default_resolution() -> [u32; 2] {
     [256, 256]
 }
 
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilmDesc {
     pub spp: Option<u32>,
@@ -61,6 +59,18 @@ pub struct FilmDesc {
     /// Jitter samples inside the pixel (box filter); `false` samples pixel centres only.
     #[serde(default = "default_true")]
     pub jitter: bool,
+}
+
+/// The defaults of a scene without a `[film]` table: the same as an empty `[film]` table
+/// (a derived `Default` would give `jitter = false`).
+impl Default for FilmDesc {
+    fn default() -> Self {
+        FilmDesc {
+            spp: None,
+            output: None,
+            jitter: default_true(),
+        }
+    }
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -339,4 +349,67 @@ pub enum LightDesc {
 
 fn default_cone() -> f32 {
     30.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> SceneFile {
+        toml::from_str(text).unwrap_or_else(|e| panic!("{text}: {e}"))
+    }
+
+    /// Every table with defaults gives the same values whether it is absent or present and
+    /// empty (the class of the `[film] jitter` bug), and the documented defaults hold.
+    #[test]
+    fn documented_defaults_hold_with_and_without_their_table() {
+        let camera = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n";
+        let absent = parse(camera);
+        let empty = parse(&format!("{camera}[film]\n[render]\n[materials]\n[meshes]\n"));
+        assert_eq!(format!("{:?}", absent.film), format!("{:?}", empty.film));
+        assert_eq!(format!("{:?}", absent.render), format!("{:?}", empty.render));
+        assert!(absent.film.jitter, "README: jitter defaults to on");
+        assert_eq!(absent.film.spp, None);
+        assert_eq!(absent.camera.fov, 40.0);
+        assert_eq!(absent.camera.resolution, [256, 256]);
+        assert_eq!(absent.camera.up, None);
+        assert!(!absent.render.rebase);
+        let shapes = parse(&format!(
+            "{camera}[[shapes]]\ntype = \"sphere\"\n[shapes.emitter]\nemission = [1, 1, 1]\n\
+             [[shapes]]\ntype = \"quad\"\n\
+             [materials.d]\ntype = \"diffuse\"\n[materials.p]\ntype = \"plastic\"\n\
+             [materials.g]\ntype = \"dielectric\"\n\
+             [[lights]]\ntype = \"envmap\"\nfile = \"x.exr\"\n\
+             [[lights]]\ntype = \"spot\"\nposition = [0, 0, 0]\nto = [0, 0, 1]\nintensity = [1, 1, 1]\n"
+        ));
+        match &shapes.shapes[0] {
+            ShapeDesc::Sphere { center, radius, emitter: Some(e), .. } => {
+                assert_eq!((*center, *radius), ([0.0; 3], 1.0));
+                assert_eq!(e.emission_scale, 1.0);
+                assert!(!e.two_sided);
+            }
+            s => panic!("{s:?}"),
+        }
+        assert!(matches!(&shapes.shapes[1], ShapeDesc::Quad { vertices: None, .. }));
+        match &shapes.materials["d"] {
+            MaterialDesc::Diffuse { reflectance: ColorDesc::Rgb(r), two_sided } => {
+                assert_eq!((*r, *two_sided), ([0.5; 3], false));
+            }
+            m => panic!("{m:?}"),
+        }
+        match &shapes.materials["p"] {
+            MaterialDesc::Plastic { reflectance: ColorDesc::Rgb(r), roughness, ior, .. } => {
+                assert_eq!((*r, *roughness, *ior), ([0.5; 3], 0.1, 1.5));
+            }
+            m => panic!("{m:?}"),
+        }
+        assert!(matches!(&shapes.materials["g"], MaterialDesc::Dielectric { ior } if *ior == 1.5));
+        match &shapes.lights[0] {
+            LightDesc::Envmap { scale, table, transform, .. } => {
+                assert_eq!((*scale, *table, transform.len()), (1.0, [0, 0], 0));
+            }
+            l => panic!("{l:?}"),
+        }
+        assert!(matches!(&shapes.lights[1], LightDesc::Spot { cone_angle, .. } if *cone_angle == 30.0));
+    }
 }

@@ -3,7 +3,8 @@
 //! ([`reference`]), convergence curves of render variants over seeds ([`converge`]) and their
 //! plots ([`plot`]). Splitting a render over machines: part files, merges and checkpoints
 //! ([`parts`]). Large meshes: the BVH cross-check against obvhs ([`bvh_check`]), the
-//! large-mesh generator ([`gen_mesh`]) and the benchmarks ([`bench`]).
+//! large-mesh generator ([`gen_mesh`]) and the benchmarks ([`bench`]). Hostile input: the
+//! seeded fuzz harness ([`fuzz`]).
 //!
 //! The reported error follows Celarek et al. 2019 ("Quantifying the Error of Light Transport
 //! Algorithms"): the *expected* error, the mean over K independent seeds, with its standard
@@ -13,6 +14,7 @@ pub mod bench;
 pub mod bvh_check;
 pub mod converge;
 pub mod diff;
+pub mod fuzz;
 pub mod gen_mesh;
 pub mod parts;
 pub mod plot;
