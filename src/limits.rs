@@ -155,10 +155,23 @@ pub fn is_regular(path: &Path) -> bool {
     std::fs::metadata(path).is_ok_and(|m| m.is_file())
 }
 
+/// Longest line accepted in a text input (scene, OBJ, MTL): a file without newlines, such as
+/// `/dev/zero`, is refused after this many bytes instead of read to the memory limit.
+pub const MAX_LINE: usize = 1 << 20;
+
 /// Reads a whole input file, at most `limit` bytes (regular files are checked by size first;
 /// other files, such as FIFOs or devices, are read until the limit and refused beyond it).
 pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
-    let file =
+    read_with(path, limit, None)
+}
+
+/// [`read_bounded`] for text: also refused at the first line longer than [`MAX_LINE`].
+pub fn read_text_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    read_with(path, limit, Some(MAX_LINE))
+}
+
+fn read_with(path: &Path, limit: u64, max_line: Option<usize>) -> Result<Vec<u8>> {
+    let mut file =
         std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     let meta = file.metadata()?;
     if meta.is_dir() {
@@ -172,21 +185,40 @@ pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
         );
     }
     let mut buf = Vec::new();
-    file.take(limit + 1)
-        .read_to_end(&mut buf)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    if buf.len() as u64 > limit {
-        bail!(
-            "{} is not a regular file and yields more than {limit} bytes: refused",
-            path.display()
-        );
+    let mut chunk = vec![0u8; 1 << 16];
+    let mut line = 0usize;
+    loop {
+        let n = file
+            .read(&mut chunk)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        if n == 0 {
+            break;
+        }
+        if let Some(max) = max_line {
+            for &b in &chunk[..n] {
+                line = if b == b'\n' { 0 } else { line + 1 };
+                if line > max {
+                    bail!(
+                        "{} has a line longer than {max} bytes: not a text file (a device such as /dev/zero?)",
+                        path.display()
+                    );
+                }
+            }
+        }
+        buf.extend_from_slice(&chunk[..n]);
+        if buf.len() as u64 > limit {
+            bail!(
+                "{} is not a regular file and yields more than {limit} bytes: refused",
+                path.display()
+            );
+        }
     }
     Ok(buf)
 }
 
-/// [`read_bounded`] with the memory limit, as UTF-8 text.
+/// [`read_text_bounded`] with the memory limit, as UTF-8 text.
 pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = read_bounded(path, max_memory())?;
+    let bytes = read_text_bounded(path, max_memory())?;
     String::from_utf8(bytes).with_context(|| format!("{} is not UTF-8 text", path.display()))
 }
 
@@ -214,6 +246,10 @@ mod tests {
     fn non_regular_files_are_read_with_a_bound() {
         let e = read_bounded(Path::new("/dev/zero"), 1 << 16).unwrap_err();
         assert!(format!("{e:#}").contains("not a regular file"), "{e:#}");
+        let t = std::time::Instant::now();
+        let e = read_text(Path::new("/dev/zero")).unwrap_err();
+        assert!(format!("{e:#}").contains("not a text file"), "{e:#}");
+        assert!(t.elapsed().as_secs_f64() < 5.0, "refused at the first long line");
         let e = read_bounded(Path::new("/"), 1 << 16).unwrap_err();
         assert!(format!("{e:#}").contains("directory"), "{e:#}");
     }

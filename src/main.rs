@@ -424,7 +424,14 @@ fn fuzz_cmd(a: FuzzArgs) -> Result<()> {
         keep_failures: a.keep_failures,
     };
     let done = std::sync::atomic::AtomicU64::new(0);
-    let report = fuzz::run(&opts, &|_, _, _| {
+    let last = std::sync::Mutex::new(std::time::Instant::now());
+    let slow = std::env::var_os("LUZ_FUZZ_SLOW").is_some();
+    let report = fuzz::run(&opts, &|id, c, _| {
+        if slow {
+            let mut l = last.lock().expect("no poisoning");
+            eprintln!("{id} {} {} {:.3}", c.class, c.what, l.elapsed().as_secs_f64());
+            *l = std::time::Instant::now();
+        }
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         if n % 500 == 0 {
             eprintln!("luz: fuzz: {n} of {} cases", a.cases);

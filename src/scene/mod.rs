@@ -1585,12 +1585,12 @@ fn load_obj(
     // Read with a bound (a FIFO or /dev/zero cannot grow a buffer without end); every MTL
     // failure is kept, since tobj reports one only when no other MTL loaded.
     let limit = crate::limits::max_memory();
-    let text = crate::limits::read_bounded(path, limit)?;
+    let text = crate::limits::read_text_bounded(path, limit)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mtl_errors = std::cell::RefCell::new(Vec::new());
     let (models, mtl) = tobj::load_obj_buf(&mut text.as_slice(), &opts, |p| {
         let full = dir.join(p);
-        match crate::limits::read_bounded(&full, limit) {
+        match crate::limits::read_text_bounded(&full, limit) {
             Ok(bytes) => tobj::load_mtl_buf(&mut bytes.as_slice()).inspect_err(|e| {
                 mtl_errors
                     .borrow_mut()

@@ -84,10 +84,18 @@ pub fn check_material(m: &MaterialDesc) -> Result<()> {
 }
 
 pub fn check_emitter(e: &EmitterDesc) -> Result<()> {
+    non_negative("emitter.emission_scale", e.emission_scale)?;
     if let ColorDesc::Rgb(c) = &e.emission {
         emission("emitter.emission", c)?;
+        // The radiance is their product, in f32.
+        if c.iter().any(|x| !(x * e.emission_scale).is_finite()) {
+            bail!(
+                "fields `emitter.emission` {c:?} × `emission_scale` {} overflow f32",
+                e.emission_scale
+            );
+        }
     }
-    non_negative("emitter.emission_scale", e.emission_scale)
+    Ok(())
 }
 
 pub fn check_shape(s: &ShapeDesc) -> Result<()> {

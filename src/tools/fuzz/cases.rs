@@ -599,7 +599,8 @@ fn cli_case(id: u64, r: &mut Rng) -> Case {
         10 => ("sky --width 4294967295", outs(&["sky", "-o", "out/sky.exr", "--width", "4294967295"]), outs(&["out/sky.exr"]), Expect::Any, Signal::None),
         11 => ("sky --width 0", outs(&["sky", "-o", "out/sky.exr", "--width", "0"]), outs(&["out/sky.exr"]), Expect::Any, Signal::None),
         12 => ("SIGTERM during a render", plain(&["--spp", "100000"]), outs(&["out/x.exr", "out/x.png"]), Expect::Stopped, Signal::TermOnce),
-        13 => ("two SIGTERMs", plain(&["--spp", "100000"]), outs(&["out/x.exr", "out/x.png"]), Expect::Forced, Signal::TermTwice),
+        // Full resolution, one thread: the second signal arrives inside the first pass.
+        13 => ("two SIGTERMs", outs(&["render", scene, "-o", "out/x.exr", "{MAXMEM}", "--spp", "100000", "--threads", "1"]), outs(&["out/x.exr", "out/x.png"]), Expect::Forced, Signal::TermTwice),
         14 => ("--part stopped by --time 0", plain(&["--part", "0/2", "--spp", "6", "--time", "0", "-o", "out/p.exr"]), outs(&["out/p.exr"]), Expect::Stopped, Signal::None),
         15 => ("SIGTERM during a part", plain(&["--part", "1/2", "--spp", "100000", "-o", "out/p.exr"]), outs(&["out/p.exr"]), Expect::Stopped, Signal::TermOnce),
         16 => ("reference --spp 0", { let mut a = plain(&["--spp", "0"]); a[0] = "reference".into(); a }, vec![], Expect::Any, Signal::None),
@@ -675,8 +676,14 @@ pub fn generate(seed: u64, id: u64) -> Case {
             }
             files.extend(assets());
             let text = format!("{base}\n{add}");
-            // Images reach OpenImageIO: their own process. Meshes stay in the library.
-            let mode = if class == "image" { Mode::Subprocess } else { Mode::InProcess };
+            // Every in-process case runs in a worker process, so a crash in Embree or
+            // OpenImageIO is caught as that case's signal; a quarter of the image cases also
+            // run as their own `luz` process, for the exit codes of the OpenImageIO path.
+            let mode = if class == "image" && r.below(4) == 0 {
+                Mode::Subprocess
+            } else {
+                Mode::InProcess
+            };
             scene_case(id, class, format!("{scene_path}: {what}"), scene_path, text, files, small(false), mode)
         }
     }

@@ -234,7 +234,7 @@ pub fn run_subprocess(bin: &Path, case: &Case, dir: &Path, legacy: bool) -> Outc
             Signal::TermOnce => 1,
             Signal::TermTwice => 2,
         };
-        if sent < wants && t > Duration::from_millis(700 + 300 * sent as u64) {
+        if sent < wants && t > Duration::from_millis(700 + 20 * sent as u64) {
             // SAFETY: kill(2) on our own child's pid, which has not been reaped yet.
             unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
             sent += 1;
