@@ -505,6 +505,8 @@ fn check_outputs(args: &RenderArgs, inputs: &[PathBuf], files: &[&Path]) -> Resu
 }
 
 fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<i32> {
+    // Before the load, so that a SIGTERM during a long load still ends in a saved pass.
+    signals::install()?;
     let t0 = std::time::Instant::now();
     if reference {
         cli_tools::force_mis(&mut args);
@@ -548,7 +550,6 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<i32> {
     if reference {
         settings = luz::tools::reference::reference_settings(settings);
     }
-    signals::install()?;
     let mut out = args
         .output
         .clone()

@@ -126,7 +126,7 @@ pub fn render_with(
     let [cx0, cy0, cx1, cy1] = settings.crop.unwrap_or([0, 0, w, h]);
     if cx0 >= cx1 || cy0 >= cy1 || cx1 > w || cy1 > h {
         bail!(
-            "crop window {:?} is empty or outside the {w}×{h} image",
+            "--crop window {:?} is empty or outside the {w}×{h} image",
             [cx0, cy0, cx1, cy1]
         );
     }

@@ -599,8 +599,8 @@ fn cli_case(id: u64, r: &mut Rng) -> Case {
         10 => ("sky --width 4294967295", outs(&["sky", "-o", "out/sky.exr", "--width", "4294967295"]), outs(&["out/sky.exr"]), Expect::Any, Signal::None),
         11 => ("sky --width 0", outs(&["sky", "-o", "out/sky.exr", "--width", "0"]), outs(&["out/sky.exr"]), Expect::Any, Signal::None),
         12 => ("SIGTERM during a render", plain(&["--spp", "100000"]), outs(&["out/x.exr", "out/x.png"]), Expect::Stopped, Signal::TermOnce),
-        // Full resolution, one thread: the second signal arrives inside the first pass.
-        13 => ("two SIGTERMs", outs(&["render", scene, "-o", "out/x.exr", "{MAXMEM}", "--spp", "100000", "--threads", "1"]), outs(&["out/x.exr", "out/x.png"]), Expect::Forced, Signal::TermTwice),
+        // 1024², one thread: the second signal arrives inside the first pass.
+        13 => ("two SIGTERMs", outs(&["render", scene, "-o", "out/x.exr", "{MAXMEM}", "--spp", "100000", "--threads", "1", "--set", "camera.resolution=[1024,1024]"]), outs(&["out/x.exr", "out/x.png"]), Expect::Forced, Signal::TermTwice),
         14 => ("--part stopped by --time 0", plain(&["--part", "0/2", "--spp", "6", "--time", "0", "-o", "out/p.exr"]), outs(&["out/p.exr"]), Expect::Stopped, Signal::None),
         15 => ("SIGTERM during a part", plain(&["--part", "1/2", "--spp", "100000", "-o", "out/p.exr"]), outs(&["out/p.exr"]), Expect::Stopped, Signal::TermOnce),
         16 => ("reference --spp 0", { let mut a = plain(&["--spp", "0"]); a[0] = "reference".into(); a }, vec![], Expect::Any, Signal::None),

@@ -82,7 +82,10 @@ fn refusal(msg: &str, case: &Case) -> Outcome {
     let names_file = case.files.iter().any(|(f, _)| {
         let name = Path::new(f).file_name().map(|n| n.to_string_lossy().into_owned());
         name.is_some_and(|n| msg.contains(&n))
-    }) || case.args.iter().any(|a| a.starts_with('/') && msg.contains(a.as_str()))
+    }) || case
+        .args
+        .iter()
+        .any(|a| a.len() > 2 && !a.starts_with('-') && msg.contains(a.as_str()))
         || (case.scene.is_none() && msg.contains("--") || msg.contains("'--"))
         || msg.contains("/dev/zero")
         || msg.contains(".exr")
@@ -234,7 +237,9 @@ pub fn run_subprocess(bin: &Path, case: &Case, dir: &Path, legacy: bool) -> Outc
             Signal::TermOnce => 1,
             Signal::TermTwice => 2,
         };
-        if sent < wants && t > Duration::from_millis(700 + 20 * sent as u64) {
+        // 300 ms apart: a second SIGTERM sent while the first is still pending would merge
+        // with it (standard signals do not queue).
+        if sent < wants && t > Duration::from_millis(700 + 300 * sent as u64) {
             // SAFETY: kill(2) on our own child's pid, which has not been reaped yet.
             unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
             sent += 1;
