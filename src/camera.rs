@@ -55,7 +55,9 @@ impl Camera {
         crate::limits::check_point("camera.to", to)?;
         let forward = (to - from).normalize_or_zero();
         if forward == Vec3::ZERO || !forward.is_finite() {
-            bail!("fields `camera.from` and `camera.to` are the same point ({from:?}): the camera has no view direction");
+            bail!(
+                "fields `camera.from` and `camera.to` are the same point ({from:?}): the camera has no view direction"
+            );
         }
         let parallel = |u: Vec3| {
             let r = forward.cross(u.normalize_or_zero());
@@ -118,7 +120,12 @@ mod tests {
         let cases = [
             (Vec3::ONE, Vec3::ONE, None, "same point"),
             (Vec3::Y, Vec3::ZERO, Some(Vec3::Y), "parallel"),
-            (Vec3::Z, Vec3::ZERO, Some(Vec3::new(0.0, 0.0, -3.0)), "parallel"),
+            (
+                Vec3::Z,
+                Vec3::ZERO,
+                Some(Vec3::new(0.0, 0.0, -3.0)),
+                "parallel",
+            ),
             (Vec3::Z, Vec3::ZERO, Some(Vec3::ZERO), "nonzero"),
             (Vec3::new(0.0, 0.0, 2e19), Vec3::ZERO, None, "within"),
             (Vec3::splat(1e7), Vec3::splat(1e7 + 0.1), None, "same point"),

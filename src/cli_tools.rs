@@ -76,7 +76,9 @@ pub const MAX_THREADS: usize = 1024;
 pub fn parse_threads(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(n) if n <= MAX_THREADS => Ok(n),
-        Ok(n) => Err(format!("{n} threads: at most {MAX_THREADS} (0: one per core)")),
+        Ok(n) => Err(format!(
+            "{n} threads: at most {MAX_THREADS} (0: one per core)"
+        )),
         Err(e) => Err(format!("`{s}`: {e}")),
     }
 }

@@ -249,7 +249,10 @@ mod tests {
         let t = std::time::Instant::now();
         let e = read_text(Path::new("/dev/zero")).unwrap_err();
         assert!(format!("{e:#}").contains("not a text file"), "{e:#}");
-        assert!(t.elapsed().as_secs_f64() < 5.0, "refused at the first long line");
+        assert!(
+            t.elapsed().as_secs_f64() < 5.0,
+            "refused at the first long line"
+        );
         let e = read_bounded(Path::new("/"), 1 << 16).unwrap_err();
         assert!(format!("{e:#}").contains("directory"), "{e:#}");
     }

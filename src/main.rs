@@ -88,6 +88,9 @@ struct FuzzArgs {
     /// Print every failing case (else the first 20).
     #[arg(long)]
     all_failures: bool,
+    /// Only list the cases (id, class, mode, what), without running them.
+    #[arg(long)]
+    list: bool,
     /// Internal: serve in-process cases on stdin.
     #[arg(long, hide = true)]
     worker: bool,
@@ -327,7 +330,14 @@ fn run_tool(command: Command) -> Result<()> {
                 ("--sun-radiance", a.sun_radiance),
             ] {
                 if !v.is_finite() || (name == "--sun-radiance" && v < 0.0) {
-                    anyhow::bail!("{name} must be finite{}, got {v}", if name == "--sun-radiance" { " and ≥ 0" } else { "" });
+                    anyhow::bail!(
+                        "{name} must be finite{}, got {v}",
+                        if name == "--sun-radiance" {
+                            " and ≥ 0"
+                        } else {
+                            ""
+                        }
+                    );
                 }
             }
             let params = luz::sky::SkyParams {
@@ -404,11 +414,19 @@ fn run_tool(command: Command) -> Result<()> {
 
 fn fuzz_cmd(a: FuzzArgs) -> Result<()> {
     use luz::tools::fuzz;
-    let root = a.root.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join(format!("luz-fuzz-{}", std::process::id()))
-    });
+    let root = a
+        .root
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join(format!("luz-fuzz-{}", std::process::id())));
     if a.worker {
         return fuzz::worker_main(a.seed, &root);
+    }
+    if a.list {
+        for id in 0..a.cases {
+            let c = fuzz::generate(a.seed, id);
+            println!("{id}\t{}\t{:?}\t{}", c.class, c.mode, c.what);
+        }
+        return Ok(());
     }
     let opts = fuzz::Options {
         cases: a.cases,
@@ -429,7 +447,12 @@ fn fuzz_cmd(a: FuzzArgs) -> Result<()> {
     let report = fuzz::run(&opts, &|id, c, _| {
         if slow {
             let mut l = last.lock().expect("no poisoning");
-            eprintln!("{id} {} {} {:.3}", c.class, c.what, l.elapsed().as_secs_f64());
+            eprintln!(
+                "{id} {} {} {:.3}",
+                c.class,
+                c.what,
+                l.elapsed().as_secs_f64()
+            );
             *l = std::time::Instant::now();
         }
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -441,7 +464,10 @@ fn fuzz_cmd(a: FuzzArgs) -> Result<()> {
         let _ = std::fs::remove_dir_all(&root);
     }
     let failures = report.failures();
-    for (c, o) in failures.iter().take(if a.all_failures { usize::MAX } else { 20 }) {
+    for (c, o) in failures
+        .iter()
+        .take(if a.all_failures { usize::MAX } else { 20 })
+    {
         if let fuzz::Outcome::Failure(f) = o {
             eprintln!("luz: fuzz: case {} ({}, {}): {f}", c.id, c.class, c.what);
         }

@@ -100,7 +100,8 @@ pub fn read_exr(path: &Path) -> Result<(RgbImage, Metadata)> {
 /// height × channels, as f32, plus the RGB copy) fit in the memory limit. Pixel values are
 /// read raw afterwards (references and part files are data: variances may be negative).
 pub fn check_exr_claim(path: &Path) -> Result<()> {
-    let meta = std::fs::metadata(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let meta =
+        std::fs::metadata(path).with_context(|| format!("cannot open {}", path.display()))?;
     if !meta.is_file() {
         bail!("{} is not a regular file", path.display());
     }
@@ -149,17 +150,27 @@ pub fn written_by_luz(path: &Path) -> bool {
     if is_exr(path) {
         exr::meta::MetaData::read_from_file(path, false).is_ok_and(|m| {
             m.headers.iter().any(|h| {
-                h.own_attributes.other.keys().any(|k| k.to_string().starts_with("luz:"))
+                h.own_attributes
+                    .other
+                    .keys()
+                    .any(|k| k.to_string().starts_with("luz:"))
                     || h.own_attributes
                         .software_name
                         .as_ref()
                         .is_some_and(|s| s.to_string().starts_with("luz"))
             })
         })
+    } else if path.with_extension("exr").exists() && written_by_luz(&path.with_extension("exr")) {
+        // The PNG beside an EXR luz wrote (PNGs from before the Software text have none).
+        true
     } else {
         std::fs::File::open(path)
             .ok()
-            .and_then(|f| png::Decoder::new(std::io::BufReader::new(f)).read_info().ok())
+            .and_then(|f| {
+                png::Decoder::new(std::io::BufReader::new(f))
+                    .read_info()
+                    .ok()
+            })
             .is_some_and(|r| {
                 r.info()
                     .uncompressed_latin1_text
@@ -184,10 +195,15 @@ pub fn check_output_with(out: &Path, inputs: &[PathBuf], only_replace_luz: bool)
         bail!("output {shown} is a directory: name a file (.exr or .png)");
     }
     if !(is_exr(out) || ext_is(out, "png")) {
-        bail!("output {shown}: luz writes .exr (with a .png beside it) or .png, not this extension");
+        bail!(
+            "output {shown}: luz writes .exr (with a .png beside it) or .png, not this extension"
+        );
     }
     let canon = |p: &Path| -> PathBuf {
-        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         match (dir.canonicalize(), p.file_name()) {
             (Ok(d), Some(n)) => d.join(n),
             _ => p.to_path_buf(),
@@ -197,7 +213,10 @@ pub fn check_output_with(out: &Path, inputs: &[PathBuf], only_replace_luz: bool)
     for f in output_files(out) {
         let c = canon(&f);
         if ins.contains(&c) {
-            bail!("output {shown} would overwrite {}, an input of the scene", f.display());
+            bail!(
+                "output {shown} would overwrite {}, an input of the scene",
+                f.display()
+            );
         }
         if only_replace_luz && f.exists() && !written_by_luz(&f) {
             bail!(

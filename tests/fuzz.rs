@@ -8,7 +8,16 @@ use std::process::Command;
 fn two_thousand_hostile_cases_end_in_allowed_outcomes() {
     let root = std::env::temp_dir().join(format!("luz-fuzz-test-{}", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_luz"))
-        .args(["fuzz", "--cases", "2000", "--seed", "1", "--jobs", "2", "--all-failures"])
+        .args([
+            "fuzz",
+            "--cases",
+            "2000",
+            "--seed",
+            "1",
+            "--jobs",
+            "2",
+            "--all-failures",
+        ])
         .arg("--root")
         .arg(&root)
         .output()
@@ -22,7 +31,15 @@ fn two_thousand_hostile_cases_end_in_allowed_outcomes() {
         String::from_utf8_lossy(&out.stderr)
     );
     // Every class ran and was counted.
-    for class in ["cli", "image", "obj", "ply", "scene text", "scene value", "targeted"] {
+    for class in [
+        "cli",
+        "image",
+        "obj",
+        "ply",
+        "scene text",
+        "scene value",
+        "targeted",
+    ] {
         assert!(table.contains(class), "class {class} missing:\n{table}");
     }
 }
@@ -31,7 +48,10 @@ fn two_thousand_hostile_cases_end_in_allowed_outcomes() {
 #[test]
 fn cases_are_deterministic() {
     for id in [0, 1, 5, 6, 7, 123, 1999] {
-        let (a, b) = (luz::tools::fuzz::generate(1, id), luz::tools::fuzz::generate(1, id));
+        let (a, b) = (
+            luz::tools::fuzz::generate(1, id),
+            luz::tools::fuzz::generate(1, id),
+        );
         assert_eq!((a.class, &a.what, &a.args), (b.class, &b.what, &b.args));
         assert_eq!(a.files, b.files);
     }

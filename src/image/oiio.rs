@@ -83,10 +83,18 @@ fn precheck(path: &Path) -> Result<u64, ImageError> {
 /// limit (the decoded channels plus the float RGB copy), and for formats whose stream size is
 /// bounded by the pixel count, against the file's size (PNG: deflate expands at most 1032×
 /// and a row holds at least one filter byte and w/8 bytes; PNM/PFM are uncompressed).
-pub fn check_claim(path: &Path, w: usize, h: usize, nc: usize, file_len: u64) -> Result<(), ImageError> {
+pub fn check_claim(
+    path: &Path,
+    w: usize,
+    h: usize,
+    nc: usize,
+    file_len: u64,
+) -> Result<(), ImageError> {
     let name = path.display();
     if w == 0 || h == 0 {
-        return Err(ImageError::Refused(format!("image '{name}' is empty ({w}x{h})")));
+        return Err(ImageError::Refused(format!(
+            "image '{name}' is empty ({w}x{h})"
+        )));
     }
     let px = w as u128 * h as u128;
     let bytes = px * (nc.max(1) as u128 * 4 + 12);
@@ -98,7 +106,8 @@ pub fn check_claim(path: &Path, w: usize, h: usize, nc: usize, file_len: u64) ->
         .unwrap_or("")
         .to_ascii_lowercase();
     let least = match ext.as_str() {
-        "png" => (h as u128 * (1 + (w as u128).div_ceil(8))).div_ceil(crate::limits::DEFLATE_RATIO as u128),
+        "png" => (h as u128 * (1 + (w as u128).div_ceil(8)))
+            .div_ceil(crate::limits::DEFLATE_RATIO as u128),
         "ppm" | "pgm" | "pnm" | "pbm" => h as u128 * (w as u128).div_ceil(8),
         "pfm" => px * nc.max(1) as u128 * 4,
         _ => 0,

@@ -60,7 +60,8 @@ impl Texture {
                 if *srgb { c.map(srgb_to_linear) } else { c }
             }
             Texture::InMemory { image, srgb } => {
-                let c = Vec3::from(image.bilinear(uv.x, 1.0 - uv.y, Wrap::Periodic, Wrap::Periodic));
+                let c =
+                    Vec3::from(image.bilinear(uv.x, 1.0 - uv.y, Wrap::Periodic, Wrap::Periodic));
                 if *srgb { c.map(srgb_to_linear) } else { c }
             }
         }

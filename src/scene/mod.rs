@@ -364,7 +364,7 @@ fn check_finite(v: &toml::Value, path: &str) -> Result<()> {
         }
         // Scene numbers are f32: a larger value would become infinite when converted.
         toml::Value::Float(f) if f.abs() > f32::MAX as f64 => {
-            bail!("field `{path}` is {f}: beyond the f32 range (±3.4e38)")
+            bail!("field `{path}` is {f:e}: beyond the f32 range (±3.4e38)")
         }
         toml::Value::Table(t) => {
             for (k, v) in t {
@@ -485,7 +485,8 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
         c.resolution[0],
         c.resolution[1],
     )?;
-    crate::film::check_size(c.resolution[0], c.resolution[1]).context("field `camera.resolution`")?;
+    crate::film::check_size(c.resolution[0], c.resolution[1])
+        .context("field `camera.resolution`")?;
 
     let mut images = Images::default();
     // Materials: named ones from the file, plus a default grey for shapes that name none.
@@ -550,8 +551,8 @@ fn build(path: &Path, base: &Path, file: SceneFile, opts: &LoadOptions) -> Resul
                 let m = world * transform::compose(transform);
                 let center = m.transform_point3(Vec3::from(*center));
                 // A sphere stays a sphere under similarity transforms only.
-                let scale = uniform_scale(&m)
-                    .with_context(|| format!("{what}: a sphere's transform"))?;
+                let scale =
+                    uniform_scale(&m).with_context(|| format!("{what}: a sphere's transform"))?;
                 let radius = radius * scale;
                 if radius.is_nan() || radius <= 0.0 {
                     bail!("{what}: field `radius` must be positive, got {radius}");
@@ -1277,11 +1278,20 @@ fn uniform_scale(m: &Mat4) -> Result<f32> {
     if (s[0] - s[1]).abs() > tol || (s[0] - s[2]).abs() > tol {
         bail!("the transform must scale uniformly, but scales the axes by {s:?}");
     }
-    let f = m.to_scale_rotation_translation().0.x.abs();
-    if !f.is_finite() || f == 0.0 {
-        bail!("the transform's scale {} is outside the f32 range", s[0]);
+    if s[0] > crate::limits::COORD_LIMIT as f64 {
+        bail!(
+            "the transform scales by {:e}, which puts the scene beyond the coordinate range ±{:e}",
+            s[0],
+            crate::limits::COORD_LIMIT
+        );
     }
-    Ok(f)
+    // glam's f32 scale where it is finite (what the sphere radii always used).
+    let f = m.to_scale_rotation_translation().0.x.abs();
+    Ok(if f.is_finite() && f > 0.0 {
+        f
+    } else {
+        s[0] as f32
+    })
 }
 
 /// Refuses mesh vertices outside the coordinate range (see [`crate::limits`]).
@@ -1516,7 +1526,9 @@ fn check_usemtl(text: &[u8], mtl: &[tobj::Material]) -> Result<()> {
         if let Some(name) = line.trim_start().strip_prefix("usemtl ") {
             let name = name.trim();
             if !mtl.iter().any(|m| m.name == name) {
-                bail!("`usemtl {name}` names no material of its MTL files (missing `mtllib`, or the MTL lacks it)");
+                bail!(
+                    "`usemtl {name}` names no material of its MTL files (missing `mtllib`, or the MTL lacks it)"
+                );
             }
         }
     }
@@ -1605,10 +1617,10 @@ fn load_obj(
     .map_err(|e| anyhow!("cannot parse: {e}"))?;
     // A missing or unparsable MTL is an error even where its materials are overridden (an
     // instance's mesh): the file set is broken, and its emission may be read.
-    let mtl = mtl.map_err(|e| anyhow!("cannot load its MTL: {e}"))?;
     if let Some(e) = mtl_errors.borrow().first() {
         bail!("{e}");
     }
+    let mtl = mtl.map_err(|e| anyhow!("cannot load its MTL: {e}"))?;
     for m in &mtl {
         validate::check_mtl(m, emission_from_ka)?;
     }

@@ -125,7 +125,11 @@ pub fn read_from<R: BufRead>(r: &mut R) -> Result<PlyMesh> {
 /// Reads PLY from a reader that can yield at most `avail` bytes (`None`: unknown).
 fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>) -> Result<PlyMesh> {
     let (format, elements, header_len) = header(r)?;
-    check_claims(format, &elements, avail.map(|a| a.saturating_sub(header_len)))?;
+    check_claims(
+        format,
+        &elements,
+        avail.map(|a| a.saturating_sub(header_len)),
+    )?;
     let mut mesh = PlyMesh {
         positions: Vec::new(),
         indices: Vec::new(),
@@ -185,7 +189,11 @@ fn check_claims(format: Format, elements: &[Element], avail: Option<u64>) -> Res
         let per_item = match el.name.as_str() {
             "vertex" => {
                 12 + if has(&["nx"]) { 12 } else { 0 }
-                    + if has(&["u", "s", "texture_u", "texture_s"]) { 8 } else { 0 }
+                    + if has(&["u", "s", "texture_u", "texture_s"]) {
+                        8
+                    } else {
+                        0
+                    }
             }
             "face" => 12,
             _ => 0,
@@ -486,7 +494,9 @@ fn read_faces<R: BufRead>(
                             decode(&b[..s], format, *it)
                         };
                         if !(v >= 0.0 && v < u32::MAX as f64 && v.fract() == 0.0) {
-                            bail!("face {f} has the vertex index {v} (indices are whole numbers ≥ 0)");
+                            bail!(
+                                "face {f} has the vertex index {v} (indices are whole numbers ≥ 0)"
+                            );
                         }
                         poly.push(v as u32);
                     }

@@ -365,9 +365,14 @@ mod tests {
     fn documented_defaults_hold_with_and_without_their_table() {
         let camera = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n";
         let absent = parse(camera);
-        let empty = parse(&format!("{camera}[film]\n[render]\n[materials]\n[meshes]\n"));
+        let empty = parse(&format!(
+            "{camera}[film]\n[render]\n[materials]\n[meshes]\n"
+        ));
         assert_eq!(format!("{:?}", absent.film), format!("{:?}", empty.film));
-        assert_eq!(format!("{:?}", absent.render), format!("{:?}", empty.render));
+        assert_eq!(
+            format!("{:?}", absent.render),
+            format!("{:?}", empty.render)
+        );
         assert!(absent.film.jitter, "README: jitter defaults to on");
         assert_eq!(absent.film.spp, None);
         assert_eq!(absent.camera.fov, 40.0);
@@ -383,33 +388,56 @@ mod tests {
              [[lights]]\ntype = \"spot\"\nposition = [0, 0, 0]\nto = [0, 0, 1]\nintensity = [1, 1, 1]\n"
         ));
         match &shapes.shapes[0] {
-            ShapeDesc::Sphere { center, radius, emitter: Some(e), .. } => {
+            ShapeDesc::Sphere {
+                center,
+                radius,
+                emitter: Some(e),
+                ..
+            } => {
                 assert_eq!((*center, *radius), ([0.0; 3], 1.0));
                 assert_eq!(e.emission_scale, 1.0);
                 assert!(!e.two_sided);
             }
             s => panic!("{s:?}"),
         }
-        assert!(matches!(&shapes.shapes[1], ShapeDesc::Quad { vertices: None, .. }));
+        assert!(matches!(
+            &shapes.shapes[1],
+            ShapeDesc::Quad { vertices: None, .. }
+        ));
         match &shapes.materials["d"] {
-            MaterialDesc::Diffuse { reflectance: ColorDesc::Rgb(r), two_sided } => {
+            MaterialDesc::Diffuse {
+                reflectance: ColorDesc::Rgb(r),
+                two_sided,
+            } => {
                 assert_eq!((*r, *two_sided), ([0.5; 3], false));
             }
             m => panic!("{m:?}"),
         }
         match &shapes.materials["p"] {
-            MaterialDesc::Plastic { reflectance: ColorDesc::Rgb(r), roughness, ior, .. } => {
+            MaterialDesc::Plastic {
+                reflectance: ColorDesc::Rgb(r),
+                roughness,
+                ior,
+                ..
+            } => {
                 assert_eq!((*r, *roughness, *ior), ([0.5; 3], 0.1, 1.5));
             }
             m => panic!("{m:?}"),
         }
         assert!(matches!(&shapes.materials["g"], MaterialDesc::Dielectric { ior } if *ior == 1.5));
         match &shapes.lights[0] {
-            LightDesc::Envmap { scale, table, transform, .. } => {
+            LightDesc::Envmap {
+                scale,
+                table,
+                transform,
+                ..
+            } => {
                 assert_eq!((*scale, *table, transform.len()), (1.0, [0, 0], 0));
             }
             l => panic!("{l:?}"),
         }
-        assert!(matches!(&shapes.lights[1], LightDesc::Spot { cone_angle, .. } if *cone_angle == 30.0));
+        assert!(
+            matches!(&shapes.lights[1], LightDesc::Spot { cone_angle, .. } if *cone_angle == 30.0)
+        );
     }
 }

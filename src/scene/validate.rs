@@ -16,8 +16,7 @@ use anyhow::{Context, Result, bail};
 use glam::{Mat3, Vec3};
 
 use super::schema::{
-    ColorDesc, EmitterDesc, LightDesc, MaterialDesc, OffsetDesc, SceneFile, ShapeDesc,
-    TransformOp,
+    ColorDesc, EmitterDesc, LightDesc, MaterialDesc, OffsetDesc, SceneFile, ShapeDesc, TransformOp,
 };
 use super::transform;
 use crate::limits::{COORD_LIMIT, check_claim};
@@ -76,9 +75,8 @@ pub fn non_negative(field: &str, v: f32) -> Result<()> {
 
 pub fn check_material(m: &MaterialDesc) -> Result<()> {
     match m {
-        MaterialDesc::Diffuse { reflectance: r, .. } | MaterialDesc::Plastic { reflectance: r, .. } => {
-            reflectance("reflectance", r)
-        }
+        MaterialDesc::Diffuse { reflectance: r, .. }
+        | MaterialDesc::Plastic { reflectance: r, .. } => reflectance("reflectance", r),
         MaterialDesc::Conductor { .. } | MaterialDesc::Dielectric { .. } => Ok(()),
     }
 }
@@ -177,7 +175,9 @@ pub fn transforms(ops: &[TransformOp], field: &str) -> Result<()> {
     for (k, op) in ops.iter().enumerate() {
         match op {
             TransformOp::Rotate { axis, .. } if Vec3::from(*axis).length_squared() == 0.0 => {
-                bail!("field `{field}[{k}].rotate.axis` is {axis:?}: a rotation axis must be nonzero")
+                bail!(
+                    "field `{field}[{k}].rotate.axis` is {axis:?}: a rotation axis must be nonzero"
+                )
             }
             TransformOp::Scale(s) => {
                 let v = match s {
@@ -247,11 +247,18 @@ pub fn check_mtl(m: &tobj::Material, emission_from_ka: bool) -> Result<()> {
     if let Some(e) = e {
         emission(&format!("MTL material `{name}`: `{key}`"), &e)?;
     }
-    for (key, v) in [("Ns", m.shininess), ("Ni", m.optical_density), ("d", m.dissolve)] {
+    for (key, v) in [
+        ("Ns", m.shininess),
+        ("Ni", m.optical_density),
+        ("d", m.dissolve),
+    ] {
         if let Some(v) = v
             && !(v.is_finite() && (key == "Ni" || v >= 0.0))
         {
-            bail!("MTL material `{name}`: `{key}` is {v}: it must be finite{}", if key == "Ni" { "" } else { " and ≥ 0" });
+            bail!(
+                "MTL material `{name}`: `{key}` is {v}: it must be finite{}",
+                if key == "Ni" { "" } else { " and ≥ 0" }
+            );
         }
     }
     Ok(())

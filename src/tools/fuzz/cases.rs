@@ -8,37 +8,121 @@ use crate::sampling::rng::mix64;
 /// The repository's scenes and the small files they reference, embedded so that a case dir
 /// reproduces the layout (`scenes/<sub>/…` with `scenes/meshes`, `scenes/textures`).
 const SCENES: &[(&str, &str)] = &[
-    ("scenes/cornell.toml", include_str!("../../../scenes/cornell.toml")),
-    ("scenes/glossy_env.toml", include_str!("../../../scenes/glossy_env.toml")),
-    ("scenes/many_lights.toml", include_str!("../../../scenes/many_lights.toml")),
-    ("scenes/veach.toml", include_str!("../../../scenes/veach.toml")),
-    ("scenes/lights/area.toml", include_str!("../../../scenes/lights/area.toml")),
-    ("scenes/lights/constant.toml", include_str!("../../../scenes/lights/constant.toml")),
-    ("scenes/lights/directional.toml", include_str!("../../../scenes/lights/directional.toml")),
-    ("scenes/lights/envmap.toml", include_str!("../../../scenes/lights/envmap.toml")),
-    ("scenes/lights/line.toml", include_str!("../../../scenes/lights/line.toml")),
-    ("scenes/lights/point.toml", include_str!("../../../scenes/lights/point.toml")),
-    ("scenes/lights/sphere.toml", include_str!("../../../scenes/lights/sphere.toml")),
-    ("scenes/lights/spot.toml", include_str!("../../../scenes/lights/spot.toml")),
-    ("scenes/lights/textured.toml", include_str!("../../../scenes/lights/textured.toml")),
-    ("scenes/stiff/coplanar_area.toml", include_str!("../../../scenes/stiff/coplanar_area.toml")),
-    ("scenes/stiff/degenerate.toml", include_str!("../../../scenes/stiff/degenerate.toml")),
-    ("scenes/stiff/emitter_surface.toml", include_str!("../../../scenes/stiff/emitter_surface.toml")),
-    ("scenes/stiff/env_plane.toml", include_str!("../../../scenes/stiff/env_plane.toml")),
-    ("scenes/stiff/far.toml", include_str!("../../../scenes/stiff/far.toml")),
-    ("scenes/stiff/grazing_point.toml", include_str!("../../../scenes/stiff/grazing_point.toml")),
-    ("scenes/stiff/inside_sphere.toml", include_str!("../../../scenes/stiff/inside_sphere.toml")),
-    ("scenes/stiff/tiny_sphere.toml", include_str!("../../../scenes/stiff/tiny_sphere.toml")),
-    ("scenes/stiff/white_furnace.toml", include_str!("../../../scenes/stiff/white_furnace.toml")),
+    (
+        "scenes/cornell.toml",
+        include_str!("../../../scenes/cornell.toml"),
+    ),
+    (
+        "scenes/glossy_env.toml",
+        include_str!("../../../scenes/glossy_env.toml"),
+    ),
+    (
+        "scenes/many_lights.toml",
+        include_str!("../../../scenes/many_lights.toml"),
+    ),
+    (
+        "scenes/veach.toml",
+        include_str!("../../../scenes/veach.toml"),
+    ),
+    (
+        "scenes/lights/area.toml",
+        include_str!("../../../scenes/lights/area.toml"),
+    ),
+    (
+        "scenes/lights/constant.toml",
+        include_str!("../../../scenes/lights/constant.toml"),
+    ),
+    (
+        "scenes/lights/directional.toml",
+        include_str!("../../../scenes/lights/directional.toml"),
+    ),
+    (
+        "scenes/lights/envmap.toml",
+        include_str!("../../../scenes/lights/envmap.toml"),
+    ),
+    (
+        "scenes/lights/line.toml",
+        include_str!("../../../scenes/lights/line.toml"),
+    ),
+    (
+        "scenes/lights/point.toml",
+        include_str!("../../../scenes/lights/point.toml"),
+    ),
+    (
+        "scenes/lights/sphere.toml",
+        include_str!("../../../scenes/lights/sphere.toml"),
+    ),
+    (
+        "scenes/lights/spot.toml",
+        include_str!("../../../scenes/lights/spot.toml"),
+    ),
+    (
+        "scenes/lights/textured.toml",
+        include_str!("../../../scenes/lights/textured.toml"),
+    ),
+    (
+        "scenes/stiff/coplanar_area.toml",
+        include_str!("../../../scenes/stiff/coplanar_area.toml"),
+    ),
+    (
+        "scenes/stiff/degenerate.toml",
+        include_str!("../../../scenes/stiff/degenerate.toml"),
+    ),
+    (
+        "scenes/stiff/emitter_surface.toml",
+        include_str!("../../../scenes/stiff/emitter_surface.toml"),
+    ),
+    (
+        "scenes/stiff/env_plane.toml",
+        include_str!("../../../scenes/stiff/env_plane.toml"),
+    ),
+    (
+        "scenes/stiff/far.toml",
+        include_str!("../../../scenes/stiff/far.toml"),
+    ),
+    (
+        "scenes/stiff/grazing_point.toml",
+        include_str!("../../../scenes/stiff/grazing_point.toml"),
+    ),
+    (
+        "scenes/stiff/inside_sphere.toml",
+        include_str!("../../../scenes/stiff/inside_sphere.toml"),
+    ),
+    (
+        "scenes/stiff/tiny_sphere.toml",
+        include_str!("../../../scenes/stiff/tiny_sphere.toml"),
+    ),
+    (
+        "scenes/stiff/white_furnace.toml",
+        include_str!("../../../scenes/stiff/white_furnace.toml"),
+    ),
 ];
 
 const ASSETS: &[(&str, &[u8])] = &[
-    ("scenes/meshes/cube.obj", include_bytes!("../../../scenes/meshes/cube.obj")),
-    ("scenes/textures/sky.exr", include_bytes!("../../../scenes/textures/sky.exr")),
-    ("scenes/stiff/meshes/good_light.obj", include_bytes!("../../../scenes/stiff/meshes/good_light.obj")),
-    ("scenes/stiff/meshes/degenerate_light.obj", include_bytes!("../../../scenes/stiff/meshes/degenerate_light.obj")),
-    ("scenes/stiff/meshes/all_degenerate.obj", include_bytes!("../../../scenes/stiff/meshes/all_degenerate.obj")),
-    ("scenes/stiff/meshes/nan_vertex.obj", include_bytes!("../../../scenes/stiff/meshes/nan_vertex.obj")),
+    (
+        "scenes/meshes/cube.obj",
+        include_bytes!("../../../scenes/meshes/cube.obj"),
+    ),
+    (
+        "scenes/textures/sky.exr",
+        include_bytes!("../../../scenes/textures/sky.exr"),
+    ),
+    (
+        "scenes/stiff/meshes/good_light.obj",
+        include_bytes!("../../../scenes/stiff/meshes/good_light.obj"),
+    ),
+    (
+        "scenes/stiff/meshes/degenerate_light.obj",
+        include_bytes!("../../../scenes/stiff/meshes/degenerate_light.obj"),
+    ),
+    (
+        "scenes/stiff/meshes/all_degenerate.obj",
+        include_bytes!("../../../scenes/stiff/meshes/all_degenerate.obj"),
+    ),
+    (
+        "scenes/stiff/meshes/nan_vertex.obj",
+        include_bytes!("../../../scenes/stiff/meshes/nan_vertex.obj"),
+    ),
 ];
 
 /// How a case is executed by default.
@@ -116,60 +200,193 @@ impl Rng {
 /// Numbers hostile to a renderer: zero, signs, f32 overflow, beyond Embree's range, tiny,
 /// huge integers, NaN and infinities.
 const NUMBERS: &[&str] = &[
-    "0", "-1", "-0.0", "1e39", "-1e39", "1e30", "2e19", "1e16", "1e15", "1e-45", "nan", "inf",
-    "-inf", "1e10", "0.5", "2", "65535", "4294967295", "100000", "-100000", "9223372036854775807",
-    "3.4e38", "1e-30", "180", "0.001",
+    "0",
+    "-1",
+    "-0.0",
+    "1e39",
+    "-1e39",
+    "1e30",
+    "2e19",
+    "1e16",
+    "1e15",
+    "1e-45",
+    "nan",
+    "inf",
+    "-inf",
+    "1e10",
+    "0.5",
+    "2",
+    "65535",
+    "4294967295",
+    "100000",
+    "-100000",
+    "9223372036854775807",
+    "3.4e38",
+    "1e-30",
+    "180",
+    "0.001",
 ];
 
 /// Whole-value replacements for arrays.
 const ARRAYS: &[&str] = &[
-    "[]", "[0, 0, 0]", "[0, 0]", "[1, 2, 3, 4]", "[nan, 0, 0]", "[1e39, 0, 0]", "[0, 1, 0]",
-    "[0, -1, 0]", "[2e19, 0, 0]", "[-1, -1, -1]", "[2, 2, 2]", "[100000, 100000]",
-    "[46000, 46000]", "[0, 1]", "[1, 0]", "[4294967295, 1]", "[1e5, 1e5]", "\"x\"",
+    "[]",
+    "[0, 0, 0]",
+    "[0, 0]",
+    "[1, 2, 3, 4]",
+    "[nan, 0, 0]",
+    "[1e39, 0, 0]",
+    "[0, 1, 0]",
+    "[0, -1, 0]",
+    "[2e19, 0, 0]",
+    "[-1, -1, -1]",
+    "[2, 2, 2]",
+    "[100000, 100000]",
+    "[46000, 46000]",
+    "[0, 1]",
+    "[1, 0]",
+    "[4294967295, 1]",
+    "[1e5, 1e5]",
+    "\"x\"",
 ];
 
 /// Targeted edits: (TOML text appended or replacing, description). Appended tables replace
 /// the base scene's by removing it first (see [`apply_targeted`]).
 const TARGETED: &[(&str, &str)] = &[
-    ("camera|from = [0, 5, 0]\nto = [0, 0, 0]", "top-down camera, default up"),
-    ("camera|from = [0, -5, 0]\nto = [0, 0, 0]", "bottom-up camera, default up"),
+    (
+        "camera|from = [0, 5, 0]\nto = [0, 0, 0]",
+        "top-down camera, default up",
+    ),
+    (
+        "camera|from = [0, -5, 0]\nto = [0, 0, 0]",
+        "bottom-up camera, default up",
+    ),
     ("camera|from = [1, 2, 3]\nto = [1, 2, 3]", "from == to"),
-    ("camera|from = [0, 0, 5]\nto = [0, 0, 0]\nup = [0, 0, 1]", "up parallel to the view"),
-    ("camera|from = [0, 0, 5]\nto = [0, 0, 0]\nup = [0, 0, 0]", "up = 0"),
-    ("camera|from = [0, 0, 1e19]\nto = [0, 0, 0]", "camera at 1e19"),
-    ("camera|from = [0, 0, 5]\nto = [0, 0, 0]\nresolution = [46000, 46000]", "46000² film"),
-    ("camera|from = [0, 0, 5]\nto = [0, 0, 0]\nfov = 1e39", "fov 1e39"),
+    (
+        "camera|from = [0, 0, 5]\nto = [0, 0, 0]\nup = [0, 0, 1]",
+        "up parallel to the view",
+    ),
+    (
+        "camera|from = [0, 0, 5]\nto = [0, 0, 0]\nup = [0, 0, 0]",
+        "up = 0",
+    ),
+    (
+        "camera|from = [0, 0, 1e19]\nto = [0, 0, 0]",
+        "camera at 1e19",
+    ),
+    (
+        "camera|from = [0, 0, 5]\nto = [0, 0, 0]\nresolution = [46000, 46000]",
+        "46000² film",
+    ),
+    (
+        "camera|from = [0, 0, 5]\nto = [0, 0, 0]\nfov = 1e39",
+        "fov 1e39",
+    ),
     ("render|ray_offset = 1e30", "ray_offset 1e30"),
     ("render|ray_offset = -1", "ray_offset -1"),
     ("film|spp = 0", "film.spp 0"),
     ("world|[[world]]\nscale = 0", "world scale 0"),
     ("world|[[world]]\nscale = 1e30", "world scale 1e30"),
-    ("world|[[world]]\ntranslate = [1e16, 0, 0]", "world translate 1e16"),
-    ("world|[[world]]\nrotate = { axis = [0, 0, 0], angle = 30 }", "world rotate zero axis"),
-    ("add|[[lights]]\ntype = \"point\"\nposition = [0, 0, 2e19]\nintensity = [1, 1, 1]", "point light at 2e19"),
-    ("add|[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = [1e38, 1e38, 1e38]", "point light 1e38"),
-    ("add|[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\npower = [-5, 1, 1]", "negative power"),
-    ("add|[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\nto = [0, 0, 0]\nintensity = [1, 1, 1]\ncone_angle = -10", "spot cone -10"),
-    ("add|[[lights]]\ntype = \"envmap\"\nfile = \"sky.exr\"\ntable = [100000, 100000]", "env table 1e5²"),
-    ("add|[[lights]]\ntype = \"constant\"\nradiance = [-1, 0, 0]", "negative constant radiance"),
-    ("add|[[lights]]\ntype = \"line\"\np0 = [0, 1, 0]\np1 = [0, 1, 0]\nintensity = [1, 1, 1]", "line light of zero length"),
-    ("add|[[lights]]\ntype = \"directional\"\ndirection = [0, 0, 0]\nirradiance = [1, 1, 1]", "directional zero direction"),
-    ("add|[[shapes]]\ntype = \"quad\"\ntransform = [{ rotate = { axis = [0, 0, 0], angle = 45 } }]", "quad with zero rotation axis"),
-    ("add|[[shapes]]\ntype = \"quad\"\ntransform = [{ scale = 0 }]", "quad scaled by 0"),
-    ("add|[[shapes]]\ntype = \"sphere\"\nradius = 1e39", "sphere radius 1e39"),
-    ("add|[[shapes]]\ntype = \"sphere\"\nradius = 1e20", "sphere radius 1e20"),
-    ("add|[[shapes]]\ntype = \"sphere\"\ncenter = [0, 0, 1e18]", "sphere at 1e18"),
-    ("add|[[shapes]]\ntype = \"sphere\"\n[shapes.emitter]\nemission = [-1, -1, -1]", "negative emission"),
-    ("add|[[shapes]]\ntype = \"sphere\"\n[shapes.emitter]\nemission = [1e38, 1e38, 1e38]\nemission_scale = 1e38", "emission overflow"),
-    ("add|[[shapes]]\ntype = \"quad\"\nmaterial = \"fz\"\n[materials.fz]\ntype = \"plastic\"\nreflectance = [2, 2, 2]", "plastic reflectance 2"),
-    ("add|[[shapes]]\ntype = \"quad\"\nmaterial = \"fz\"\n[materials.fz]\ntype = \"diffuse\"\nreflectance = [-0.5, 0.5, 0.5]", "negative reflectance"),
-    ("add|[[shapes]]\ntype = \"quad\"\nmaterial = \"fz\"\n[materials.fz]\ntype = \"diffuse\"\nreflectance = { texture = \"no-such.png\" }", "missing texture"),
-    ("add|[[shapes]]\ntype = \"ply\"\nfile = \"/dev/zero\"", "PLY /dev/zero"),
-    ("add|[[shapes]]\ntype = \"obj\"\nfile = \"/dev/zero\"", "OBJ /dev/zero"),
-    ("add|[[shapes]]\ntype = \"ply\"\nfile = \"/\"", "PLY a directory"),
-    ("add|[[shapes]]\ntype = \"instance\"\nmesh = \"nope\"", "instance of a missing mesh"),
+    (
+        "world|[[world]]\ntranslate = [1e16, 0, 0]",
+        "world translate 1e16",
+    ),
+    (
+        "world|[[world]]\nrotate = { axis = [0, 0, 0], angle = 30 }",
+        "world rotate zero axis",
+    ),
+    (
+        "add|[[lights]]\ntype = \"point\"\nposition = [0, 0, 2e19]\nintensity = [1, 1, 1]",
+        "point light at 2e19",
+    ),
+    (
+        "add|[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = [1e38, 1e38, 1e38]",
+        "point light 1e38",
+    ),
+    (
+        "add|[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\npower = [-5, 1, 1]",
+        "negative power",
+    ),
+    (
+        "add|[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\nto = [0, 0, 0]\nintensity = [1, 1, 1]\ncone_angle = -10",
+        "spot cone -10",
+    ),
+    (
+        "add|[[lights]]\ntype = \"envmap\"\nfile = \"sky.exr\"\ntable = [100000, 100000]",
+        "env table 1e5²",
+    ),
+    (
+        "add|[[lights]]\ntype = \"constant\"\nradiance = [-1, 0, 0]",
+        "negative constant radiance",
+    ),
+    (
+        "add|[[lights]]\ntype = \"line\"\np0 = [0, 1, 0]\np1 = [0, 1, 0]\nintensity = [1, 1, 1]",
+        "line light of zero length",
+    ),
+    (
+        "add|[[lights]]\ntype = \"directional\"\ndirection = [0, 0, 0]\nirradiance = [1, 1, 1]",
+        "directional zero direction",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"quad\"\ntransform = [{ rotate = { axis = [0, 0, 0], angle = 45 } }]",
+        "quad with zero rotation axis",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"quad\"\ntransform = [{ scale = 0 }]",
+        "quad scaled by 0",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"sphere\"\nradius = 1e39",
+        "sphere radius 1e39",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"sphere\"\nradius = 1e20",
+        "sphere radius 1e20",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"sphere\"\ncenter = [0, 0, 1e18]",
+        "sphere at 1e18",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"sphere\"\n[shapes.emitter]\nemission = [-1, -1, -1]",
+        "negative emission",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"sphere\"\n[shapes.emitter]\nemission = [1e38, 1e38, 1e38]\nemission_scale = 1e38",
+        "emission overflow",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"quad\"\nmaterial = \"fz\"\n[materials.fz]\ntype = \"plastic\"\nreflectance = [2, 2, 2]",
+        "plastic reflectance 2",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"quad\"\nmaterial = \"fz\"\n[materials.fz]\ntype = \"diffuse\"\nreflectance = [-0.5, 0.5, 0.5]",
+        "negative reflectance",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"quad\"\nmaterial = \"fz\"\n[materials.fz]\ntype = \"diffuse\"\nreflectance = { texture = \"no-such.png\" }",
+        "missing texture",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"ply\"\nfile = \"/dev/zero\"",
+        "PLY /dev/zero",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"obj\"\nfile = \"/dev/zero\"",
+        "OBJ /dev/zero",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"ply\"\nfile = \"/\"",
+        "PLY a directory",
+    ),
+    (
+        "add|[[shapes]]\ntype = \"instance\"\nmesh = \"nope\"",
+        "instance of a missing mesh",
+    ),
     ("film|output = \"scene.toml\"", "film.output onto an input"),
-    ("film|output = \"../../victim.png\"", "film.output onto an unrelated file"),
+    (
+        "film|output = \"../../victim.png\"",
+        "film.output onto an unrelated file",
+    ),
     ("render|seed = -1", "negative seed"),
     ("render|max_depth = 4294967295", "max_depth u32::MAX"),
     ("drop|film", "no [film] table"),
@@ -194,28 +411,153 @@ fn mesh_or_image_case(r: &mut Rng) -> (&'static str, String, Vec<(String, Vec<u8
     };
     let f = |name: &str, b: Vec<u8>| vec![(name.to_string(), b)];
     match k {
-        0 => ("ply", "PLY claiming 10^12 vertices".into(), f("m.ply", ply_huge_claim()), ply_shape("m.ply")),
-        1 => ("ply", "PLY with a fractional index".into(), f("m.ply", ply_ascii("3 0 1.5 2\n")), ply_shape("m.ply")),
-        2 => ("ply", "PLY with index out of range".into(), f("m.ply", ply_ascii("3 0 1 99\n")), ply_shape("m.ply")),
-        3 => ("ply", "PLY mutated bytes".into(), f("m.ply", flip_bytes(r, ply_binary())), ply_shape("m.ply")),
-        4 => ("ply", "PLY truncated".into(), f("m.ply", truncate(r, ply_binary())), ply_shape("m.ply")),
-        5 => ("ply", "PLY.gz with a bad CRC".into(), f("m.ply.gz", gz_bad_crc(ply_binary())), ply_shape("m.ply.gz")),
-        6 => ("ply", "PLY.gz without its trailer".into(), f("m.ply.gz", gz_no_trailer(ply_binary())), ply_shape("m.ply.gz")),
-        7 => ("ply", "PLY header mutated".into(), f("m.ply", mutate_header(r, ply_binary())), ply_shape("m.ply")),
-        8 => ("obj", "MTL Kd nan".into(), obj_with_mtl("Kd nan 0.5 0.5\n"), obj_shape("m.obj")),
-        9 => ("obj", "MTL Kd -1 / Ke -1".into(), obj_with_mtl(r.pick::<&str>(&["Kd -1 0.5 0.5\n", "Ke -1 0 0\n", "Ks 2 2 2\n", "Ns nan\n"])), obj_shape("m.obj")),
-        10 => ("obj", "missing MTL".into(), f("m.obj", OBJ.replace("usemtl", "mtllib gone.mtl\nusemtl").into_bytes()), obj_shape("m.obj")),
-        11 => ("obj", "garbage MTL".into(), { let mut v = obj_with_mtl(""); v[1].1 = garbage(r, 300); v }, obj_shape("m.obj")),
-        12 => ("obj", "OBJ mutated bytes".into(), f("m.obj", flip_bytes(r, OBJ.as_bytes().to_vec())), obj_shape("m.obj")),
-        13 => ("image", "PNG claiming 100000² as env map".into(), f("big.png", png_claim(100_000, 100_000)), env("big.png")),
-        14 => ("image", "PNG claiming 100000² as texture".into(), f("big.png", png_claim(100_000, 100_000)), tex_quad("big.png")),
-        15 => ("image", "HDR claiming 2e9²".into(), f("big.hdr", hdr_claim()), r.pick(&[env("big.hdr"), tex_quad("big.hdr")]).clone()),
-        16 => ("image", "truncated PNG texture".into(), f("t.png", truncate_at(small_png(), 0.6)), tex_quad("t.png")),
-        17 => ("image", "PNG header mutated".into(), f("t.png", mutate_header(r, small_png())), r.pick(&[env("t.png"), tex_quad("t.png"), emit_quad("t.png")]).clone()),
-        18 => ("image", "EXR with NaN and negative texels".into(), f("bad.exr", bad_texel_exr()), r.pick(&[env("bad.exr"), tex_quad("bad.exr"), emit_quad("bad.exr")]).clone()),
-        19 => ("image", "env map /dev/zero".into(), vec![], env("/dev/zero")),
-        20 => ("image", "texture /dev/zero".into(), vec![], tex_quad("/dev/zero")),
-        _ => ("image", "EXR mutated bytes".into(), f("m.exr", flip_bytes(r, bad_texel_exr())), r.pick(&[env("m.exr"), tex_quad("m.exr")]).clone()),
+        0 => (
+            "ply",
+            "PLY claiming 10^12 vertices".into(),
+            f("m.ply", ply_huge_claim()),
+            ply_shape("m.ply"),
+        ),
+        1 => (
+            "ply",
+            "PLY with a fractional index".into(),
+            f("m.ply", ply_ascii("3 0 1.5 2\n")),
+            ply_shape("m.ply"),
+        ),
+        2 => (
+            "ply",
+            "PLY with index out of range".into(),
+            f("m.ply", ply_ascii("3 0 1 99\n")),
+            ply_shape("m.ply"),
+        ),
+        3 => (
+            "ply",
+            "PLY mutated bytes".into(),
+            f("m.ply", flip_bytes(r, ply_binary())),
+            ply_shape("m.ply"),
+        ),
+        4 => (
+            "ply",
+            "PLY truncated".into(),
+            f("m.ply", truncate(r, ply_binary())),
+            ply_shape("m.ply"),
+        ),
+        5 => (
+            "ply",
+            "PLY.gz with a bad CRC".into(),
+            f("m.ply.gz", gz_bad_crc(ply_binary())),
+            ply_shape("m.ply.gz"),
+        ),
+        6 => (
+            "ply",
+            "PLY.gz without its trailer".into(),
+            f("m.ply.gz", gz_no_trailer(ply_binary())),
+            ply_shape("m.ply.gz"),
+        ),
+        7 => (
+            "ply",
+            "PLY header mutated".into(),
+            f("m.ply", mutate_header(r, ply_binary())),
+            ply_shape("m.ply"),
+        ),
+        8 => (
+            "obj",
+            "MTL Kd nan".into(),
+            obj_with_mtl("Kd nan 0.5 0.5\n"),
+            obj_shape("m.obj"),
+        ),
+        9 => (
+            "obj",
+            "MTL Kd -1 / Ke -1".into(),
+            obj_with_mtl(r.pick::<&str>(&[
+                "Kd -1 0.5 0.5\n",
+                "Ke -1 0 0\n",
+                "Ks 2 2 2\n",
+                "Ns nan\n",
+            ])),
+            obj_shape("m.obj"),
+        ),
+        10 => (
+            "obj",
+            "missing MTL".into(),
+            f(
+                "m.obj",
+                OBJ.replace("usemtl", "mtllib gone.mtl\nusemtl")
+                    .into_bytes(),
+            ),
+            obj_shape("m.obj"),
+        ),
+        11 => (
+            "obj",
+            "garbage MTL".into(),
+            {
+                let mut v = obj_with_mtl("");
+                v[1].1 = garbage(r, 300);
+                v
+            },
+            obj_shape("m.obj"),
+        ),
+        12 => (
+            "obj",
+            "OBJ mutated bytes".into(),
+            f("m.obj", flip_bytes(r, OBJ.as_bytes().to_vec())),
+            obj_shape("m.obj"),
+        ),
+        13 => (
+            "image",
+            "PNG claiming 100000² as env map".into(),
+            f("big.png", png_claim(100_000, 100_000)),
+            env("big.png"),
+        ),
+        14 => (
+            "image",
+            "PNG claiming 100000² as texture".into(),
+            f("big.png", png_claim(100_000, 100_000)),
+            tex_quad("big.png"),
+        ),
+        15 => (
+            "image",
+            "HDR claiming 2e9²".into(),
+            f("big.hdr", hdr_claim()),
+            r.pick(&[env("big.hdr"), tex_quad("big.hdr")]).clone(),
+        ),
+        16 => (
+            "image",
+            "truncated PNG texture".into(),
+            f("t.png", truncate_at(small_png(), 0.6)),
+            tex_quad("t.png"),
+        ),
+        17 => (
+            "image",
+            "PNG header mutated".into(),
+            f("t.png", mutate_header(r, small_png())),
+            r.pick(&[env("t.png"), tex_quad("t.png"), emit_quad("t.png")])
+                .clone(),
+        ),
+        18 => (
+            "image",
+            "EXR with NaN and negative texels".into(),
+            f("bad.exr", bad_texel_exr()),
+            r.pick(&[env("bad.exr"), tex_quad("bad.exr"), emit_quad("bad.exr")])
+                .clone(),
+        ),
+        19 => (
+            "image",
+            "env map /dev/zero".into(),
+            vec![],
+            env("/dev/zero"),
+        ),
+        20 => (
+            "image",
+            "texture /dev/zero".into(),
+            vec![],
+            tex_quad("/dev/zero"),
+        ),
+        _ => (
+            "image",
+            "EXR mutated bytes".into(),
+            f("m.exr", flip_bytes(r, bad_texel_exr())),
+            r.pick(&[env("m.exr"), tex_quad("m.exr")]).clone(),
+        ),
     }
 }
 
@@ -224,7 +566,10 @@ const OBJ: &str = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 
 fn obj_with_mtl(line: &str) -> Vec<(String, Vec<u8>)> {
     vec![
         ("m.obj".into(), format!("mtllib m.mtl\n{OBJ}").into_bytes()),
-        ("m.mtl".into(), format!("newmtl fzm\nKd 0.5 0.5 0.5\n{line}").into_bytes()),
+        (
+            "m.mtl".into(),
+            format!("newmtl fzm\nKd 0.5 0.5 0.5\n{line}").into_bytes(),
+        ),
     ]
 }
 
@@ -240,7 +585,12 @@ fn ply_binary() -> Vec<u8> {
     let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n\
         property float y\nproperty float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
         .to_vec();
-    for p in [[-1.0f32, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]] {
+    for p in [
+        [-1.0f32, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ] {
         for c in p {
             b.extend_from_slice(&c.to_le_bytes());
         }
@@ -343,7 +693,14 @@ fn bad_texel_exr() -> Vec<u8> {
     };
     let dir = std::env::temp_dir().join(format!("luz-fuzz-exr-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
-    let p = dir.join(format!("b{:x}.exr", mix64(std::time::UNIX_EPOCH.elapsed().map_or(0, |d| d.as_nanos() as u64))));
+    let p = dir.join(format!(
+        "b{:x}.exr",
+        mix64(
+            std::time::UNIX_EPOCH
+                .elapsed()
+                .map_or(0, |d| d.as_nanos() as u64)
+        )
+    ));
     crate::output::write_exr(&p, &img, &Default::default()).expect("temp EXR");
     let bytes = std::fs::read(&p).expect("temp EXR");
     let _ = std::fs::remove_file(&p);
@@ -463,17 +820,26 @@ fn mutate_text(r: &mut Rng, text: &str) -> (String, String) {
         0 => {
             let n = r.below(b.len());
             b.truncate(n);
-            (String::from_utf8_lossy(&b).into_owned(), format!("truncated at {n}"))
+            (
+                String::from_utf8_lossy(&b).into_owned(),
+                format!("truncated at {n}"),
+            )
         }
         1 => {
             let i = r.below(b.len());
             b.remove(i);
-            (String::from_utf8_lossy(&b).into_owned(), format!("byte {i} deleted"))
+            (
+                String::from_utf8_lossy(&b).into_owned(),
+                format!("byte {i} deleted"),
+            )
         }
         _ => {
             let i = r.below(b.len());
             b[i] = *r.pick(b"[]=\"{}.,#0\n");
-            (String::from_utf8_lossy(&b).into_owned(), format!("byte {i} replaced"))
+            (
+                String::from_utf8_lossy(&b).into_owned(),
+                format!("byte {i} replaced"),
+            )
         }
     }
 }
@@ -516,7 +882,10 @@ fn apply_targeted(text: &str, edit: &str) -> String {
 
 /// The files every scene case carries: the embedded assets, at their repository paths.
 fn assets() -> Vec<(String, Vec<u8>)> {
-    ASSETS.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect()
+    ASSETS
+        .iter()
+        .map(|(p, b)| (p.to_string(), b.to_vec()))
+        .collect()
 }
 
 /// A small render of the scene: 12×12 unless the mutation set the resolution itself.
@@ -529,7 +898,12 @@ fn small(resolution_mutated: bool) -> Vec<String> {
 }
 
 fn render_args(scene: &str, overrides: &[String], extra: &[&str]) -> Vec<String> {
-    let mut a: Vec<String> = vec!["render".into(), scene.into(), "-o".into(), "out/x.exr".into()];
+    let mut a: Vec<String> = vec![
+        "render".into(),
+        scene.into(),
+        "-o".into(),
+        "out/x.exr".into(),
+    ];
     a.extend(["--spp", "1", "--threads", "1", "{MAXMEM}"].map(String::from));
     for o in overrides {
         a.push("--set".into());
@@ -579,42 +953,265 @@ fn cli_case(id: u64, r: &mut Rng) -> Case {
     };
     let outs = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let k = r.below(24);
-    let (what, args, outputs, expect, signal): (&str, Vec<String>, Vec<String>, Expect, Signal) = match k {
-        0 => ("--spp 0", plain(&["--spp", "0"]), vec![], Expect::Any, Signal::None),
-        1 => ("--time nan", plain(&["--time", "nan", "--spp", "2"]), outs(&["out/x.exr", "out/x.png"]), Expect::Any, Signal::None),
-        2 => ("--time inf", plain(&["--time", "inf", "--spp", "2"]), outs(&["out/x.exr", "out/x.png"]), Expect::Any, Signal::None),
-        3 => ("--threads 10000", plain(&["--threads", "10000", "--spp", "1"]), outs(&["out/x.exr", "out/x.png"]), Expect::Any, Signal::None),
-        4 => ("--crop 0,0,4,4", plain(&["--crop", "0,0,4,4", "--spp", "1"]), outs(&["out/x.exr", "out/x.png"]), Expect::Any, Signal::None),
-        5 => ("--crop 8,8,4,4", plain(&["--crop", "8,8,4,4", "--spp", "1"]), vec![], Expect::Any, Signal::None),
-        6 => (
-            "-o scene.toml",
-            ["render", scene, "-o", scene, "--spp", "1", "--set", "camera.resolution=[12,12]"].iter().map(|s| s.to_string()).collect(),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        7 => ("-o x.jpg", ["render", scene, "-o", "out/x.jpg", "--spp", "1"].iter().map(|s| s.to_string()).collect(), vec![], Expect::Any, Signal::None),
-        8 => ("-o DIR/", ["render", scene, "-o", "out/", "--spp", "1", "--set", "camera.resolution=[12,12]"].iter().map(|s| s.to_string()).collect(), vec![], Expect::Any, Signal::None),
-        9 => ("-o unwritable", ["render", scene, "-o", "/proc/luz-fuzz.exr", "--spp", "1", "--set", "camera.resolution=[12,12]"].iter().map(|s| s.to_string()).collect(), vec![], Expect::Any, Signal::None),
-        10 => ("sky --width 4294967295", outs(&["sky", "-o", "out/sky.exr", "--width", "4294967295"]), outs(&["out/sky.exr"]), Expect::Any, Signal::None),
-        11 => ("sky --width 0", outs(&["sky", "-o", "out/sky.exr", "--width", "0"]), outs(&["out/sky.exr"]), Expect::Any, Signal::None),
-        12 => ("SIGTERM during a render", plain(&["--spp", "100000"]), outs(&["out/x.exr", "out/x.png"]), Expect::Stopped, Signal::TermOnce),
-        // 1024², one thread: the second signal arrives inside the first pass.
-        13 => ("two SIGTERMs", outs(&["render", scene, "-o", "out/x.exr", "{MAXMEM}", "--spp", "100000", "--threads", "1", "--set", "camera.resolution=[1024,1024]"]), outs(&["out/x.exr", "out/x.png"]), Expect::Forced, Signal::TermTwice),
-        14 => ("--part stopped by --time 0", plain(&["--part", "0/2", "--spp", "6", "--time", "0", "-o", "out/p.exr"]), outs(&["out/p.exr"]), Expect::Stopped, Signal::None),
-        15 => ("SIGTERM during a part", plain(&["--part", "1/2", "--spp", "100000", "-o", "out/p.exr"]), outs(&["out/p.exr"]), Expect::Stopped, Signal::TermOnce),
-        16 => ("reference --spp 0", { let mut a = plain(&["--spp", "0"]); a[0] = "reference".into(); a }, vec![], Expect::Any, Signal::None),
-        17 => ("diff --window", outs(&["diff", "scenes/textures/sky.exr", "scenes/textures/sky.exr", "--window", "0,0,4,4"]), vec![], Expect::Any, Signal::None),
-        18 => ("bvh-check on a zero-size mesh", {
-            files.push(("p.obj".into(), b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n".to_vec()));
-            outs(&["bvh-check", "p.obj", "--rays", "200"])
-        }, vec![], Expect::Any, Signal::None),
-        19 => ("merge of a non-part", outs(&["merge", "scenes/textures/sky.exr", "-o", "out/m.exr"]), vec![], Expect::Any, Signal::None),
-        20 => ("--max-memory 1K", plain(&["--max-memory", "1K", "--spp", "1"]), vec![], Expect::Any, Signal::None),
-        21 => ("render a directory", outs(&["render", "scenes", "-o", "out/x.exr"]), vec![], Expect::Any, Signal::None),
-        22 => ("render /dev/zero", outs(&["render", "/dev/zero", "-o", "out/x.exr"]), vec![], Expect::Any, Signal::None),
-        _ => ("converge --spp 0", outs(&["converge", scene, "--reference", "scenes/textures/sky.exr", "--variant", "a=", "--spp", "0", "--out", "out/c"]), vec![], Expect::Any, Signal::None),
-    };
+    let (what, args, outputs, expect, signal): (&str, Vec<String>, Vec<String>, Expect, Signal) =
+        match k {
+            0 => (
+                "--spp 0",
+                plain(&["--spp", "0"]),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            1 => (
+                "--time nan",
+                plain(&["--time", "nan", "--spp", "2"]),
+                outs(&["out/x.exr", "out/x.png"]),
+                Expect::Any,
+                Signal::None,
+            ),
+            2 => (
+                "--time inf",
+                plain(&["--time", "inf", "--spp", "2"]),
+                outs(&["out/x.exr", "out/x.png"]),
+                Expect::Any,
+                Signal::None,
+            ),
+            3 => (
+                "--threads 10000",
+                plain(&["--threads", "10000", "--spp", "1"]),
+                outs(&["out/x.exr", "out/x.png"]),
+                Expect::Any,
+                Signal::None,
+            ),
+            4 => (
+                "--crop 0,0,4,4",
+                plain(&["--crop", "0,0,4,4", "--spp", "1"]),
+                outs(&["out/x.exr", "out/x.png"]),
+                Expect::Any,
+                Signal::None,
+            ),
+            5 => (
+                "--crop 8,8,4,4",
+                plain(&["--crop", "8,8,4,4", "--spp", "1"]),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            6 => (
+                "-o scene.toml",
+                [
+                    "render",
+                    scene,
+                    "-o",
+                    scene,
+                    "--spp",
+                    "1",
+                    "--set",
+                    "camera.resolution=[12,12]",
+                ]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            7 => (
+                "-o x.jpg",
+                ["render", scene, "-o", "out/x.jpg", "--spp", "1"]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect(),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            8 => (
+                "-o DIR/",
+                [
+                    "render",
+                    scene,
+                    "-o",
+                    "out/",
+                    "--spp",
+                    "1",
+                    "--set",
+                    "camera.resolution=[12,12]",
+                ]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            9 => (
+                "-o unwritable",
+                [
+                    "render",
+                    scene,
+                    "-o",
+                    "/proc/luz-fuzz.exr",
+                    "--spp",
+                    "1",
+                    "--set",
+                    "camera.resolution=[12,12]",
+                ]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            10 => (
+                "sky --width 4294967295",
+                outs(&["sky", "-o", "out/sky.exr", "--width", "4294967295"]),
+                outs(&["out/sky.exr"]),
+                Expect::Any,
+                Signal::None,
+            ),
+            11 => (
+                "sky --width 0",
+                outs(&["sky", "-o", "out/sky.exr", "--width", "0"]),
+                outs(&["out/sky.exr"]),
+                Expect::Any,
+                Signal::None,
+            ),
+            12 => (
+                "SIGTERM during a render",
+                plain(&["--spp", "100000"]),
+                outs(&["out/x.exr", "out/x.png"]),
+                Expect::Stopped,
+                Signal::TermOnce,
+            ),
+            // 1024², one thread: the second signal arrives inside the first pass.
+            13 => (
+                "two SIGTERMs",
+                outs(&[
+                    "render",
+                    scene,
+                    "-o",
+                    "out/x.exr",
+                    "{MAXMEM}",
+                    "--spp",
+                    "100000",
+                    "--threads",
+                    "1",
+                    "--set",
+                    "camera.resolution=[1024,1024]",
+                ]),
+                outs(&["out/x.exr", "out/x.png"]),
+                Expect::Forced,
+                Signal::TermTwice,
+            ),
+            14 => (
+                "--part stopped by --time 0",
+                plain(&[
+                    "--part",
+                    "0/2",
+                    "--spp",
+                    "6",
+                    "--time",
+                    "0",
+                    "-o",
+                    "out/p.exr",
+                ]),
+                outs(&["out/p.exr"]),
+                Expect::Stopped,
+                Signal::None,
+            ),
+            15 => (
+                "SIGTERM during a part",
+                plain(&["--part", "1/2", "--spp", "100000", "-o", "out/p.exr"]),
+                outs(&["out/p.exr"]),
+                Expect::Stopped,
+                Signal::TermOnce,
+            ),
+            16 => (
+                "reference --spp 0",
+                {
+                    let mut a = plain(&["--spp", "0"]);
+                    a[0] = "reference".into();
+                    a
+                },
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            17 => (
+                "diff --window",
+                outs(&[
+                    "diff",
+                    "scenes/textures/sky.exr",
+                    "scenes/textures/sky.exr",
+                    "--window",
+                    "0,0,4,4",
+                ]),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            18 => (
+                "bvh-check on a zero-size mesh",
+                {
+                    files.push((
+                        "p.obj".into(),
+                        b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n".to_vec(),
+                    ));
+                    outs(&["bvh-check", "p.obj", "--rays", "200"])
+                },
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            19 => (
+                "merge of a non-part",
+                outs(&["merge", "scenes/textures/sky.exr", "-o", "out/m.exr"]),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            20 => (
+                "--max-memory 1K",
+                plain(&["--max-memory", "1K", "--spp", "1"]),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            21 => (
+                "render a directory",
+                outs(&["render", "scenes", "-o", "out/x.exr"]),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            22 => (
+                "render /dev/zero",
+                outs(&["render", "/dev/zero", "-o", "out/x.exr"]),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+            _ => (
+                "converge --spp 0",
+                outs(&[
+                    "converge",
+                    scene,
+                    "--reference",
+                    "scenes/textures/sky.exr",
+                    "--variant",
+                    "a=",
+                    "--spp",
+                    "0",
+                    "--out",
+                    "out/c",
+                ]),
+                vec![],
+                Expect::Any,
+                Signal::None,
+            ),
+        };
     Case {
         id,
         class: "cli",
@@ -639,18 +1236,39 @@ pub fn generate(seed: u64, id: u64) -> Case {
         0 => cli_case(id, &mut r),
         1 | 2 => {
             let (text, what, res) = mutate_value(&mut r, base);
-            scene_case(id, "scene value", format!("{scene_path}: {what}"), scene_path, text, assets(), small(res), Mode::InProcess)
+            scene_case(
+                id,
+                "scene value",
+                format!("{scene_path}: {what}"),
+                scene_path,
+                text,
+                assets(),
+                small(res),
+                Mode::InProcess,
+            )
         }
         3 => {
             let (text, what) = mutate_text(&mut r, base);
-            scene_case(id, "scene text", format!("{scene_path}: {what}"), scene_path, text, assets(), small(false), Mode::InProcess)
+            scene_case(
+                id,
+                "scene text",
+                format!("{scene_path}: {what}"),
+                scene_path,
+                text,
+                assets(),
+                small(false),
+                Mode::InProcess,
+            )
         }
         4 | 5 => {
             let (edit, what) = TARGETED[(id / 8 + seed) as usize % TARGETED.len()];
             // Paths in the edits are relative to the scene's folder.
             let depth = scene_path.matches('/').count();
             let up = "../".repeat(depth - 1);
-            let name = Path::new(scene_path).file_name().expect("file").to_string_lossy();
+            let name = Path::new(scene_path)
+                .file_name()
+                .expect("file")
+                .to_string_lossy();
             let text = apply_targeted(base, edit)
                 .replace("\"sky.exr\"", &format!("\"{up}textures/sky.exr\""))
                 .replace("\"scene.toml\"", &format!("\"{name}\""))
@@ -659,7 +1277,16 @@ pub fn generate(seed: u64, id: u64) -> Case {
             let mut files = assets();
             // A file the scene does not reference, which film.output must not replace.
             files.push(("victim.png".into(), b"not an image luz wrote".to_vec()));
-            let mut c = scene_case(id, "targeted", format!("{scene_path}: {what}"), scene_path, text, files, small(res), Mode::InProcess);
+            let mut c = scene_case(
+                id,
+                "targeted",
+                format!("{scene_path}: {what}"),
+                scene_path,
+                text,
+                files,
+                small(res),
+                Mode::InProcess,
+            );
             if what.starts_with("film.output") {
                 // Without -o, so that film.output is what decides.
                 c.args.retain(|a| a != "-o" && a != "out/x.exr");
@@ -670,7 +1297,11 @@ pub fn generate(seed: u64, id: u64) -> Case {
         _ => {
             let (class, what, mut files, add) = mesh_or_image_case(&mut r);
             // Files next to the scene (relative references resolve from its folder).
-            let dir = Path::new(scene_path).parent().expect("scenes/...").to_string_lossy().into_owned();
+            let dir = Path::new(scene_path)
+                .parent()
+                .expect("scenes/...")
+                .to_string_lossy()
+                .into_owned();
             for f in &mut files {
                 f.0 = format!("{dir}/{}", f.0);
             }
@@ -684,7 +1315,16 @@ pub fn generate(seed: u64, id: u64) -> Case {
             } else {
                 Mode::InProcess
             };
-            scene_case(id, class, format!("{scene_path}: {what}"), scene_path, text, files, small(false), mode)
+            scene_case(
+                id,
+                class,
+                format!("{scene_path}: {what}"),
+                scene_path,
+                text,
+                files,
+                small(false),
+                mode,
+            )
         }
     }
 }

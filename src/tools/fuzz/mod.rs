@@ -80,7 +80,9 @@ fn refusal(msg: &str, case: &Case) -> Outcome {
         return Outcome::Memory;
     }
     let names_file = case.files.iter().any(|(f, _)| {
-        let name = Path::new(f).file_name().map(|n| n.to_string_lossy().into_owned());
+        let name = Path::new(f)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned());
         name.is_some_and(|n| msg.contains(&n))
     }) || case
         .args
@@ -132,14 +134,20 @@ fn stray_files(case: &Case, dir: &Path) -> Vec<String> {
     let mut found = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
-        let Ok(rd) = std::fs::read_dir(&d) else { continue };
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
         for e in rd.flatten() {
             let p = e.path();
             if p.is_dir() {
                 stack.push(p);
                 continue;
             }
-            let rel = p.strip_prefix(dir).unwrap_or(&p).to_string_lossy().into_owned();
+            let rel = p
+                .strip_prefix(dir)
+                .unwrap_or(&p)
+                .to_string_lossy()
+                .into_owned();
             let known = case.files.iter().any(|(f, _)| *f == rel) || case.outputs.contains(&rel);
             if !known {
                 found.push(rel);
@@ -290,7 +298,10 @@ fn classify(case: &Case, dir: &Path, status: std::process::ExitStatus, err: &str
                 Outcome::Failure("lost work: stopped without writing its output".into())
             }
         }
-        (c, e) => Outcome::Failure(format!("exit code: {c} where {e:?} was allowed ({})", first_line(err))),
+        (c, e) => Outcome::Failure(format!(
+            "exit code: {c} where {e:?} was allowed ({})",
+            first_line(err)
+        )),
     }
 }
 
@@ -308,7 +319,9 @@ fn exit_zero(case: &Case, dir: &Path, err: &str) -> Outcome {
                 Err(e) => {
                     // A part file has no plain RGB layer: read it as a part.
                     if crate::tools::parts::read_part(&p).is_err() {
-                        return Outcome::Failure(format!("bad image: unreadable output {o}: {e:#}"));
+                        return Outcome::Failure(format!(
+                            "bad image: unreadable output {o}: {e:#}"
+                        ));
                     }
                 }
             }
@@ -370,7 +383,10 @@ pub struct Report {
 
 impl Report {
     pub fn failures(&self) -> Vec<&(Case, Outcome)> {
-        self.outcomes.iter().filter(|(_, o)| o.is_failure()).collect()
+        self.outcomes
+            .iter()
+            .filter(|(_, o)| o.is_failure())
+            .collect()
     }
 
     /// Outcome counts by class, then by failure kind.
@@ -386,7 +402,10 @@ impl Report {
         let mut rows: BTreeMap<&str, [u64; 6]> = BTreeMap::new();
         let mut kinds: BTreeMap<String, u64> = BTreeMap::new();
         for (c, o) in &self.outcomes {
-            let i = labels.iter().position(|l| *l == o.label()).expect("known label");
+            let i = labels
+                .iter()
+                .position(|l| *l == o.label())
+                .expect("known label");
             rows.entry(c.class).or_default()[i] += 1;
             if let Some(k) = o.failure_kind() {
                 *kinds.entry(k.to_string()).or_default() += 1;
@@ -413,7 +432,10 @@ impl Report {
             kinds.get("stray write").unwrap_or(&0),
             kinds
                 .iter()
-                .filter(|(k, _)| !["signal", "panic", "hang", "bad image", "stray write"].contains(&k.as_str()))
+                .filter(
+                    |(k, _)| !["signal", "panic", "hang", "bad image", "stray write"]
+                        .contains(&k.as_str())
+                )
                 .map(|(_, v)| v)
                 .sum::<u64>()
         );
