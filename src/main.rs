@@ -272,12 +272,9 @@ struct RenderArgs {
 const EXIT_STOPPED: i32 = 3;
 
 fn main() {
-    match run() {
-        Ok(()) => {}
-        Err(e) => {
-            eprintln!("luz: error: {e:#}");
-            std::process::exit(2);
-        }
+    if let Err(e) = run() {
+        eprintln!("luz: error: {e:#}");
+        std::process::exit(2);
     }
 }
 

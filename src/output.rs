@@ -209,7 +209,7 @@ pub fn check_output_with(out: &Path, inputs: &[PathBuf], only_replace_luz: bool)
             _ => p.to_path_buf(),
         }
     };
-    let ins: Vec<PathBuf> = inputs.iter().map(|p| canon(p)).collect();
+    let ins: Vec<PathBuf> = inputs.iter().map(|p| canon(p.as_path())).collect();
     for f in output_files(out) {
         let c = canon(&f);
         if ins.contains(&c) {

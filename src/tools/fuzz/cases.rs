@@ -185,12 +185,12 @@ impl Rng {
     pub fn new(seed: u64, id: u64) -> Self {
         Rng(mix64(seed ^ mix64(id.wrapping_add(0x9e37_79b9_7f4a_7c15))))
     }
-    pub fn next(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
         mix64(self.0)
     }
     pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        (self.next_u64() % n.max(1) as u64) as usize
     }
     pub fn pick<'a, T>(&mut self, xs: &'a [T]) -> &'a T {
         &xs[self.below(xs.len())]
@@ -710,7 +710,7 @@ fn bad_texel_exr() -> Vec<u8> {
 fn flip_bytes(r: &mut Rng, mut b: Vec<u8>) -> Vec<u8> {
     for _ in 0..1 + r.below(4) {
         let i = r.below(b.len());
-        b[i] = r.next() as u8;
+        b[i] = r.next_u64() as u8;
     }
     b
 }
@@ -738,7 +738,7 @@ fn mutate_header(r: &mut Rng, mut b: Vec<u8>) -> Vec<u8> {
 }
 
 fn garbage(r: &mut Rng, n: usize) -> Vec<u8> {
-    (0..n).map(|_| r.next() as u8).collect()
+    (0..n).map(|_| r.next_u64() as u8).collect()
 }
 
 /// Every numeric leaf and array of a TOML value, as paths for `--set`-style edits.
@@ -913,6 +913,8 @@ fn render_args(scene: &str, overrides: &[String], extra: &[&str]) -> Vec<String>
     a
 }
 
+// One argument per part of a case; a struct for them would only repeat `Case`.
+#[allow(clippy::too_many_arguments)]
 fn scene_case(
     id: u64,
     class: &'static str,

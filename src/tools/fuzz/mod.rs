@@ -88,7 +88,8 @@ fn refusal(msg: &str, case: &Case) -> Outcome {
         .args
         .iter()
         .any(|a| a.len() > 2 && !a.starts_with('-') && msg.contains(a.as_str()))
-        || (case.scene.is_none() && msg.contains("--") || msg.contains("'--"))
+        || (case.scene.is_none() && msg.contains("--"))
+        || msg.contains("'--")
         || msg.contains("/dev/zero")
         || msg.contains(".exr")
         || msg.contains(".toml");
@@ -417,8 +418,8 @@ impl Report {
         );
         let mut total = [0u64; 6];
         for (class, r) in &rows {
-            for i in 0..6 {
-                total[i] += r[i];
+            for (t, v) in total.iter_mut().zip(r) {
+                *t += v;
             }
             s += &row(class, r);
         }
