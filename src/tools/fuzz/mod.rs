@@ -292,7 +292,9 @@ fn classify(case: &Case, dir: &Path, status: std::process::ExitStatus, err: &str
     match (code, case.expect) {
         (0, Expect::Any) => exit_zero(case, dir, err),
         (2, _) => refusal(err, case),
-        (3, Expect::Stopped) | (143, Expect::Forced) => {
+        // Two SIGTERMs the kernel delivers as one (standard signals do not queue, and a
+        // loaded machine may not run the process between them) are one stop: exit 3.
+        (3, Expect::Stopped | Expect::Forced) | (143, Expect::Forced) => {
             if case.outputs.iter().any(|o| dir.join(o).exists()) || case.expect == Expect::Forced {
                 Outcome::Stopped
             } else {
