@@ -118,6 +118,9 @@ impl EmitterDesc {
                     None => EmissionTexture::Image(cx.texture(&path)?),
                 }
             }
+            ColorDesc::Bitmap(_) | ColorDesc::Checkerboard(_) => {
+                bail!("{what}: emission takes an RGB triple or `{{ texture = \"file\" }}`")
+            }
         };
         let light = AreaLight::new(
             tris.clone(),

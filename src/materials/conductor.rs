@@ -48,7 +48,7 @@ use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "conductor"` (parameters above): GGX, with Fresnel
 /// from exactly one of `metal`, `eta` + `k`, `specular` (Schlick).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     /// Isotropic GGX α (default 0.1); excludes `roughness_u`/`roughness_v`.

@@ -30,7 +30,7 @@ use super::{BuildMaterial, Material, check_ior, default_ior};
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "dielectric"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_ior")]

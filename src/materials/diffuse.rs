@@ -25,7 +25,7 @@ use super::{BuildMaterial, ColorDesc, Material, default_reflectance};
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "diffuse"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_reflectance")]
@@ -36,7 +36,7 @@ pub struct Desc {
 
 impl BuildMaterial for Desc {
     fn images(&self) -> Vec<&str> {
-        self.reflectance.image().into_iter().collect()
+        self.reflectance.images()
     }
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {

@@ -4,11 +4,52 @@
 //! the maximum depth, as in Mitsuba). Evaluation and density are the nested material's times
 //! the opacity. Shadow rays stop at masked surfaces whatever the opacity, as Mitsuba's
 //! visibility test does (it does not look at materials), so the expectation matches Mitsuba's.
+//!
+//! Scene file (`type = "mask"`): `opacity`, a colour value read as a scalar (default 0.5), and
+//! `material`, the nested material's table.
+//!
+//! ```toml
+//! [materials.leaf]
+//! type = "mask"
+//! opacity = { bitmap = "leaf_alpha.png" }
+//! material = { type = "diffuse", reflectance = [0.2, 0.6, 0.1] }
+//! ```
 
+use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
+use serde::Deserialize;
 
-use super::{BsdfSample, Material, Texture};
+use super::{BsdfSample, BuildMaterial, ColorDesc, Material, MaterialDesc, Texture};
 use crate::geometry::Rgb;
+use crate::scene::LoadCtx;
+
+/// A `[materials.NAME]` table of `type = "mask"` (parameters above).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default = "half")]
+    pub opacity: ColorDesc,
+    pub material: Box<MaterialDesc>,
+}
+
+fn half() -> ColorDesc {
+    ColorDesc::Rgb([0.5; 3])
+}
+
+impl BuildMaterial for Desc {
+    fn images(&self) -> Vec<&str> {
+        let mut v = self.opacity.images();
+        v.extend(self.material.desc().images());
+        v
+    }
+
+    fn build(&self, cx: &LoadCtx) -> Result<Material> {
+        Ok(Material::Mask(Box::new(Mask {
+            opacity: self.opacity.texture(cx)?,
+            nested: self.material.desc().build(cx).context("in `material`")?,
+        })))
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct Mask {

@@ -125,21 +125,31 @@ impl Texture {
     }
 }
 
-/// Where a colour comes from in the scene file: an RGB triple or an image file on the shape's
-/// UVs (`{ texture = "file" }`, relative to the scene file).
+/// Where a colour comes from in the scene file: an RGB triple, an image file on the shape's
+/// UVs (`{ texture = "file" }`, relative to the scene file), or one of Mitsuba's textures on
+/// Mitsuba's UVs (`{ bitmap = "file", … }`, `{ checkerboard = [c0, c1], … }`, see
+/// [`textures`]).
 #[derive(Debug, Deserialize, Clone)]
 #[serde(untagged)]
 pub enum ColorDesc {
     Rgb([f32; 3]),
     Texture { texture: String },
+    Bitmap(textures::BitmapDesc),
+    Checkerboard(textures::CheckerboardDesc),
 }
 
 impl ColorDesc {
-    /// The image file it names, if any.
-    pub fn image(&self) -> Option<&str> {
+    /// The image files it names.
+    pub fn images(&self) -> Vec<&str> {
         match self {
-            ColorDesc::Rgb(_) => None,
-            ColorDesc::Texture { texture } => Some(texture),
+            ColorDesc::Rgb(_) => Vec::new(),
+            ColorDesc::Texture { texture } => vec![texture],
+            ColorDesc::Bitmap(b) => vec![&b.bitmap],
+            ColorDesc::Checkerboard(c) => {
+                let mut v = c.checkerboard.0.images();
+                v.extend(c.checkerboard.1.images());
+                v
+            }
         }
     }
 
@@ -148,6 +158,8 @@ impl ColorDesc {
         match self {
             ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
             ColorDesc::Texture { texture } => image_texture(cx, &cx.resolve(texture)),
+            ColorDesc::Bitmap(b) => b.texture(cx),
+            ColorDesc::Checkerboard(c) => c.texture(cx),
         }
     }
 }
@@ -161,7 +173,7 @@ pub fn image_texture(cx: &LoadCtx, path: &Path) -> Result<Texture> {
 }
 
 /// 8-bit image formats store sRGB-encoded values; float formats store linear ones.
-fn is_srgb_encoded(path: &Path) -> bool {
+pub(crate) fn is_srgb_encoded(path: &Path) -> bool {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -210,7 +222,7 @@ pub trait BuildMaterial {
 macro_rules! material_descs {
     ($($tag:literal => $variant:ident($module:ident)),* $(,)?) => {
         /// One `[materials.NAME]` table: `type` selects the material's `Desc`.
-        #[derive(Debug, Deserialize)]
+        #[derive(Debug, Deserialize, Clone)]
         #[serde(tag = "type")]
         pub enum MaterialDesc {
             $(#[serde(rename = $tag)] $variant($module::Desc),)*
@@ -230,6 +242,12 @@ material_descs! {
     "conductor" => Conductor(conductor),
     "dielectric" => Dielectric(dielectric),
     "plastic" => Plastic(plastic),
+    "mitsuba_conductor" => MitsubaConductor(roughconductor),
+    "mitsuba_roughdielectric" => MitsubaRoughDielectric(roughdielectric),
+    "mitsuba_plastic" => MitsubaPlastic(smoothplastic),
+    "mitsuba_roughplastic" => MitsubaRoughPlastic(roughplastic),
+    "twosided" => TwoSided(twosided),
+    "mask" => Mask(mask),
 }
 
 /// One sampled direction.

@@ -54,7 +54,7 @@ use super::{
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "plastic"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_reflectance")]
@@ -73,7 +73,7 @@ fn default_roughness() -> f32 {
 
 impl BuildMaterial for Desc {
     fn images(&self) -> Vec<&str> {
-        self.reflectance.image().into_iter().collect()
+        self.reflectance.images()
     }
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {

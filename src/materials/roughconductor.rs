@@ -8,12 +8,133 @@
 //! * `conductor` (`rough = None`): a delta mirror with weight F(cos θo).
 //!
 //! Defaults as Mitsuba's: without `material` or `eta`, η = 0 and k = 1 (a perfect mirror).
+//!
+//! Scene file (`type = "mitsuba_conductor"`; an XML `conductor`/`roughconductor` loads into
+//! it, spectra already converted to RGB):
+//!
+//! * `eta = [r, g, b]` (default 0), `k = [r, g, b]` (default 1): the complex IOR, ≥ 0;
+//! * `specular_reflectance`: a colour value (tint on the Fresnel term, default none);
+//! * `roughness = { distribution = "beckmann" | "ggx", alpha = A }` or with `alpha_u`/`alpha_v`
+//!   ([`RoughnessDesc`], α colour values read as scalars, default α = 0.1); without
+//!   `roughness`, the smooth `conductor`.
+//!
+//! ```toml
+//! [materials.gold]
+//! type = "mitsuba_conductor"
+//! eta = [0.143, 0.374, 1.442]
+//! k = [3.983, 2.385, 1.603]
+//! roughness = { distribution = "ggx", alpha_u = [0.05, 0.05, 0.05], alpha_v = [0.3, 0.3, 0.3] }
+//! ```
 
+use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
+use serde::Deserialize;
 
 use super::mi_microfacet::{Microfacet, MicrofacetKind, fresnel_conductor, reflect};
-use super::{BsdfSample, Texture};
+use super::{BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_roughness};
 use crate::geometry::Rgb;
+use crate::scene::LoadCtx;
+
+/// A `[materials.NAME]` table of `type = "mitsuba_conductor"` (parameters above).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default)]
+    pub eta: [f32; 3],
+    #[serde(default = "one3")]
+    pub k: [f32; 3],
+    pub specular_reflectance: Option<ColorDesc>,
+    /// Absent: Mitsuba's smooth `conductor`.
+    pub roughness: Option<RoughnessDesc>,
+}
+
+fn one3() -> [f32; 3] {
+    [1.0; 3]
+}
+
+/// Microfacet roughness: `distribution` (`beckmann`, default, or `ggx`) and `alpha` (default
+/// 0.1) or both of `alpha_u`, `alpha_v`; each α a colour value read as a scalar (luminance).
+#[derive(Debug, Deserialize, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RoughnessDesc {
+    pub distribution: Option<String>,
+    pub alpha: Option<ColorDesc>,
+    pub alpha_u: Option<ColorDesc>,
+    pub alpha_v: Option<ColorDesc>,
+}
+
+impl RoughnessDesc {
+    pub fn images(&self) -> Vec<&str> {
+        [&self.alpha, &self.alpha_u, &self.alpha_v]
+            .into_iter()
+            .flatten()
+            .flat_map(ColorDesc::images)
+            .collect()
+    }
+
+    pub fn build(&self, cx: &LoadCtx) -> Result<Roughness> {
+        let kind = match self.distribution.as_deref() {
+            None => MicrofacetKind::Beckmann,
+            Some(d) => MicrofacetKind::from_name(d).ok_or_else(|| {
+                anyhow::anyhow!("field `distribution`: `{d}` is not beckmann or ggx")
+            })?,
+        };
+        let alpha = |c: &ColorDesc, name: &str| -> Result<Texture> {
+            if let ColorDesc::Rgb(a) = c {
+                for v in a {
+                    check_roughness(name, *v)?;
+                }
+            }
+            c.texture(cx)
+        };
+        let (alpha_u, alpha_v) = match (&self.alpha, &self.alpha_u, &self.alpha_v) {
+            (Some(a), None, None) => {
+                let a = alpha(a, "alpha")?;
+                (a.clone(), a)
+            }
+            (None, None, None) => {
+                let a = Texture::Constant(Rgb::splat(0.1));
+                (a.clone(), a)
+            }
+            (None, Some(u), Some(v)) => (alpha(u, "alpha_u")?, alpha(v, "alpha_v")?),
+            _ => bail!("give either `alpha` or both `alpha_u` and `alpha_v`"),
+        };
+        Ok(Roughness {
+            kind,
+            alpha_u,
+            alpha_v,
+        })
+    }
+}
+
+/// Checks that every channel of an RGB parameter is finite and ≥ 0.
+pub(super) fn check_non_negative(name: &str, c: [f32; 3]) -> Result<Rgb> {
+    if c.iter().any(|v| !v.is_finite() || *v < 0.0) {
+        bail!("field `{name}` must be finite and ≥ 0, got {c:?}");
+    }
+    Ok(Rgb::from(c))
+}
+
+impl BuildMaterial for Desc {
+    fn images(&self) -> Vec<&str> {
+        let mut v: Vec<&str> = self.roughness.iter().flat_map(|r| r.images()).collect();
+        v.extend(self.specular_reflectance.iter().flat_map(ColorDesc::images));
+        v
+    }
+
+    fn build(&self, cx: &LoadCtx) -> Result<Material> {
+        Ok(Material::RoughConductor(RoughConductor {
+            rough: self.roughness.as_ref().map(|r| r.build(cx)).transpose()?,
+            eta: check_non_negative("eta", self.eta)?,
+            k: check_non_negative("k", self.k)?,
+            specular: self
+                .specular_reflectance
+                .as_ref()
+                .map(|s| s.texture(cx))
+                .transpose()?,
+        }))
+    }
+}
 
 /// Roughness of a rough conductor or dielectric: scalar textures for α_u and α_v.
 #[derive(Clone, Debug)]

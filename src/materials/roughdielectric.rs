@@ -7,13 +7,71 @@
 //! Reflection f = F D G / (4 |cos θo| |cos θi|); transmission
 //! f = |(1 − F) D G η'² (wo·m)(wi·m)| / (|cos θo| |cos θi| (wo·m + η' wi·m)²) · (1/η')², where
 //! η' is η seen from `wo`'s side. The lobe is picked with probability F.
+//!
+//! Scene file (`type = "mitsuba_roughdielectric"`): `ior` (interior over exterior, default
+//! Mitsuba's bk7/air; ≠ 1), `roughness` (as the conductor's, default Beckmann α = 0.1),
+//! `specular_reflectance`, `specular_transmittance` (colour values, default none).
+//!
+//! ```toml
+//! [materials.frosted]
+//! type = "mitsuba_roughdielectric"
+//! ior = 1.5
+//! roughness = { distribution = "ggx", alpha = [0.2, 0.2, 0.2] }
+//! ```
 
+use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
+use serde::Deserialize;
 
 use super::mi_microfacet::{fresnel_dielectric, reflect, refract};
-use super::roughconductor::Roughness;
-use super::{BsdfSample, Texture};
+use super::roughconductor::{Roughness, RoughnessDesc};
+use super::{BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_ior};
 use crate::geometry::Rgb;
+use crate::scene::LoadCtx;
+
+/// Mitsuba's default relative IOR of its dielectrics: bk7 over air (`ior.h`).
+pub fn default_mitsuba_ior() -> f32 {
+    (1.5046f64 / 1.000277) as f32
+}
+
+/// A `[materials.NAME]` table of `type = "mitsuba_roughdielectric"` (parameters above).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default = "default_mitsuba_ior")]
+    pub ior: f32,
+    #[serde(default)]
+    pub roughness: RoughnessDesc,
+    pub specular_reflectance: Option<ColorDesc>,
+    pub specular_transmittance: Option<ColorDesc>,
+}
+
+impl BuildMaterial for Desc {
+    fn images(&self) -> Vec<&str> {
+        let mut v = self.roughness.images();
+        for c in [&self.specular_reflectance, &self.specular_transmittance]
+            .into_iter()
+            .flatten()
+        {
+            v.extend(c.images());
+        }
+        v
+    }
+
+    fn build(&self, cx: &LoadCtx) -> Result<Material> {
+        let eta = check_ior(self.ior)?;
+        if eta == 1.0 {
+            bail!("field `ior` must differ from 1 (no interface)");
+        }
+        let tint = |t: &Option<ColorDesc>| t.as_ref().map(|c| c.texture(cx)).transpose();
+        Ok(Material::RoughDielectric(RoughDielectric {
+            rough: self.roughness.build(cx)?,
+            eta,
+            specular_reflectance: tint(&self.specular_reflectance)?,
+            specular_transmittance: tint(&self.specular_transmittance)?,
+        }))
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct RoughDielectric {

@@ -13,14 +13,83 @@
 //! 128²-node quadrature of F G1 for the interface seen from inside.
 //!
 //! Lobe selection: specular with probability ∝ (1 − T(cos θo)) w_s against T(cos θo)(1 − w_s).
+//!
+//! Scene file (`type = "mitsuba_roughplastic"`): as `mitsuba_plastic` (`diffuse_reflectance`,
+//! `specular_reflectance`, `ior` ≠ 1, `nonlinear`) plus `distribution` (`beckmann`, default,
+//! or `ggx`) and one constant `alpha` (default 0.1), Mitsuba's being isotropic and untextured.
+//!
+//! ```toml
+//! [materials.satin]
+//! type = "mitsuba_roughplastic"
+//! diffuse_reflectance = [0.1, 0.3, 0.6]
+//! distribution = "ggx"
+//! alpha = 0.2
+//! ```
 
+use anyhow::{Result, anyhow, bail};
 use glam::{DVec2, Vec2, Vec3};
+use serde::Deserialize;
 
 use super::mi_microfacet::{Microfacet, MicrofacetKind, fresnel_dielectric, reflect, refract};
-use super::smoothplastic::specular_sampling_weight;
-use super::{BsdfSample, Texture};
+use super::smoothplastic::{default_plastic_ior, specular_sampling_weight};
+use super::{
+    BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_ior, check_roughness,
+    default_reflectance,
+};
 use crate::geometry::Rgb;
 use crate::sampling::warp::cosine_hemisphere;
+use crate::scene::LoadCtx;
+
+/// A `[materials.NAME]` table of `type = "mitsuba_roughplastic"` (parameters above).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default = "default_reflectance")]
+    pub diffuse_reflectance: ColorDesc,
+    pub specular_reflectance: Option<ColorDesc>,
+    #[serde(default = "default_plastic_ior")]
+    pub ior: f32,
+    #[serde(default)]
+    pub nonlinear: bool,
+    pub distribution: Option<String>,
+    #[serde(default = "default_alpha")]
+    pub alpha: f32,
+}
+
+fn default_alpha() -> f32 {
+    0.1
+}
+
+impl BuildMaterial for Desc {
+    fn images(&self) -> Vec<&str> {
+        let mut v = self.diffuse_reflectance.images();
+        v.extend(self.specular_reflectance.iter().flat_map(ColorDesc::images));
+        v
+    }
+
+    fn build(&self, cx: &LoadCtx) -> Result<Material> {
+        let kind = match self.distribution.as_deref() {
+            None => MicrofacetKind::Beckmann,
+            Some(d) => MicrofacetKind::from_name(d)
+                .ok_or_else(|| anyhow!("field `distribution`: `{d}` is not beckmann or ggx"))?,
+        };
+        let eta = check_ior(self.ior)?;
+        if eta == 1.0 {
+            bail!("field `ior` must differ from 1 (no interface)");
+        }
+        Ok(Material::RoughPlastic(Box::new(RoughPlastic::new(
+            kind,
+            check_roughness("alpha", self.alpha)?,
+            self.diffuse_reflectance.texture(cx)?,
+            self.specular_reflectance
+                .as_ref()
+                .map(|s| s.texture(cx))
+                .transpose()?,
+            eta,
+            self.nonlinear,
+        ))))
+    }
+}
 
 const TABLE: usize = 64;
 

@@ -9,13 +9,67 @@
 //!
 //! The lobe is picked with probability ∝ F·w_s against (1 − F)·(1 − w_s), w_s the mean
 //! specular over mean specular plus mean diffuse reflectance.
+//!
+//! Scene file (`type = "mitsuba_plastic"`): `diffuse_reflectance` (colour value, default 0.5),
+//! `specular_reflectance` (default none), `ior` (interior over exterior, default Mitsuba's
+//! polypropylene/air), `nonlinear` (default false).
+//!
+//! ```toml
+//! [materials.red]
+//! type = "mitsuba_plastic"
+//! diffuse_reflectance = [0.6, 0.1, 0.1]
+//! ior = 1.49
+//! ```
 
+use anyhow::Result;
 use glam::{Vec2, Vec3};
+use serde::Deserialize;
 
 use super::mi_microfacet::{fresnel_dielectric, fresnel_diffuse_reflectance};
-use super::{BsdfSample, Texture};
+use super::{
+    BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_ior, default_reflectance,
+};
 use crate::geometry::Rgb;
 use crate::sampling::warp::cosine_hemisphere;
+use crate::scene::LoadCtx;
+
+/// Mitsuba's default relative IOR of its plastics: polypropylene over air (`ior.h`).
+pub fn default_plastic_ior() -> f32 {
+    (1.49f64 / 1.000277) as f32
+}
+
+/// A `[materials.NAME]` table of `type = "mitsuba_plastic"` (parameters above).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    #[serde(default = "default_reflectance")]
+    pub diffuse_reflectance: ColorDesc,
+    pub specular_reflectance: Option<ColorDesc>,
+    #[serde(default = "default_plastic_ior")]
+    pub ior: f32,
+    #[serde(default)]
+    pub nonlinear: bool,
+}
+
+impl BuildMaterial for Desc {
+    fn images(&self) -> Vec<&str> {
+        let mut v = self.diffuse_reflectance.images();
+        v.extend(self.specular_reflectance.iter().flat_map(ColorDesc::images));
+        v
+    }
+
+    fn build(&self, cx: &LoadCtx) -> Result<Material> {
+        Ok(Material::SmoothPlastic(SmoothPlastic::new(
+            self.diffuse_reflectance.texture(cx)?,
+            self.specular_reflectance
+                .as_ref()
+                .map(|s| s.texture(cx))
+                .transpose()?,
+            check_ior(self.ior)?,
+            self.nonlinear,
+        )))
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct SmoothPlastic {

@@ -10,12 +10,113 @@
 //! `checkerboard` (`color0` = 0.4, `color1` = 0.2, `to_uv`): with (s, t) = frac(to_uv · uv),
 //! colour lookups return `color0` where (s > ½) = (t > ½) and `color1` elsewhere; scalar
 //! lookups swap the two (Mitsuba 3.9.1's `eval` and `eval_1` differ exactly so).
+//!
+//! In a scene file both are colour values ([`super::ColorDesc`]) wherever a colour or a scalar
+//! texture is read:
+//!
+//! ```toml
+//! reflectance = { bitmap = "wood.jpg", filter = "bilinear", wrap = "repeat", raw = false,
+//!                 to_uv = [1, 0, 0, 0, 1, 0] }
+//! reflectance = { checkerboard = [[0.4, 0.4, 0.4], [0.2, 0.2, 0.2]], to_uv = [4, 0, 0, 0, 4, 0] }
+//! ```
+//!
+//! `to_uv` is a row-major 2 × 3 affine map: (u', v') = (a u + b v + c, d u + e v + f)
+//! (default identity). `filter` is `bilinear` (default) or `nearest`, `wrap` `repeat`
+//! (default), `mirror` or `clamp`; `raw` skips the sRGB decoding of 8-bit images.
 
-use glam::{Affine2, Vec2};
+use anyhow::{Context, Result, anyhow, bail};
+use glam::{Affine2, Mat2, Vec2};
+use serde::Deserialize;
 
-use super::Texture;
+use super::{ColorDesc, Texture};
 use crate::geometry::Rgb;
 use crate::image::ImageF32;
+use crate::scene::LoadCtx;
+
+/// A `bitmap` colour value (parameters above).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct BitmapDesc {
+    /// The image file, relative to the scene file.
+    pub bitmap: String,
+    /// `bilinear` (default) or `nearest`.
+    pub filter: Option<String>,
+    /// `repeat` (default), `mirror` or `clamp`.
+    pub wrap: Option<String>,
+    /// Use 8-bit values as they are (no sRGB decoding).
+    #[serde(default)]
+    pub raw: bool,
+    #[serde(default = "identity_uv")]
+    pub to_uv: [f32; 6],
+}
+
+/// A `checkerboard` colour value: `[color0, color1]` (parameters above).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct CheckerboardDesc {
+    pub checkerboard: Box<(ColorDesc, ColorDesc)>,
+    #[serde(default = "identity_uv")]
+    pub to_uv: [f32; 6],
+}
+
+pub fn identity_uv() -> [f32; 6] {
+    [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+}
+
+/// The row-major 2 × 3 `to_uv` as an affine map.
+pub fn affine_of(m: &[f32; 6]) -> Result<Affine2> {
+    if m.iter().any(|v| !v.is_finite()) {
+        bail!("field `to_uv` must be finite, got {m:?}");
+    }
+    Ok(Affine2::from_mat2_translation(
+        Mat2::from_cols(Vec2::new(m[0], m[3]), Vec2::new(m[1], m[4])),
+        Vec2::new(m[2], m[5]),
+    ))
+}
+
+impl BitmapDesc {
+    /// Reads the image (recorded through `cx`) into memory, linear, with non-finite texels
+    /// replaced by 0.
+    pub fn texture(&self, cx: &LoadCtx) -> Result<Texture> {
+        let nearest = match self.filter.as_deref() {
+            None | Some("bilinear") => false,
+            Some("nearest") => true,
+            Some(f) => bail!("field `filter`: `{f}` is not bilinear or nearest"),
+        };
+        let wrap = match self.wrap.as_deref() {
+            None => WrapMode::Repeat,
+            Some(w) => WrapMode::from_name(w)
+                .ok_or_else(|| anyhow!("field `wrap`: `{w}` is not repeat, mirror or clamp"))?,
+        };
+        let to_uv = affine_of(&self.to_uv)?;
+        let path = cx.open(&self.bitmap);
+        let mut image = crate::image::read_image_rgb(&path)
+            .with_context(|| format!("bitmap {}", path.display()))?;
+        if image.width == 0 || image.height == 0 {
+            bail!("bitmap {} is empty", path.display());
+        }
+        if !self.raw && super::is_srgb_encoded(&path) {
+            image.srgb_to_linear_in_place();
+        }
+        image.rgb.iter_mut().for_each(|p| {
+            *p = p.map(|v| if v.is_finite() { v } else { 0.0 });
+        });
+        Ok(Texture::Bitmap(std::sync::Arc::new(Bitmap::new(
+            image, wrap, nearest, to_uv,
+        ))))
+    }
+}
+
+impl CheckerboardDesc {
+    pub fn texture(&self, cx: &LoadCtx) -> Result<Texture> {
+        let (c0, c1) = &*self.checkerboard;
+        Ok(Texture::Checkerboard(std::sync::Arc::new(Checkerboard {
+            color0: c0.texture(cx)?,
+            color1: c1.texture(cx)?,
+            to_uv: affine_of(&self.to_uv)?,
+        })))
+    }
+}
 
 /// Mitsuba's luminance weights (the Y row of its sRGB → XYZ matrix).
 pub fn mi_luminance(c: Rgb) -> f32 {

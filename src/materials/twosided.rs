@@ -1,11 +1,48 @@
 //! Mitsuba 3's `twosided`: a one-sided material on both faces. Seen from the back (cos θo < 0)
 //! both directions are mirrored to the front and the back material (by default the front
 //! one) is evaluated there, so light never crosses the surface.
+//!
+//! Scene file (`type = "twosided"`): `front`, a material table, and `back` (default: the
+//! front one).
+//!
+//! ```toml
+//! [materials.leaf]
+//! type = "twosided"
+//! front = { type = "diffuse", reflectance = [0.2, 0.6, 0.1] }
+//! ```
 
+use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
+use serde::Deserialize;
 
-use super::{BsdfSample, Material};
+use super::{BsdfSample, BuildMaterial, Material, MaterialDesc};
 use crate::geometry::Rgb;
+use crate::scene::LoadCtx;
+
+/// A `[materials.NAME]` table of `type = "twosided"` (parameters above).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Desc {
+    pub front: Box<MaterialDesc>,
+    pub back: Option<Box<MaterialDesc>>,
+}
+
+impl BuildMaterial for Desc {
+    fn images(&self) -> Vec<&str> {
+        let mut v = self.front.desc().images();
+        v.extend(self.back.iter().flat_map(|b| b.desc().images()));
+        v
+    }
+
+    fn build(&self, cx: &LoadCtx) -> Result<Material> {
+        let front = self.front.desc().build(cx).context("in `front`")?;
+        let back = match &self.back {
+            Some(b) => b.desc().build(cx).context("in `back`")?,
+            None => front.clone(),
+        };
+        Ok(Material::TwoSided(Box::new(TwoSided { front, back })))
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct TwoSided {

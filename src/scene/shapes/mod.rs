@@ -99,7 +99,7 @@ shape_descs! {
 fn plan_mesh(plan: &mut Plan, cx: &LoadCtx, emitter: Option<&crate::lights::area::EmitterDesc>) {
     plan.meshes += 1;
     if let Some(e) = emitter {
-        if let Some(t) = e.emission.image() {
+        for t in e.emission.images() {
             plan.images.push(cx.resolve(t));
         }
         plan.count_light("area");
