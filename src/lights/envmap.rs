@@ -7,6 +7,9 @@
 //! - `sampling = "importance"` (default), `"cosine"` or `"uniform"`
 //! - `table = [width, height]`: resolution of the importance table (default
 //!   min(w, 512) × min(h, 256))
+//! - `texel_placement = "luz"` (default: row y centred at v = (y + ½)/h) or `"mitsuba"`
+//!   (Mitsuba 3.9.1's `envmap`: row y at v = y/(h − 1), the first and last rows on the poles);
+//!   the axes are the same in both (below), only where the texels sit differs
 //!
 //! ```toml
 //! [[lights]]
@@ -78,6 +81,8 @@ pub struct Desc {
     /// Importance-table resolution (0: min(w, 512) × min(h, 256)).
     #[serde(default)]
     pub table: [u32; 2],
+    /// `luz` (default) or `mitsuba` (see [`RowPlacement`]).
+    pub texel_placement: Option<String>,
 }
 
 fn default_scale() -> f32 {
@@ -108,9 +113,15 @@ impl BuildLight for Desc {
         }
         let system = cx.image_system()?;
         let path = cx.open(&self.file);
+        let rows = match self.texel_placement.as_deref() {
+            None | Some("luz") => RowPlacement::Centres,
+            Some("mitsuba") => RowPlacement::Poles,
+            Some(p) => bail!("field `texel_placement`: `{p}` is not luz or mitsuba"),
+        };
         let table = EnvTable {
             width: self.table[0] as usize,
             height: self.table[1] as usize,
+            rows,
             ..Default::default()
         };
         let rotation = Mat3::from_quat(rotation);

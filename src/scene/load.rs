@@ -4,7 +4,7 @@
 //! (into the Embree scene, named meshes once), lights, the light selector and the `-v` log.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result, anyhow, bail};
@@ -197,15 +197,21 @@ fn bounding_sphere(accel: &embree::Scene) -> SceneSphere {
     }
 }
 
+/// Builds the scene `file` describes; `read` are the files its front end read to make it
+/// (a Mitsuba scene's XML files and spectra), recorded first for the scene hash.
 pub(super) fn build(
     path: &Path,
     base: &Path,
     file: SceneFile,
+    read: &[PathBuf],
     opts: &LoadOptions,
 ) -> Result<Scene> {
     let (camera, world) = settings::camera(&file)?;
     let resolved = format!("{file:?}");
     let cx = LoadCtx::new(world, base, &opts.light_sampling);
+    for f in read {
+        cx.record(f);
+    }
     let mut plan = plan(&file, &cx);
     let (materials, material_ids) = materials(&file, &cx)?;
     let build_opts = settings::build_options(&file.render, opts.build)?;

@@ -195,8 +195,22 @@ impl Scene {
         let file = parse(&text, &opts.overrides)
             .with_context(|| format!("in scene file {}", path.display()))?;
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        load::build(path, &base, file, opts)
+        load::build(path, &base, file, &[], opts)
             .with_context(|| format!("in scene file {}", path.display()))
+    }
+
+    /// Builds a scene from its description, as a TOML file deserialises into it, made by
+    /// another front end (the Mitsuba XML import) from the scene file `path`: relative paths
+    /// in `file` resolve against `path`'s folder, and `read` lists the files the front end
+    /// read, which the scene hash covers with those the build opens.
+    pub fn from_desc(
+        path: &Path,
+        file: schema::SceneFile,
+        read: &[PathBuf],
+        opts: &LoadOptions,
+    ) -> Result<Scene> {
+        let base = path.parent().unwrap_or(Path::new("."));
+        load::build(path, base, file, read, opts)
     }
 
     /// Closest surface hit along the ray, in world space (hits through an instance are

@@ -47,6 +47,9 @@ pub struct CameraDesc {
     pub fov: f32,
     #[serde(default = "default_resolution")]
     pub resolution: [u32; 2],
+    /// `[near, far]`: rays start on the near plane and end on the far one, distances along
+    /// the view axis (Mitsuba's `near_clip`, `far_clip`); default unclipped.
+    pub clip: Option<[f32; 2]>,
 }
 
 fn default_up() -> [f32; 3] {

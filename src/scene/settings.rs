@@ -33,9 +33,9 @@ pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4)> {
     if file.render.rebase {
         world = Mat4::from_translation(-world.transform_point3(Vec3::from(c.from))) * world;
     }
-    transform::uniform_scale(&world)
+    let scale = transform::uniform_scale(&world)
         .ok_or_else(|| anyhow!("field `world`: the whole-scene transform must scale uniformly"))?;
-    let camera = Camera::look_at(
+    let mut camera = Camera::look_at(
         world.transform_point3(Vec3::from(c.from)),
         world.transform_point3(Vec3::from(c.to)),
         world.transform_vector3(Vec3::from(c.up)),
@@ -43,6 +43,12 @@ pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4)> {
         c.resolution[0],
         c.resolution[1],
     );
+    if let Some([near, far]) = c.clip {
+        if !(near > 0.0 && far > near) {
+            bail!("field `camera.clip` must be [near, far] with 0 < near < far, got {near}, {far}");
+        }
+        camera.set_clip(near * scale, far * scale);
+    }
     Ok((camera, world))
 }
 

@@ -3,9 +3,13 @@
 //! or `Ka` with `emission_from_ka`) as an area light unless `emitter` is given.
 //!
 //! Parameters: `file` (relative to the scene file), `material`, `emission_from_ka`,
-//! `transform`, `emitter` (an area light, `src/lights/area.rs`).
+//! `transform`, `emitter` (an area light, `src/lights/area.rs`), and for Mitsuba's `obj`:
+//! `mtl = false` (ignore the MTL file's materials and emission, as Mitsuba does; `material`
+//! absent then means the default grey), `flip_tex_coords` (v ← 1 − v, Mitsuba's default for
+//! OBJ) and `face_normals` (drop the shading normals).
 
 use anyhow::{Context, Result};
+use glam::Vec2;
 use serde::Deserialize;
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
@@ -30,6 +34,19 @@ pub struct Desc {
     pub transform: Vec<TransformOp>,
     /// Makes every object an area light (instead of its MTL emission).
     pub emitter: Option<EmitterDesc>,
+    /// Read the MTL file's materials and emission (default true).
+    #[serde(default = "yes")]
+    pub mtl: bool,
+    /// v ← 1 − v on every texture coordinate.
+    #[serde(default)]
+    pub flip_tex_coords: bool,
+    /// Flat shading: ignore the file's vertex normals.
+    #[serde(default)]
+    pub face_normals: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl BuildShape for Desc {
@@ -40,17 +57,26 @@ impl BuildShape for Desc {
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
         let path = cx.open(&self.file);
         let m = cx.world * transform::compose(&self.transform);
-        let with_mtl = self.material.is_none();
+        let with_mtl = self.mtl && self.material.is_none();
         let loaded = load_obj(&path, &m, with_mtl, self.emission_from_ka, cx)
             .with_context(|| format!("{what}: OBJ file {}", path.display()))?;
         let mut parts = Vec::new();
         for ObjObject {
             name,
-            mesh,
+            mut mesh,
             material,
             emission,
         } in loaded.objects
         {
+            if self.flip_tex_coords
+                && let Some(uv) = &mesh.uvs
+            {
+                mesh.uvs = Some(uv.iter().map(|t| Vec2::new(t.x, 1.0 - t.y)).collect());
+            }
+            if self.face_normals {
+                mesh.normals = None;
+            }
+            let emission = emission.filter(|_| self.mtl);
             // An explicit emitter wins; otherwise the MTL's emission (Ke, or Ka).
             let mtl_emitter = emission.map(|c| EmitterDesc {
                 emission: ColorDesc::Rgb(c.to_array()),
