@@ -301,7 +301,9 @@ fn max_depth_units_and_focal_length_default() {
 
 #[test]
 fn scene_hash_covers_included_and_referenced_files() {
-    let body = r#"<include filename="frag.xml"/>"#;
+    // The hash covers the loaded scene description and every file the load read: the XML
+    // files and spectra of the conversion, and the meshes and images of the build.
+    let body = r#"<default name="refl" value="0.5"/><include filename="frag.xml"/>"#;
     let frag = |v: &str| {
         format!(
             r#"<scene version="2.0.0"><shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="diffuse"><float name="reflectance" value="{v}"/></bsdf></shape></scene>"#
@@ -311,25 +313,41 @@ fn scene_hash_covers_included_and_referenced_files() {
         "hash",
         &[
             ("scene.xml", &scene_with(body)),
-            ("frag.xml", &frag("0.5")),
+            ("frag.xml", &frag("$refl")),
             ("tri.obj", TRI_OBJ),
         ],
     );
-    let hash = |defines: &[&str]| {
+    let load = |defines: &[&str]| {
         let opts = LoadOptions {
             defines: defines.iter().map(|s| s.to_string()).collect(),
             ..Default::default()
         };
         let scene = luz::scene::Scene::load(&dir.join("scene.xml"), &opts).unwrap();
-        luz::tools::parts::scene_hash(&scene, &opts)
+        (luz::tools::parts::scene_hash(&scene, &opts), scene)
     };
-    let h0 = hash(&[]);
+    let hash = |defines: &[&str]| load(defines).0;
+    let (h0, scene) = load(&[]);
+    for f in ["scene.xml", "frag.xml", "tri.obj"] {
+        assert!(
+            scene.files.iter().any(|p| p.ends_with(f)),
+            "{f} not recorded: {:?}",
+            scene.files
+        );
+    }
     assert_eq!(h0, hash(&[]));
-    std::fs::write(dir.join("frag.xml"), frag("0.6")).unwrap();
+    assert_ne!(h0, hash(&["refl=0.6"]), "a -D parameter the scene uses");
+    assert_eq!(
+        h0,
+        hash(&["unused=1"]),
+        "a -D parameter no element uses leaves the loaded scene as it was"
+    );
+    std::fs::write(dir.join("frag.xml"), frag("0.50")).unwrap();
     let h1 = hash(&[]);
-    assert_ne!(h0, h1, "an included file changed");
+    assert_ne!(
+        h0, h1,
+        "an included file changed (same values, other bytes)"
+    );
     std::fs::write(dir.join("tri.obj"), format!("{TRI_OBJ}# changed\n")).unwrap();
     assert_ne!(h1, hash(&[]), "a mesh changed");
-    assert_ne!(hash(&[]), hash(&["spp=8"]), "a -D parameter");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,26 +1,36 @@
-//! Mitsuba plugins → luz objects: each plugin reads and checks its own parameters, with
-//! Mitsuba 3.9.1's defaults, and [`Obj::finish`] refuses any parameter it did not read.
+//! Mitsuba plugins → luz's scene description: each plugin reads and checks its own
+//! parameters, with Mitsuba 3.9.1's defaults, and [`Obj::finish`] refuses any parameter it did
+//! not read.
 //!
-//! The result is a [`MiScene`]: a renderer-neutral description (camera, film, integrator,
-//! shapes with their built materials, lights) that [`super::adapter`] turns into a scene.
+//! The result is a [`MiScene`]: the [`SceneFile`] a TOML scene deserialises into (camera,
+//! film, render settings, materials, shapes, lights), which the one loader then builds, with
+//! the `-v` notes and warnings of the conversion and the files it read (the XML files and
+//! spectra). Values outside luz's ranges are clamped here, with a warning naming file, line
+//! and field, before the description exists: the description's own checks refuse them.
+//!
+//! Unit changes: Mitsuba's `max_depth` counts path segments (luz's bounces + 1; −1 =
+//! unbounded); its `rr_depth` counts segments too (luz starts Russian roulette one bounce
+//! later in its own count, the same vertex). luz keeps its own Russian-roulette rule
+//! (continue with probability min(max β, 0.95)); both rules are unbiased, so the expected
+//! image is unchanged.
 
-use std::collections::HashMap;
-use std::path::PathBuf;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
 use std::rc::Rc;
-use std::sync::Arc;
 
 use anyhow::{Context, Result, anyhow, bail};
-use glam::{Affine2, DMat4, DVec3, Mat2, Vec2, Vec3};
+use glam::{DMat3, DMat4, DVec3, Mat3};
 
 use super::spectrum::{self, SpectrumUse};
 use super::xml::{Document, Loc, Obj, Spectrum, Value};
-use crate::geometry::Rgb;
+use crate::lights::area::EmitterDesc;
+use crate::lights::{self, LightDesc};
 use crate::materials::mi_microfacet::MicrofacetKind;
-use crate::materials::textures::WrapMode;
-use crate::materials::{
-    Bitmap, Checkerboard, Dielectric, Diffuse, Mask, Material, RoughConductor, RoughDielectric,
-    RoughPlastic, Roughness, SmoothPlastic, Texture, TwoSided,
-};
+use crate::materials::roughconductor::RoughnessDesc;
+use crate::materials::textures::{BitmapDesc, CheckerboardDesc, WrapMode, identity_uv};
+use crate::materials::{self, ColorDesc, MaterialDesc};
+use crate::scene::schema::{CameraDesc, FilmDesc, RenderDesc, SceneFile, ShapeDesc, TransformOp};
+use crate::scene::shapes;
 
 /// A deliberate defect, for the render-test harness to show that its test can fail.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -41,83 +51,41 @@ pub enum MiIntegrator {
     Direct,
 }
 
-/// The camera as Mitsuba defines it (camera space: +z forward, +y up, +x left).
-#[derive(Clone, Debug)]
-pub struct MiCamera {
-    pub to_world: DMat4,
-    /// Horizontal field of view, degrees.
-    pub x_fov: f64,
-    pub near_clip: f64,
-    pub far_clip: f64,
-    pub width: u32,
-    pub height: u32,
-}
-
-#[derive(Debug)]
-pub struct MiShape {
-    pub file: PathBuf,
-    pub to_world: DMat4,
-    pub flip_tex_coords: bool,
-    pub face_normals: bool,
-    /// Index into [`MiScene::materials`].
-    pub material: usize,
-    /// Area emitter radiance.
-    pub radiance: Option<Rgb>,
-    pub loc: Loc,
-}
-
-#[derive(Debug)]
-pub enum MiLight {
-    Point {
-        position: Vec3,
-        intensity: Rgb,
-    },
-    Directional {
-        direction: Vec3,
-        irradiance: Rgb,
-    },
-    Constant {
-        radiance: Rgb,
-    },
-    Envmap {
-        file: PathBuf,
-        to_world: DMat4,
-        scale: f32,
-    },
-}
-
+/// A Mitsuba scene as luz's scene description.
 #[derive(Debug)]
 pub struct MiScene {
-    pub camera: MiCamera,
-    pub spp: u32,
-    pub integrator: MiIntegrator,
-    /// Mitsuba's units: path segments, −1 = unbounded.
-    pub max_depth: i64,
-    pub rr_depth: i64,
-    pub shapes: Vec<MiShape>,
-    pub lights: Vec<(MiLight, String)>,
-    pub materials: Vec<Material>,
+    pub file: SceneFile,
     /// Notes for `-v`: accepted no-op parameters, mappings.
     pub log: Vec<String>,
     /// Clamped values.
     pub warnings: Vec<String>,
+    /// The files the conversion read: the XML files and spectra (meshes and images are
+    /// opened by the build).
     pub files: Vec<PathBuf>,
 }
 
-/// Interprets a parsed document.
-pub fn interpret(doc: &Document, plant: Plant) -> Result<MiScene> {
+/// Interprets a parsed document; relative paths in the result are relative to `base` (the
+/// scene file's folder, which the loader resolves them against).
+pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
     let mut cx = Cx {
         doc,
+        base: base.to_path_buf(),
         plant,
         log: Vec::new(),
         warnings: Vec::new(),
-        materials: Vec::new(),
-        bsdf_ids: HashMap::new(),
-        bitmaps: HashMap::new(),
+        materials: BTreeMap::new(),
+        bsdf_names: HashMap::new(),
         files: doc.files.clone(),
     };
     let mut camera = None;
-    let mut spp = 4;
+    let mut film = FilmDesc {
+        spp: Some(4),
+        output: None,
+        // A box filter of one pixel: jittered samples (`FilmDesc::default()` has none).
+        jitter: true,
+        aovs: Vec::new(),
+    };
+    let mut sampler = "independent";
     let mut integrator = None;
     let mut shapes = Vec::new();
     let mut lights = Vec::new();
@@ -127,9 +95,10 @@ pub fn interpret(doc: &Document, plant: Plant) -> Result<MiScene> {
                 if camera.is_some() {
                     bail!("{}: luz renders one sensor per scene", obj.loc);
                 }
-                let (c, s) = cx.sensor(obj)?;
+                let (c, spp, s) = cx.sensor(obj)?;
                 camera = Some(c);
-                spp = s;
+                film.spp = Some(spp);
+                sampler = s;
             }
             "integrator" => {
                 if integrator.is_some() {
@@ -143,7 +112,7 @@ pub fn interpret(doc: &Document, plant: Plant) -> Result<MiScene> {
                     .id
                     .clone()
                     .unwrap_or_else(|| format!("{} ({})", obj.plugin, obj.loc));
-                lights.push((cx.emitter(obj)?, name));
+                lights.push(cx.emitter(obj, name)?);
             }
             // Top-level BSDFs and textures are built where they are referenced.
             "bsdf" | "texture" => {}
@@ -163,30 +132,58 @@ pub fn interpret(doc: &Document, plant: Plant) -> Result<MiScene> {
             (max_depth + d).max(0)
         };
     }
-    Ok(MiScene {
+    cx.log.push(format!(
+        "Mitsuba scene: {} shape(s), {} material(s), {} light(s) besides area emitters; integrator {kind:?} (Mitsuba max_depth {max_depth}, rr_depth {rr_depth}), sample_count {}, sampler {sampler}",
+        shapes.len(),
+        cx.materials.len(),
+        lights.len(),
+        film.spp.unwrap_or(0),
+    ));
+    let file = SceneFile {
         camera,
-        spp,
-        integrator: kind,
-        max_depth,
-        rr_depth,
+        film,
+        render: render_desc(kind, max_depth, rr_depth, sampler),
+        materials: cx.materials,
+        meshes: BTreeMap::new(),
         shapes,
         lights,
-        materials: cx.materials,
+        world: Vec::new(),
+    };
+    Ok(MiScene {
+        file,
         log: cx.log,
         warnings: cx.warnings,
         files: cx.files,
     })
 }
 
+/// The `[render]` table: Mitsuba's depths in luz's units (see the module docs).
+fn render_desc(kind: MiIntegrator, max_depth: i64, rr_depth: i64, sampler: &str) -> RenderDesc {
+    let (integrator, max_depth) = match kind {
+        // luz's `direct` is one bounce whatever `max_depth` says.
+        MiIntegrator::Direct => ("direct", None),
+        MiIntegrator::Path if max_depth < 0 => ("path", Some(u32::MAX)),
+        MiIntegrator::Path => ("path", Some((max_depth.max(1) - 1) as u32)),
+    };
+    RenderDesc {
+        integrator: Some(integrator.into()),
+        max_depth,
+        rr_depth: Some((rr_depth.max(1) - 1) as u32),
+        sampler: Some(sampler.into()),
+        ..Default::default()
+    }
+}
+
 struct Cx<'a> {
     doc: &'a Document,
+    base: PathBuf,
     plant: Plant,
     log: Vec<String>,
     warnings: Vec<String>,
-    materials: Vec<Material>,
-    /// Built BSDF objects (shared through `id`/`<ref>`), by address.
-    bsdf_ids: HashMap<*const Obj, usize>,
-    bitmaps: HashMap<(PathBuf, bool), Arc<crate::image::ImageF32>>,
+    /// The scene's named materials: every BSDF a shape uses.
+    materials: BTreeMap<String, MaterialDesc>,
+    /// The name each BSDF object (shared through `id`/`<ref>`, by address) got.
+    bsdf_names: HashMap<*const Obj, String>,
     files: Vec<PathBuf>,
 }
 
@@ -202,7 +199,9 @@ enum Range {
 }
 
 impl Cx<'_> {
-    fn resolve(&mut self, obj: &Obj, loc: &Loc, name: &str) -> Result<PathBuf> {
+    /// A file the scene names, found as Mitsuba finds it, as a path relative to the scene's
+    /// folder where it lies below it (the build opens and records it).
+    fn resolve(&mut self, obj: &Obj, loc: &Loc, name: &str) -> Result<String> {
         let p = self.doc.resolve(name).ok_or_else(|| {
             anyhow!(
                 "{loc}: {}: file `{name}` not found (searched {:?})",
@@ -210,8 +209,10 @@ impl Cx<'_> {
                 self.doc.search
             )
         })?;
-        self.files.push(p.clone());
-        Ok(p)
+        let rel = p.strip_prefix(&self.base).unwrap_or(&p);
+        rel.to_str()
+            .map(str::to_string)
+            .ok_or_else(|| anyhow!("{loc}: {}: file `{name}`: path is not UTF-8", obj.what()))
     }
 
     fn warn_clamp(&mut self, loc: &Loc, obj: &Obj, name: &str, from: DVec3, to: DVec3) {
@@ -226,13 +227,13 @@ impl Cx<'_> {
     }
 
     /// A colour or scalar parameter: a nested texture, `rgb`, `float`, or `spectrum`.
-    fn texture(&mut self, obj: &Obj, name: &str, range: Range, default: f64) -> Result<Texture> {
+    fn texture(&mut self, obj: &Obj, name: &str, range: Range, default: f64) -> Result<ColorDesc> {
         Ok(self
             .texture_opt(obj, name, range)?
-            .unwrap_or(Texture::Constant(Rgb::splat(default as f32))))
+            .unwrap_or(ColorDesc::Rgb([default as f32; 3])))
     }
 
-    fn texture_opt(&mut self, obj: &Obj, name: &str, range: Range) -> Result<Option<Texture>> {
+    fn texture_opt(&mut self, obj: &Obj, name: &str, range: Range) -> Result<Option<ColorDesc>> {
         if let Some(t) = obj.child_named(name).cloned() {
             if t.tag != "texture" {
                 bail!(
@@ -280,21 +281,31 @@ impl Cx<'_> {
         if clamped != c {
             self.warn_clamp(&loc, obj, name, c, clamped);
         }
-        Ok(Some(Texture::Constant(clamped.as_vec3())))
+        Ok(Some(ColorDesc::Rgb(clamped.as_vec3().to_array())))
     }
 
-    fn texture_obj(&mut self, t: &Rc<Obj>, range: Range) -> Result<Texture> {
+    /// A colour parameter that must be a constant (no texture), as RGB.
+    fn constant(&mut self, obj: &Obj, name: &str, range: Range, default: f64) -> Result<[f32; 3]> {
+        match self.texture(obj, name, range, default)? {
+            ColorDesc::Rgb(c) => Ok(c),
+            _ => bail!(
+                "{}: {}: a textured `{name}` is not supported",
+                obj.loc,
+                obj.what()
+            ),
+        }
+    }
+
+    fn texture_obj(&mut self, t: &Rc<Obj>, range: Range) -> Result<ColorDesc> {
         let tex = match t.plugin.as_str() {
             "bitmap" => self.bitmap(t)?,
             "checkerboard" => {
                 let color0 = self.texture(t, "color0", range, 0.4)?;
                 let color1 = self.texture(t, "color1", range, 0.2)?;
-                let to_uv = to_uv(t)?;
-                Texture::Checkerboard(Arc::new(Checkerboard {
-                    color0,
-                    color1,
-                    to_uv,
-                }))
+                ColorDesc::Checkerboard(CheckerboardDesc {
+                    checkerboard: Box::new((color0, color1)),
+                    to_uv: to_uv(t)?,
+                })
             }
             p => bail!(
                 "{}: texture \"{p}\" is not supported (luz has bitmap, checkerboard)",
@@ -305,60 +316,42 @@ impl Cx<'_> {
         Ok(tex)
     }
 
-    fn bitmap(&mut self, t: &Obj) -> Result<Texture> {
+    fn bitmap(&mut self, t: &Obj) -> Result<ColorDesc> {
         let name = t
             .string("filename")?
             .ok_or_else(|| anyhow!("{}: bitmap needs `filename`", t.loc))?;
-        let path = self.resolve(t, &t.loc, &name)?;
+        let file = self.resolve(t, &t.loc, &name)?;
         let raw = t.bool_or("raw", false)?;
-        let nearest = match t.string("filter_type")?.as_deref() {
-            None | Some("bilinear") => false,
-            Some("nearest") => true,
-            Some(f) => bail!(
+        let filter = t.string("filter_type")?;
+        if let Some(f) = filter
+            .as_deref()
+            .filter(|f| !matches!(*f, "bilinear" | "nearest"))
+        {
+            bail!(
                 "{}: bitmap: `filter_type` = `{f}` is not bilinear or nearest",
                 t.loc
-            ),
-        };
-        let wrap = match t.string("wrap_mode")? {
-            None => WrapMode::Repeat,
-            Some(w) => WrapMode::from_name(&w).ok_or_else(|| {
-                anyhow!(
-                    "{}: bitmap: `wrap_mode` = `{w}` is not repeat, mirror or clamp",
-                    t.loc
-                )
-            })?,
-        };
-        let to_uv = to_uv(t)?;
-        let key = (path.clone(), raw);
-        let image = match self.bitmaps.get(&key) {
-            Some(i) => i.clone(),
-            None => {
-                let mut img = crate::image::read_image_rgb(&path)
-                    .with_context(|| format!("{}: bitmap `{name}`", t.loc))?;
-                if !raw && is_8bit(&path) {
-                    img.srgb_to_linear_in_place();
-                }
-                let img = Arc::new(img);
-                self.bitmaps.insert(key, img.clone());
-                img
-            }
-        };
-        let mut image = (*image).clone();
-        if image.width == 0 || image.height == 0 {
-            bail!("{}: bitmap `{name}` is empty", t.loc);
+            );
         }
-        image.rgb.iter_mut().for_each(|p| {
-            *p = p.map(|v| if v.is_finite() { v } else { 0.0 });
-        });
-        Ok(Texture::Bitmap(Arc::new(Bitmap::new(
-            image, wrap, nearest, to_uv,
-        ))))
+        let wrap = t.string("wrap_mode")?;
+        if let Some(w) = wrap.as_deref().filter(|w| WrapMode::from_name(w).is_none()) {
+            bail!(
+                "{}: bitmap: `wrap_mode` = `{w}` is not repeat, mirror or clamp",
+                t.loc
+            );
+        }
+        Ok(ColorDesc::Bitmap(BitmapDesc {
+            bitmap: file,
+            filter,
+            wrap,
+            raw,
+            to_uv: to_uv(t)?,
+        }))
     }
 
-    fn reflectance(&mut self, obj: &Obj, name: &str, default: f64) -> Result<Texture> {
+    fn reflectance(&mut self, obj: &Obj, name: &str, default: f64) -> Result<ColorDesc> {
         let t = self.texture(obj, name, Range::Unit, default)?;
         Ok(match (self.plant, t) {
-            (Plant::ReflectanceScale(s), Texture::Constant(c)) => Texture::Constant(c * s),
+            (Plant::ReflectanceScale(s), ColorDesc::Rgb(c)) => ColorDesc::Rgb(c.map(|v| v * s)),
             (_, t) => t,
         })
     }
@@ -395,7 +388,23 @@ impl Cx<'_> {
         Ok(n)
     }
 
-    fn roughness(&mut self, obj: &Obj) -> Result<Roughness> {
+    /// `int_ior` over `ext_ior`, refused equal where the model needs an interface.
+    fn eta(&mut self, obj: &Obj, int_default: &str, interface: bool) -> Result<f32> {
+        let (int, ext) = (
+            self.ior(obj, "int_ior", int_default)?,
+            self.ior(obj, "ext_ior", "air")?,
+        );
+        if interface && int == ext {
+            bail!(
+                "{}: {}: `int_ior` and `ext_ior` must differ",
+                obj.loc,
+                obj.what()
+            );
+        }
+        Ok((int / ext) as f32)
+    }
+
+    fn distribution(&mut self, obj: &Obj) -> Result<MicrofacetKind> {
         let mut kind = match obj.string("distribution")? {
             None => MicrofacetKind::Beckmann,
             Some(d) => MicrofacetKind::from_name(&d).ok_or_else(|| {
@@ -419,90 +428,95 @@ impl Cx<'_> {
                 MicrofacetKind::Ggx => MicrofacetKind::Beckmann,
             };
         }
-        let (au, av) = match (obj.has("alpha"), obj.has("alpha_u") || obj.has("alpha_v")) {
-            (true, true) => bail!(
-                "{}: {}: give either `alpha` or `alpha_u`/`alpha_v`",
-                obj.loc,
-                obj.what()
-            ),
-            (false, true) => {
-                let u = self.texture_opt(obj, "alpha_u", Range::Positive)?;
-                let v = self.texture_opt(obj, "alpha_v", Range::Positive)?;
-                match (u, v) {
-                    (Some(u), Some(v)) => (u, v),
-                    _ => bail!(
-                        "{}: {}: both `alpha_u` and `alpha_v` must be given",
-                        obj.loc,
-                        obj.what()
-                    ),
+        Ok(kind)
+    }
+
+    fn roughness(&mut self, obj: &Obj) -> Result<RoughnessDesc> {
+        let kind = self.distribution(obj)?;
+        let (alpha, alpha_u, alpha_v) =
+            match (obj.has("alpha"), obj.has("alpha_u") || obj.has("alpha_v")) {
+                (true, true) => bail!(
+                    "{}: {}: give either `alpha` or `alpha_u`/`alpha_v`",
+                    obj.loc,
+                    obj.what()
+                ),
+                (false, true) => {
+                    let u = self.texture_opt(obj, "alpha_u", Range::Positive)?;
+                    let v = self.texture_opt(obj, "alpha_v", Range::Positive)?;
+                    if u.is_none() || v.is_none() {
+                        bail!(
+                            "{}: {}: both `alpha_u` and `alpha_v` must be given",
+                            obj.loc,
+                            obj.what()
+                        );
+                    }
+                    (None, u, v)
                 }
-            }
-            _ => {
-                let a = self.texture(obj, "alpha", Range::Positive, 0.1)?;
-                (a.clone(), a)
-            }
-        };
-        Ok(Roughness {
-            kind,
-            alpha_u: au,
-            alpha_v: av,
+                _ => (
+                    Some(self.texture(obj, "alpha", Range::Positive, 0.1)?),
+                    None,
+                    None,
+                ),
+            };
+        Ok(RoughnessDesc {
+            distribution: Some(kind_name(kind).into()),
+            alpha,
+            alpha_u,
+            alpha_v,
         })
     }
 
-    /// Builds (once per object) the BSDF; returns its index in `materials`.
-    fn bsdf(&mut self, obj: &Rc<Obj>) -> Result<usize> {
+    /// Converts (once per object) the BSDF of a shape into a named material; returns its
+    /// name: the BSDF's `id`, else its plugin and place.
+    fn bsdf(&mut self, obj: &Rc<Obj>) -> Result<String> {
         let key = Rc::as_ptr(obj);
-        if let Some(&i) = self.bsdf_ids.get(&key) {
-            return Ok(i);
+        if let Some(n) = self.bsdf_names.get(&key) {
+            return Ok(n.clone());
         }
-        let m = self.bsdf_material(obj)?;
-        obj.finish()?;
-        self.materials.push(m);
-        let i = self.materials.len() - 1;
-        self.bsdf_ids.insert(key, i);
-        Ok(i)
+        let desc = self.bsdf_desc(obj)?;
+        let mut name = obj
+            .id
+            .clone()
+            .unwrap_or_else(|| format!("{} ({})", obj.plugin, obj.loc));
+        while self.materials.contains_key(&name) {
+            name.push('\'');
+        }
+        self.materials.insert(name.clone(), desc);
+        self.bsdf_names.insert(key, name.clone());
+        Ok(name)
     }
 
-    fn nested_bsdfs(&mut self, obj: &Obj) -> Result<Vec<Material>> {
+    fn nested_bsdfs(&mut self, obj: &Obj) -> Result<Vec<MaterialDesc>> {
         let kids: Vec<Rc<Obj>> = obj.children_tagged("bsdf").cloned().collect();
-        kids.iter()
-            .map(|k| {
-                let i = self.bsdf(k)?;
-                Ok(self.materials[i].clone())
-            })
-            .collect()
+        kids.iter().map(|k| self.bsdf_desc(k)).collect()
     }
 
-    fn bsdf_material(&mut self, obj: &Rc<Obj>) -> Result<Material> {
+    fn bsdf_desc(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
+        let d = self.bsdf_plugin(obj)?;
+        obj.finish()?;
+        Ok(d)
+    }
+
+    fn bsdf_plugin(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
         let p = obj.plugin.as_str();
         Ok(match p {
-            "diffuse" => Material::Diffuse(Diffuse {
+            "diffuse" => MaterialDesc::Diffuse(materials::diffuse::Desc {
                 reflectance: self.reflectance(obj, "reflectance", 0.5)?,
                 two_sided: false,
             }),
             "dielectric" => {
-                let eta = self.ior(obj, "int_ior", "bk7")? / self.ior(obj, "ext_ior", "air")?;
+                let ior = self.eta(obj, "bk7", false)?;
                 for t in ["specular_reflectance", "specular_transmittance"] {
                     if obj.has(t) {
                         bail!("{}: dielectric: `{t}` is not supported", obj.loc);
                     }
                 }
-                Material::Dielectric(Dielectric::new(eta as f32))
+                MaterialDesc::Dielectric(materials::dielectric::Desc { ior })
             }
             "roughdielectric" => {
-                let (int, ext) = (
-                    self.ior(obj, "int_ior", "bk7")?,
-                    self.ior(obj, "ext_ior", "air")?,
-                );
-                if int == ext {
-                    bail!(
-                        "{}: roughdielectric: `int_ior` and `ext_ior` must differ",
-                        obj.loc
-                    );
-                }
-                Material::RoughDielectric(RoughDielectric {
-                    rough: self.roughness(obj)?,
-                    eta: (int / ext) as f32,
+                MaterialDesc::MitsubaRoughDielectric(materials::roughdielectric::Desc {
+                    ior: self.eta(obj, "bk7", true)?,
+                    roughness: self.roughness(obj)?,
                     specular_reflectance: self.texture_opt(
                         obj,
                         "specular_reflectance",
@@ -517,67 +531,60 @@ impl Cx<'_> {
             }
             "conductor" | "roughconductor" => {
                 let (eta, k) = self.conductor_ior(obj)?;
-                let rough = if p == "roughconductor" {
-                    Some(self.roughness(obj)?)
-                } else {
-                    None
+                let roughness = match p {
+                    "roughconductor" => Some(self.roughness(obj)?),
+                    _ => None,
                 };
-                Material::RoughConductor(RoughConductor {
-                    rough,
+                MaterialDesc::MitsubaConductor(materials::roughconductor::Desc {
                     eta,
                     k,
-                    specular: self.texture_opt(obj, "specular_reflectance", Range::Unit)?,
+                    specular_reflectance: self.texture_opt(
+                        obj,
+                        "specular_reflectance",
+                        Range::Unit,
+                    )?,
+                    roughness,
                 })
             }
-            "plastic" | "roughplastic" => {
-                let (int, ext) = (
-                    self.ior(obj, "int_ior", "polypropylene")?,
-                    self.ior(obj, "ext_ior", "air")?,
-                );
-                let eta = (int / ext) as f32;
-                let diffuse = self.reflectance(obj, "diffuse_reflectance", 0.5)?;
-                let specular = self.texture_opt(obj, "specular_reflectance", Range::Unit)?;
+            "plastic" => MaterialDesc::MitsubaPlastic(materials::smoothplastic::Desc {
+                ior: self.eta(obj, "polypropylene", false)?,
+                diffuse_reflectance: self.reflectance(obj, "diffuse_reflectance", 0.5)?,
+                specular_reflectance: self.texture_opt(obj, "specular_reflectance", Range::Unit)?,
+                nonlinear: obj.bool_or("nonlinear", false)?,
+            }),
+            "roughplastic" => {
+                let ior = self.eta(obj, "polypropylene", true)?;
+                let diffuse_reflectance = self.reflectance(obj, "diffuse_reflectance", 0.5)?;
+                let specular_reflectance =
+                    self.texture_opt(obj, "specular_reflectance", Range::Unit)?;
                 let nonlinear = obj.bool_or("nonlinear", false)?;
-                if p == "plastic" {
-                    Material::SmoothPlastic(SmoothPlastic::new(diffuse, specular, eta, nonlinear))
-                } else {
-                    if int == ext {
-                        bail!(
-                            "{}: roughplastic: `int_ior` and `ext_ior` must differ",
-                            obj.loc
-                        );
-                    }
-                    let r = self.roughness(obj)?;
-                    let alpha = match (&r.alpha_u, &r.alpha_v) {
-                        (Texture::Constant(a), Texture::Constant(b)) if a == b => a.x,
-                        _ => bail!(
-                            "{}: roughplastic takes one constant `alpha` (Mitsuba's is isotropic and untextured)",
-                            obj.loc
-                        ),
-                    };
-                    Material::RoughPlastic(Box::new(RoughPlastic::new(
-                        r.kind, alpha, diffuse, specular, eta, nonlinear,
-                    )))
-                }
+                let r = self.roughness(obj)?;
+                let alpha = match (&r.alpha, &r.alpha_u, &r.alpha_v) {
+                    (Some(ColorDesc::Rgb([a, b, c])), None, None) if a == b && b == c => *a,
+                    _ => bail!(
+                        "{}: roughplastic takes one constant `alpha` (Mitsuba's is isotropic and untextured)",
+                        obj.loc
+                    ),
+                };
+                MaterialDesc::MitsubaRoughPlastic(materials::roughplastic::Desc {
+                    diffuse_reflectance,
+                    specular_reflectance,
+                    ior,
+                    nonlinear,
+                    distribution: r.distribution,
+                    alpha,
+                })
             }
             "twosided" => {
-                let mut n = self.nested_bsdfs(obj)?;
-                match n.len() {
-                    1 => {
-                        let f = n.pop().expect("one");
-                        Material::TwoSided(Box::new(TwoSided {
-                            front: f.clone(),
-                            back: f,
-                        }))
+                let mut n = self.nested_bsdfs(obj)?.into_iter().map(Box::new);
+                match (n.next(), n.next(), n.next()) {
+                    (Some(front), back, None) => {
+                        MaterialDesc::TwoSided(materials::twosided::Desc { front, back })
                     }
-                    2 => {
-                        let b = n.pop().expect("two");
-                        let f = n.pop().expect("two");
-                        Material::TwoSided(Box::new(TwoSided { front: f, back: b }))
-                    }
-                    c => bail!(
-                        "{}: twosided takes one or two nested BSDFs, got {c}",
-                        obj.loc
+                    _ => bail!(
+                        "{}: twosided takes one or two nested BSDFs, got {}",
+                        obj.loc,
+                        obj.children_tagged("bsdf").count()
                     ),
                 }
             }
@@ -591,10 +598,10 @@ impl Cx<'_> {
                         n.len()
                     );
                 }
-                Material::Mask(Box::new(Mask {
+                MaterialDesc::Mask(materials::mask::Desc {
                     opacity,
-                    nested: n.pop().expect("one"),
-                }))
+                    material: Box::new(n.pop().expect("one")),
+                })
             }
             _ => bail!(
                 "{}: bsdf \"{p}\" is not supported (luz has diffuse, dielectric, roughdielectric, conductor, roughconductor, plastic, roughplastic, twosided, mask)",
@@ -605,26 +612,16 @@ impl Cx<'_> {
 
     /// η and k of a conductor: `material` (from `ior/NAME.{eta,k}.spd`) or `eta`/`k`
     /// (default η = 0, k = 1), converted unweighted and unbounded.
-    fn conductor_ior(&mut self, obj: &Obj) -> Result<(Rgb, Rgb)> {
+    fn conductor_ior(&mut self, obj: &Obj) -> Result<([f32; 3], [f32; 3])> {
         let material = obj.string("material")?;
-        let constant = |t: Texture, name: &str| -> Result<Rgb> {
-            match t {
-                Texture::Constant(c) => Ok(c),
-                _ => bail!(
-                    "{}: {}: a textured `{name}` is not supported",
-                    obj.loc,
-                    obj.what()
-                ),
-            }
-        };
         match material.as_deref() {
             None | Some("none") => {
-                let eta = self.texture(obj, "eta", Range::Positive, 0.0)?;
-                let k = self.texture(obj, "k", Range::Positive, 1.0)?;
                 if material.is_some() && obj.has("eta") {
                     bail!("{}: give either `eta`/`k` or `material`, not both", obj.loc);
                 }
-                Ok((constant(eta, "eta")?, constant(k, "k")?))
+                let eta = self.constant(obj, "eta", Range::Positive, 0.0)?;
+                let k = self.constant(obj, "k", Range::Positive, 1.0)?;
+                Ok((eta, k))
             }
             Some(m) => {
                 if obj.has("eta") || obj.has("k") {
@@ -634,9 +631,9 @@ impl Cx<'_> {
                         obj.what()
                     );
                 }
-                let mut read = |part: &str| -> Result<Rgb> {
+                let mut read = |part: &str| -> Result<[f32; 3]> {
                     let file = format!("{m}.{part}.spd");
-                    let path = self.find_ior(&file).ok_or_else(|| {
+                    let path = find_ior(self.doc, &file).ok_or_else(|| {
                         anyhow!(
                             "{}: {}: `material` = `{m}`: no ior/{file} in the scene's search path or its parent folders",
                             obj.loc,
@@ -647,18 +644,16 @@ impl Cx<'_> {
                     let (w, v) = spectrum::read_spd(&path)?;
                     Ok(spectrum::list_to_srgb(&w, &v, SpectrumUse::Unbounded)
                         .0
-                        .as_vec3())
+                        .as_vec3()
+                        .to_array())
                 };
                 Ok((read("eta")?, read("k")?))
             }
         }
     }
 
-    fn find_ior(&self, file: &str) -> Option<PathBuf> {
-        find_ior(self.doc, file)
-    }
-
-    fn sensor(&mut self, obj: &Rc<Obj>) -> Result<(MiCamera, u32)> {
+    /// The perspective sensor: the camera, its sampler's `sample_count` and luz's sampler.
+    fn sensor(&mut self, obj: &Rc<Obj>) -> Result<(CameraDesc, u32, &'static str)> {
         if obj.plugin != "perspective" {
             bail!(
                 "{}: sensor \"{}\" is not supported (luz has perspective)",
@@ -688,22 +683,14 @@ impl Cx<'_> {
                 bail!("{}: perspective: `{p}` is not supported", obj.loc);
             }
         }
-        let spp = match obj.children_tagged("sampler").next().cloned() {
-            None => 4,
+        let (spp, sampler) = match obj.children_tagged("sampler").next().cloned() {
+            None => (4, "independent"),
             Some(s) => self.sampler(&s)?,
         };
+        let camera = camera_desc(&to_world, x_fov, [width, height], [near_clip, far_clip])
+            .with_context(|| obj.loc.to_string())?;
         obj.finish()?;
-        Ok((
-            MiCamera {
-                to_world,
-                x_fov,
-                near_clip,
-                far_clip,
-                width,
-                height,
-            },
-            spp,
-        ))
+        Ok((camera, spp, sampler))
     }
 
     fn film(&mut self, film: &Rc<Obj>) -> Result<(u32, u32)> {
@@ -767,20 +754,22 @@ impl Cx<'_> {
         Ok((w as u32, h as u32))
     }
 
-    fn sampler(&mut self, s: &Rc<Obj>) -> Result<u32> {
-        match s.plugin.as_str() {
-            "independent" => {}
+    /// `sample_count` and the sampler luz uses for this plugin.
+    fn sampler(&mut self, s: &Rc<Obj>) -> Result<(u32, &'static str)> {
+        let kind = match s.plugin.as_str() {
+            "independent" => "independent",
             "stratified" | "multijitter" | "ldsampler" | "orthogonal" => {
-                for p in ["jitter", "strength"] {
+                for p in ["jitter", "strength", "dimension"] {
                     s.accept(p);
                 }
                 self.log.push(format!(
-                    "{}: sampler \"{}\": luz has no low-discrepancy sampler yet; its independent sampler is used (same expectation)",
+                    "{}: sampler \"{}\" maps to luz's low-discrepancy sampler (sobol: Owen-scrambled Sobol, padded per dimension pair)",
                     s.loc, s.plugin
                 ));
+                "sobol"
             }
             p => bail!("{}: sampler \"{p}\" is not supported", s.loc),
-        }
+        };
         if let Some(seed) = s.accept("seed") {
             self.log.push(format!(
                 "{}: sampler `seed` = {seed} ignored: luz keeps its own streams (--seed)",
@@ -795,7 +784,7 @@ impl Cx<'_> {
             );
         }
         s.finish()?;
-        Ok(n as u32)
+        Ok((n as u32, kind))
     }
 
     fn integrator(&mut self, obj: &Rc<Obj>) -> Result<(MiIntegrator, i64, i64)> {
@@ -852,7 +841,7 @@ impl Cx<'_> {
         Ok(r)
     }
 
-    fn shape(&mut self, obj: &Rc<Obj>) -> Result<MiShape> {
+    fn shape(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
         if obj.plugin != "obj" {
             bail!(
                 "{}: shape \"{}\" is not supported (luz reads obj)",
@@ -865,6 +854,10 @@ impl Cx<'_> {
             .ok_or_else(|| anyhow!("{}: obj needs `filename`", obj.loc))?;
         let file = self.resolve(obj, &obj.loc, &name)?;
         let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        let m = to_world.as_mat4();
+        if !m.is_finite() || m.determinant() == 0.0 {
+            bail!("{}: obj: `to_world` is singular or not finite", obj.loc);
+        }
         let flip_tex_coords = obj.bool_or("flip_tex_coords", true)?;
         let face_normals = obj.bool_or("face_normals", false)?;
         if obj.bool_or("flip_normals", false)? {
@@ -872,19 +865,13 @@ impl Cx<'_> {
         }
         let bsdfs: Vec<Rc<Obj>> = obj.children_tagged("bsdf").cloned().collect();
         let material = match bsdfs.as_slice() {
-            [] => {
-                // Mitsuba's default: a diffuse BSDF of reflectance 0.5.
-                self.materials.push(Material::Diffuse(Diffuse {
-                    reflectance: Texture::Constant(Rgb::splat(0.5)),
-                    two_sided: false,
-                }));
-                self.materials.len() - 1
-            }
-            [b] => self.bsdf(b)?,
+            // Mitsuba's default, a diffuse BSDF of reflectance 0.5, is luz's default grey.
+            [] => None,
+            [b] => Some(self.bsdf(b)?),
             _ => bail!("{}: a shape takes one BSDF", obj.loc),
         };
         let emitters: Vec<Rc<Obj>> = obj.children_tagged("emitter").cloned().collect();
-        let radiance = match emitters.as_slice() {
+        let emitter = match emitters.as_slice() {
             [] => None,
             [e] => {
                 if e.plugin != "area" {
@@ -894,38 +881,33 @@ impl Cx<'_> {
                         e.plugin
                     );
                 }
-                let r = match self.texture(e, "radiance", Range::Emitter, 1.0)? {
-                    Texture::Constant(c) => c,
-                    _ => bail!("{}: area: a textured `radiance` is not supported", e.loc),
-                };
+                let radiance = self.constant(e, "radiance", Range::Emitter, 1.0)?;
                 e.finish()?;
-                Some(r)
+                Some(EmitterDesc {
+                    emission: ColorDesc::Rgb(radiance),
+                    emission_scale: 1.0,
+                    two_sided: false,
+                    name: None,
+                    sampling: None,
+                })
             }
             _ => bail!("{}: a shape takes one emitter", obj.loc),
         };
         obj.finish()?;
-        Ok(MiShape {
+        Ok(ShapeDesc::Obj(shapes::obj::Desc {
             file,
-            to_world,
+            material,
+            emission_from_ka: false,
+            transform: matrix_op(&to_world),
+            emitter,
+            mtl: false,
             flip_tex_coords,
             face_normals,
-            material,
-            radiance,
-            loc: obj.loc.clone(),
-        })
+        }))
     }
 
-    fn emitter(&mut self, obj: &Rc<Obj>) -> Result<MiLight> {
-        let rgb = |cx: &mut Self, name: &str| -> Result<Rgb> {
-            match cx.texture(obj, name, Range::Emitter, 1.0)? {
-                Texture::Constant(c) => Ok(c),
-                _ => bail!(
-                    "{}: {}: a textured `{name}` is not supported",
-                    obj.loc,
-                    obj.what()
-                ),
-            }
-        };
+    fn emitter(&mut self, obj: &Rc<Obj>, name: String) -> Result<LightDesc> {
+        let name = Some(name);
         let light = match obj.plugin.as_str() {
             "point" => {
                 let pos = obj.vector("position")?;
@@ -939,10 +921,12 @@ impl Cx<'_> {
                         obj.loc
                     ),
                 };
-                MiLight::Point {
-                    position: position.as_vec3(),
-                    intensity: rgb(self, "intensity")?,
-                }
+                LightDesc::Point(lights::point::Desc {
+                    name,
+                    position: position.as_vec3().to_array(),
+                    intensity: Some(self.constant(obj, "intensity", Range::Emitter, 1.0)?),
+                    power: None,
+                })
             }
             "directional" => {
                 let dir = obj.vector("direction")?;
@@ -959,22 +943,27 @@ impl Cx<'_> {
                 if direction.length_squared() == 0.0 {
                     bail!("{}: directional: the direction has zero length", obj.loc);
                 }
-                MiLight::Directional {
-                    direction: direction.normalize().as_vec3(),
-                    irradiance: rgb(self, "irradiance")?,
-                }
+                LightDesc::Directional(lights::directional::Desc {
+                    name,
+                    direction: Some(direction.normalize().as_vec3().to_array()),
+                    from: None,
+                    to: None,
+                    irradiance: self.constant(obj, "irradiance", Range::Emitter, 1.0)?,
+                })
             }
-            "constant" => MiLight::Constant {
-                radiance: rgb(self, "radiance")?,
-            },
+            "constant" => LightDesc::Constant(lights::constant::Desc {
+                name,
+                radiance: self.constant(obj, "radiance", Range::Emitter, 1.0)?,
+                sampling: None,
+            }),
             "envmap" => {
-                let name = obj.string("filename")?.ok_or_else(|| {
+                let file = obj.string("filename")?.ok_or_else(|| {
                     anyhow!(
                         "{}: envmap needs `filename` (a `bitmap` object is not supported)",
                         obj.loc
                     )
                 })?;
-                let file = self.resolve(obj, &obj.loc, &name)?;
+                let file = self.resolve(obj, &obj.loc, &file)?;
                 let scale = obj.float_or("scale", 1.0)?;
                 if scale.is_nan() || scale < 0.0 {
                     bail!("{}: envmap: `scale` must be ≥ 0, got {scale}", obj.loc);
@@ -985,11 +974,19 @@ impl Cx<'_> {
                         obj.loc
                     );
                 }
-                MiLight::Envmap {
-                    file,
-                    to_world: obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY),
-                    scale: scale as f32,
+                let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+                if !is_rotation(&DMat3::from_mat4(to_world)) {
+                    bail!("{}: envmap: `to_world` may only rotate", obj.loc);
                 }
+                LightDesc::Envmap(lights::envmap::Desc {
+                    name,
+                    file,
+                    scale: scale as f32,
+                    transform: matrix_op(&to_world),
+                    sampling: None,
+                    table: [0, 0],
+                    texel_placement: Some("mitsuba".into()),
+                })
             }
             p => bail!(
                 "{}: emitter \"{p}\" is not supported (luz has point, directional, constant, envmap, and area on shapes)",
@@ -998,6 +995,53 @@ impl Cx<'_> {
         };
         obj.finish()?;
         Ok(light)
+    }
+}
+
+/// A 4 × 4 transform as one `matrix` step (none for the identity).
+fn matrix_op(m: &DMat4) -> Vec<TransformOp> {
+    if *m == DMat4::IDENTITY {
+        return Vec::new();
+    }
+    let rows = m.transpose().to_cols_array().map(|v| v as f32);
+    vec![TransformOp::Matrix(rows)]
+}
+
+/// Whether a to_world's linear part is a rotation (orthonormal, no mirror).
+fn is_rotation(m: &DMat3) -> bool {
+    let r = m.as_mat3();
+    (r.transpose() * r - Mat3::IDENTITY).abs_diff_eq(Mat3::ZERO, 1e-4) && r.determinant() > 0.0
+}
+
+/// Mitsuba's camera (looking down its +z, +y up, +x to the image's left) as luz's look-at
+/// camera, with Mitsuba's horizontal field of view as luz's vertical one.
+fn camera_desc(m: &DMat4, x_fov: f64, resolution: [u32; 2], clip: [f64; 2]) -> Result<CameraDesc> {
+    let origin = m.transform_point3(DVec3::ZERO);
+    let forward = m.transform_vector3(DVec3::Z).normalize();
+    let up = m.transform_vector3(DVec3::Y).normalize();
+    let left = m.transform_vector3(DVec3::X).normalize();
+    if !(forward.is_finite() && up.is_finite())
+        || forward.dot(up).abs() > 1e-6
+        || (up.cross(forward) - left).length() > 1e-4
+    {
+        bail!("the sensor's to_world must be a rotation and translation (a look-at frame)");
+    }
+    let aspect = resolution[0] as f64 / resolution[1] as f64;
+    let v_fov = (2.0 * ((0.5 * x_fov.to_radians()).tan() / aspect).atan()).to_degrees();
+    Ok(CameraDesc {
+        from: origin.as_vec3().to_array(),
+        to: (origin + forward).as_vec3().to_array(),
+        up: up.as_vec3().to_array(),
+        fov: v_fov as f32,
+        resolution,
+        clip: Some(clip.map(|c| c as f32)),
+    })
+}
+
+fn kind_name(k: MicrofacetKind) -> &'static str {
+    match k {
+        MicrofacetKind::Beckmann => "beckmann",
+        MicrofacetKind::Ggx => "ggx",
     }
 }
 
@@ -1016,32 +1060,6 @@ pub fn find_ior(doc: &Document, file: &str) -> Option<PathBuf> {
         }
     }
     None
-}
-
-/// Every file a scene reads: the XML files, spectrum files, and each `filename` (meshes,
-/// images) and conductor `material` of its objects, resolved as loading resolves them.
-pub fn referenced_files(doc: &Document) -> Vec<PathBuf> {
-    fn walk(doc: &Document, o: &Obj, out: &mut Vec<PathBuf>) {
-        for p in &o.props {
-            match (p.name.as_str(), &p.value) {
-                ("filename", Value::Str(f)) => out.extend(doc.resolve(f)),
-                ("material", Value::Str(m)) if o.tag == "bsdf" => {
-                    for part in ["eta", "k"] {
-                        out.extend(find_ior(doc, &format!("{m}.{part}.spd")));
-                    }
-                }
-                _ => {}
-            }
-        }
-        for c in &o.children {
-            walk(doc, &c.obj, out);
-        }
-    }
-    let mut out = doc.files.clone();
-    for o in &doc.objects {
-        walk(doc, o, &mut out);
-    }
-    out
 }
 
 /// Mitsuba's `parse_fov`: `fov` along `fov_axis` (x, y, diagonal, smaller, larger; default
@@ -1106,28 +1124,16 @@ fn parse_fov(obj: &Obj, aspect: f64) -> Result<f64> {
     Ok(x)
 }
 
-/// A texture's `to_uv` (a 4×4 transform whose x/y rows and columns apply to (u, v)).
-fn to_uv(t: &Obj) -> Result<Affine2> {
+/// A texture's `to_uv` (a 4×4 transform whose x/y rows and columns apply to (u, v)), as
+/// the row-major 2 × 3 of a colour value.
+fn to_uv(t: &Obj) -> Result<[f32; 6]> {
     let Some(m) = t.transform("to_uv")? else {
-        return Ok(Affine2::IDENTITY);
+        return Ok(identity_uv());
     };
     let m = m.as_mat4();
-    Ok(Affine2::from_mat2_translation(
-        Mat2::from_cols(
-            m.x_axis.truncate().truncate(),
-            m.y_axis.truncate().truncate(),
-        ),
-        Vec2::new(m.w_axis.x, m.w_axis.y),
-    ))
-}
-
-fn is_8bit(path: &std::path::Path) -> bool {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "bmp" | "tga" | "gif")
+    Ok([
+        m.x_axis.x, m.y_axis.x, m.w_axis.x, m.x_axis.y, m.y_axis.y, m.w_axis.y,
+    ])
 }
 
 /// Mitsuba's table of named IORs (`ior.h`; Hecht, Optics, at ~589 nm).
