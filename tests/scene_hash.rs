@@ -1,5 +1,6 @@
 //! The scene hash covers every file the loader opened: one changed byte in a PLY shape, a
-//! `[meshes]` file, a texture or an MTL between two parts of a render, and `luz merge` refuses.
+//! `[meshes]` file, a texture or an MTL between two parts of a render, and `luz merge` refuses;
+//! likewise for a Mitsuba XML scene, its included files, and the OBJ and bitmap it references.
 
 mod common;
 
@@ -153,4 +154,96 @@ fn the_load_records_every_file_it_opened() {
         names,
         ["lamp.mtl", "lamp.obj", "named.obj", "tex.ppm", "tri.ply"]
     );
+}
+
+/// A Mitsuba XML scene that includes a fragment and references an OBJ and a bitmap.
+fn write_xml_scene(dir: &Path) -> PathBuf {
+    std::fs::write(
+        dir.join("floor.obj"),
+        "v -3 0 -3\nv 3 0 -3\nv 0 0 3\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("tex.ppm"),
+        "P3\n2 2\n255\n200 10 10 10 200 10\n10 10 200 90 90 90\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("light.xml"),
+        r#"<scene version="3.0.0">
+  <emitter type="point"><point name="position" x="0" y="3" z="1"/><rgb name="intensity" value="5"/></emitter>
+</scene>
+"#,
+    )
+    .unwrap();
+    let scene = dir.join("s.xml");
+    std::fs::write(
+        &scene,
+        r#"<scene version="3.0.0">
+  <sensor type="perspective">
+    <float name="fov" value="45"/>
+    <transform name="to_world"><lookat origin="0, 2, 4" target="0, 0, 0" up="0, 1, 0"/></transform>
+    <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/><rfilter type="box"/></film>
+  </sensor>
+  <shape type="obj">
+    <string name="filename" value="floor.obj"/>
+    <bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="tex.ppm"/></texture></bsdf>
+  </shape>
+  <include filename="light.xml"/>
+</scene>
+"#,
+    )
+    .unwrap();
+    scene
+}
+
+/// Changes the last byte of the last occurrence of `needle` in `file` (a digit) to another.
+fn change_digit_after(file: &Path, needle: &str) {
+    let text = std::fs::read_to_string(file).unwrap();
+    let at = text.rfind(needle).unwrap() + needle.len() - 1;
+    assert!(text.as_bytes()[at].is_ascii_digit(), "{needle}");
+    change_one_byte(file, text.len() - at);
+}
+
+#[test]
+fn merge_refuses_xml_scene_parts_after_a_referenced_file_changed() {
+    // One digit each: the OBJ's third vertex's z, a texel of the bitmap, the included
+    // fragment's light position.
+    let cases = [
+        ("floor.obj", "v 0 0 3"),
+        ("tex.ppm", "90 90"),
+        ("light.xml", "z=\"1"),
+    ];
+    for (file, needle) in cases {
+        let dir = temp_dir(&format!("scene-hash-xml-{}", file.replace('.', "-")));
+        let scene = write_xml_scene(&dir);
+        render_part(&scene, &dir.join("p0.exr"), 0);
+        render_part(&scene, &dir.join("p1.exr"), 1);
+        let same = merge(&dir);
+        assert!(
+            same.status.success(),
+            "unchanged files must merge: {}",
+            String::from_utf8_lossy(&same.stderr)
+        );
+        change_digit_after(&dir.join(file), needle);
+        render_part(&scene, &dir.join("p1.exr"), 1);
+        let out = merge(&dir);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{file} changed, yet merge accepted");
+        assert!(err.contains("scene hash"), "{file}: {err}");
+    }
+}
+
+#[test]
+fn the_xml_load_records_every_file_it_opened() {
+    let dir = temp_dir("scene-hash-xml-files");
+    let scene = write_xml_scene(&dir);
+    let sc = luz::scene::Scene::load(&scene, &Default::default()).unwrap();
+    let mut names: Vec<String> = sc
+        .files
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["floor.obj", "light.xml", "s.xml", "tex.ppm"]);
 }
