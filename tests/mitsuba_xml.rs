@@ -247,7 +247,10 @@ fn film_without_rfilter_is_refused_and_no_op_parameters_are_listed() {
 
 #[test]
 fn out_of_range_reflectance_is_clamped_with_a_warning_naming_the_field() {
-    let body = r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="diffuse"><rgb name="reflectance" value="1.5 0.5 -0.1"/></bsdf></shape>"#;
+    let body = r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="diffuse"><rgb name="reflectance" value="1.5 0.5 -0.1"/></bsdf></shape>
+<emitter type="point">
+  <rgb name="intensity" value="-1 2 3"/>
+</emitter>"#;
     let dir = scratch(
         "clamp",
         &[("scene.xml", &scene_with(body)), ("tri.obj", TRI_OBJ)],
@@ -271,6 +274,25 @@ fn out_of_range_reflectance_is_clamped_with_a_warning_naming_the_field() {
         }
         m => panic!("{m:?}"),
     }
+    // A negative emission: clamped at 0, the warning on the parameter's own line.
+    let w = scene
+        .log
+        .iter()
+        .find(|l| l.starts_with("warning") && l.contains("`intensity`"))
+        .expect("a warning for the intensity");
+    assert!(w.contains("scene.xml:8") && w.contains("clamped"), "{w}");
+    match &scene.lights[0] {
+        luz::lights::Light::Point(p) => assert_eq!(p.intensity, glam::Vec3::new(0.0, 2.0, 3.0)),
+        l => panic!("{l:?}"),
+    }
+    // A non-finite value is an error, not a clamp.
+    let nan = scene_with(&body.replace("1.5 0.5 -0.1", "nan 0.5 0.5"));
+    std::fs::write(dir.join("scene.xml"), nan).unwrap();
+    let msg = format!("{:#}", load(&dir).err().expect("NaN refused"));
+    assert!(
+        msg.contains("scene.xml:6") && msg.contains("not finite"),
+        "{msg}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -349,5 +371,45 @@ fn scene_hash_covers_included_and_referenced_files() {
     );
     std::fs::write(dir.join("tri.obj"), format!("{TRI_OBJ}# changed\n")).unwrap();
     assert_ne!(h1, hash(&[]), "a mesh changed");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn samplers_map_to_independent_or_luz_low_discrepancy_sampler_with_a_note() {
+    use luz::sampling::SamplerKind;
+    let with_sampler = |s: &str| {
+        scene_with("").replace(
+            "<film ",
+            &format!(
+                r#"<sampler type="{s}"><integer name="sample_count" value="16"/></sampler><film "#
+            ),
+        )
+    };
+    let dir = scratch("samplers", &[("scene.xml", &with_sampler("independent"))]);
+    let scene = load(&dir).unwrap();
+    assert_eq!(scene.integrator.sampler, SamplerKind::Independent);
+    assert_eq!(scene.spp, Some(16));
+    for s in ["stratified", "multijitter", "ldsampler", "orthogonal"] {
+        std::fs::write(dir.join("scene.xml"), with_sampler(s)).unwrap();
+        let scene = load(&dir).unwrap();
+        assert_eq!(scene.integrator.sampler, SamplerKind::Sobol, "{s}");
+        assert_eq!(scene.spp, Some(16), "{s}");
+        assert!(
+            scene
+                .log
+                .iter()
+                .any(|l| l.contains(&format!("sampler \"{s}\""))
+                    && l.contains("low-discrepancy")
+                    && l.contains("scene.xml:")),
+            "{s}: no -v note in {:?}",
+            scene.log
+        );
+    }
+    std::fs::write(dir.join("scene.xml"), with_sampler("halton")).unwrap();
+    let msg = format!("{:#}", load(&dir).err().expect("halton is refused"));
+    assert!(
+        msg.contains("sampler \"halton\"") && msg.contains("scene.xml:"),
+        "{msg}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

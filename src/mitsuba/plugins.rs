@@ -15,6 +15,7 @@
 //! image is unchanged.
 
 use std::collections::{BTreeMap, HashMap};
+use std::fmt::Debug;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
@@ -215,12 +216,10 @@ impl Cx<'_> {
             .ok_or_else(|| anyhow!("{loc}: {}: file `{name}`: path is not UTF-8", obj.what()))
     }
 
-    fn warn_clamp(&mut self, loc: &Loc, obj: &Obj, name: &str, from: DVec3, to: DVec3) {
+    fn warn_clamp(&mut self, loc: &Loc, obj: &Obj, name: &str, from: &dyn Debug, to: &dyn Debug) {
         let w = format!(
-            "warning: {loc}: {}: `{name}` = {:?} is outside luz's range; clamped to {:?}",
+            "warning: {loc}: {}: `{name}` = {from:?} is outside luz's range; clamped to {to:?}",
             obj.what(),
-            from.to_array(),
-            to.to_array()
         );
         eprintln!("{w}");
         self.warnings.push(w);
@@ -274,12 +273,19 @@ impl Cx<'_> {
                 obj.what()
             ),
         };
+        if !c.is_finite() {
+            bail!(
+                "{loc}: {}: `{name}` = {:?} is not finite",
+                obj.what(),
+                c.to_array()
+            );
+        }
         let clamped = match range {
             Range::Unit => c.clamp(DVec3::ZERO, DVec3::ONE),
             Range::Positive | Range::Emitter => c.max(DVec3::ZERO),
         };
         if clamped != c {
-            self.warn_clamp(&loc, obj, name, c, clamped);
+            self.warn_clamp(&loc, obj, name, &c.to_array(), &clamped.to_array());
         }
         Ok(Some(ColorDesc::Rgb(clamped.as_vec3().to_array())))
     }
@@ -964,9 +970,14 @@ impl Cx<'_> {
                     )
                 })?;
                 let file = self.resolve(obj, &obj.loc, &file)?;
-                let scale = obj.float_or("scale", 1.0)?;
-                if scale.is_nan() || scale < 0.0 {
-                    bail!("{}: envmap: `scale` must be ≥ 0, got {scale}", obj.loc);
+                let mut scale = obj.float_or("scale", 1.0)?;
+                if scale.is_nan() {
+                    bail!("{}: envmap: `scale` is NaN", obj.loc);
+                }
+                if scale < 0.0 {
+                    let loc = obj.value("scale").map_or(obj.loc.clone(), |v| v.1.clone());
+                    self.warn_clamp(&loc, obj, "scale", &scale, &0.0);
+                    scale = 0.0;
                 }
                 if obj.bool_or("mis_compensation", false)? {
                     bail!(
