@@ -78,54 +78,19 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         bsdf_names: HashMap::new(),
         files: doc.files.clone(),
     };
-    let mut camera = None;
-    let mut film = FilmDesc {
-        spp: Some(4),
+    let top = cx.top_level(&doc.objects)?;
+    let (camera, spp, sampler) = top
+        .sensor
+        .ok_or_else(|| anyhow!("the scene has no <sensor>"))?;
+    let film = FilmDesc {
+        spp: Some(spp),
         output: None,
         // A box filter of one pixel: jittered samples (`FilmDesc::default()` has none).
         jitter: true,
         aovs: Vec::new(),
     };
-    let mut sampler = "independent";
-    let mut integrator = None;
-    let mut shapes = Vec::new();
-    let mut lights = Vec::new();
-    for obj in &doc.objects {
-        match obj.tag.as_str() {
-            "sensor" => {
-                if camera.is_some() {
-                    bail!("{}: luz renders one sensor per scene", obj.loc);
-                }
-                let (c, spp, s) = cx.sensor(obj)?;
-                camera = Some(c);
-                film.spp = Some(spp);
-                sampler = s;
-            }
-            "integrator" => {
-                if integrator.is_some() {
-                    bail!("{}: more than one integrator", obj.loc);
-                }
-                integrator = Some(cx.integrator(obj)?);
-            }
-            "shape" => shapes.push(cx.shape(obj)?),
-            "emitter" => {
-                let name = obj
-                    .id
-                    .clone()
-                    .unwrap_or_else(|| format!("{} ({})", obj.plugin, obj.loc));
-                lights.push(cx.emitter(obj, name)?);
-            }
-            // Top-level BSDFs and textures are built where they are referenced.
-            "bsdf" | "texture" => {}
-            t => bail!(
-                "{}: top-level <{t} type=\"{}\"> is not supported",
-                obj.loc,
-                obj.plugin
-            ),
-        }
-    }
-    let camera = camera.ok_or_else(|| anyhow!("the scene has no <sensor>"))?;
-    let (kind, mut max_depth, rr_depth) = integrator.unwrap_or((MiIntegrator::Path, -1, 5));
+    let (shapes, lights) = (top.shapes, top.lights);
+    let (kind, mut max_depth, rr_depth) = top.integrator.unwrap_or((MiIntegrator::Path, -1, 5));
     if let Plant::MaxDepth(d) = plant {
         max_depth = if max_depth < 0 {
             max_depth
@@ -138,7 +103,7 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         shapes.len(),
         cx.materials.len(),
         lights.len(),
-        film.spp.unwrap_or(0),
+        spp,
     ));
     let file = SceneFile {
         camera,
@@ -175,6 +140,17 @@ fn render_desc(kind: MiIntegrator, max_depth: i64, rr_depth: i64, sampler: &str)
     }
 }
 
+/// The top-level objects of a scene, interpreted.
+#[derive(Default)]
+struct TopLevel {
+    /// The camera, its sampler's `sample_count` and luz's sampler for it.
+    sensor: Option<(CameraDesc, u32, &'static str)>,
+    /// Kind, Mitsuba `max_depth` and `rr_depth`.
+    integrator: Option<(MiIntegrator, i64, i64)>,
+    shapes: Vec<ShapeDesc>,
+    lights: Vec<LightDesc>,
+}
+
 struct Cx<'a> {
     doc: &'a Document,
     base: PathBuf,
@@ -200,6 +176,42 @@ enum Range {
 }
 
 impl Cx<'_> {
+    fn top_level(&mut self, objects: &[Rc<Obj>]) -> Result<TopLevel> {
+        let mut top = TopLevel::default();
+        for obj in objects {
+            match obj.tag.as_str() {
+                "sensor" => {
+                    if top.sensor.is_some() {
+                        bail!("{}: luz renders one sensor per scene", obj.loc);
+                    }
+                    top.sensor = Some(self.sensor(obj)?);
+                }
+                "integrator" => {
+                    if top.integrator.is_some() {
+                        bail!("{}: more than one integrator", obj.loc);
+                    }
+                    top.integrator = Some(self.integrator(obj)?);
+                }
+                "shape" => top.shapes.push(self.shape(obj)?),
+                "emitter" => {
+                    let name = obj
+                        .id
+                        .clone()
+                        .unwrap_or_else(|| format!("{} ({})", obj.plugin, obj.loc));
+                    top.lights.push(self.emitter(obj, name)?);
+                }
+                // Top-level BSDFs and textures are built where they are referenced.
+                "bsdf" | "texture" => {}
+                t => bail!(
+                    "{}: top-level <{t} type=\"{}\"> is not supported",
+                    obj.loc,
+                    obj.plugin
+                ),
+            }
+        }
+        Ok(top)
+    }
+
     /// A file the scene names, found as Mitsuba finds it, as a path relative to the scene's
     /// folder where it lies below it (the build opens and records it).
     fn resolve(&mut self, obj: &Obj, loc: &Loc, name: &str) -> Result<String> {
@@ -552,68 +564,82 @@ impl Cx<'_> {
                     roughness,
                 })
             }
-            "plastic" => MaterialDesc::MitsubaPlastic(materials::smoothplastic::Desc {
-                ior: self.eta(obj, "polypropylene", false)?,
-                diffuse_reflectance: self.reflectance(obj, "diffuse_reflectance", 0.5)?,
-                specular_reflectance: self.texture_opt(obj, "specular_reflectance", Range::Unit)?,
-                nonlinear: obj.bool_or("nonlinear", false)?,
-            }),
-            "roughplastic" => {
-                let ior = self.eta(obj, "polypropylene", true)?;
-                let diffuse_reflectance = self.reflectance(obj, "diffuse_reflectance", 0.5)?;
-                let specular_reflectance =
-                    self.texture_opt(obj, "specular_reflectance", Range::Unit)?;
-                let nonlinear = obj.bool_or("nonlinear", false)?;
-                let r = self.roughness(obj)?;
-                let alpha = match (&r.alpha, &r.alpha_u, &r.alpha_v) {
-                    (Some(ColorDesc::Rgb([a, b, c])), None, None) if a == b && b == c => *a,
-                    _ => bail!(
-                        "{}: roughplastic takes one constant `alpha` (Mitsuba's is isotropic and untextured)",
-                        obj.loc
-                    ),
-                };
-                MaterialDesc::MitsubaRoughPlastic(materials::roughplastic::Desc {
-                    diffuse_reflectance,
-                    specular_reflectance,
-                    ior,
-                    nonlinear,
-                    distribution: r.distribution,
-                    alpha,
-                })
-            }
-            "twosided" => {
-                let mut n = self.nested_bsdfs(obj)?.into_iter().map(Box::new);
-                match (n.next(), n.next(), n.next()) {
-                    (Some(front), back, None) => {
-                        MaterialDesc::TwoSided(materials::twosided::Desc { front, back })
-                    }
-                    _ => bail!(
-                        "{}: twosided takes one or two nested BSDFs, got {}",
-                        obj.loc,
-                        obj.children_tagged("bsdf").count()
-                    ),
-                }
-            }
-            "mask" => {
-                let opacity = self.texture(obj, "opacity", Range::Unit, 0.5)?;
-                let mut n = self.nested_bsdfs(obj)?;
-                if n.len() != 1 {
-                    bail!(
-                        "{}: mask takes exactly one nested BSDF, got {}",
-                        obj.loc,
-                        n.len()
-                    );
-                }
-                MaterialDesc::Mask(materials::mask::Desc {
-                    opacity,
-                    material: Box::new(n.pop().expect("one")),
-                })
-            }
+            "plastic" => self.plastic(obj)?,
+            "roughplastic" => self.roughplastic(obj)?,
+            "twosided" => self.twosided(obj)?,
+            "mask" => self.mask(obj)?,
             _ => bail!(
                 "{}: bsdf \"{p}\" is not supported (luz has diffuse, dielectric, roughdielectric, conductor, roughconductor, plastic, roughplastic, twosided, mask)",
                 obj.loc
             ),
         })
+    }
+
+    fn plastic(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
+        Ok(MaterialDesc::MitsubaPlastic(
+            materials::smoothplastic::Desc {
+                ior: self.eta(obj, "polypropylene", false)?,
+                diffuse_reflectance: self.reflectance(obj, "diffuse_reflectance", 0.5)?,
+                specular_reflectance: self.texture_opt(obj, "specular_reflectance", Range::Unit)?,
+                nonlinear: obj.bool_or("nonlinear", false)?,
+            },
+        ))
+    }
+
+    fn roughplastic(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
+        let ior = self.eta(obj, "polypropylene", true)?;
+        let diffuse_reflectance = self.reflectance(obj, "diffuse_reflectance", 0.5)?;
+        let specular_reflectance = self.texture_opt(obj, "specular_reflectance", Range::Unit)?;
+        let nonlinear = obj.bool_or("nonlinear", false)?;
+        let r = self.roughness(obj)?;
+        let alpha = match (&r.alpha, &r.alpha_u, &r.alpha_v) {
+            (Some(ColorDesc::Rgb([a, b, c])), None, None) if a == b && b == c => *a,
+            _ => bail!(
+                "{}: roughplastic takes one constant `alpha` (Mitsuba's is isotropic and untextured)",
+                obj.loc
+            ),
+        };
+        Ok(MaterialDesc::MitsubaRoughPlastic(
+            materials::roughplastic::Desc {
+                diffuse_reflectance,
+                specular_reflectance,
+                ior,
+                nonlinear,
+                distribution: r.distribution,
+                alpha,
+            },
+        ))
+    }
+
+    fn twosided(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
+        let mut n = self.nested_bsdfs(obj)?.into_iter().map(Box::new);
+        match (n.next(), n.next(), n.next()) {
+            (Some(front), back, None) => Ok(MaterialDesc::TwoSided(materials::twosided::Desc {
+                front,
+                back,
+            })),
+            _ => bail!(
+                "{}: twosided takes one or two nested BSDFs, got {}",
+                obj.loc,
+                obj.children_tagged("bsdf").count()
+            ),
+        }
+    }
+
+    fn mask(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
+        let opacity = self.texture(obj, "opacity", Range::Unit, 0.5)?;
+        let mut n = self.nested_bsdfs(obj)?;
+        match (n.pop(), n.is_empty()) {
+            (Some(material), true) => Ok(MaterialDesc::Mask(materials::mask::Desc {
+                opacity,
+                material: Box::new(material),
+            })),
+            _ => bail!(
+                "{}: mask takes exactly one nested BSDF, got {}",
+                obj.loc,
+                obj.children_tagged("bsdf").count()
+            ),
+        }
     }
 
     /// η and k of a conductor: `material` (from `ior/NAME.{eta,k}.spd`) or `eta`/`k`
@@ -915,90 +941,14 @@ impl Cx<'_> {
     fn emitter(&mut self, obj: &Rc<Obj>, name: String) -> Result<LightDesc> {
         let name = Some(name);
         let light = match obj.plugin.as_str() {
-            "point" => {
-                let pos = obj.vector("position")?;
-                let xf = obj.transform("to_world")?;
-                let position = match (pos, xf) {
-                    (Some(p), None) => p,
-                    (None, Some(m)) => m.transform_point3(DVec3::ZERO),
-                    (None, None) => DVec3::ZERO,
-                    (Some(_), Some(_)) => bail!(
-                        "{}: point: give `position` or `to_world`, not both",
-                        obj.loc
-                    ),
-                };
-                LightDesc::Point(lights::point::Desc {
-                    name,
-                    position: position.as_vec3().to_array(),
-                    intensity: Some(self.constant(obj, "intensity", Range::Emitter, 1.0)?),
-                    power: None,
-                })
-            }
-            "directional" => {
-                let dir = obj.vector("direction")?;
-                let xf = obj.transform("to_world")?;
-                let direction = match (dir, xf) {
-                    (Some(d), None) => d,
-                    (None, Some(m)) => m.transform_vector3(DVec3::Z),
-                    (None, None) => DVec3::Z,
-                    (Some(_), Some(_)) => bail!(
-                        "{}: directional: give `direction` or `to_world`, not both",
-                        obj.loc
-                    ),
-                };
-                if direction.length_squared() == 0.0 {
-                    bail!("{}: directional: the direction has zero length", obj.loc);
-                }
-                LightDesc::Directional(lights::directional::Desc {
-                    name,
-                    direction: Some(direction.normalize().as_vec3().to_array()),
-                    from: None,
-                    to: None,
-                    irradiance: self.constant(obj, "irradiance", Range::Emitter, 1.0)?,
-                })
-            }
+            "point" => self.point(obj, name)?,
+            "directional" => self.directional(obj, name)?,
             "constant" => LightDesc::Constant(lights::constant::Desc {
                 name,
                 radiance: self.constant(obj, "radiance", Range::Emitter, 1.0)?,
                 sampling: None,
             }),
-            "envmap" => {
-                let file = obj.string("filename")?.ok_or_else(|| {
-                    anyhow!(
-                        "{}: envmap needs `filename` (a `bitmap` object is not supported)",
-                        obj.loc
-                    )
-                })?;
-                let file = self.resolve(obj, &obj.loc, &file)?;
-                let mut scale = obj.float_or("scale", 1.0)?;
-                if scale.is_nan() {
-                    bail!("{}: envmap: `scale` is NaN", obj.loc);
-                }
-                if scale < 0.0 {
-                    let loc = obj.value("scale").map_or(obj.loc.clone(), |v| v.1.clone());
-                    self.warn_clamp(&loc, obj, "scale", &scale, &0.0);
-                    scale = 0.0;
-                }
-                if obj.bool_or("mis_compensation", false)? {
-                    bail!(
-                        "{}: envmap: `mis_compensation` = true is not supported",
-                        obj.loc
-                    );
-                }
-                let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
-                if !is_rotation(&DMat3::from_mat4(to_world)) {
-                    bail!("{}: envmap: `to_world` may only rotate", obj.loc);
-                }
-                LightDesc::Envmap(lights::envmap::Desc {
-                    name,
-                    file,
-                    scale: scale as f32,
-                    transform: matrix_op(&to_world),
-                    sampling: None,
-                    table: [0, 0],
-                    texel_placement: Some("mitsuba".into()),
-                })
-            }
+            "envmap" => self.envmap(obj, name)?,
             p => bail!(
                 "{}: emitter \"{p}\" is not supported (luz has point, directional, constant, envmap, and area on shapes)",
                 obj.loc
@@ -1006,6 +956,88 @@ impl Cx<'_> {
         };
         obj.finish()?;
         Ok(light)
+    }
+
+    fn point(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
+        let pos = obj.vector("position")?;
+        let xf = obj.transform("to_world")?;
+        let position = match (pos, xf) {
+            (Some(p), None) => p,
+            (None, Some(m)) => m.transform_point3(DVec3::ZERO),
+            (None, None) => DVec3::ZERO,
+            (Some(_), Some(_)) => bail!(
+                "{}: point: give `position` or `to_world`, not both",
+                obj.loc
+            ),
+        };
+        Ok(LightDesc::Point(lights::point::Desc {
+            name,
+            position: position.as_vec3().to_array(),
+            intensity: Some(self.constant(obj, "intensity", Range::Emitter, 1.0)?),
+            power: None,
+        }))
+    }
+
+    fn directional(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
+        let dir = obj.vector("direction")?;
+        let xf = obj.transform("to_world")?;
+        let direction = match (dir, xf) {
+            (Some(d), None) => d,
+            (None, Some(m)) => m.transform_vector3(DVec3::Z),
+            (None, None) => DVec3::Z,
+            (Some(_), Some(_)) => bail!(
+                "{}: directional: give `direction` or `to_world`, not both",
+                obj.loc
+            ),
+        };
+        if direction.length_squared() == 0.0 {
+            bail!("{}: directional: the direction has zero length", obj.loc);
+        }
+        Ok(LightDesc::Directional(lights::directional::Desc {
+            name,
+            direction: Some(direction.normalize().as_vec3().to_array()),
+            from: None,
+            to: None,
+            irradiance: self.constant(obj, "irradiance", Range::Emitter, 1.0)?,
+        }))
+    }
+
+    fn envmap(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
+        let file = obj.string("filename")?.ok_or_else(|| {
+            anyhow!(
+                "{}: envmap needs `filename` (a `bitmap` object is not supported)",
+                obj.loc
+            )
+        })?;
+        let file = self.resolve(obj, &obj.loc, &file)?;
+        let mut scale = obj.float_or("scale", 1.0)?;
+        if scale.is_nan() {
+            bail!("{}: envmap: `scale` is NaN", obj.loc);
+        }
+        if scale < 0.0 {
+            let loc = obj.value("scale").map_or(obj.loc.clone(), |v| v.1.clone());
+            self.warn_clamp(&loc, obj, "scale", &scale, &0.0);
+            scale = 0.0;
+        }
+        if obj.bool_or("mis_compensation", false)? {
+            bail!(
+                "{}: envmap: `mis_compensation` = true is not supported",
+                obj.loc
+            );
+        }
+        let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        if !is_rotation(&DMat3::from_mat4(to_world)) {
+            bail!("{}: envmap: `to_world` may only rotate", obj.loc);
+        }
+        Ok(LightDesc::Envmap(lights::envmap::Desc {
+            name,
+            file,
+            scale: scale as f32,
+            transform: matrix_op(&to_world),
+            sampling: None,
+            table: [0, 0],
+            texel_placement: Some("mitsuba".into()),
+        }))
     }
 }
 
