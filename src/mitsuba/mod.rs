@@ -32,7 +32,8 @@ pub fn load(path: &Path, opts: &LoadOptions, plant: Plant) -> Result<Scene> {
 pub fn convert(path: &Path, opts: &LoadOptions, plant: Plant) -> Result<plugins::MiScene> {
     if !opts.overrides.is_empty() {
         anyhow::bail!(
-            "--set applies to TOML scenes; pass parameters of an XML scene with -D name=value"
+            "--set, and the flags that set scene fields ({}), apply to TOML scenes only; pass parameters of an XML scene with -D name=value",
+            "--integrator, --strategy, --heuristic, --max-depth, --rr-depth, --light-selection, --sampler, --bvh-quality, --bvh-compact, --aov"
         );
     }
     let doc = xml::parse_file(path, &opts.defines)?;

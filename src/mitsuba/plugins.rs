@@ -5,8 +5,10 @@
 //! The result is a [`MiScene`]: the [`SceneFile`] a TOML scene deserialises into (camera,
 //! film, render settings, materials, shapes, lights), which the one loader then builds, with
 //! the `-v` notes and warnings of the conversion and the files it read (the XML files and
-//! spectra). Values outside luz's ranges are clamped here, with a warning naming file, line
-//! and field, before the description exists: the description's own checks refuse them.
+//! spectra). Values outside luz's ranges (reflectances and opacities outside [0, 1]; negative
+//! emission, env-map `scale`, α, η or k) are clamped here, with a warning naming file, line
+//! and field, before the description exists; a TOML scene gets no such clamp (its
+//! description's checks refuse what they refuse, e.g. a negative α, η or k).
 //!
 //! Unit changes: Mitsuba's `max_depth` counts path segments (luz's bounces + 1; −1 =
 //! unbounded); its `rr_depth` counts segments too (luz starts Russian roulette one bounce
