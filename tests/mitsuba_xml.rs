@@ -297,6 +297,45 @@ fn out_of_range_reflectance_is_clamped_with_a_warning_naming_the_field() {
 }
 
 #[test]
+fn negative_envmap_scale_is_clamped_to_zero_with_a_warning() {
+    let body = |scale: &str| {
+        format!(
+            r#"<emitter type="envmap">
+  <string name="filename" value="env.ppm"/>
+  <float name="scale" value="{scale}"/>
+</emitter>
+<shape type="obj"><string name="filename" value="tri.obj"/></shape>"#
+        )
+    };
+    let env = "P3\n4 2\n255\n200 10 10 10 200 10 10 10 200 90 90 90\n90 90 90 10 10 200 10 200 10 200 10 10\n";
+    let dir = scratch(
+        "envscale",
+        &[
+            ("scene.xml", &scene_with(&body("2"))),
+            ("env.ppm", env),
+            ("tri.obj", TRI_OBJ),
+        ],
+    );
+    let scene = load(&dir).unwrap();
+    assert!(!scene.log.iter().any(|l| l.starts_with("warning")));
+    // (Φ of an infinite light is over the scene's bounding sphere: the triangle gives it one.)
+    assert!(scene.lights[0].phi(&scene.sphere) > 0.0);
+    std::fs::write(dir.join("scene.xml"), scene_with(&body("-2"))).unwrap();
+    let scene = load(&dir).unwrap();
+    let w = scene
+        .log
+        .iter()
+        .find(|l| l.starts_with("warning"))
+        .expect("a warning");
+    assert!(
+        w.contains("scene.xml:8") && w.contains("`scale`") && w.contains("clamped to 0"),
+        "{w}"
+    );
+    assert_eq!(scene.lights[0].phi(&scene.sphere), 0.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn max_depth_units_and_focal_length_default() {
     let body = r#"<integrator type="path"><integer name="max_depth" value="3"/></integrator>"#;
     let dir = scratch("depth", &[("scene.xml", &scene_with(body))]);
