@@ -582,7 +582,8 @@ fn directional_and_spot_samples() {
     let s = d.sample_li(&ctx(Vec3::ONE, Vec3::Y), Vec2::ZERO).unwrap();
     assert_eq!(s.wi, Vec3::Y);
     assert!(s.dist.is_infinite() && s.delta && s.pdf == 1.0 && s.radiance == Vec3::splat(2.0));
-    assert!(d.is_delta() && d.pdf_li(&ctx(Vec3::ONE, Vec3::Y), Vec3::Y, None) == 0.0);
+    assert!(d.kind() == LightKind::DeltaDirection && d.kind().is_delta());
+    assert!(d.pdf_li(&ctx(Vec3::ONE, Vec3::Y), Vec3::Y, None) == 0.0);
     let scene = SceneSphere {
         center: Vec3::ZERO,
         radius: 2.0,
@@ -600,16 +601,15 @@ fn directional_and_spot_samples() {
         Vec3::ONE,
         LineSampling::default(),
     ));
-    assert!(line.is_delta() && line.type_name() == "line");
-    assert!(
-        !Light::Sphere(SphereLight::new(
-            Vec3::ZERO,
-            1.0,
-            Vec3::ONE,
-            SphereSampling::default()
-        ))
-        .is_delta()
-    );
+    assert!(line.kind() == LightKind::DeltaLine && line.kind().is_delta());
+    assert_eq!(line.type_name(), "line");
+    let sphere = Light::Sphere(SphereLight::new(
+        Vec3::ZERO,
+        1.0,
+        Vec3::ONE,
+        SphereSampling::default(),
+    ));
+    assert!(sphere.kind() == LightKind::Area && !sphere.kind().is_delta());
     assert_eq!(
         SphereSampling::from_name("solid_angle"),
         Some(SphereSampling::SolidAngle)
@@ -634,4 +634,81 @@ fn directional_and_spot_samples() {
         (SphereSampling::SolidAngle, LineSampling::Uniform)
     );
     assert!(toml::from_str::<S>("a = \"cone\"\nb = \"angle\"").is_err());
+}
+
+/// Every light of the shipped light scenes, plus a goniometric light (no shipped scene has one).
+fn one_light_of_each_type() -> Vec<Light> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/lights");
+    let mut lights = Vec::new();
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "toml") {
+            let scene = luz::scene::Scene::load(&path, &Default::default()).unwrap();
+            lights.extend(scene.lights);
+        }
+    }
+    let image = luz::image::ImageF32 {
+        width: 2,
+        height: 2,
+        rgb: vec![[0.5; 3]; 4],
+    };
+    lights.push(Light::Goniometric(GoniometricLight::new(
+        Vec3::new(0.0, 1.0, 0.0),
+        glam::Mat3::IDENTITY,
+        Vec3::ONE,
+        std::sync::Arc::new(image),
+    )));
+    lights
+}
+
+/// `LightKind` must say what the light does: delta kinds give pdf-1 delta samples and no
+/// density, infinite lights give escaping samples and `le`, area lights neither.
+#[test]
+fn each_light_kind_matches_what_the_light_does() {
+    let lights = one_light_of_each_type();
+    let mut kinds = std::collections::BTreeSet::new();
+    let mut types = std::collections::BTreeSet::new();
+    for l in &lights {
+        let (kind, name) = (l.kind(), l.type_name());
+        let mut got = 0;
+        for (i, p) in [
+            Vec3::ZERO,
+            Vec3::new(0.3, 0.5, -0.2),
+            Vec3::new(-0.4, 1.2, 0.6),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            for j in 0..64 {
+                let c = ctx(p, Vec3::ZERO);
+                let Some(s) = l.sample_li(&c, u2(900 + i as u64, j)) else {
+                    continue;
+                };
+                got += 1;
+                assert_eq!(s.delta, kind.is_delta(), "{name}");
+                assert_eq!(
+                    s.dist.is_infinite(),
+                    kind.is_infinite() || kind == LightKind::DeltaDirection,
+                    "{name}"
+                );
+                let pdf = l.pdf_li(&c, s.wi, None);
+                if kind.is_delta() {
+                    assert!(s.pdf == 1.0 && pdf == 0.0, "{name}");
+                }
+                if kind.is_infinite() {
+                    assert!(
+                        l.le(s.wi) != Vec3::ZERO && (pdf - s.pdf).abs() <= 1e-4 * s.pdf,
+                        "{name}"
+                    );
+                } else {
+                    assert_eq!(l.le(s.wi), Vec3::ZERO, "{name}");
+                }
+            }
+        }
+        assert!(got > 0, "{name}: no sample from any test point");
+        kinds.insert(format!("{kind:?}"));
+        types.insert(name);
+    }
+    assert_eq!(kinds.len(), 5, "{kinds:?}");
+    assert_eq!(types.len(), 9, "{types:?}");
 }

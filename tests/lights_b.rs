@@ -16,7 +16,7 @@ use luz::image::{ImageF32, TextureSystem};
 use luz::lights::envmap::{TableBound, dir_to_uv, uv_to_dir};
 use luz::lights::{
     AreaLight, ConstantEnv, EmissionTexture, EmitterHit, EnvMap, EnvSampling, EnvTable, Light,
-    LightSampleContext, SceneSphere,
+    LightSampleContext, LightSource, SceneSphere,
 };
 use luz::sampling::SampleStream;
 use luz::sampling::warp::uniform_triangle;

@@ -5,7 +5,7 @@ use anyhow::Result;
 use glam::{Vec2, Vec3};
 
 use super::{CheckContext, Outcome, nonfinite, pixel};
-use crate::lights::{LightSampleContext, SphereLight, SphereSampling};
+use crate::lights::{LightSampleContext, LightSource, SphereLight, SphereSampling};
 use crate::sampling::rng::SampleStream;
 
 /// Relative f32 rounding allowance of the estimate (a few ulps through direction, cosine and

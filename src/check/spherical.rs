@@ -7,7 +7,7 @@ use anyhow::Result;
 use glam::{DVec3, Vec3};
 
 use super::{CheckContext, Outcome};
-use crate::lights::{AreaLight, AreaSampling, LightSampleContext};
+use crate::lights::{AreaLight, AreaSampling, LightSampleContext, LightSource};
 use crate::sampling::SampleStream;
 
 /// Lambert's formula: the irradiance at p (normal n) from a polygon of radiance L that lies

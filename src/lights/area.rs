@@ -45,6 +45,7 @@ pub use area_spherical::AreaSampling;
 use area_spherical::Rect;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::accel::embree::TriangleBuffers;
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap};
@@ -403,13 +404,6 @@ impl AreaLight {
         self
     }
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
-        match self.sampling {
-            AreaSampling::Area => self.sample_li_area(ctx, u),
-            AreaSampling::Spherical => self.sample_li_spherical(ctx, u),
-        }
-    }
-
     fn sample_li_area(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         let table = self.table.as_ref()?;
         let (i, pmf, ur) = table.sample(u.x);
@@ -467,15 +461,6 @@ impl AreaLight {
         })
     }
 
-    /// Density of `sample_li` for the direction `wi` that reached `hit` (triangle `hit.prim` at
-    /// `hit.p`); 0 without a hit.
-    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
-        match self.sampling {
-            AreaSampling::Area => self.pdf_li_area(ctx, wi, hit),
-            AreaSampling::Spherical => self.pdf_li_spherical(ctx, wi, hit),
-        }
-    }
-
     fn pdf_li_area(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
         let Some(hit) = hit else { return 0.0 };
         let area = self.triangle_area(hit.prim);
@@ -492,9 +477,30 @@ impl AreaLight {
         let pdf = (pmf as f64 / area as f64 * d2 / cos_o) as f32;
         if pdf.is_finite() { pdf } else { 0.0 }
     }
+}
+
+impl LightSource for AreaLight {
+    const TYPE_NAME: &'static str = "area";
+    const KIND: LightKind = LightKind::Area;
+
+    fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+        match self.sampling {
+            AreaSampling::Area => self.sample_li_area(ctx, u),
+            AreaSampling::Spherical => self.sample_li_spherical(ctx, u),
+        }
+    }
+
+    /// Density of `sample_li` for the direction `wi` that reached `hit` (triangle `hit.prim` at
+    /// `hit.p`); 0 without a hit.
+    fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
+        match self.sampling {
+            AreaSampling::Area => self.pdf_li_area(ctx, wi, hit),
+            AreaSampling::Spherical => self.pdf_li_spherical(ctx, wi, hit),
+        }
+    }
 
     /// Radiance leaving the surface point `hit` towards `w` (pointing away from the surface).
-    pub fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
+    fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
         if hit.prim as usize >= self.areas.len() {
             return Rgb::ZERO;
         }
@@ -509,8 +515,16 @@ impl AreaLight {
         }
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
         std::f32::consts::PI * sides * self.total_area * self.scale * self.mean_emission
+    }
+
+    fn strategy_name(&self) -> &'static str {
+        self.sampling.name()
+    }
+
+    fn built(&self) -> &'static str {
+        ", triangle alias table built"
     }
 }

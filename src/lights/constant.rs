@@ -24,6 +24,7 @@ use glam::{Vec2, Vec3};
 
 use super::envmap::EnvSampling;
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb};
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
 use anyhow::{Result, bail};
@@ -84,8 +85,13 @@ impl ConstantEnv {
     fn uses_cosine(&self, ctx: &LightSampleContext) -> bool {
         self.cosine && ctx.n != Vec3::ZERO
     }
+}
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+impl LightSource for ConstantEnv {
+    const TYPE_NAME: &'static str = "constant";
+    const KIND: LightKind = LightKind::Infinite;
+
+    fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         if self.radiance == Rgb::ZERO {
             return None;
         }
@@ -104,7 +110,7 @@ impl ConstantEnv {
         Some(LightSample::at_infinity(ctx, self.radiance, wi, pdf))
     }
 
-    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         if self.radiance == Rgb::ZERO {
             0.0
         } else if self.uses_cosine(ctx) {
@@ -114,15 +120,15 @@ impl ConstantEnv {
         }
     }
 
-    pub fn le(&self, _dir: Vec3) -> Rgb {
+    fn le(&self, _dir: Vec3) -> Rgb {
         self.radiance
     }
 
-    pub fn l(&self, _hit: &EmitterHit, _w: Vec3) -> Rgb {
-        Rgb::ZERO
+    fn phi(&self, sphere: &SceneSphere) -> Rgb {
+        PI * 4.0 * PI * sphere.radius * sphere.radius * self.radiance
     }
 
-    pub fn phi(&self, sphere: &SceneSphere) -> Rgb {
-        PI * 4.0 * PI * sphere.radius * sphere.radius * self.radiance
+    fn strategy_name(&self) -> &'static str {
+        self.sampling().name()
     }
 }

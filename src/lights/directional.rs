@@ -22,6 +22,7 @@ use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, bail};
 use serde::Deserialize;
@@ -86,8 +87,13 @@ impl DirectionalLight {
     pub fn from_to(from: Vec3, to: Vec3, irradiance: Rgb) -> Self {
         Self::new(to - from, irradiance)
     }
+}
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
+impl LightSource for DirectionalLight {
+    const TYPE_NAME: &'static str = "directional";
+    const KIND: LightKind = LightKind::DeltaDirection;
+
+    fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
         let wi = -self.direction;
         Some(LightSample {
             radiance: self.irradiance,
@@ -100,11 +106,11 @@ impl DirectionalLight {
         })
     }
 
-    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         0.0
     }
 
-    pub fn phi(&self, sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, sphere: &SceneSphere) -> Rgb {
         self.irradiance * (PI * sphere.radius * sphere.radius)
     }
 }

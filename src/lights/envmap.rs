@@ -50,6 +50,7 @@ use std::sync::Arc;
 use glam::{Mat3, Vec2, Vec3};
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb, luminance};
 use crate::image::{ImageError, ImageF32, Texture, TextureSystem, Wrap, read_image_rgb};
 use crate::sampling::Distribution2D;
@@ -489,16 +490,22 @@ impl EnvMap {
         c.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 }) * self.scale
     }
 
+    /// ∫ L dω over the sphere (RGB, with `scale`).
+    pub fn radiance_integral(&self) -> Rgb {
+        self.integral * self.scale
+    }
+}
+
+impl LightSource for EnvMap {
+    const TYPE_NAME: &'static str = "envmap";
+    const KIND: LightKind = LightKind::Infinite;
+
     /// Radiance of a ray escaping in world direction `dir`.
-    pub fn le(&self, dir: Vec3) -> Rgb {
+    fn le(&self, dir: Vec3) -> Rgb {
         self.radiance_uv(dir_to_uv(self.to_local * dir))
     }
 
-    pub fn l(&self, _hit: &EmitterHit, _w: Vec3) -> Rgb {
-        Rgb::ZERO
-    }
-
-    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+    fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         let wi = match self.sampling {
             EnvSampling::Uniform => uniform_sphere(u),
             EnvSampling::Cosine if ctx.n != Vec3::ZERO => {
@@ -520,7 +527,7 @@ impl EnvMap {
         Some(LightSample::at_infinity(ctx, self.le(wi), wi, pdf))
     }
 
-    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         let wi = wi.normalize();
         match self.sampling {
             EnvSampling::Uniform => 1.0 / (4.0 * PI),
@@ -541,12 +548,18 @@ impl EnvMap {
         }
     }
 
-    /// ∫ L dω over the sphere (RGB, with `scale`).
-    pub fn radiance_integral(&self) -> Rgb {
-        self.integral * self.scale
+    fn phi(&self, sphere: &SceneSphere) -> Rgb {
+        PI * sphere.radius * sphere.radius * self.radiance_integral()
     }
 
-    pub fn phi(&self, sphere: &SceneSphere) -> Rgb {
-        PI * sphere.radius * sphere.radius * self.radiance_integral()
+    fn strategy_name(&self) -> &'static str {
+        self.sampling().name()
+    }
+
+    fn built(&self) -> &'static str {
+        match self.sampling() {
+            EnvSampling::Importance => ", importance table built",
+            EnvSampling::Uniform | EnvSampling::Cosine => ", no importance table (not needed)",
+        }
     }
 }

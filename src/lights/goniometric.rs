@@ -32,6 +32,7 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 use serde::Deserialize;
 
 use super::{BuildLight, EmitterHit, Light, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, read_image_rgb};
 use crate::scene::schema::TransformOp;
@@ -140,8 +141,13 @@ impl GoniometricLight {
         let py = ((uv.y * n as f32) as usize).min(n - 1);
         self.intensity * Vec3::from(self.image.rgb[py * n + px])
     }
+}
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
+impl LightSource for GoniometricLight {
+    const TYPE_NAME: &'static str = "goniometric";
+    const KIND: LightKind = LightKind::DeltaPosition;
+
+    fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
         let (wi, dist, d2) = super::towards(ctx.p, self.position)?;
         let i = self.i(-wi);
         let radiance = (i.as_dvec3() / d2).as_vec3();
@@ -153,11 +159,11 @@ impl GoniometricLight {
         ))
     }
 
-    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         0.0
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         4.0 * PI * self.intensity * self.mean
     }
 }

@@ -36,6 +36,7 @@ use glam::{DVec3, Vec2, Vec3};
 use std::f32::consts::PI;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
@@ -216,8 +217,13 @@ impl LineLight {
             Self::pdf_t_of(&g, t)
         }
     }
+}
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+impl LightSource for LineLight {
+    const TYPE_NAME: &'static str = "line";
+    const KIND: LightKind = LightKind::DeltaLine;
+
+    fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         let (t, pdf_t) = self.sample_t(ctx.p, u.x)?;
         let (a, b) = (self.p0.as_dvec3(), self.p1.as_dvec3());
         let x: DVec3 = a + t * (b - a);
@@ -244,12 +250,16 @@ impl LineLight {
         })
     }
 
-    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         0.0
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         self.intensity * (self.length() as f32 * 4.0 * PI)
+    }
+
+    fn strategy_name(&self) -> &'static str {
+        self.sampling.name()
     }
 }
 

@@ -14,7 +14,7 @@ pub mod sphere;
 pub mod spot;
 
 use anyhow::Result;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use serde::Deserialize;
 
 use crate::geometry::{Rgb, luminance};
@@ -159,9 +159,148 @@ light_descs! {
     "goniometric" => Goniometric(goniometric),
 }
 
-/// Every light of luz; match-dispatched.
-#[derive(Clone, Debug)]
-pub enum Light {
+/// What kind of source a light is (pbrt-v4's `LightType`): it decides which estimators can
+/// find it. Delta kinds are reached only by light sampling (pdf 1 with the delta flag, `pdf_li`
+/// 0, no MIS weight); area lights are hit by rays; infinite lights by rays that escape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightKind {
+    /// Emits from one point (point, spot, goniometric).
+    DeltaPosition,
+    /// Emits along one direction from infinity (directional).
+    DeltaDirection,
+    /// Emits from a segment of zero area (line).
+    DeltaLine,
+    /// Emits from a surface that rays can hit (area, sphere).
+    Area,
+    /// Surrounds the scene at infinity (envmap, constant).
+    Infinite,
+}
+
+impl LightKind {
+    /// No ray can hit the light: its samples carry pdf 1 and the delta flag.
+    pub fn is_delta(self) -> bool {
+        matches!(
+            self,
+            LightKind::DeltaPosition | LightKind::DeltaDirection | LightKind::DeltaLine
+        )
+    }
+
+    /// Escaping rays reach the light (`le`), and its samples have `dist` = ∞.
+    pub fn is_infinite(self) -> bool {
+        self == LightKind::Infinite
+    }
+}
+
+/// The interface of every light: sampling, density and emission kept apart, so that the
+/// integrator can weight strategies with MIS. Each light implements it in its own file.
+pub trait LightSource {
+    /// The light's type as `-v` and `--light-sampling TYPE=…` name it.
+    const TYPE_NAME: &'static str;
+    const KIND: LightKind;
+
+    /// Samples a direction towards the light from `ctx`; `None` when the light cannot
+    /// contribute (behind it, zero radiance).
+    fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample>;
+
+    /// Solid-angle density with which `sample_li` would return `wi`; 0 for delta lights.
+    fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32;
+
+    /// RGB power Φ (W).
+    fn phi(&self, sphere: &SceneSphere) -> Rgb;
+
+    /// Radiance emitted at the surface point `hit` towards `w` (pointing away from the
+    /// surface); 0 for lights without a surface.
+    fn l(&self, _hit: &EmitterHit, _w: Vec3) -> Rgb {
+        Rgb::ZERO
+    }
+
+    /// Radiance of a ray escaping the scene in world direction `dir`; 0 for lights not at
+    /// infinity (the directional light is a delta: no ray finds it).
+    fn le(&self, _dir: Vec3) -> Rgb {
+        Rgb::ZERO
+    }
+
+    /// The sampling strategy in use, by its scene name (`delta` for delta lights, which have
+    /// no choice).
+    fn strategy_name(&self) -> &'static str {
+        "delta"
+    }
+
+    /// What loading built for the light's sampling, for its `-v` line (e.g. a table).
+    fn built(&self) -> &'static str {
+        ""
+    }
+}
+
+/// Declares `Light`, the enum of every light type, with its dispatch over [`LightSource`]: a
+/// new light is one line here plus its own file.
+macro_rules! lights {
+    ($($variant:ident($ty:ty)),* $(,)?) => {
+        /// Every light of luz; dispatched to its type's [`LightSource`] impl.
+        #[derive(Clone, Debug)]
+        pub enum Light {
+            $($variant($ty),)*
+        }
+
+        $(impl From<$ty> for Light {
+            fn from(l: $ty) -> Self {
+                Light::$variant(l)
+            }
+        })*
+
+        impl Light {
+            /// See [`LightSource::sample_li`].
+            pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+                match self { $(Light::$variant(l) => l.sample_li(ctx, u),)* }
+            }
+
+            /// See [`LightSource::pdf_li`].
+            pub fn pdf_li(
+                &self,
+                ctx: &LightSampleContext,
+                wi: Vec3,
+                hit: Option<&EmitterHit>,
+            ) -> f32 {
+                match self { $(Light::$variant(l) => l.pdf_li(ctx, wi, hit),)* }
+            }
+
+            /// See [`LightSource::phi`].
+            pub fn phi_rgb(&self, sphere: &SceneSphere) -> Rgb {
+                match self { $(Light::$variant(l) => l.phi(sphere),)* }
+            }
+
+            /// See [`LightSource::l`].
+            pub fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
+                match self { $(Light::$variant(l) => l.l(hit, w),)* }
+            }
+
+            /// See [`LightSource::le`].
+            pub fn le(&self, dir: Vec3) -> Rgb {
+                match self { $(Light::$variant(l) => l.le(dir),)* }
+            }
+
+            /// See [`LightSource::strategy_name`].
+            pub fn strategy_name(&self) -> &'static str {
+                match self { $(Light::$variant(l) => l.strategy_name(),)* }
+            }
+
+            /// See [`LightSource::built`].
+            pub fn built(&self) -> &'static str {
+                match self { $(Light::$variant(l) => l.built(),)* }
+            }
+
+            pub fn kind(&self) -> LightKind {
+                match self { $(Light::$variant(_) => <$ty as LightSource>::KIND,)* }
+            }
+
+            pub fn type_name(&self) -> &'static str {
+                match self { $(Light::$variant(_) => <$ty as LightSource>::TYPE_NAME,)* }
+            }
+        }
+    };
+}
+
+lights! {
     Point(PointLight),
     Sphere(SphereLight),
     Spot(SpotLight),
@@ -174,132 +313,8 @@ pub enum Light {
 }
 
 impl Light {
-    /// Samples a direction towards the light from `ctx`; `None` when the light cannot
-    /// contribute (behind it, zero radiance).
-    pub fn sample_li(&self, ctx: &LightSampleContext, u: glam::Vec2) -> Option<LightSample> {
-        match self {
-            Light::Point(l) => l.sample_li(ctx, u),
-            Light::Sphere(l) => l.sample_li(ctx, u),
-            Light::Spot(l) => l.sample_li(ctx, u),
-            Light::Directional(l) => l.sample_li(ctx, u),
-            Light::Line(l) => l.sample_li(ctx, u),
-            Light::Area(l) => l.sample_li(ctx, u),
-            Light::EnvMap(l) => l.sample_li(ctx, u),
-            Light::Constant(l) => l.sample_li(ctx, u),
-            Light::Goniometric(l) => l.sample_li(ctx, u),
-        }
-    }
-
-    /// Solid-angle density with which `sample_li` would return `wi`; 0 for delta lights.
-    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
-        match self {
-            Light::Point(l) => l.pdf_li(ctx, wi, hit),
-            Light::Sphere(l) => l.pdf_li(ctx, wi, hit),
-            Light::Spot(l) => l.pdf_li(ctx, wi, hit),
-            Light::Directional(l) => l.pdf_li(ctx, wi, hit),
-            Light::Line(l) => l.pdf_li(ctx, wi, hit),
-            Light::Area(l) => l.pdf_li(ctx, wi, hit),
-            Light::EnvMap(l) => l.pdf_li(ctx, wi, hit),
-            Light::Constant(l) => l.pdf_li(ctx, wi, hit),
-            Light::Goniometric(l) => l.pdf_li(ctx, wi, hit),
-        }
-    }
-
-    /// RGB power Φ (W).
-    pub fn phi_rgb(&self, sphere: &SceneSphere) -> Rgb {
-        match self {
-            Light::Point(l) => l.phi(sphere),
-            Light::Sphere(l) => l.phi(sphere),
-            Light::Spot(l) => l.phi(sphere),
-            Light::Directional(l) => l.phi(sphere),
-            Light::Line(l) => l.phi(sphere),
-            Light::Area(l) => l.phi(sphere),
-            Light::EnvMap(l) => l.phi(sphere),
-            Light::Constant(l) => l.phi(sphere),
-            Light::Goniometric(l) => l.phi(sphere),
-        }
-    }
-
     /// Scalar power: luminance of the RGB power (used for power-based selection).
     pub fn phi(&self, sphere: &SceneSphere) -> f32 {
         luminance(self.phi_rgb(sphere))
-    }
-
-    /// Radiance emitted at the surface point `hit` towards `w` (pointing away from the surface);
-    /// 0 for lights without a surface.
-    pub fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
-        match self {
-            Light::Sphere(l) => l.l(hit, w),
-            Light::Area(l) => l.l(hit, w),
-            Light::Point(_)
-            | Light::Spot(_)
-            | Light::Directional(_)
-            | Light::Line(_)
-            | Light::EnvMap(_)
-            | Light::Constant(_)
-            | Light::Goniometric(_) => Rgb::ZERO,
-        }
-    }
-
-    /// Radiance of a ray escaping the scene in world direction `dir`; 0 for lights not at
-    /// infinity (the directional light is a delta: no ray finds it).
-    pub fn le(&self, dir: Vec3) -> Rgb {
-        match self {
-            Light::EnvMap(l) => l.le(dir),
-            Light::Constant(l) => l.le(dir),
-            Light::Point(_)
-            | Light::Sphere(_)
-            | Light::Spot(_)
-            | Light::Directional(_)
-            | Light::Line(_)
-            | Light::Area(_)
-            | Light::Goniometric(_) => Rgb::ZERO,
-        }
-    }
-
-    /// Whether the light is at infinity (reached by escaping rays, `dist` = ∞).
-    pub fn is_infinite(&self) -> bool {
-        matches!(self, Light::EnvMap(_) | Light::Constant(_))
-    }
-
-    /// Delta lights (no ray can hit them): their samples carry pdf 1 and `pdf_li` is 0.
-    pub fn is_delta(&self) -> bool {
-        match self {
-            Light::Point(_)
-            | Light::Spot(_)
-            | Light::Directional(_)
-            | Light::Line(_)
-            | Light::Goniometric(_) => true,
-            Light::Sphere(_) | Light::Area(_) | Light::EnvMap(_) | Light::Constant(_) => false,
-        }
-    }
-
-    /// The sampling strategy in use, by its scene name (`delta` for delta lights without a
-    /// choice).
-    pub fn strategy_name(&self) -> &'static str {
-        match self {
-            Light::Sphere(l) => l.sampling.name(),
-            Light::Line(l) => l.sampling.name(),
-            Light::EnvMap(l) => l.sampling().name(),
-            Light::Constant(l) => l.sampling().name(),
-            Light::Area(l) => l.sampling.name(),
-            Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Goniometric(_) => {
-                "delta"
-            }
-        }
-    }
-
-    pub fn type_name(&self) -> &'static str {
-        match self {
-            Light::Point(_) => "point",
-            Light::Sphere(_) => "sphere",
-            Light::Spot(_) => "spot",
-            Light::Directional(_) => "directional",
-            Light::Line(_) => "line",
-            Light::Area(_) => "area",
-            Light::EnvMap(_) => "envmap",
-            Light::Constant(_) => "constant",
-            Light::Goniometric(_) => "goniometric",
-        }
     }
 }

@@ -17,6 +17,7 @@
 use glam::{Vec2, Vec3};
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, bail};
 use serde::Deserialize;
@@ -67,8 +68,13 @@ impl PointLight {
     pub fn from_power(position: Vec3, power: Rgb) -> Self {
         Self::new(position, power / (4.0 * std::f32::consts::PI))
     }
+}
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
+impl LightSource for PointLight {
+    const TYPE_NAME: &'static str = "point";
+    const KIND: LightKind = LightKind::DeltaPosition;
+
+    fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
         let (wi, dist, d2) = super::towards(ctx.p, self.position)?;
         let radiance = (self.intensity.as_dvec3() / d2).as_vec3();
         Some(LightSample::delta_from_point(
@@ -79,11 +85,11 @@ impl PointLight {
         ))
     }
 
-    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         0.0
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         4.0 * std::f32::consts::PI * self.intensity
     }
 }

@@ -37,6 +37,7 @@ use glam::{DVec3, Vec2, Vec3};
 use std::f64::consts::PI as PI64;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb};
 use crate::sampling::warp::{
     one_minus_cos_from_sin2, uniform_cone_pdf_stable, uniform_cone_stable, uniform_sphere,
@@ -139,14 +140,6 @@ impl SphereLight {
         })
     }
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
-        if self.sampling == SphereSampling::Area || self.is_inside(ctx.p) {
-            self.sample_area(ctx, u)
-        } else {
-            self.sample_cone(ctx, u)
-        }
-    }
-
     fn sample_area(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         let n = uniform_sphere(u);
         let r = self.radius as f64;
@@ -222,6 +215,19 @@ impl SphereLight {
             delta: false,
         })
     }
+}
+
+impl LightSource for SphereLight {
+    const TYPE_NAME: &'static str = "sphere";
+    const KIND: LightKind = LightKind::Area;
+
+    fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+        if self.sampling == SphereSampling::Area || self.is_inside(ctx.p) {
+            self.sample_area(ctx, u)
+        } else {
+            self.sample_cone(ctx, u)
+        }
+    }
 
     /// Solid-angle density of `sample_li` for `wi` from `ctx.p`. `hit` is the FIRST intersection
     /// of the ray `ctx.p + t·wi` with the sphere (computed here, in f64, when `None`).
@@ -230,7 +236,7 @@ impl SphereLight {
     ///   very point (taken as `center + r·hit.n`, so pass the hit's outward normal). From outside, uniform area sampling also reaches the far-side point along
     ///   the same ray; this is not added in: the far point is blocked, so the integrator's MIS
     ///   weight concerns the near one only.
-    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
         if self.sampling == SphereSampling::Area || self.is_inside(ctx.p) {
             let h = match hit {
                 Some(h) => *h,
@@ -264,7 +270,7 @@ impl SphereLight {
     }
 
     /// Emitted radiance of the surface point `hit` towards `w`: L on the outer side, else 0.
-    pub fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
+    fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
         if hit.n.dot(w) > 0.0 {
             self.radiance
         } else {
@@ -272,8 +278,12 @@ impl SphereLight {
         }
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         (self.radiance.as_dvec3() * (PI64 * self.area())).as_vec3()
+    }
+
+    fn strategy_name(&self) -> &'static str {
+        self.sampling.name()
     }
 }
 

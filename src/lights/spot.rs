@@ -27,6 +27,7 @@ use glam::{Vec2, Vec3};
 use std::f32::consts::TAU;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb};
 use anyhow::{Result, bail};
 use serde::Deserialize;
@@ -137,7 +138,17 @@ impl SpotLight {
         self.intensity * smoothstep(cos_theta, self.cos_falloff_end, self.cos_falloff_start)
     }
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
+    /// The light's frame (z along the axis), for tests and emission sampling.
+    pub fn frame(&self) -> Frame {
+        Frame::from_normal(self.direction)
+    }
+}
+
+impl LightSource for SpotLight {
+    const TYPE_NAME: &'static str = "spot";
+    const KIND: LightKind = LightKind::DeltaPosition;
+
+    fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
         let (wi, dist, d2) = super::towards(ctx.p, self.position)?;
         let i = self.i(-wi);
         if i == Rgb::ZERO {
@@ -152,18 +163,13 @@ impl SpotLight {
         ))
     }
 
-    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         0.0
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         let (cs, ce) = (self.cos_falloff_start, self.cos_falloff_end);
         self.intensity * TAU * ((1.0 - cs) + (cs - ce) / 2.0)
-    }
-
-    /// The light's frame (z along the axis), for tests and emission sampling.
-    pub fn frame(&self) -> Frame {
-        Frame::from_normal(self.direction)
     }
 }
 

@@ -157,7 +157,7 @@ pub fn build(path: &Path, mi: MiScene, opts: &LoadOptions) -> Result<Scene> {
     let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
     let selector = LightSelector::new(&powers, Selection::Power);
     let infinite_lights = (0..lights.len())
-        .filter(|&i| lights[i].is_infinite())
+        .filter(|&i| lights[i].kind().is_infinite())
         .collect();
     log.push(format!(
         "Mitsuba scene: {} shape(s), {} material(s), {} light(s); integrator {:?} (Mitsuba max_depth {}, rr_depth {}), sample_count {}; files read: {}",
@@ -171,7 +171,7 @@ pub fn build(path: &Path, mi: MiScene, opts: &LoadOptions) -> Result<Scene> {
         mi.files.len()
     ));
     log.extend(mi.warnings.iter().cloned());
-    let emission_reachable = lights.iter().any(|l| !l.is_delta());
+    let emission_reachable = lights.iter().any(|l| !l.kind().is_delta());
     // The scene hash covers this text and the bytes of every file the XML load read (the
     // XML files themselves included).
     let resolved = format!("Mitsuba XML scene; -D {:?}", opts.defines);

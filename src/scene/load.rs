@@ -262,9 +262,9 @@ pub(super) fn build(
     let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
     let selector = LightSelector::new(&powers, selection);
     let infinite_lights = (0..lights.len())
-        .filter(|&i| lights[i].is_infinite())
+        .filter(|&i| lights[i].kind().is_infinite())
         .collect();
-    let emission_reachable = lights.iter().any(|l| !l.is_delta());
+    let emission_reachable = lights.iter().any(|l| !l.kind().is_delta());
 
     let mut log = vec![format!(
         "geometry: {} meshes ({} triangles), {} spheres; bounding sphere radius {:.4}",
@@ -319,17 +319,12 @@ fn log_lights(
     selector: &LightSelector,
 ) {
     for (i, l) in lights.iter().enumerate() {
-        let built = match l {
-            Light::EnvMap(_) if l.strategy_name() == "importance" => ", importance table built",
-            Light::EnvMap(_) => ", no importance table (not needed)",
-            Light::Area(_) => ", triangle alias table built",
-            _ => "",
-        };
         log.push(format!(
-            "light {i} `{}`: {} ({} sampling{built}), power {:.4e} W, selection pmf {:.4}",
+            "light {i} `{}`: {} ({} sampling{}), power {:.4e} W, selection pmf {:.4}",
             names[i],
             l.type_name(),
             l.strategy_name(),
+            l.built(),
             powers[i],
             selector.pmf(i)
         ));

@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 
 use glam::Vec3;
-use luz::lights::{AreaLight, EmitterHit, LightSampleContext};
+use luz::lights::{AreaLight, EmitterHit, LightSampleContext, LightSource};
 
 use super::chi2::{Chi2Result, SphericalGrid, chi2_from_counts};
 
