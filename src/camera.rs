@@ -1,5 +1,6 @@
 //! Pinhole perspective camera: look-at frame, vertical field of view, film resolution.
 
+use anyhow::{Result, bail};
 use glam::Vec3;
 
 use crate::geometry::Ray;
@@ -19,7 +20,8 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// `fov_deg` is the vertical field of view in degrees.
+    /// `fov_deg` is the vertical field of view in degrees. The frame must not be degenerate
+    /// (see [`Camera::checked`], which every scene goes through).
     pub fn look_at(from: Vec3, to: Vec3, up: Vec3, fov_deg: f32, width: u32, height: u32) -> Self {
         let forward = (to - from).normalize();
         let right = forward.cross(up).normalize();
@@ -46,6 +48,57 @@ impl Camera {
         self.clip = Some((near, far));
     }
 
+    /// A look-at camera whose frame is checked: `from` and `to` must differ (in f32, after
+    /// normalisation), and `up` must be nonzero and not parallel to the view. `up = None` is
+    /// the default +Y; when that one is parallel to the view (a camera straight above or
+    /// below `to`), +Z (or −Z) is taken instead and the returned note says so. A degenerate
+    /// frame the user wrote is an error naming the field.
+    pub fn checked(
+        from: Vec3,
+        to: Vec3,
+        up: Option<Vec3>,
+        fov_deg: f32,
+        width: u32,
+        height: u32,
+    ) -> Result<(Self, Option<String>)> {
+        crate::limits::check_point("camera.from", from)?;
+        crate::limits::check_point("camera.to", to)?;
+        let forward = (to - from).normalize_or_zero();
+        if forward == Vec3::ZERO || !forward.is_finite() {
+            bail!(
+                "fields `camera.from` and `camera.to` are the same point ({from:?}): the camera has no view direction"
+            );
+        }
+        let parallel = |u: Vec3| {
+            let r = forward.cross(u.normalize_or_zero());
+            !(r.is_finite() && r.length() > 1e-4)
+        };
+        let (up, note) = match up {
+            Some(u) if !u.is_finite() || u.length_squared() == 0.0 => {
+                bail!("field `camera.up` is {u:?}: it must be a nonzero direction")
+            }
+            Some(u) if parallel(u) => bail!(
+                "field `camera.up` ({u:?}) is parallel to the view direction {forward:?}: the image has no defined orientation; give an `up` across the view"
+            ),
+            Some(u) => (u, None),
+            None if parallel(Vec3::Y) => {
+                let z = if forward.y < 0.0 { -Vec3::Z } else { Vec3::Z };
+                (
+                    z,
+                    Some(format!(
+                        "camera: the default up (+Y) is parallel to the view direction {forward:?}; using up = {z:?} (set `camera.up` to choose)"
+                    )),
+                )
+            }
+            None => (Vec3::Y, None),
+        };
+        let cam = Self::look_at(from, to, up, fov_deg, width, height);
+        if !(cam.forward.is_finite() && cam.right.is_finite() && cam.up.is_finite()) {
+            bail!("the camera frame from {from:?} to {to:?} with up {up:?} is degenerate");
+        }
+        Ok((cam, note))
+    }
+
     /// Ray through film position (`x`, `y`) in pixels, (0, 0) at the top-left corner.
     pub fn generate_ray(&self, x: f32, y: f32) -> Ray {
         let aspect = self.width as f32 / self.height as f32;
@@ -58,6 +111,44 @@ impl Camera {
                 let inv_z = 1.0 / d.dot(self.forward);
                 Ray::segment(self.origin + d * (near * inv_z), d, (far - near) * inv_z)
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_top_down_camera_with_the_default_up_gets_another_up_and_a_note() {
+        for from in [Vec3::new(0.0, 5.0, 0.0), Vec3::new(0.0, -5.0, 0.0)] {
+            let (cam, note) = Camera::checked(from, Vec3::ZERO, None, 40.0, 8, 8).unwrap();
+            assert!(note.unwrap().contains("default up"));
+            let r = cam.generate_ray(4.0, 4.0);
+            assert!(r.d.is_finite() && (r.d - (-from.normalize())).length() < 1e-5);
+        }
+        let (_, note) = Camera::checked(Vec3::Z, Vec3::ZERO, None, 40.0, 8, 8).unwrap();
+        assert!(note.is_none());
+    }
+
+    #[test]
+    fn degenerate_frames_the_user_wrote_are_refused() {
+        let cases = [
+            (Vec3::ONE, Vec3::ONE, None, "same point"),
+            (Vec3::Y, Vec3::ZERO, Some(Vec3::Y), "parallel"),
+            (
+                Vec3::Z,
+                Vec3::ZERO,
+                Some(Vec3::new(0.0, 0.0, -3.0)),
+                "parallel",
+            ),
+            (Vec3::Z, Vec3::ZERO, Some(Vec3::ZERO), "nonzero"),
+            (Vec3::new(0.0, 0.0, 2e19), Vec3::ZERO, None, "within"),
+            (Vec3::splat(1e7), Vec3::splat(1e7 + 0.1), None, "same point"),
+        ];
+        for (from, to, up, what) in cases {
+            let e = Camera::checked(from, to, up, 40.0, 8, 8).err().unwrap();
+            assert!(format!("{e}").contains(what), "{from:?} {to:?} {up:?}: {e}");
         }
     }
 }

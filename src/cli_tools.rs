@@ -31,19 +31,65 @@ pub struct DiffArgs {
     #[arg(long)]
     pub max_relmse: Option<f64>,
     /// Measure only the pixel window x0,y0,x1,y1 (exclusive end) of both images.
-    #[arg(long, value_delimiter = ',', value_name = "X0,Y0,X1,Y1")]
-    pub window: Option<Vec<usize>>,
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_window::<usize>)]
+    pub window: Option<[usize; 4]>,
+}
+
+/// `x0,y0,x1,y1` (the form of `render --crop` and `diff --window`).
+pub fn parse_window<T: std::str::FromStr>(s: &str) -> Result<[T; 4], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let bad = || format!("`{s}`: expected four whole numbers x0,y0,x1,y1");
+    if parts.len() != 4 {
+        return Err(bad());
+    }
+    let v: Vec<T> = parts
+        .iter()
+        .map(|p| p.parse::<T>().map_err(|_| bad()))
+        .collect::<Result<_, _>>()?;
+    let mut it = v.into_iter();
+    let mut next = || it.next().ok_or_else(bad);
+    Ok([next()?, next()?, next()?, next()?])
+}
+
+/// A sample count: at least 1 (0 would write a black image).
+pub fn parse_spp(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(0) => Err("the sample count must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("`{s}`: {e}")),
+    }
+}
+
+/// Seconds: finite and ≥ 0 (`nan` or `inf` would be ignored silently).
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t >= 0.0 => Ok(t),
+        Ok(t) => Err(format!("{t} is not a number of seconds (finite, ≥ 0)")),
+        Err(e) => Err(format!("`{s}`: {e}")),
+    }
+}
+
+/// Largest `--threads`: more workers than this only add start-up and scheduling cost.
+pub const MAX_THREADS: usize = 1024;
+
+/// A thread count: 0 (one per core) to [`MAX_THREADS`].
+pub fn parse_threads(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n <= MAX_THREADS => Ok(n),
+        Ok(n) => Err(format!(
+            "{n} threads: at most {MAX_THREADS} (0: one per core)"
+        )),
+        Err(e) => Err(format!("`{s}`: {e}")),
+    }
 }
 
 pub fn diff_cmd(a: DiffArgs) -> Result<()> {
+    if !(a.epsilon.is_finite() && a.epsilon >= 0.0) {
+        bail!("--epsilon must be finite and ≥ 0, got {}", a.epsilon);
+    }
     let (test, _) = output::read_exr(&a.test)?;
     let (reference, _) = output::read_exr(&a.reference)?;
-    let window = match a.window.as_deref() {
-        None => None,
-        Some(&[x0, y0, x1, y1]) => Some([x0, y0, x1, y1]),
-        Some(w) => bail!("--window takes 4 numbers x0,y0,x1,y1, not {w:?}"),
-    };
-    let m = diff::metrics_window(&test, &reference, a.epsilon, window)?;
+    let m = diff::metrics_window(&test, &reference, a.epsilon, a.window)?;
     println!("mse {:.6e}", m.mse);
     println!("rmse {:.6e}", m.rmse);
     println!("relmse {:.6e} (epsilon {})", m.relmse, m.epsilon);
@@ -85,10 +131,10 @@ pub struct ConvergeArgs {
     #[arg(long = "variant", required = true, value_name = "NAME=FLAGS")]
     pub variants: Vec<String>,
     /// Budget of each run in seconds of render time.
-    #[arg(long, conflicts_with = "spp", required_unless_present = "spp")]
+    #[arg(long, conflicts_with = "spp", required_unless_present = "spp", value_parser = parse_seconds)]
     pub time: Option<f64>,
     /// Budget of each run in samples per pixel (checkpoints by spp).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_spp)]
     pub spp: Option<u32>,
     /// Independent seeds per variant.
     #[arg(long, default_value_t = 4)]
@@ -110,7 +156,7 @@ pub struct ConvergeArgs {
     #[arg(long, default_value_t = std::f64::consts::SQRT_2)]
     pub ratio: f64,
     /// Worker threads of every render unless a variant sets --threads (0: one per core).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = parse_threads)]
     pub threads: usize,
     /// Plot title (default: the scene file).
     #[arg(long)]
@@ -133,6 +179,15 @@ fn variant_args(scene: &std::path::Path, name: &str, flags: &[String]) -> Result
 }
 
 pub fn converge_cmd(a: ConvergeArgs) -> Result<()> {
+    if a.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    if !(a.ratio.is_finite() && a.ratio > 1.0) {
+        bail!("--ratio must be a finite number > 1, got {}", a.ratio);
+    }
+    if !(a.epsilon.is_finite() && a.epsilon >= 0.0) {
+        bail!("--epsilon must be finite and ≥ 0, got {}", a.epsilon);
+    }
     let (reference, meta) = output::read_exr(&a.reference)?;
     let floor = meta
         .get("noise_floor_relmse")

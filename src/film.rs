@@ -22,6 +22,18 @@ pub struct Film {
     pub aov: Option<AovSums>,
 }
 
+/// Bytes a render holds per pixel at once: the tiles' films and the assembled film (f64 sums
+/// and sums of squares and a u32 count: 52 B each), the f32 image (12 B) and the PNG (3 B).
+pub const BYTES_PER_PIXEL: u128 = 2 * 52 + 12 + 3;
+
+/// Refuses a film whose accumulation would not fit in the memory limit, with the estimate.
+pub fn check_size(width: u32, height: u32) -> anyhow::Result<()> {
+    crate::limits::check_claim(
+        &format!("a {width}×{height} film"),
+        width as u128 * height as u128 * BYTES_PER_PIXEL,
+    )
+}
+
 impl Film {
     pub fn new(width: u32, height: u32) -> Self {
         let n = width as usize * height as usize;

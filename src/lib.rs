@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod image;
 pub mod integrator;
 pub mod lights;
+pub mod limits;
 pub mod materials;
 pub mod mitsuba;
 pub mod output;

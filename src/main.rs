@@ -12,6 +12,7 @@ use luz::tools::parts::{self, PartIndex, PartJob, PartMeta, Split};
 
 mod cli_outputs;
 mod cli_tools;
+mod signals;
 
 #[derive(Parser)]
 #[command(
@@ -22,6 +23,11 @@ mod cli_tools;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Memory limit for what input files claim (meshes, images, films, tables), e.g. `8G`:
+    /// larger claims are refused with the estimate (exit 2). Default: the smaller of the
+    /// cgroup limit and available memory.
+    #[arg(long, global = true, value_name = "BYTES", value_parser = luz::limits::parse_bytes)]
+    max_memory: Option<u64>,
 }
 
 #[derive(Subcommand)]
@@ -53,6 +59,45 @@ enum Command {
     /// Make large meshes from the Stanford dragon: 1:4 subdivisions (3.5M, 13.9M triangles)
     /// and 16 flattened copies, as binary PLY.
     GenMesh(GenMeshArgs),
+    /// Run N seeded hostile-input cases (mutated scenes, meshes, MTLs, image headers, command
+    /// lines) and print the outcome table; exit 1 on any failure.
+    Fuzz(FuzzArgs),
+}
+
+#[derive(clap::Args)]
+struct FuzzArgs {
+    /// Number of cases (case i of a seed is always the same case).
+    #[arg(long, default_value_t = 2000)]
+    cases: u64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Parallel jobs.
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+    /// The luz binary under test (default: this one), e.g. an older build.
+    #[arg(long)]
+    luz: Option<PathBuf>,
+    /// Run every case as a subprocess (for a binary without `fuzz`).
+    #[arg(long)]
+    all_subprocess: bool,
+    /// The binary predates `--max-memory`: omit it.
+    #[arg(long)]
+    legacy: bool,
+    /// Folder for the case folders (default: a temporary one).
+    #[arg(long)]
+    root: Option<PathBuf>,
+    /// Keep the folders of failing subprocess cases.
+    #[arg(long)]
+    keep_failures: bool,
+    /// Print every failing case (else the first 20).
+    #[arg(long)]
+    all_failures: bool,
+    /// Only list the cases (id, class, mode, what), without running them.
+    #[arg(long)]
+    list: bool,
+    /// Internal: serve in-process cases on stdin.
+    #[arg(long, hide = true)]
+    worker: bool,
 }
 
 #[derive(clap::Args)]
@@ -188,10 +233,10 @@ struct RenderArgs {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Samples per pixel (default: the scene's, else 64).
-    #[arg(long)]
+    #[arg(long, value_parser = cli_tools::parse_spp)]
     spp: Option<u32>,
-    /// Worker threads (default: one per core).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (default: one per core; at most 1024).
+    #[arg(long, default_value_t = 0, value_parser = cli_tools::parse_threads)]
     threads: usize,
     /// Seed of the random streams (default: the scene's, else 0).
     #[arg(long)]
@@ -223,11 +268,11 @@ struct RenderArgs {
     light_sampling: Vec<String>,
     /// Render for this many seconds (stopping at the end of a whole pass); `--spp` is then an
     /// upper bound.
-    #[arg(long)]
+    #[arg(long, value_parser = cli_tools::parse_seconds)]
     time: Option<f64>,
     /// Render only the pixel window x0,y0,x1,y1 (exclusive end).
-    #[arg(long, value_delimiter = ',', num_args = 4)]
-    crop: Option<Vec<u32>>,
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = cli_tools::parse_window::<u32>)]
+    crop: Option<[u32; 4]>,
     /// Override a scene field: `--set camera.fov=30` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     overrides: Vec<String>,
@@ -259,6 +304,11 @@ struct RenderArgs {
     outputs: cli_outputs::OutputArgs,
 }
 
+/// Exit codes (README, "Exit codes"): 0 complete; 2 bad input (also a refusal with a memory
+/// estimate); 3 stopped early with the work saved; 130/143 a second SIGINT/SIGTERM. `check`,
+/// `bvh-check` and `diff --max-relmse` exit 1 when what they test fails.
+const EXIT_STOPPED: i32 = 3;
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("luz: error: {e:#}");
@@ -267,9 +317,27 @@ fn main() {
 }
 
 fn run() -> Result<()> {
-    match Cli::parse().command {
-        Command::Render(args) => render_cmd(*args, false),
-        Command::Reference(args) => render_cmd(*args, true),
+    let cli = Cli::parse();
+    if let Some(m) = cli.max_memory {
+        luz::limits::set_max_memory(m);
+    }
+    let code = match cli.command {
+        Command::Render(args) => render_cmd(*args, false)?,
+        Command::Reference(args) => render_cmd(*args, true)?,
+        other => {
+            run_tool(other)?;
+            0
+        }
+    };
+    if code != 0 {
+        std::process::exit(code);
+    }
+    Ok(())
+}
+
+fn run_tool(command: Command) -> Result<()> {
+    match command {
+        Command::Render(_) | Command::Reference(_) => unreachable!("handled by run"),
         Command::Diff(a) => cli_tools::diff_cmd(a),
         Command::Converge(a) => cli_tools::converge_cmd(a),
         Command::Merge(args) => merge_cmd(args),
@@ -296,6 +364,30 @@ fn run() -> Result<()> {
             Ok(())
         }
         Command::Sky(a) => {
+            if !(2..=1 << 20).contains(&a.width) {
+                anyhow::bail!("--width must be in 2..=1048576 texels, got {}", a.width);
+            }
+            luz::limits::check_claim(
+                &format!("a {}×{} sky", a.width, a.width / 2),
+                a.width as u128 * (a.width / 2) as u128 * 24,
+            )?;
+            output::check_output(&a.output, &[])?;
+            for (name, v) in [
+                ("--sun-elevation", a.sun_elevation),
+                ("--sun-azimuth", a.sun_azimuth),
+                ("--sun-radiance", a.sun_radiance),
+            ] {
+                if !v.is_finite() || (name == "--sun-radiance" && v < 0.0) {
+                    anyhow::bail!(
+                        "{name} must be finite{}, got {v}",
+                        if name == "--sun-radiance" {
+                            " and ≥ 0"
+                        } else {
+                            ""
+                        }
+                    );
+                }
+            }
             let params = luz::sky::SkyParams {
                 width: a.width,
                 sun_elevation: a.sun_elevation,
@@ -309,6 +401,9 @@ fn run() -> Result<()> {
         }
         Command::BvhCheck(a) => {
             let (pos, idx, camera) = luz::tools::bvh_check::load_input(&a.input)?;
+            if idx.is_empty() {
+                anyhow::bail!("{}: no triangles to check", a.input.display());
+            }
             let opts = luz::tools::bvh_check::CheckOptions {
                 rays: a.rays,
                 seed: a.seed,
@@ -352,6 +447,7 @@ fn run() -> Result<()> {
             );
             Ok(())
         }
+        Command::Fuzz(a) => fuzz_cmd(a),
         Command::GenMesh(a) => {
             let src = a
                 .source
@@ -368,6 +464,81 @@ fn run() -> Result<()> {
     }
 }
 
+fn fuzz_cmd(a: FuzzArgs) -> Result<()> {
+    use luz::tools::fuzz;
+    let root = a
+        .root
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join(format!("luz-fuzz-{}", std::process::id())));
+    if a.worker {
+        return fuzz::worker_main(a.seed, &root);
+    }
+    if a.list {
+        for id in 0..a.cases {
+            let c = fuzz::generate(a.seed, id);
+            println!("{id}\t{}\t{:?}\t{}", c.class, c.mode, c.what);
+        }
+        return Ok(());
+    }
+    let opts = fuzz::Options {
+        cases: a.cases,
+        seed: a.seed,
+        jobs: a.jobs,
+        luz: match &a.luz {
+            Some(p) => p.clone(),
+            None => std::env::current_exe()?,
+        },
+        all_subprocess: a.all_subprocess,
+        legacy: a.legacy,
+        root: root.clone(),
+        keep_failures: a.keep_failures,
+    };
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let last = std::sync::Mutex::new(std::time::Instant::now());
+    let slow = std::env::var_os("LUZ_FUZZ_SLOW").is_some();
+    let report = fuzz::run(&opts, &|id, c, _| {
+        if slow {
+            let mut l = last.lock().expect("no poisoning");
+            eprintln!(
+                "{id} {} {} {:.3}",
+                c.class,
+                c.what,
+                l.elapsed().as_secs_f64()
+            );
+            *l = std::time::Instant::now();
+        }
+        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if n.is_multiple_of(500) {
+            eprintln!("luz: fuzz: {n} of {} cases", a.cases);
+        }
+    })?;
+    if a.root.is_none() {
+        let _ = std::fs::remove_dir_all(&root);
+    }
+    let failures = report.failures();
+    for (c, o) in failures
+        .iter()
+        .take(if a.all_failures { usize::MAX } else { 20 })
+    {
+        if let fuzz::Outcome::Failure(f) = o {
+            eprintln!("luz: fuzz: case {} ({}, {}): {f}", c.id, c.class, c.what);
+        }
+    }
+    print!(
+        "luz fuzz: {} cases, seed {}, {:.1} s, binary {}\n{}",
+        a.cases,
+        a.seed,
+        report.seconds,
+        opts.luz.display(),
+        report.table()
+    );
+    if !failures.is_empty() {
+        eprintln!("luz: fuzz: {} failing cases", failures.len());
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
 /// `LUZ_SHARED_DATA`, else `../shared/data`.
 fn shared_data() -> PathBuf {
     std::env::var_os("LUZ_SHARED_DATA")
@@ -375,7 +546,28 @@ fn shared_data() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("../shared/data"))
 }
 
-fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
+/// Every file the scene reads: the scene file and every file its load opened (meshes, MTL
+/// files, textures, environment maps, XML includes), which an output must never replace.
+fn scene_inputs(args: &RenderArgs, scene: &Scene) -> Vec<PathBuf> {
+    let mut files = scene.files.clone();
+    files.push(args.scene.clone());
+    files
+}
+
+/// Checks where a render will write before it starts (see [`output::check_output`]); a path
+/// that came from the scene's `film.output` may replace only files luz wrote.
+fn check_outputs<P: AsRef<Path>>(args: &RenderArgs, inputs: &[PathBuf], files: &[P]) -> Result<()> {
+    let from_scene = args.output.is_none();
+    for f in files {
+        let f = f.as_ref();
+        output::check_output_with(f, inputs, from_scene)?;
+    }
+    Ok(())
+}
+
+fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<i32> {
+    // Before the load, so that a SIGTERM during a long load still ends in a saved pass.
+    signals::install()?;
     let t0 = std::time::Instant::now();
     if reference {
         cli_tools::force_mis(&mut args);
@@ -419,12 +611,6 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
     if reference {
         settings = luz::tools::reference::reference_settings(settings);
     }
-    ctrlc::set_handler(|| {
-        if luz::render::INTERRUPTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("\nluz: interrupted: finishing the current pass (Ctrl-C again to quit)");
-    })?;
     let mut out = args
         .output
         .clone()
@@ -442,9 +628,15 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
     }
     cli_outputs::check_output(&out, scene.aovs)?;
     let preview = args.outputs.preview(settings.seed)?;
+    let inputs = scene_inputs(&args, &scene);
     if args.part.is_some() || args.checkpoint.is_some() || args.resume.is_some() {
-        return part_cmd(&args, &scene, &opts, settings, &out);
+        return part_cmd(&args, &scene, &opts, settings, &out, &inputs);
     }
+    let mut targets = vec![out.clone()];
+    if args.outputs.error_map {
+        targets.push(cli_outputs::error_map_path(&out));
+    }
+    check_outputs(&args, &inputs, &targets)?;
     let mut meta = Metadata::new();
     let result = match &target {
         Some(t) => {
@@ -513,7 +705,8 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<()> {
         },
         out.display()
     );
-    Ok(())
+    // Stopped by the first SIGINT or SIGTERM: the image is saved but not complete.
+    Ok(if result.interrupted { EXIT_STOPPED } else { 0 })
 }
 
 fn load_options(args: &RenderArgs) -> LoadOptions {
@@ -544,7 +737,7 @@ fn render_settings(args: &RenderArgs, scene: &Scene) -> RenderSettings {
         threads: args.threads,
         progress: true,
         integrator: scene.integrator,
-        crop: args.crop.as_ref().map(|c| [c[0], c[1], c[2], c[3]]),
+        crop: args.crop,
         time_limit: args.time,
         ..Default::default()
     }
@@ -593,7 +786,8 @@ fn part_cmd(
     opts: &LoadOptions,
     settings: RenderSettings,
     out: &Path,
-) -> Result<()> {
+    inputs: &[PathBuf],
+) -> Result<i32> {
     if args.part.is_some() && args.spp.or(scene.spp).is_none() && args.time.is_some() {
         anyhow::bail!(
             "--part needs a sample count (--spp or the scene's film.spp), not only --time"
@@ -624,6 +818,11 @@ fn part_cmd(
         name.push(".checkpoint.exr");
         out.with_file_name(name)
     };
+    let mut targets = vec![state.as_path()];
+    if args.part.is_none() {
+        targets.push(out);
+    }
+    check_outputs(args, inputs, &targets)?;
     let checkpoint = match (args.part.is_some(), args.checkpoint) {
         (_, Some(s)) => Some((s, state.clone())),
         (true, None) => Some((f64::INFINITY, state.clone())),
@@ -684,10 +883,16 @@ fn part_cmd(
             args.outputs.error_map,
         )?;
     }
-    Ok(())
+    // A part (or checkpointed render) short of its samples, stopped by a signal or `--time`,
+    // exits 3 so that a dependent merge (Slurm `afterok`) does not start.
+    Ok(if m.complete() { 0 } else { EXIT_STOPPED })
 }
 
 fn merge_cmd(args: MergeArgs) -> Result<()> {
+    output::check_output(&args.output, &args.parts)?;
+    if let Some(acc) = &args.accumulation {
+        output::check_output(acc, &args.parts)?;
+    }
     let mut loaded = Vec::new();
     for p in &args.parts {
         loaded.push((p.clone(), parts::read_part(p)?));

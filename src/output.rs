@@ -163,6 +163,7 @@ pub fn read_exr_channels(path: &Path) -> Result<Vec<Channel>> {
 pub fn read_exr(path: &Path) -> Result<(RgbImage, Metadata)> {
     use exr::meta::attribute::AttributeValue;
     use exr::prelude::*;
+    check_exr_claim(path)?;
     let image = read_first_rgba_layer_from_file(
         path,
         |res: Vec2<usize>, _| RgbImage {
@@ -185,6 +186,149 @@ pub fn read_exr(path: &Path) -> Result<(RgbImage, Metadata)> {
     Ok((image.layer_data.channel_data.pixels, meta))
 }
 
+/// Checks an EXR before its pixels are read: a regular file, whose header's layers (width ×
+/// height × channels, as f32, plus the RGB copy) fit in the memory limit. Pixel values are
+/// read raw afterwards (references and part files are data: variances may be negative).
+pub fn check_exr_claim(path: &Path) -> Result<()> {
+    let meta =
+        std::fs::metadata(path).with_context(|| format!("cannot open {}", path.display()))?;
+    if !meta.is_file() {
+        bail!("{} is not a regular file", path.display());
+    }
+    let headers = exr::meta::MetaData::read_from_file(path, false)
+        .with_context(|| format!("reading the EXR header of {}", path.display()))?;
+    for h in &headers.headers {
+        let px = h.layer_size.width() as u128 * h.layer_size.height() as u128;
+        let bytes = px * (h.channels.list.len() as u128 * 4 + 12);
+        crate::limits::check_claim(
+            &format!(
+                "EXR {} ({}×{}, {} channels)",
+                path.display(),
+                h.layer_size.width(),
+                h.layer_size.height(),
+                h.channels.list.len()
+            ),
+            bytes,
+        )?;
+    }
+    Ok(())
+}
+
+/// The `Software` text of the PNGs luz writes (how [`check_output`] recognises them).
+const PNG_SOFTWARE: &str = concat!("luz ", env!("CARGO_PKG_VERSION"));
+
+/// The files an output path makes: the image, and for `.exr` the `.png` beside it.
+pub fn output_files(out: &Path) -> Vec<PathBuf> {
+    if is_exr(out) {
+        vec![out.to_path_buf(), out.with_extension("png")]
+    } else {
+        vec![out.to_path_buf()]
+    }
+}
+
+fn ext_is(p: &Path, e: &str) -> bool {
+    p.extension().is_some_and(|x| x.eq_ignore_ascii_case(e))
+}
+
+fn is_exr(p: &Path) -> bool {
+    ext_is(p, "exr")
+}
+
+/// Whether an existing file was written by luz (an EXR with `luz:` metadata or luz's
+/// software name, a PNG with luz's `Software` text); such files may be replaced.
+pub fn written_by_luz(path: &Path) -> bool {
+    if is_exr(path) {
+        exr::meta::MetaData::read_from_file(path, false).is_ok_and(|m| {
+            m.headers.iter().any(|h| {
+                h.own_attributes
+                    .other
+                    .keys()
+                    .any(|k| k.to_string().starts_with("luz:"))
+                    || h.own_attributes
+                        .software_name
+                        .as_ref()
+                        .is_some_and(|s| s.to_string().starts_with("luz"))
+            })
+        })
+    } else if path.with_extension("exr").exists() && written_by_luz(&path.with_extension("exr")) {
+        // The PNG beside an EXR luz wrote (PNGs from before the Software text have none).
+        true
+    } else {
+        std::fs::File::open(path)
+            .ok()
+            .and_then(|f| {
+                png::Decoder::new(std::io::BufReader::new(f))
+                    .read_info()
+                    .ok()
+            })
+            .is_some_and(|r| {
+                r.info()
+                    .uncompressed_latin1_text
+                    .iter()
+                    .any(|t| t.keyword == "Software" && t.text.starts_with("luz"))
+            })
+    }
+}
+
+/// Checks an output path before the render: `.exr` or `.png`; not a directory; none of the
+/// files it makes is an input of the scene (`inputs`); with `only_replace_luz` (a path from
+/// the scene file rather than the command line) an existing file must have been written by
+/// luz; and its folder is writable (probed with the temporary file the write will use, which
+/// is removed at once).
+pub fn check_output(out: &Path, inputs: &[PathBuf]) -> Result<()> {
+    check_output_with(out, inputs, false)
+}
+
+pub fn check_output_with(out: &Path, inputs: &[PathBuf], only_replace_luz: bool) -> Result<()> {
+    let shown = out.display();
+    if out.as_os_str().to_string_lossy().ends_with('/') || out.is_dir() {
+        bail!("output {shown} is a directory: name a file (.exr or .png)");
+    }
+    if !(is_exr(out) || ext_is(out, "png")) {
+        bail!(
+            "output {shown}: luz writes .exr (with a .png beside it) or .png, not this extension"
+        );
+    }
+    let canon = |p: &Path| -> PathBuf {
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        match (dir.canonicalize(), p.file_name()) {
+            (Ok(d), Some(n)) => d.join(n),
+            _ => p.to_path_buf(),
+        }
+    };
+    let ins: Vec<PathBuf> = inputs.iter().map(|p| canon(p.as_path())).collect();
+    for f in output_files(out) {
+        let c = canon(&f);
+        if ins.contains(&c) {
+            bail!(
+                "output {shown} would overwrite {}, an input of the scene",
+                f.display()
+            );
+        }
+        if only_replace_luz && f.exists() && !written_by_luz(&f) {
+            bail!(
+                "film.output {shown}: {} exists and was not written by luz; luz replaces only its own outputs from a scene's film.output (use -o to choose)",
+                f.display()
+            );
+        }
+    }
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("output {shown}: cannot create {}", dir.display()))?;
+    }
+    let tmp = temp_path(out);
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp)
+        .with_context(|| format!("output {shown} is not writable"))?;
+    std::fs::remove_file(&tmp).ok();
+    Ok(())
+}
+
 pub use preview::linear_to_srgb;
 
 /// 8-bit sRGB PNG of the preview of `img` (see [`preview`]: exposure, tone curve, dither).
@@ -192,13 +336,24 @@ pub fn write_png(path: &Path, img: &RgbImage, p: &preview::Preview) -> Result<()
     write_rgb8(path, img.width, img.height, preview::srgb8(img, p))
 }
 
-/// Writes 8-bit RGB bytes (row-major) as a PNG, atomically.
+/// Writes 8-bit RGB bytes (row-major) as a PNG, atomically, with luz's `Software` text (how
+/// [`written_by_luz`] knows the file may be replaced).
 pub fn write_rgb8(path: &Path, width: usize, height: usize, buf: Vec<u8>) -> Result<()> {
-    let Some(png) = image::RgbImage::from_raw(width as u32, height as u32, buf) else {
+    if buf.len() != width * height * 3 {
         bail!("image buffer does not match {width}x{height}");
-    };
+    }
     atomic_write(path, |tmp| {
-        png.save_with_format(tmp, image::ImageFormat::Png)
-            .with_context(|| format!("writing PNG {}", path.display()))
+        let write = || -> Result<()> {
+            let file = std::io::BufWriter::new(std::fs::File::create(tmp)?);
+            let mut enc = png::Encoder::new(file, width as u32, height as u32);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            enc.add_text_chunk("Software".into(), PNG_SOFTWARE.into())?;
+            let mut w = enc.write_header()?;
+            w.write_image_data(&buf)?;
+            w.finish()?;
+            Ok(())
+        };
+        write().with_context(|| format!("writing PNG {}", path.display()))
     })
 }

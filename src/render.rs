@@ -131,15 +131,10 @@ pub fn render_with(
     let [cx0, cy0, cx1, cy1] = settings.crop.unwrap_or([0, 0, w, h]);
     if cx0 >= cx1 || cy0 >= cy1 || cx1 > w || cy1 > h {
         bail!(
-            "crop window {:?} is empty or outside the {w}×{h} image",
+            "--crop window {:?} is empty or outside the {w}×{h} image",
             [cx0, cy0, cx1, cy1]
         );
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(settings.threads)
-        .start_handler(|_| enable_flush_to_zero())
-        .build()?;
-    enable_flush_to_zero();
     let mut tiles: Vec<Tile> = Vec::new();
     for ty in (cy0..cy1).step_by(TILE as usize) {
         for tx in (cx0..cx1).step_by(TILE as usize) {
@@ -152,6 +147,16 @@ pub fn render_with(
         }
     }
     let size = (cx1 - cx0, cy1 - cy0);
+    // Workers beyond the tile count would only idle (results do not depend on the count).
+    let threads = match settings.threads {
+        0 => 0,
+        n => n.min(tiles.len()),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .start_handler(|_| enable_flush_to_zero())
+        .build()?;
+    enable_flush_to_zero();
     if let Some(init) = initial {
         if (init.width, init.height) != size {
             bail!(

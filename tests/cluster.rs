@@ -68,7 +68,16 @@ fn part(dir: &Path, name: &str, i: u32, n: u32, extra: &[&str]) -> PathBuf {
     args.extend_from_slice(extra);
     let c = cornell();
     args.push(&c);
-    ok(&args);
+    let o = luz(&args);
+    // Exit 3: a part stopped by `--time` before its samples (work saved, merge must wait).
+    let code = o.status.code();
+    let stopped = parts::read_part(&out).is_ok_and(|p| !p.meta.complete());
+    assert_eq!(
+        code,
+        Some(if stopped { 3 } else { 0 }),
+        "luz {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     out
 }
 
@@ -329,7 +338,7 @@ fn resumed_render_is_bit_identical() {
     ];
     let mut a1 = base.to_vec();
     a1.extend(["--checkpoint", "0", "--time", "0", &c]);
-    ok(&a1);
+    assert_eq!(luz(&a1).status.code(), Some(3), "stopped early: exit 3");
     let ck = s(&dir.join("w.checkpoint.exr"));
     let mut a2 = base.to_vec();
     a2.extend(["--resume", &ck, &c]);

@@ -57,6 +57,67 @@ pub enum ImageError {
     /// OpenImageIO reported a failure for `path`; `message` always contains the path.
     #[error("{message}")]
     Oiio { path: PathBuf, message: String },
+    /// Refused before OpenImageIO decodes anything: not a regular file, or a header claiming
+    /// more pixels than the file or the memory limit can hold. The message names the file.
+    #[error("{0}")]
+    Refused(String),
+}
+
+/// Checks an image file before OpenImageIO opens it: it must be a regular file (a device or
+/// FIFO could hang the decoder). Returns its size in bytes.
+fn precheck(path: &Path) -> Result<u64, ImageError> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(m.len()),
+        Ok(_) => Err(ImageError::Refused(format!(
+            "image '{}' is not a regular file (luz reads images from regular files only)",
+            path.display()
+        ))),
+        Err(e) => Err(ImageError::Refused(format!(
+            "cannot open image '{}': {e}",
+            path.display()
+        ))),
+    }
+}
+
+/// Checks the size an image header claims before any pixel is decoded: against the memory
+/// limit (the decoded channels plus the float RGB copy), and for formats whose stream size is
+/// bounded by the pixel count, against the file's size (PNG: deflate expands at most 1032×
+/// and a row holds at least one filter byte and w/8 bytes; PNM/PFM are uncompressed).
+pub fn check_claim(
+    path: &Path,
+    w: usize,
+    h: usize,
+    nc: usize,
+    file_len: u64,
+) -> Result<(), ImageError> {
+    let name = path.display();
+    if w == 0 || h == 0 {
+        return Err(ImageError::Refused(format!(
+            "image '{name}' is empty ({w}x{h})"
+        )));
+    }
+    let px = w as u128 * h as u128;
+    let bytes = px * (nc.max(1) as u128 * 4 + 12);
+    crate::limits::check_claim(&format!("image '{name}' ({w}x{h}, {nc} channels)"), bytes)
+        .map_err(|e| ImageError::Refused(e.to_string()))?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let least = match ext.as_str() {
+        "png" => (h as u128 * (1 + (w as u128).div_ceil(8)))
+            .div_ceil(crate::limits::DEFLATE_RATIO as u128),
+        "ppm" | "pgm" | "pnm" | "pbm" => h as u128 * (w as u128).div_ceil(8),
+        "pfm" => px * nc.max(1) as u128 * 4,
+        _ => 0,
+    };
+    if least > file_len as u128 {
+        return Err(ImageError::Refused(format!(
+            "image '{name}' claims {w}x{h} pixels, which need at least {least} bytes, but the file has {file_len}: truncated or corrupt"
+        )));
+    }
+    Ok(())
 }
 
 /// Wrap mode of one texture axis: what lookups outside [0, 1] (and the bilinear footprint
@@ -220,6 +281,7 @@ pub struct ImageF32 {
 /// Reads the first subimage of an image file (EXR of any compression, HDR, PNG, TX, ...) as
 /// float RGB. Grey images are replicated to RGB and alpha is dropped (not multiplied in).
 pub fn read_image_rgb(path: &Path) -> Result<ImageF32, ImageError> {
+    let file_len = precheck(path)?;
     let shim = shim()?;
     let cpath = c_path(path)?;
     let (mut w, mut h, mut nc) = (0usize, 0usize, 0usize);
@@ -228,6 +290,7 @@ pub fn read_image_rgb(path: &Path) -> Result<ImageF32, ImageError> {
     if rc != 0 {
         return Err(oiio_error(shim, path));
     }
+    check_claim(path, w, h, nc, file_len)?;
     let n = w
         .checked_mul(h)
         .filter(|&n| n.checked_mul(3).is_some())
@@ -351,8 +414,18 @@ impl TextureSystem {
     /// Opens a texture for bilinear lookups with the given wrap modes. The file's header is read
     /// now, so a missing or unreadable file is an error here, not at lookup time.
     pub fn open(&self, path: &Path, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, ImageError> {
+        let file_len = precheck(path)?;
         let shim = self.inner.shim;
         let cpath = c_path(path)?;
+        // Header first, through ImageInput (no tile is read), so a hostile claim is refused
+        // before the texture system allocates or decodes anything.
+        let (mut w, mut h, mut nc) = (0usize, 0usize, 0usize);
+        // SAFETY: cpath is NUL-terminated and outlives the call; the out-pointers are valid.
+        let rc = unsafe { shim.oiio_image_info(cpath.as_ptr(), &mut w, &mut h, &mut nc) };
+        if rc != 0 {
+            return Err(oiio_error(shim, path));
+        }
+        check_claim(path, w, h, nc, file_len)?;
         // SAFETY: the texture system pointer is live (we hold the Arc); cpath is NUL-terminated.
         let raw = unsafe { shim.oiio_texture_open(self.inner.raw, cpath.as_ptr()) };
         if raw.is_null() {

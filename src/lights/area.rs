@@ -4,8 +4,9 @@
 //! Parameters (scene file): an `[shapes.emitter]` table below a `quad` or `obj` shape (the
 //! mesh, in world space after its transform):
 //! - `emission = [r, g, b]` radiance (W/(m²·sr)), or `emission = { texture = "file.exr" }` on
-//!   the shape's UVs (v up: the image's top row is at v = 1; values are linear radiance)
-//! - `emission_scale = 1.0` multiplies the emission
+//!   the shape's UVs (v up: the image's top row is at v = 1; values are linear radiance);
+//!   RGB ≥ 0, texels negative or non-finite are set to 0 with a warning
+//! - `emission_scale = 1.0` (≥ 0) multiplies the emission; their product must stay finite
 //! - `two_sided = false`: a one-sided emitter emits on the side of (v1 − v0) × (v2 − v0)
 //! - `name`, and `sampling = "area"` (default) or `"spherical"` (solid-angle sampling of
 //!   triangles and rectangles, [`area_spherical`])
@@ -50,12 +51,12 @@ use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap};
 use crate::sampling::AliasTable;
 use crate::sampling::warp::uniform_triangle;
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use serde::Deserialize;
 
 use super::Light;
 use crate::materials::ColorDesc;
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, SceneImage, TexelRange, checks};
 
 /// What makes a shape an area light: the `[shapes.emitter]` table below a mesh shape
 /// (parameters above; below a `sphere` it makes a sphere light instead).
@@ -81,6 +82,22 @@ fn default_one() -> f32 {
 }
 
 impl EmitterDesc {
+    /// Checks the emitted radiance: RGB ≥ 0, `emission_scale` ≥ 0, and their product (the
+    /// radiance, in f32) finite.
+    pub fn check(&self) -> Result<()> {
+        checks::non_negative("emitter.emission_scale", self.emission_scale)?;
+        if let ColorDesc::Rgb(c) = &self.emission {
+            checks::emission("emitter.emission", c)?;
+            if c.iter().any(|x| !(x * self.emission_scale).is_finite()) {
+                bail!(
+                    "fields `emitter.emission` {c:?} × `emission_scale` {} overflow f32",
+                    self.emission_scale
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// The area light of a mesh (sharing its triangle and UV buffers), and its name (the
     /// emitter's, else `what`).
     pub fn area_light(
@@ -90,6 +107,7 @@ impl EmitterDesc {
         what: &str,
         cx: &LoadCtx,
     ) -> Result<(Light, String)> {
+        self.check().with_context(|| what.to_string())?;
         let name = self.name.clone().unwrap_or_else(|| what.to_string());
         let sampling = match cx.sampling(&name, "area", &self.sampling) {
             None => AreaSampling::Area,
@@ -104,18 +122,9 @@ impl EmitterDesc {
                     bail!("{what}: textured emission needs UVs, and this mesh has none");
                 }
                 let path = cx.resolve(texture);
-                cx.record(&path);
-                // Lookups clamp bad values to 0; read the image once to warn about them.
-                let mut whole = crate::image::read_image_rgb(&path)?;
-                let report = super::envmap::sanitize_texels(&mut whole);
-                match super::envmap::bad_texel_warning(&path.display().to_string(), &report) {
-                    // OpenImageIO's bilinear would spread a bad texel over its neighbours:
-                    // serve the sanitised copy instead (same convention, Rust bilinear).
-                    Some(w) => {
-                        eprintln!("{w}");
-                        EmissionTexture::InMemory(Arc::new(whole))
-                    }
-                    None => EmissionTexture::Image(cx.texture(&path)?),
+                match cx.scene_texture(&path, TexelRange::Radiance)? {
+                    SceneImage::Oiio(t) => EmissionTexture::Image(t),
+                    SceneImage::Memory(img) => EmissionTexture::InMemory(img),
                 }
             }
         };

@@ -1,7 +1,7 @@
 //! Constant environment: the same radiance `L` from every direction at infinity.
 //!
 //! Parameters (scene file):
-//! - `radiance = [r, g, b]` (W/(m²·sr))
+//! - `radiance = [r, g, b]` (W/(m²·sr)), ≥ 0
 //! - `sampling = "uniform"` (default) or `"cosine"` (the scene loader rejects anything else;
 //!   the library also maps `Importance` to cosine, the lobe importance sampling would target)
 //!
@@ -30,7 +30,7 @@ use anyhow::{Result, bail};
 use serde::Deserialize;
 
 use super::{BuildLight, Light};
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "constant"` (parameters above).
 #[derive(Debug, Deserialize)]
@@ -53,6 +53,7 @@ impl BuildLight for Desc {
             Some("cosine") => EnvSampling::Cosine,
             Some(n) => bail!("constant light sampling `{n}` is not one of uniform, cosine"),
         };
+        checks::emission("radiance", &self.radiance)?;
         let radiance = Vec3::from(self.radiance);
         Ok(Light::Constant(ConstantEnv::new(radiance, sampling)))
     }

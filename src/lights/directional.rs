@@ -3,7 +3,7 @@
 //! Parameters (scene file):
 //! - `direction = [x, y, z]`: the direction the light TRAVELS (need not be unit), or
 //!   `from = [x, y, z]` and `to = [x, y, z]` (travels from `from` towards `to`)
-//! - `irradiance = [r, g, b]`: E (W/m²) on a surface facing the light
+//! - `irradiance = [r, g, b]`: E (W/m²) on a surface facing the light, ≥ 0
 //!
 //! ```toml
 //! [[lights]]
@@ -27,7 +27,7 @@ use anyhow::{Result, bail};
 use serde::Deserialize;
 
 use super::{BuildLight, Light};
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, checks};
 
 /// Distance of the stand-in `p_light` along `wi`.
 pub const FAR: f32 = 1e30;
@@ -60,6 +60,7 @@ impl BuildLight for Desc {
         if dir.length_squared() == 0.0 {
             bail!("the light's direction has zero length");
         }
+        checks::emission("irradiance", &self.irradiance)?;
         let irradiance = Vec3::from(self.irradiance);
         Ok(Light::Directional(DirectionalLight::new(dir, irradiance)))
     }

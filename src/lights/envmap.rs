@@ -2,11 +2,12 @@
 //!
 //! Parameters (scene file, a `[[lights]]` entry of `type = "envmap"`):
 //! - `file = "sky.exr"`: the map (any format OpenImageIO reads; values are linear radiance)
-//! - `scale = 1.0` multiplies the radiance
+//! - `scale = 1.0` multiplies the radiance (≥ 0)
 //! - `transform = [...]`: rotation steps from the map's frame to the world
 //! - `sampling = "importance"` (default), `"cosine"` or `"uniform"`
 //! - `table = [width, height]`: resolution of the importance table (default
-//!   min(w, 512) × min(h, 256))
+//!   min(w, 512) × min(h, 256)); each side at most 65536, and the table within the memory
+//!   limit (it is allocated before it is filled)
 //!
 //! ```toml
 //! [[lights]]
@@ -60,7 +61,7 @@ use serde::Deserialize;
 
 use super::{BuildLight, Light};
 use crate::scene::schema::TransformOp;
-use crate::scene::{LoadCtx, transform};
+use crate::scene::{LoadCtx, checks, transform};
 
 /// A `[[lights]]` entry of `type = "envmap"` (parameters above).
 #[derive(Debug, Deserialize)]
@@ -100,6 +101,9 @@ impl BuildLight for Desc {
                 anyhow!("envmap sampling `{n}` is not one of importance, cosine, uniform")
             })?,
         };
+        checks::non_negative("scale", self.scale)?;
+        transform::check(&self.transform, "transform")?;
+        self.check_table()?;
         let world_rotation = cx.world.to_scale_rotation_translation().1;
         let m = Mat4::from_quat(world_rotation) * transform::compose(&self.transform);
         let (scale_part, rotation, _) = m.to_scale_rotation_translation();
@@ -117,6 +121,19 @@ impl BuildLight for Desc {
         let env = EnvMap::from_file(system, &path, rotation, self.scale, sampling, table)
             .context("environment map")?;
         Ok(Light::EnvMap(env))
+    }
+}
+
+impl Desc {
+    /// The importance table's claimed size, before it is allocated.
+    fn check_table(&self) -> Result<()> {
+        let table = self.table;
+        if table.iter().any(|&s| s > 65536) {
+            bail!("field `table` is {table:?}: each side must be at most 65536");
+        }
+        // Weights, the conditional CDFs and their integrals: about 12 bytes per cell.
+        let cells = table[0] as u128 * table[1] as u128;
+        crate::limits::check_claim(&format!("field `table` = {table:?}"), cells * 12)
     }
 }
 
@@ -235,14 +252,30 @@ pub struct BadTexels {
 /// Sets negative and non-finite channel values to 0 (luz's policy for radiance images) and
 /// reports which texels it changed.
 pub fn sanitize_texels(img: &mut ImageF32) -> BadTexels {
+    clamp_texels(img, f32::INFINITY)
+}
+
+/// Clamps every channel value into [0, `max`] (NaN and −∞ to 0, +∞ to `max` when it is
+/// finite, else 0) and reports which texels it changed: `max` = 1 for reflectance textures,
+/// ∞ for radiance.
+pub fn clamp_texels(img: &mut ImageF32, max: f32) -> BadTexels {
+    let fix = |x: f32| {
+        if x.is_nan() || x <= 0.0 {
+            0.0
+        } else if !x.is_finite() {
+            if max.is_finite() { max } else { 0.0 }
+        } else {
+            x.min(max)
+        }
+    };
     let mut report = BadTexels::default();
     for (k, p) in img.rgb.iter_mut().enumerate() {
-        if p.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+        if p.iter().any(|x| !(x.is_finite() && *x >= 0.0 && *x <= max)) {
             report.count += 1;
             if report.first.is_none() {
                 report.first = Some((k % img.width.max(1), k / img.width.max(1), *p));
             }
-            *p = p.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 });
+            *p = p.map(fix);
         }
     }
     report
@@ -250,9 +283,14 @@ pub fn sanitize_texels(img: &mut ImageF32) -> BadTexels {
 
 /// The warning luz prints for an image with bad texels (`None` when there were none).
 pub fn bad_texel_warning(name: &str, report: &BadTexels) -> Option<String> {
+    texel_warning(name, report, "negative or non-finite, set to 0")
+}
+
+/// The warning for an image whose texels were changed as `how` says.
+pub fn texel_warning(name: &str, report: &BadTexels, how: &str) -> Option<String> {
     let (x, y, v) = report.first?;
     Some(format!(
-        "warning: {name}: {} texel(s) negative or non-finite, set to 0 (first at x = {x}, y = {y}: {v:?})",
+        "warning: {name}: {} texel(s) {how} (first at x = {x}, y = {y}: {v:?})",
         report.count
     ))
 }

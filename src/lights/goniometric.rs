@@ -2,12 +2,13 @@
 //! comes from an image, as a luminaire's measured goniometric diagram does.
 //!
 //! Parameters (scene file):
-//! - `position = [x, y, z]`
+//! - `position = [x, y, z]` (after `world`, within the coordinate range)
 //! - `file = "diagram.exr"`: a square image over the sphere of directions in the equal-area
 //!   octahedral parametrisation (Clarberg; pbrt-v4's `EqualAreaSphereToSquare`), whose centre
 //!   is the light's up axis (+y of its frame) and whose corners are its down axis; values are
 //!   linear and multiply `intensity` per RGB channel (a grey image scales it)
 //! - `intensity = [r, g, b]` (W/sr, default `[1, 1, 1]`) and `scale = 1.0` multiply the image
+//!   (both ≥ 0)
 //! - `transform = [...]`: rotation steps from the light's frame to the world (only rotations)
 //!
 //! ```toml
@@ -35,7 +36,7 @@ use super::{BuildLight, EmitterHit, Light, LightSample, LightSampleContext, Scen
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, read_image_rgb};
 use crate::scene::schema::TransformOp;
-use crate::scene::{LoadCtx, transform};
+use crate::scene::{LoadCtx, checks, transform};
 
 /// A `[[lights]]` entry of `type = "goniometric"` (parameters above).
 #[derive(Debug, Deserialize)]
@@ -76,9 +77,11 @@ impl BuildLight for Desc {
         if (scale_part - Vec3::ONE).abs().max_element() > 1e-4 {
             bail!("a goniometric light's transform may only rotate");
         }
-        if self.intensity.iter().any(|&c| c < 0.0) || self.scale < 0.0 {
-            bail!("fields `intensity` and `scale` must be ≥ 0");
-        }
+        checks::emission("intensity", &self.intensity)?;
+        checks::non_negative("scale", self.scale)?;
+        transform::check(&self.transform, "transform")?;
+        let position = cx.world.transform_point3(Vec3::from(self.position));
+        checks::point("position", position)?;
         let path = cx.open(&self.file);
         let mut image = read_image_rgb(&path).context("goniometric diagram")?;
         if image.width != image.height || image.width == 0 {
@@ -94,7 +97,7 @@ impl BuildLight for Desc {
             eprintln!("{w}");
         }
         Ok(Light::Goniometric(GoniometricLight::new(
-            cx.world.transform_point3(Vec3::from(self.position)),
+            position,
             Mat3::from_quat(rotation),
             Vec3::from(self.intensity) * self.scale,
             Arc::new(image),

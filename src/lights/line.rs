@@ -1,8 +1,9 @@
 //! Line-segment light: a thin, isotropically emitting segment (a neon tube seen from afar).
 //!
 //! Parameters (scene file):
-//! - `p0 = [x, y, z]`, `p1 = [x, y, z]`: the endpoints
-//! - `intensity = [r, g, b]`: intensity per unit length I (W/(sr·m))
+//! - `p0 = [x, y, z]`, `p1 = [x, y, z]`: the endpoints (distinct after `world`, within the
+//!   coordinate range)
+//! - `intensity = [r, g, b]`: intensity per unit length I (W/(sr·m)), ≥ 0
 //! - `sampling = "angle"` (default) or `"uniform"` ([`LineSampling`])
 //!
 //! ```toml
@@ -41,7 +42,7 @@ use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
 
 use super::{BuildLight, Light};
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "line"` (parameters above).
 #[derive(Debug, Deserialize)]
@@ -66,12 +67,18 @@ impl BuildLight for Desc {
             Some(n) => LineSampling::from_name(n)
                 .ok_or_else(|| anyhow!("line light sampling `{n}` is not one of angle, uniform"))?,
         };
-        if self.p0 == self.p1 {
+        checks::emission("intensity", &self.intensity)?;
+        let p0 = cx.world.transform_point3(Vec3::from(self.p0));
+        let p1 = cx.world.transform_point3(Vec3::from(self.p1));
+        checks::point("p0", p0)?;
+        checks::point("p1", p1)?;
+        // Compared after the transform: a huge translation can merge distinct endpoints.
+        if p0 == p1 {
             bail!("the line light's endpoints coincide");
         }
         Ok(Light::Line(LineLight::new(
-            cx.world.transform_point3(Vec3::from(self.p0)),
-            cx.world.transform_point3(Vec3::from(self.p1)),
+            p0,
+            p1,
             Vec3::from(self.intensity),
             sampling,
         )))

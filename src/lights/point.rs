@@ -2,7 +2,9 @@
 //!
 //! Parameters (scene file):
 //! - `position = [x, y, z]`
-//! - `intensity = [r, g, b]` in W/sr, or `power = [r, g, b]` in W (then I = Φ / 4π)
+//! - `intensity = [r, g, b]` in W/sr, or `power = [r, g, b]` in W (then I = Φ / 4π); ≥ 0
+//!
+//! The position (after `world`) must lie within the coordinate range (`crate::limits`).
 //!
 //! ```toml
 //! [[lights]]
@@ -22,7 +24,7 @@ use anyhow::{Result, bail};
 use serde::Deserialize;
 
 use super::{BuildLight, Light};
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "point"` (parameters above).
 #[derive(Debug, Deserialize)]
@@ -41,6 +43,12 @@ impl BuildLight for Desc {
 
     fn build(&self, cx: &LoadCtx, _name: &str) -> Result<Light> {
         let position = cx.world.transform_point3(Vec3::from(self.position));
+        checks::point("position", position)?;
+        for (field, v) in [("intensity", &self.intensity), ("power", &self.power)] {
+            if let Some(v) = v {
+                checks::emission(field, v)?;
+            }
+        }
         Ok(Light::Point(match (self.intensity, self.power) {
             (Some(i), None) => PointLight::new(position, Vec3::from(i)),
             (None, Some(p)) => PointLight::from_power(position, Vec3::from(p)),

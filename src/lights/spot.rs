@@ -1,11 +1,13 @@
 //! Spot light: a point emitter whose intensity falls off with the angle θ from its axis.
 //!
 //! Parameters (scene file):
-//! - `position = [x, y, z]`
+//! - `position = [x, y, z]` (after `world`, within the coordinate range)
 //! - `direction = [x, y, z]` (the axis, need not be unit) or `to = [x, y, z]` (a point on it)
-//! - `intensity = [r, g, b]`: intensity I (W/sr) on the axis
-//! - `cone_angle` (degrees, default 30): half-angle from the axis where the falloff ends (0 beyond)
-//! - `falloff_start` (degrees, clamped to [0, cone_angle]; pbrt's default is `cone_angle − 5`):
+//! - `intensity = [r, g, b]`: intensity I (W/sr) on the axis, ≥ 0
+//! - `cone_angle` (degrees in (0, 180], default 30): half-angle from the axis where the falloff
+//!   ends (0 beyond)
+//! - `falloff_start` (degrees in [0, cone_angle], else refused; pbrt's default is
+//!   `max(cone_angle − 5, 0)`):
 //!   full intensity inside it
 //!
 //! ```toml
@@ -32,7 +34,7 @@ use anyhow::{Result, bail};
 use serde::Deserialize;
 
 use super::{BuildLight, Light};
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "spot"` (parameters above).
 #[derive(Debug, Deserialize)]
@@ -67,6 +69,17 @@ impl BuildLight for Desc {
         };
         if axis.length_squared() == 0.0 {
             bail!("the spot light's axis has zero length");
+        }
+        checks::point("position", position)?;
+        checks::emission("intensity", &self.intensity)?;
+        let cone = self.cone_angle;
+        if !(cone > 0.0 && cone <= 180.0) {
+            bail!("field `cone_angle` is {cone}: it must be in (0, 180] degrees");
+        }
+        if let Some(s) = self.falloff_start
+            && !(s >= 0.0 && s <= cone)
+        {
+            bail!("field `falloff_start` is {s}: it must be in [0, cone_angle = {cone}]");
         }
         let start = self
             .falloff_start

@@ -2,7 +2,8 @@
 //! `two_sided`: the BSDF then mirrors `wo` to the +z side). Sampled cosine-weighted, so the
 //! sample weight is ρ.
 //!
-//! * `reflectance`: ρ, an RGB triple or an image texture (default 0.5).
+//! * `reflectance`: ρ, an RGB triple or an image texture (default 0.5); each channel in [0, 1], else refused
+//!   (a texture's texels outside are clamped, with a warning).
 //! * `two_sided`: reflect on both sides (default false: black from behind).
 //!
 //! ```toml
@@ -41,7 +42,7 @@ impl BuildMaterial for Desc {
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
         Ok(Material::Diffuse(Diffuse {
-            reflectance: self.reflectance.texture(cx)?,
+            reflectance: self.reflectance.reflectance("reflectance", cx)?,
             two_sided: self.two_sided,
         }))
     }

@@ -49,8 +49,8 @@ use glam::{Vec2, Vec3};
 use serde::Deserialize;
 
 use crate::geometry::Rgb;
-use crate::image::{Texture as ImageTexture, oiio::srgb_to_linear};
-use crate::scene::LoadCtx;
+use crate::image::{ImageF32, Texture as ImageTexture, Wrap, oiio::srgb_to_linear};
+use crate::scene::{LoadCtx, SceneImage, TexelRange};
 pub use conductor::{Conductor, ConductorFresnel, Metal};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
@@ -78,6 +78,12 @@ pub enum Texture {
     Bitmap(Arc<Bitmap>),
     /// Mitsuba's `checkerboard`.
     Checkerboard(Arc<Checkerboard>),
+    /// The same image held in memory, after bad texels were cleaned (Rust bilinear, same
+    /// convention as `Image`): OpenImageIO's filter would spread a bad texel to its neighbours.
+    InMemory {
+        image: Arc<ImageF32>,
+        srgb: bool,
+    },
 }
 
 impl Texture {
@@ -89,6 +95,11 @@ impl Texture {
                 if *srgb { c.map(srgb_to_linear) } else { c }
             }
             Texture::Bitmap(b) => b.eval(uv),
+            Texture::InMemory { image, srgb } => {
+                let c =
+                    Vec3::from(image.bilinear(uv.x, 1.0 - uv.y, Wrap::Periodic, Wrap::Periodic));
+                if *srgb { c.map(srgb_to_linear) } else { c }
+            }
             Texture::Checkerboard(c) => c.eval(uv),
         }
     }
@@ -102,12 +113,12 @@ impl Texture {
         }
     }
 
-    /// The mean colour over the texture (for lobe sampling weights); image textures served by
-    /// OpenImageIO report their centre value.
+    /// The mean colour over the texture (for lobe sampling weights); image textures (served by
+    /// OpenImageIO or from memory) report their centre value.
     pub fn mean(&self) -> Rgb {
         match self {
             Texture::Constant(c) => *c,
-            Texture::Image { .. } => self.eval(Vec2::splat(0.5)),
+            Texture::Image { .. } | Texture::InMemory { .. } => self.eval(Vec2::splat(0.5)),
             Texture::Bitmap(b) => b.mean(),
             Texture::Checkerboard(c) => c.mean(),
         }
@@ -118,6 +129,9 @@ impl Texture {
         match (self, other) {
             (Texture::Constant(a), Texture::Constant(b)) => a == b,
             (Texture::Image { image: a, .. }, Texture::Image { image: b, .. }) => Arc::ptr_eq(a, b),
+            (Texture::InMemory { image: a, .. }, Texture::InMemory { image: b, .. }) => {
+                Arc::ptr_eq(a, b)
+            }
             (Texture::Bitmap(a), Texture::Bitmap(b)) => Arc::ptr_eq(a, b),
             (Texture::Checkerboard(a), Texture::Checkerboard(b)) => Arc::ptr_eq(a, b),
             _ => false,
@@ -143,8 +157,11 @@ impl ColorDesc {
         }
     }
 
-    /// The texture, its image opened through `cx`.
-    pub fn texture(&self, cx: &LoadCtx) -> Result<Texture> {
+    /// The texture of a reflectance, its image opened through `cx`: an RGB triple must be in
+    /// [0, 1] per channel (`field` names it in the refusal); an image's texels are clamped to
+    /// [0, 1] with a warning when it is read.
+    pub fn reflectance(&self, field: &str, cx: &LoadCtx) -> Result<Texture> {
+        crate::scene::checks::reflectance(field, self)?;
         match self {
             ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
             ColorDesc::Texture { texture } => image_texture(cx, &cx.resolve(texture)),
@@ -152,11 +169,13 @@ impl ColorDesc {
     }
 }
 
-/// The image at `path` as a texture (8-bit formats decoded from sRGB).
+/// The reflectance image at `path` as a texture (8-bit formats decoded from sRGB), read whole
+/// at load ([`LoadCtx::scene_texture`]: a broken file is an error, bad texels are clamped).
 pub fn image_texture(cx: &LoadCtx, path: &Path) -> Result<Texture> {
-    Ok(Texture::Image {
-        image: cx.texture(path)?,
-        srgb: is_srgb_encoded(path),
+    let srgb = is_srgb_encoded(path);
+    Ok(match cx.scene_texture(path, TexelRange::Reflectance)? {
+        SceneImage::Oiio(image) => Texture::Image { image, srgb },
+        SceneImage::Memory(image) => Texture::InMemory { image, srgb },
     })
 }
 

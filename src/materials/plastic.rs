@@ -22,7 +22,8 @@
 //! p = E(θo) / (E(θo) + (1 − E(θo))·Y(ρ)) (Y = luminance; p = 1 when both are 0), else the base
 //! (cosine hemisphere). `pdf` is the exact mixture p·pdf_coating + (1 − p)·cos θi/π.
 //!
-//! * `reflectance`: ρ, an RGB triple or a texture (default 0.5).
+//! * `reflectance`: ρ, an RGB triple or a texture (default 0.5); each channel in [0, 1], else refused
+//!   (a texture's texels outside are clamped, with a warning).
 //! * `roughness`: GGX α of the coating (default 0.1; clamped to ≥ 1e-3: this material has no
 //!   delta lobe).
 //! * `ior`: η of the coating (default 1.5).
@@ -78,7 +79,7 @@ impl BuildMaterial for Desc {
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
         Ok(Material::Plastic(Plastic::new(
-            self.reflectance.texture(cx)?,
+            self.reflectance.reflectance("reflectance", cx)?,
             check_roughness("roughness", self.roughness)?,
             check_ior(self.ior)?,
             self.two_sided,

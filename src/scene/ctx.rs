@@ -17,7 +17,23 @@ use std::sync::Arc;
 use anyhow::Result;
 use glam::Mat4;
 
-use crate::image::{Texture, TextureSystem, Wrap};
+use crate::image::{ImageF32, Texture, TextureSystem, Wrap};
+use crate::lights::envmap::{bad_texel_warning, clamp_texels, texel_warning};
+
+/// What a scene texture's texels may be (see [`LoadCtx::scene_texture`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TexelRange {
+    /// [0, 1] (reflectance).
+    Reflectance,
+    /// ≥ 0 (emitted radiance).
+    Radiance,
+}
+
+/// A loaded scene texture: through OpenImageIO, or the cleaned copy in memory.
+pub enum SceneImage {
+    Oiio(Arc<Texture>),
+    Memory(Arc<ImageF32>),
+}
 
 /// The context of one scene load.
 pub struct LoadCtx<'a> {
@@ -92,6 +108,34 @@ impl<'a> LoadCtx<'a> {
             Wrap::Periodic,
             Wrap::Periodic,
         )?))
+    }
+
+    /// A scene texture at `path` (resolved), recorded as opened. It is read whole now, so a
+    /// truncated or unreadable file is an error at load, not black pixels; its bad texels are
+    /// cleaned with a warning (`Reflectance`: clamped to [0, 1]; `Radiance`: negative and
+    /// non-finite set to 0, as for environment maps). A clean image is served by OpenImageIO;
+    /// a cleaned one from memory, since OpenImageIO's bilinear would spread a bad texel over
+    /// its neighbours.
+    pub fn scene_texture(&self, path: &Path, range: TexelRange) -> Result<SceneImage> {
+        self.record(path);
+        let mut whole = crate::image::read_image_rgb(path)?;
+        let name = path.display().to_string();
+        let warning = match range {
+            TexelRange::Reflectance => {
+                let r = clamp_texels(&mut whole, 1.0);
+                texel_warning(&name, &r, "outside [0, 1] or non-finite, clamped to [0, 1]")
+            }
+            TexelRange::Radiance => {
+                bad_texel_warning(&name, &clamp_texels(&mut whole, f32::INFINITY))
+            }
+        };
+        match warning {
+            Some(w) => {
+                eprintln!("{w}");
+                Ok(SceneImage::Memory(Arc::new(whole)))
+            }
+            None => Ok(SceneImage::Oiio(self.texture(path)?)),
+        }
     }
 
     /// The sampling strategy of one light: `--light-sampling` by name beats by type, which

@@ -181,10 +181,16 @@ fn materials(file: &SceneFile, cx: &LoadCtx) -> Result<(Vec<Material>, HashMap<S
     Ok((materials, ids))
 }
 
-/// The bounding sphere of the committed scene (zero for an empty one).
-fn bounding_sphere(accel: &embree::Scene) -> SceneSphere {
+/// The bounding sphere of the committed scene (zero for an empty one); geometry beyond the
+/// coordinate range is refused (an instance can place a mesh there).
+fn bounding_sphere(accel: &embree::Scene) -> Result<SceneSphere> {
     let (lo, hi) = accel.bounds();
-    if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
+    if lo.cmple(hi).all() {
+        let what = "the scene's geometry (bounding box corner)";
+        crate::limits::check_point(what, lo)?;
+        crate::limits::check_point(what, hi)?;
+    }
+    Ok(if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
         SceneSphere {
             center: (lo + hi) * 0.5,
             radius: (hi - lo).length() * 0.5,
@@ -194,7 +200,18 @@ fn bounding_sphere(accel: &embree::Scene) -> SceneSphere {
             center: Vec3::ZERO,
             radius: 0.0,
         }
+    })
+}
+
+/// Every light's power must be finite: an overflow would make its selection pmf 0 (and the
+/// others' NaN), a silently wrong image.
+fn check_powers(powers: &[f32], names: &[String]) -> Result<()> {
+    for (p, name) in powers.iter().zip(names) {
+        if !p.is_finite() {
+            bail!("light `{name}`: its power is {p} (the emission overflows f32): lower it");
+        }
     }
+    Ok(())
 }
 
 pub(super) fn build(
@@ -203,7 +220,7 @@ pub(super) fn build(
     file: SceneFile,
     opts: &LoadOptions,
 ) -> Result<Scene> {
-    let (camera, world) = settings::camera(&file)?;
+    let (camera, world, camera_note) = settings::camera(&file)?;
     let resolved = format!("{file:?}");
     let cx = LoadCtx::new(world, base, &opts.light_sampling);
     let mut plan = plan(&file, &cx);
@@ -236,7 +253,7 @@ pub(super) fn build(
     let accel = b.accel.commit()?;
     b.stats.build_s += t.elapsed().as_secs_f64();
     plan.triangles = b.triangles;
-    let sphere = bounding_sphere(&accel);
+    let sphere = bounding_sphere(&accel)?;
     let (mut lights, mut light_names) = (b.lights, b.light_names);
     for (i, l) in file.lights.iter().enumerate() {
         let what = format!("lights[{i}]");
@@ -260,16 +277,24 @@ pub(super) fn build(
     }
     let selection = settings::light_selection(&file.render)?;
     let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
+    check_powers(&powers, &light_names)?;
     let selector = LightSelector::new(&powers, selection);
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].is_infinite())
         .collect();
     let emission_reachable = lights.iter().any(|l| !l.is_delta());
 
-    let mut log = vec![format!(
+    if lights.is_empty() {
+        eprintln!(
+            "luz: warning: {}: the scene has no lights (no [[lights]] and no emitters): the image will be black",
+            path.display()
+        );
+    }
+    let mut log: Vec<String> = camera_note.into_iter().collect();
+    log.push(format!(
         "geometry: {} meshes ({} triangles), {} spheres; bounding sphere radius {:.4}",
         plan.meshes, plan.triangles, plan.spheres, sphere.radius
-    )];
+    ));
     log.push(if cx.images_loaded() {
         format!("OpenImageIO: loaded for {} image(s)", plan.images.len())
     } else {

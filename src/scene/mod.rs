@@ -8,6 +8,7 @@
 //! material and shape type reads its own entry: a `Desc` in its file, built through the
 //! [`LoadCtx`] ([`ctx`]), which records every file the load opens.
 
+pub mod checks;
 pub mod ctx;
 pub mod load;
 pub mod obj;
@@ -32,7 +33,7 @@ use crate::lights::selection::LightSelector;
 use crate::lights::{Light, SceneSphere};
 use crate::materials::Material;
 
-pub use ctx::LoadCtx;
+pub use ctx::{LoadCtx, SceneImage, TexelRange};
 pub use obj::{ObjObject, alpha_from_phong};
 pub use overrides::parse;
 pub use settings::{build_options, parse_quality};
@@ -190,7 +191,7 @@ impl Scene {
         if !opts.defines.is_empty() {
             bail!("-D applies to Mitsuba XML scenes; use --set for TOML scenes");
         }
-        let text = std::fs::read_to_string(path)
+        let text = crate::limits::read_text(path)
             .with_context(|| format!("cannot read scene file {}", path.display()))?;
         let file = parse(&text, &opts.overrides)
             .with_context(|| format!("in scene file {}", path.display()))?;

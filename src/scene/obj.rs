@@ -1,4 +1,18 @@
 //! Wavefront OBJ meshes with their MTL materials (through `tobj`), in world space.
+//!
+//! The OBJ and its MTL files are read with a bound (the memory limit, and lines of at most
+//! 1 MiB: a FIFO or `/dev/zero` cannot grow a buffer without end). A missing or unparsable
+//! MTL is an error, and so is a `usemtl` naming no material of its MTL files. Each MTL
+//! material is checked as a scene's material is ([`check_mtl`]):
+//!
+//! | key | accepted |
+//! |---|---|
+//! | `Kd`, `Ks` | each channel in [0, 1] (reflectances) |
+//! | `Ke`, or `Ka` where `emission_from_ka` reads it as emission | finite, ≥ 0 |
+//! | `Ns`, `d` | finite, ≥ 0 |
+//! | `Ni` | finite |
+//!
+//! Every vertex, after the transforms, must lie within the coordinate range.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -7,7 +21,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use glam::{Mat4, Vec2, Vec3};
 
 use super::ctx::resolve_in;
-use super::{LoadCtx, Mesh, transform};
+use super::{LoadCtx, Mesh, checks, transform};
 use crate::accel::embree::TriangleBuffers;
 use crate::geometry::Rgb;
 use crate::materials::{
@@ -75,8 +89,11 @@ pub fn load_obj(
     if !path.exists() {
         bail!("file not found");
     }
-    let (models, mtl) = read_obj(path, cx).map_err(|e| anyhow!("cannot parse: {e}"))?;
-    let mtl = mtl.unwrap_or_default();
+    let (text, models, mtl) = read_obj(path, cx)?;
+    for mat in &mtl {
+        check_mtl(mat, emission_from_ka)?;
+    }
+    check_usemtl(&text, &mtl)?;
     let mut materials = Vec::new();
     if with_mtl {
         let dir = path.parent().unwrap_or(Path::new("."));
@@ -125,6 +142,7 @@ pub fn load_obj(
         {
             bail!("object `{}`: vertex {i} is not finite ({p:?})", model.name);
         }
+        checks::positions(&format!("object `{}`", model.name), &positions)?;
         let indices: Vec<[u32; 3]> = mesh
             .indices
             .chunks_exact(3)
@@ -170,20 +188,87 @@ pub fn load_obj(
     })
 }
 
-/// `tobj::load_obj`, with each MTL file recorded in `cx` as tobj opens it.
-fn read_obj(path: &Path, cx: &LoadCtx) -> tobj::LoadResult {
+/// The OBJ's text, its objects and its MTL materials, each file read with a bound and
+/// recorded in `cx` as tobj opens it. Every MTL failure is an error (tobj reports one only
+/// when no other MTL loaded), even where the materials are overridden (an instance's mesh):
+/// the file set is broken, and its emission may be read.
+fn read_obj(path: &Path, cx: &LoadCtx) -> Result<(Vec<u8>, Vec<tobj::Model>, Vec<tobj::Material>)> {
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let file = std::fs::File::open(path).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    let limit = crate::limits::max_memory();
+    let text = crate::limits::read_text_bounded(path, limit)?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |mtl| {
-        let full = dir.join(mtl);
+    let mtl_errors = std::cell::RefCell::new(Vec::new());
+    let (models, mtl) = tobj::load_obj_buf(&mut text.as_slice(), &opts, |p| {
+        let full = dir.join(p);
         cx.record(&full);
-        tobj::load_mtl(full)
+        match crate::limits::read_text_bounded(&full, limit) {
+            Ok(bytes) => tobj::load_mtl_buf(&mut bytes.as_slice()).inspect_err(|e| {
+                mtl_errors
+                    .borrow_mut()
+                    .push(format!("MTL file {}: cannot parse: {e}", full.display()))
+            }),
+            Err(e) => {
+                mtl_errors.borrow_mut().push(format!("MTL file: {e:#}"));
+                Err(tobj::LoadError::OpenFileFailed)
+            }
+        }
     })
+    .map_err(|e| anyhow!("cannot parse: {e}"))?;
+    if let Some(e) = mtl_errors.borrow().first() {
+        bail!("{e}");
+    }
+    let mtl = mtl.map_err(|e| anyhow!("cannot load its MTL: {e}"))?;
+    Ok((text, models, mtl))
+}
+
+/// Every `usemtl NAME` of the OBJ must name a material of its MTL files.
+fn check_usemtl(text: &[u8], mtl: &[tobj::Material]) -> Result<()> {
+    for line in String::from_utf8_lossy(text).lines() {
+        if let Some(name) = line.trim_start().strip_prefix("usemtl ") {
+            let name = name.trim();
+            if !mtl.iter().any(|m| m.name == name) {
+                bail!(
+                    "`usemtl {name}` names no material of its MTL files (missing `mtllib`, or the MTL lacks it)"
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One MTL material, checked as the module's table says; NaN anywhere is refused, as in TOML.
+pub fn check_mtl(m: &tobj::Material, emission_from_ka: bool) -> Result<()> {
+    let name = &m.name;
+    for (key, v) in [("Kd", m.diffuse), ("Ks", m.specular)] {
+        if let Some(v) = v
+            && v.iter().any(|x| !(0.0..=1.0).contains(x))
+        {
+            bail!("MTL material `{name}`: `{key}` is {v:?}: a reflectance must be in [0, 1]");
+        }
+    }
+    let (key, e) = if emission_from_ka {
+        ("Ka", m.ambient)
+    } else {
+        ("Ke", m.emissive)
+    };
+    if let Some(e) = e {
+        checks::emission(&format!("MTL material `{name}`: `{key}`"), &e)?;
+    }
+    for (key, v) in [("Ns", m.shininess), ("d", m.dissolve)] {
+        if let Some(v) = v {
+            checks::non_negative(&format!("MTL material `{name}`: `{key}`"), v)?;
+        }
+    }
+    if let Some(v) = m.optical_density
+        && !v.is_finite()
+    {
+        bail!("MTL material `{name}`: `Ni` is {v}: it must be finite");
+    }
+    Ok(())
 }
 
 #[cfg(test)]

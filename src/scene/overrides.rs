@@ -1,5 +1,5 @@
 //! The scene text after `--set` overrides: parsed once into a spanned TOML document, the
-//! overrides applied to that document, every number checked finite, then deserialized.
+//! overrides applied to that document, every number checked finite in f32, then deserialized.
 
 use std::borrow::Cow;
 
@@ -130,6 +130,10 @@ fn check_value(v: &DeValue<'_>, path: &str) -> Result<()> {
             match s.parse::<f64>() {
                 Ok(x) if !x.is_finite() && (s.contains("inf") || s.contains("nan")) => {
                     bail!("field `{path}` is {x}: numbers in a scene must be finite")
+                }
+                // Scene numbers are f32: a larger value would become infinite when converted.
+                Ok(x) if x.abs() > f32::MAX as f64 => {
+                    bail!("field `{path}` is {x:e}: beyond the f32 range (±3.4e38)")
                 }
                 _ => {}
             }

@@ -84,10 +84,23 @@ struct Element {
 
 mod parallel;
 
+/// Longest header line or ASCII body line accepted (a file without newlines, such as
+/// `/dev/zero`, is refused instead of read into one endless line).
+const MAX_LINE: u64 = 1 << 16;
+
 /// Reads a PLY file (gzip-compressed or not). A binary file whose rows all have one size is
-/// parsed in parallel from a memory map ([`parallel`]); anything else sequentially.
+/// parsed in parallel from a memory map ([`parallel`]); anything else sequentially. The counts
+/// its header claims are checked before anything is allocated: against the memory limit, and
+/// against the bytes the file can hold (its size uncompressed, 1032× its size compressed). A
+/// gzip stream is read to its end, so a bad CRC or a missing trailer is an error.
 pub fn read(path: &Path) -> Result<PlyMesh> {
     let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let meta = file.metadata()?;
+    if meta.is_dir() {
+        bail!("{} is a directory", path.display());
+    }
+    // Non-regular files (FIFOs, devices) have no size: only the memory limit bounds them.
+    let len = meta.is_file().then_some(meta.len());
     let mut buf = BufReader::with_capacity(1 << 20, file);
     let gz = buf.fill_buf()?.starts_with(&[0x1f, 0x8b]);
     if !gz && let Some(mesh) = parallel::read(buf.get_ref())? {
@@ -95,15 +108,34 @@ pub fn read(path: &Path) -> Result<PlyMesh> {
     }
     if gz {
         let dec = flate2::bufread::MultiGzDecoder::new(buf);
-        read_from(&mut BufReader::with_capacity(1 << 20, dec))
+        let mut r = BufReader::with_capacity(1 << 20, dec);
+        let avail = len.map(|l| l.saturating_mul(crate::limits::DEFLATE_RATIO));
+        let mesh = read_limited(&mut r, avail)?;
+        // Through the trailer: flate2 checks the CRC and length there.
+        let rest = std::io::copy(&mut (&mut r).take(1 << 26), &mut std::io::sink())
+            .context("the gzip stream is corrupt (CRC, length or trailer)")?;
+        if rest >= 1 << 26 {
+            bail!("more than 64 MB of data after the PLY body");
+        }
+        Ok(mesh)
     } else {
-        read_from(&mut buf)
+        read_limited(&mut buf, len)
     }
 }
 
 /// Reads PLY from any buffered reader.
 pub fn read_from<R: BufRead>(r: &mut R) -> Result<PlyMesh> {
-    let (format, elements) = header(r)?;
+    read_limited(r, None)
+}
+
+/// Reads PLY from a reader that can yield at most `avail` bytes (`None`: unknown).
+fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>) -> Result<PlyMesh> {
+    let (format, elements, header_len) = header(r)?;
+    check_claims(
+        format,
+        &elements,
+        avail.map(|a| a.saturating_sub(header_len)),
+    )?;
     let mut mesh = PlyMesh {
         positions: Vec::new(),
         indices: Vec::new(),
@@ -130,13 +162,76 @@ pub fn read_from<R: BufRead>(r: &mut R) -> Result<PlyMesh> {
     Ok(mesh)
 }
 
-fn header<R: BufRead>(r: &mut R) -> Result<(Format, Vec<Element>)> {
+/// Reads one line of at most [`MAX_LINE`] bytes; returns the bytes read (0 at the end).
+fn bounded_line<R: BufRead>(r: &mut R, line: &mut String) -> Result<usize> {
+    let n = r.take(MAX_LINE).read_line(line)?;
+    if n as u64 == MAX_LINE && !line.ends_with('\n') {
+        bail!("a line of more than {MAX_LINE} bytes: not a PLY file");
+    }
+    Ok(n)
+}
+
+/// Refuses a header whose counts need more memory than the limit (the arrays luz allocates
+/// for them), or more bytes than the reader can yield (the smallest body they can take).
+fn check_claims(format: Format, elements: &[Element], avail: Option<u64>) -> Result<()> {
+    let mut least: u128 = 0;
+    let mut memory: u128 = 0;
+    for el in elements {
+        let row: u128 = el
+            .props
+            .iter()
+            .map(|p| match (format, p) {
+                // "0 " per value; a list at least its count.
+                (Format::Ascii, _) => 2,
+                (_, Property::Scalar(t, _)) | (_, Property::List(t, _, _)) => t.size() as u128,
+            })
+            .sum();
+        least += row * el.count as u128;
+        let has = |n: &[&str]| {
+            el.props
+                .iter()
+                .any(|p| matches!(p, Property::Scalar(_, x) if n.contains(&x.as_str())))
+        };
+        let per_item = match el.name.as_str() {
+            "vertex" => {
+                12 + if has(&["nx"]) { 12 } else { 0 }
+                    + if has(&["u", "s", "texture_u", "texture_s"]) {
+                        8
+                    } else {
+                        0
+                    }
+            }
+            "face" => 12,
+            _ => 0,
+        };
+        memory += el.count as u128 * per_item;
+    }
+    let counts: Vec<String> = elements
+        .iter()
+        .map(|e| format!("{} {}", e.count, e.name))
+        .collect();
+    crate::limits::check_claim(&format!("a PLY of {}", counts.join(", ")), memory)?;
+    if let Some(a) = avail
+        && least > a as u128
+    {
+        bail!(
+            "the header claims {}, which need at least {least} bytes, but the file holds at most {a}: truncated or corrupt",
+            counts.join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn header<R: BufRead>(r: &mut R) -> Result<(Format, Vec<Element>, u64)> {
     let mut line = String::new();
+    let mut consumed = 0u64;
     let mut next = |line: &mut String| -> Result<()> {
         line.clear();
-        if r.read_line(line)? == 0 {
+        let n = bounded_line(r, line)?;
+        if n == 0 {
             bail!("unexpected end of file in the PLY header");
         }
+        consumed += n as u64;
         Ok(())
     };
     next(&mut line)?;
@@ -186,7 +281,7 @@ fn header<R: BufRead>(r: &mut R) -> Result<(Format, Vec<Element>)> {
         }
     }
     let format = format.ok_or_else(|| anyhow!("PLY header has no `format` line"))?;
-    Ok((format, elements))
+    Ok((format, elements, consumed))
 }
 
 /// Whitespace-separated tokens of an ASCII body, across lines.
@@ -211,7 +306,7 @@ impl AsciiTokens {
             }
             self.line.clear();
             self.pos = 0;
-            if r.read_line(&mut self.line)? == 0 {
+            if bounded_line(r, &mut self.line)? == 0 {
                 bail!("unexpected end of file in the PLY body");
             }
         }
@@ -339,7 +434,7 @@ fn read_vertices<R: BufRead>(
                         }
                     }
                     Property::List(ct, it, _) => {
-                        let n = value(r, format, *ct, ascii)? as usize;
+                        let n = count(value(r, format, *ct, ascii)?)?;
                         for _ in 0..n {
                             value(r, format, *it, ascii)?;
                         }
@@ -387,7 +482,7 @@ fn read_faces<R: BufRead>(
                     value(r, format, *t, ascii)?;
                 }
                 Property::List(ct, it, _) => {
-                    let n = value(r, format, *ct, ascii)? as usize;
+                    let n = count(value(r, format, *ct, ascii)?)?;
                     if k != list {
                         for _ in 0..n {
                             value(r, format, *it, ascii)?;
@@ -404,8 +499,10 @@ fn read_faces<R: BufRead>(
                                 .with_context(|| format!("unexpected end of file at face {f}"))?;
                             decode(&b[..s], format, *it)
                         };
-                        if v < 0.0 || v >= u32::MAX as f64 {
-                            bail!("face {f} has the vertex index {v}");
+                        if !(v >= 0.0 && v < u32::MAX as f64 && v.fract() == 0.0) {
+                            bail!(
+                                "face {f} has the vertex index {v} (indices are whole numbers ≥ 0)"
+                            );
                         }
                         poly.push(v as u32);
                     }
@@ -417,6 +514,14 @@ fn read_faces<R: BufRead>(
         }
     }
     Ok(())
+}
+
+/// A list length: a whole number ≥ 0 (a fractional one would be truncated silently).
+fn count(v: f64) -> Result<usize> {
+    if !(v >= 0.0 && v.fract() == 0.0 && v < u32::MAX as f64) {
+        bail!("a list length of {v} in the PLY body (lengths are whole numbers ≥ 0)");
+    }
+    Ok(v as usize)
 }
 
 fn skip_element<R: BufRead>(
@@ -432,7 +537,7 @@ fn skip_element<R: BufRead>(
                     value(r, format, *t, ascii)?;
                 }
                 Property::List(ct, it, _) => {
-                    let n = value(r, format, *ct, ascii)? as usize;
+                    let n = count(value(r, format, *ct, ascii)?)?;
                     for _ in 0..n {
                         value(r, format, *it, ascii)?;
                     }

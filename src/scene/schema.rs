@@ -40,8 +40,9 @@ pub struct SceneFile {
 pub struct CameraDesc {
     pub from: [f32; 3],
     pub to: [f32; 3],
-    #[serde(default = "default_up")]
-    pub up: [f32; 3],
+    /// Default +Y; when +Y is parallel to the view, the loader picks ±Z and says so under `-v`.
+    /// A degenerate `up` written in the file is an error.
+    pub up: Option<[f32; 3]>,
     /// Vertical field of view in degrees.
     #[serde(default = "default_fov")]
     pub fov: f32,
@@ -49,9 +50,6 @@ pub struct CameraDesc {
     pub resolution: [u32; 2],
 }
 
-fn default_up() -> [f32; 3] {
-    [0.0, 1.0, 0.0]
-}
 fn default_fov() -> f32 {
     40.0
 }
@@ -59,7 +57,7 @@ fn default_resolution() -> [u32; 2] {
     [256, 256]
 }
 
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilmDesc {
     pub spp: Option<u32>,
@@ -72,6 +70,19 @@ pub struct FilmDesc {
     /// `samples` (see `film::aov`).
     #[serde(default)]
     pub aovs: Vec<String>,
+}
+
+/// The defaults of a scene without a `[film]` table: the same as an empty `[film]` table
+/// (a derived `Default` would give `jitter = false`).
+impl Default for FilmDesc {
+    fn default() -> Self {
+        FilmDesc {
+            spp: None,
+            output: None,
+            jitter: default_true(),
+            aovs: Vec::new(),
+        }
+    }
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -136,4 +147,78 @@ pub enum TransformOp {
 pub enum ScaleDesc {
     Uniform(f32),
     PerAxis([f32; 3]),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lights::LightDesc;
+    use crate::materials::MaterialDesc;
+
+    fn parse(text: &str) -> SceneFile {
+        toml::from_str(text).unwrap_or_else(|e| panic!("{text}: {e}"))
+    }
+
+    /// Every table with defaults gives the same values whether it is absent or present and
+    /// empty (the class of the `[film] jitter` bug), and the documented defaults hold.
+    #[test]
+    fn documented_defaults_hold_with_and_without_their_table() {
+        let camera = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n";
+        let absent = parse(camera);
+        let empty = parse(&format!(
+            "{camera}[film]\n[render]\n[materials]\n[meshes]\n"
+        ));
+        assert_eq!(format!("{:?}", absent.film), format!("{:?}", empty.film));
+        assert_eq!(
+            format!("{:?}", absent.render),
+            format!("{:?}", empty.render)
+        );
+        assert!(absent.film.jitter, "README: jitter defaults to on");
+        assert_eq!(absent.film.spp, None);
+        assert!(absent.film.aovs.is_empty());
+        assert_eq!(absent.camera.fov, 40.0);
+        assert_eq!(absent.camera.resolution, [256, 256]);
+        assert_eq!(absent.camera.up, None);
+        assert!(!absent.render.rebase);
+        let s = parse(&format!(
+            "{camera}[[shapes]]\ntype = \"sphere\"\n[shapes.emitter]\nemission = [1, 1, 1]\n\
+             [[shapes]]\ntype = \"quad\"\n\
+             [materials.d]\ntype = \"diffuse\"\n[materials.p]\ntype = \"plastic\"\n\
+             [materials.g]\ntype = \"dielectric\"\n\
+             [[lights]]\ntype = \"envmap\"\nfile = \"x.exr\"\n\
+             [[lights]]\ntype = \"spot\"\nposition = [0, 0, 0]\nto = [0, 0, 1]\nintensity = [1, 1, 1]\n"
+        ));
+        // Each type's Desc prints its defaults: compare with the documented ones.
+        let shapes = format!("{:?}", s.shapes);
+        for want in [
+            "center: [0.0, 0.0, 0.0]",
+            "radius: 1.0",
+            "emission_scale: 1.0",
+            "two_sided: false",
+            "vertices: None",
+        ] {
+            assert!(shapes.contains(want), "{want} not in {shapes}");
+        }
+        let d = format!("{:?}", s.materials["d"]);
+        assert!(
+            d.contains("Rgb([0.5, 0.5, 0.5])") && d.contains("two_sided: false"),
+            "{d}"
+        );
+        let p = format!("{:?}", s.materials["p"]);
+        assert!(
+            p.contains("roughness: 0.1") && p.contains("ior: 1.5"),
+            "{p}"
+        );
+        assert!(matches!(&s.materials["g"], MaterialDesc::Dielectric(_)));
+        assert!(format!("{:?}", s.materials["g"]).contains("ior: 1.5"));
+        let env = format!("{:?}", s.lights[0]);
+        assert!(
+            env.contains("scale: 1.0")
+                && env.contains("table: [0, 0]")
+                && env.contains("transform: []"),
+            "{env}"
+        );
+        assert!(matches!(&s.lights[1], LightDesc::Spot(_)));
+        assert!(format!("{:?}", s.lights[1]).contains("cone_angle: 30.0"));
+    }
 }

@@ -1,7 +1,7 @@
 //! Scene-wide settings: the camera and the whole-scene transform, BVH build options, the
 //! integrator and light selection, each read from its table of the scene file and checked.
 
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use glam::{Mat4, Vec3};
 
 use super::schema::{self, SceneFile};
@@ -14,8 +14,20 @@ use crate::lights::selection::Selection;
 use crate::sampling::SamplerKind;
 
 /// The camera, in world space, and the whole-scene transform: `world`, then (with `rebase`)
-/// the shift that puts the camera at the origin, where f32 coordinates are finest.
-pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4)> {
+/// the shift that puts the camera at the origin, where f32 coordinates are finest. The frame
+/// is checked ([`Camera::checked`]): a default `up` parallel to the view is replaced, and the
+/// returned note says so (for `-v`); a degenerate frame written in the file is an error. The
+/// film's memory is checked against the limit before anything is allocated.
+///
+/// | field | accepted |
+/// |---|---|
+/// | `camera.resolution` | at least 1×1, and its film within the memory limit |
+/// | `camera.fov` | in (0, 180) degrees |
+/// | `camera.from`, `to` | distinct points within the coordinate range (after `world`) |
+/// | `camera.up` | nonzero, not parallel to the view |
+/// | `world` | a uniform, nonsingular scale at most 1e15 (see [`transform::check`]) |
+/// | `film.spp` | at least 1 |
+pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4, Option<String>)> {
     let c = &file.camera;
     if c.resolution[0] == 0 || c.resolution[1] == 0 {
         bail!(
@@ -29,21 +41,26 @@ pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4)> {
             c.fov
         );
     }
+    if file.film.spp == Some(0) {
+        bail!("field `film.spp` is 0: a render needs at least 1 sample per pixel");
+    }
+    transform::check(&file.world, "world")?;
     let mut world = transform::compose(&file.world);
     if file.render.rebase {
         world = Mat4::from_translation(-world.transform_point3(Vec3::from(c.from))) * world;
     }
-    transform::uniform_scale(&world)
-        .ok_or_else(|| anyhow!("field `world`: the whole-scene transform must scale uniformly"))?;
-    let camera = Camera::look_at(
+    transform::uniform_scale(&world).context("field `world`")?;
+    let (camera, note) = Camera::checked(
         world.transform_point3(Vec3::from(c.from)),
         world.transform_point3(Vec3::from(c.to)),
-        world.transform_vector3(Vec3::from(c.up)),
+        c.up.map(|u| world.transform_vector3(Vec3::from(u))),
         c.fov,
         c.resolution[0],
         c.resolution[1],
-    );
-    Ok((camera, world))
+    )?;
+    crate::film::check_size(c.resolution[0], c.resolution[1])
+        .context("field `camera.resolution`")?;
+    Ok((camera, world, note))
 }
 
 /// Effective BVH build options: the scene's `[render] bvh_quality` / `bvh_compact` (which
@@ -109,6 +126,13 @@ pub fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, Pa
         Some(schema::OffsetDesc::Named(n)) if n == "scaled" => RayOffset::default(),
         Some(schema::OffsetDesc::Named(n)) => {
             bail!("field `render.ray_offset`: `{n}` is not `scaled` or a number")
+        }
+        // Offset origins must stay within Embree's range.
+        Some(schema::OffsetDesc::Fixed(e)) if *e > crate::limits::COORD_LIMIT => {
+            bail!(
+                "field `render.ray_offset` is {e:e}: at most {:e}",
+                crate::limits::COORD_LIMIT
+            )
         }
         Some(schema::OffsetDesc::Fixed(e)) if *e >= 0.0 => RayOffset::Fixed(*e),
         Some(schema::OffsetDesc::Fixed(e)) => bail!("field `render.ray_offset`: {e} is negative"),

@@ -234,7 +234,11 @@ pub fn exact_test(tri: [Vec3; 3], o: Vec3, d: Vec3) -> Option<(f64, f64)> {
 /// A camera framing the bounds (for a bare mesh), at `res` pixels.
 pub fn framing_camera(lo: Vec3, hi: Vec3, res: [u32; 2]) -> Camera {
     let c = (lo + hi) * 0.5;
-    let r = (hi - lo).length() * 0.5;
+    // A mesh of zero extent (every vertex at one point) still needs a camera off that point.
+    let r = match (hi - lo).length() * 0.5 {
+        r if r > c.abs().max_element() * 1e-6 && r.is_finite() => r,
+        _ => (c.abs().max_element() * 1e-3).max(1.0),
+    };
     let from = c + Vec3::new(0.35, 0.3, 1.0).normalize() * r * 2.6;
     Camera::look_at(from, c, Vec3::Y, 40.0, res[0], res[1])
 }

@@ -378,6 +378,7 @@ pub fn read_part(path: &Path) -> Result<Part> {
     use exr::meta::attribute::AttributeValue;
     use exr::prelude::*;
     let ctx = || format!("reading part file {}", path.display());
+    crate::output::check_exr_claim(path).with_context(ctx)?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

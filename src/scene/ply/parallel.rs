@@ -12,7 +12,7 @@ use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::{Element, Format, PlyMesh, Property, Scalar, decode, header};
+use super::{Element, Format, PlyMesh, Property, Scalar, check_claims, decode, header};
 
 /// Rows per parallel work item.
 const CHUNK: usize = 1 << 14;
@@ -110,7 +110,7 @@ pub fn read(file: &File) -> Result<Option<PlyMesh>> {
     };
     let all = map.bytes();
     let mut rest = all;
-    let Ok((format, elements)) = header(&mut rest) else {
+    let Ok((format, elements, _)) = header(&mut rest) else {
         return Ok(None);
     };
     if format == Format::Ascii {
@@ -130,6 +130,8 @@ pub fn read(file: &File) -> Result<Option<PlyMesh>> {
     if expected != body.len() {
         return Ok(None);
     }
+    // The file's size proves the counts; the arrays they need must still fit the limit.
+    check_claims(format, &elements, Some(body.len() as u64))?;
     let mut mesh = PlyMesh {
         positions: Vec::new(),
         indices: Vec::new(),
@@ -277,6 +279,11 @@ fn faces(
                     let first = f.count_at + f.count.size();
                     for (j, v) in tri.iter_mut().enumerate() {
                         let x = decode(&r[first + j * s..], format, f.index);
+                        if x.fract() != 0.0 {
+                            bail!(
+                                "face {i} has the vertex index {x} (indices are whole numbers ≥ 0)"
+                            );
+                        }
                         if x < 0.0 || x >= vertices as f64 {
                             bail!(
                                 "face {i} indexes vertex {x}, but the file has {vertices} vertices"

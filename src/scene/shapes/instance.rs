@@ -31,8 +31,10 @@ impl BuildShape for Desc {
         plan.instances += 1;
     }
 
-    fn build(&self, _cx: &LoadCtx, what: &str) -> Result<Built> {
-        let m = transform::compose(&self.transform);
+    fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
+        transform::check(&self.transform, "transform").context(what.to_string())?;
+        // The whole-scene transform too (`world`, `rebase`), as for every other shape.
+        let m = cx.world * transform::compose(&self.transform);
         if !m.is_finite() || m.determinant() == 0.0 {
             bail!("{what}: the instance transform is singular or not finite");
         }
@@ -65,6 +67,7 @@ pub struct MeshDesc {
 impl MeshDesc {
     /// Loads the mesh `name` (its file read through `cx`).
     pub fn load(&self, name: &str, cx: &LoadCtx) -> Result<Vec<Mesh>> {
+        transform::check(&self.transform, &format!("meshes.{name}.transform"))?;
         let path = cx.open(&self.file);
         load_mesh_file(&path, &transform::compose(&self.transform), cx)
             .with_context(|| format!("mesh `{name}`: file {}", path.display()))

@@ -38,6 +38,7 @@ impl BuildShape for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
+        transform::check(&self.transform, "transform").context(what.to_string())?;
         let path = cx.open(&self.file);
         let m = cx.world * transform::compose(&self.transform);
         let with_mtl = self.material.is_none();

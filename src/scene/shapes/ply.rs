@@ -2,7 +2,9 @@
 //! reader is `src/scene/ply.rs`), with its normals and UVs when the file has them.
 //!
 //! Parameters: `file` (relative to the scene file), `material`, `transform`, `emitter` (an
-//! area light, `src/lights/area.rs`).
+//! area light, `src/lights/area.rs`). The reader checks the counts the header claims before
+//! it allocates (`src/scene/ply.rs`); every vertex, after the transforms, must lie within the
+//! coordinate range.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -16,7 +18,7 @@ use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::accel::embree::TriangleBuffers;
 use crate::lights::area::EmitterDesc;
 use crate::scene::schema::TransformOp;
-use crate::scene::{LoadCtx, Mesh, Plan, ply, transform};
+use crate::scene::{LoadCtx, Mesh, Plan, checks, ply, transform};
 
 /// A `[[shapes]]` entry of `type = "ply"`.
 #[derive(Debug, Deserialize)]
@@ -36,8 +38,10 @@ impl BuildShape for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
+        transform::check(&self.transform, "transform").context(what.to_string())?;
         let path = cx.open(&self.file);
-        let m = transform::compose(&self.transform);
+        // The whole-scene transform too (`world`, `rebase`), as for every other shape.
+        let m = cx.world * transform::compose(&self.transform);
         let mesh =
             load_ply(&path, &m).with_context(|| format!("{what}: PLY file {}", path.display()))?;
         let light = match &self.emitter {
@@ -83,6 +87,7 @@ pub fn load_ply(path: &Path, m: &Mat4) -> Result<Mesh> {
             bail!("vertex {i} is not finite after the transform ({p:?})");
         }
     }
+    checks::positions("the mesh", &positions)?;
     let normals = normals.map(|mut n| {
         let nm = transform::normal_matrix(m);
         n.par_iter_mut()

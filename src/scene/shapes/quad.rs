@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use serde::Deserialize;
 
@@ -15,7 +15,7 @@ use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::accel::embree::TriangleBuffers;
 use crate::lights::area::EmitterDesc;
 use crate::scene::schema::TransformOp;
-use crate::scene::{LoadCtx, Mesh, Plan, transform};
+use crate::scene::{LoadCtx, Mesh, Plan, checks, transform};
 
 /// A `[[shapes]]` entry of `type = "quad"`.
 #[derive(Debug, Deserialize)]
@@ -41,11 +41,13 @@ impl BuildShape for Desc {
             [1.0, 1.0, 0.0],
             [-1.0, 1.0, 0.0],
         ]);
+        transform::check(&self.transform, "transform").context(what.to_string())?;
         let m = cx.world * transform::compose(&self.transform);
         let pos: Vec<[f32; 3]> = v
             .iter()
             .map(|p| m.transform_point3(Vec3::from(*p)).to_array())
             .collect();
+        checks::positions(&format!("{what}: the quad (after the transforms)"), &pos)?;
         let uvs: Arc<[Vec2]> = Arc::new([
             Vec2::new(0.0, 0.0),
             Vec2::new(1.0, 0.0),

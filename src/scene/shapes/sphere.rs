@@ -2,9 +2,11 @@
 //! its `transform` (similarities only); with an `[shapes.emitter]` it is a sphere light
 //! (`src/lights/sphere.rs`).
 //!
-//! Parameters: `center = [0, 0, 0]`, `radius = 1`, `material`, `transform`, `emitter`.
+//! Parameters: `center = [0, 0, 0]`, `radius = 1`, `material`, `transform`, `emitter`. The
+//! centre and radius after every transform must lie within the coordinate range
+//! (`crate::limits`).
 
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use glam::Vec3;
 use serde::Deserialize;
 
@@ -14,7 +16,7 @@ use crate::lights::area::EmitterDesc;
 use crate::lights::{Light, SphereLight, SphereSampling};
 use crate::materials::ColorDesc;
 use crate::scene::schema::TransformOp;
-use crate::scene::{LoadCtx, Plan, transform};
+use crate::scene::{LoadCtx, Plan, checks, transform};
 
 /// A `[[shapes]]` entry of `type = "sphere"`.
 #[derive(Debug, Deserialize)]
@@ -44,15 +46,22 @@ impl BuildShape for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
+        transform::check(&self.transform, "transform").context(what.to_string())?;
         let m = cx.world * transform::compose(&self.transform);
         let center = m.transform_point3(Vec3::from(self.center));
         // A sphere stays a sphere under similarity transforms only.
         let scale = transform::uniform_scale(&m)
-            .ok_or_else(|| anyhow!("{what}: a sphere's transform must scale uniformly"))?;
+            .with_context(|| format!("{what}: a sphere's transform"))?;
         let radius = self.radius * scale;
         if radius.is_nan() || radius <= 0.0 {
             bail!("{what}: field `radius` must be positive, got {radius}");
         }
+        let (c, r) = (
+            "center (after the transforms)",
+            "radius (after the transforms)",
+        );
+        checks::point(c, center).context(what.to_string())?;
+        checks::length(r, radius).context(what.to_string())?;
         let light = match &self.emitter {
             None => None,
             Some(e) => Some(sphere_light(e, center, radius, cx, what)?),
@@ -89,6 +98,7 @@ fn sphere_light(
     if e.two_sided {
         bail!("{what}: a sphere light emits outwards only (`two_sided` is for meshes)");
     }
+    e.check().context(what.to_string())?;
     let radiance = Vec3::from(*c) * e.emission_scale;
     let light = SphereLight::new(center, radius, radiance, sampling);
     Ok((Light::Sphere(light), name))
