@@ -884,8 +884,10 @@ fn part_cmd(
         )?;
     }
     // A part (or checkpointed render) short of its samples, stopped by a signal or `--time`,
-    // exits 3 so that a dependent merge (Slurm `afterok`) does not start.
-    Ok(if m.complete() { 0 } else { EXIT_STOPPED })
+    // exits 3 so that a dependent merge (Slurm `afterok`) does not start. A whole render that
+    // met its `--target-relmse` is complete: its image is written.
+    let done = m.complete() || (args.part.is_none() && target_met);
+    Ok(if done { 0 } else { EXIT_STOPPED })
 }
 
 fn merge_cmd(args: MergeArgs) -> Result<()> {

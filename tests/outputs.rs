@@ -30,6 +30,14 @@ fn ok(args: &[&str]) -> String {
     err
 }
 
+/// Exit 3: stopped early with the work saved.
+fn stopped(args: &[&str]) -> String {
+    let out = luz(args);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(3), "luz {args:?}: {err}");
+    err
+}
+
 fn fails_with(args: &[&str], needle: &str) {
     let out = luz(args);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -615,9 +623,10 @@ fn cli_target_stop_records_the_estimate_and_resumes_to_the_same_stop() {
     let spp: u32 = meta["spp"].parse().unwrap();
     assert_eq!(meta["target_stop_spp"], spp.to_string());
     assert_eq!(target::next_scheduled(spp), spp);
-    // Killed early (a time budget of 0 s ends after the first pass), then resumed.
+    // Killed early (a time budget of 0 s ends after the first pass), then resumed. A
+    // `--checkpoint` render stopped by `--time` before its spp exits 3 (work saved).
     let out = dir.join("resumed.exr");
-    ok(&[
+    stopped(&[
         "render",
         &sc,
         "-o",

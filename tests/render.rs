@@ -244,7 +244,8 @@ fn ctrl_c_writes_the_image_with_its_true_sample_count() {
     // SAFETY: sending SIGINT to our own child process, which is alive (not yet waited for).
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     let status = child.wait().unwrap();
-    assert!(status.success(), "{status:?}");
+    // Exit 3: stopped early by the first Ctrl-C, the work so far saved (README, exit codes).
+    assert_eq!(status.code(), Some(3), "{status:?}");
     let (img, meta) = luz::output::read_exr(&out).unwrap();
     let spp: u32 = meta["spp"].parse().unwrap();
     assert!((1..1_000_000).contains(&spp), "spp {spp}");
