@@ -23,7 +23,14 @@ use luz::sampling::warp::uniform_triangle;
 
 const N: usize = 1_000_000;
 /// χ² cases a correct light must pass (Šidák over all of them, including the real map's).
-const N_PASS_TESTS: usize = 17;
+const N_PASS_TESTS: usize = 33;
+
+/// The env-map strategies that sample from the map's luminance.
+const MAP_STRATEGIES: [EnvSampling; 3] = [
+    EnvSampling::Importance,
+    EnvSampling::Compensated,
+    EnvSampling::Table,
+];
 
 fn alpha() -> f64 {
     sidak_alpha(0.01, N_PASS_TESTS)
@@ -570,45 +577,60 @@ fn area_mutation_missing_selection_pmf_is_caught() {
 
 // ------------------------------------------------------------ env: χ² (must pass)
 
+/// Chart cells are the map's texels; an even `sub` puts the warp's kinks (texel centres) on
+/// sub-cell edges, so the midpoint masses are exact for the bilinear warp as for the table.
 #[test]
 fn env_chart_chi2_cases() {
-    let hot = env(hot_texel_map(), EnvSampling::Importance);
-    env_chart_chi2("env importance, hot texel (chart 8×4)", &hot, 8, 4, 4, 61)
+    for (k, sampling) in MAP_STRATEGIES.into_iter().enumerate() {
+        let s = sampling.name();
+        let seed = 61 + 10 * k as u64;
+        let hot = env(hot_texel_map(), sampling);
+        env_chart_chi2(
+            &format!("env {s}, hot texel (chart 8×4)"),
+            &hot,
+            8,
+            4,
+            4,
+            seed,
+        )
         .assert_passes("hot texel", alpha());
-    let flat = env(image(8, 4, |_, _| [1.0; 3]), EnvSampling::Importance);
-    env_chart_chi2(
-        "env importance, constant image (chart 8×4)",
-        &flat,
-        8,
-        4,
-        4,
-        62,
-    )
-    .assert_passes("constant image", alpha());
-    let t32 = env(three_by_two(), EnvSampling::Importance);
-    env_chart_chi2("env importance, 3×2 map (chart 3×2)", &t32, 3, 2, 4, 63)
+        let flat = env(image(8, 4, |_, _| [1.0; 3]), sampling);
+        let name = format!("env {s}, constant image (chart 8×4)");
+        env_chart_chi2(&name, &flat, 8, 4, 4, seed + 1).assert_passes("constant image", alpha());
+        let t32 = env(three_by_two(), sampling);
+        env_chart_chi2(
+            &format!("env {s}, 3×2 map (chart 3×2)"),
+            &t32,
+            3,
+            2,
+            4,
+            seed + 2,
+        )
         .assert_passes("3x2", alpha());
-    let g = env(gradient_map(), EnvSampling::Importance);
-    env_chart_chi2("env importance, gradient (chart 32×16)", &g, 32, 16, 2, 64)
-        .assert_passes("gradient chart", alpha());
+        let g = env(gradient_map(), sampling);
+        let name = format!("env {s}, gradient (chart 32×16)");
+        env_chart_chi2(&name, &g, 32, 16, 2, seed + 3).assert_passes("gradient chart", alpha());
+    }
 }
 
 #[test]
 fn env_direction_chi2_cases() {
     let c0 = ctx(Vec3::ZERO, Vec3::ZERO);
-    let g = env(gradient_map(), EnvSampling::Importance);
     // Poles on the map's poles: the density's 1/sin θ is then confined to the polar rows.
     let grid = SphericalGrid::sphere(Vec3::new(0.2, 1.0, 0.3), 24, 48);
-    env_chi2_dirs(&grid, &g, env_samples(&g, &c0, 71), |d| {
-        g.pdf_li(&c0, d, None) as f64
-    })
-    .assert_passes("env importance, gradient, directions", alpha());
-
-    let hot = env(hot_texel_map(), EnvSampling::Importance);
-    env_chi2_dirs(&grid, &hot, env_samples(&hot, &c0, 72), |d| {
-        hot.pdf_li(&c0, d, None) as f64
-    })
-    .assert_passes("env importance, hot texel, directions", alpha());
+    for (k, sampling) in MAP_STRATEGIES.into_iter().enumerate() {
+        let s = sampling.name();
+        let g = env(gradient_map(), sampling);
+        env_chi2_dirs(&grid, &g, env_samples(&g, &c0, 171 + k as u64), |d| {
+            g.pdf_li(&c0, d, None) as f64
+        })
+        .assert_passes(&format!("env {s}, gradient, directions"), alpha());
+        let hot = env(hot_texel_map(), sampling);
+        env_chi2_dirs(&grid, &hot, env_samples(&hot, &c0, 181 + k as u64), |d| {
+            hot.pdf_li(&c0, d, None) as f64
+        })
+        .assert_passes(&format!("env {s}, hot texel, directions"), alpha());
+    }
 
     let gu = env(gradient_map(), EnvSampling::Uniform);
     chi2_dirs(
@@ -656,26 +678,36 @@ fn env_real_map_chi2() {
         .iter()
         .enumerate()
     {
-        real_map_case(&ts, path, 81 + 10 * k as u64);
+        for (j, sampling) in MAP_STRATEGIES.into_iter().enumerate() {
+            real_map_case(&ts, path, sampling, 81 + 10 * k as u64 + 100 * j as u64);
+        }
     }
 }
 
-fn real_map_case(ts: &TextureSystem, path: &std::path::Path, seed: u64) {
-    let name = path.file_name().unwrap().to_string_lossy().into_owned();
-    let l = EnvMap::from_file(
-        ts,
-        path,
-        Mat3::IDENTITY,
-        1.0,
-        EnvSampling::Importance,
-        EnvTable::default(),
-    )
-    .unwrap();
-    let (tw, th) = l.distribution().unwrap().resolution();
-    eprintln!("{}: table {tw}×{th}", path.display());
-    // Chart 64×32 cells, each tiled exactly by table cells (sub-cells at table resolution).
+/// The resolution of the table, or (for the warps) of the map, whose cells tile the chart.
+fn sampler_resolution(l: &EnvMap, map: (usize, usize)) -> (usize, usize) {
+    match l.distribution() {
+        Some(d) => d.resolution(),
+        None => map,
+    }
+}
+
+fn real_map_case(ts: &TextureSystem, path: &std::path::Path, sampling: EnvSampling, seed: u64) {
+    let name = format!(
+        "{} {}",
+        path.file_name().unwrap().to_string_lossy(),
+        sampling.name()
+    );
+    let l =
+        EnvMap::from_file(ts, path, Mat3::IDENTITY, 1.0, sampling, EnvTable::default()).unwrap();
+    let img = luz::image::read_image_rgb(path).unwrap();
+    let (tw, th) = sampler_resolution(&l, (img.width, img.height));
+    eprintln!("{name}: sampler grid {tw}×{th}");
+    // Chart 64×32 cells, each tiled exactly by table cells (sub-cells at table resolution);
+    // for a warp, by half texels, whose edges hold its kinks.
     let (nu, nv) = (64, 32);
-    assert!(tw % nu == 0 && th % nv == 0, "table {tw}×{th}");
+    assert!(tw % nu == 0 && th % nv == 0, "grid {tw}×{th}");
+    let tw = if l.warp().is_some() { 2 * tw } else { tw };
     let c = ctx(Vec3::ZERO, Vec3::ZERO);
     let samples = env_samples(&l, &c, seed);
     let pts: Vec<Vec2> = samples
@@ -684,7 +716,7 @@ fn real_map_case(ts: &TextureSystem, path: &std::path::Path, seed: u64) {
         .collect();
     let m = chart_masses(&l, nu, nv, tw / nu, &|d| l.pdf_li(&c, d, None) as f64);
     let r = chi2_chart_mass(&pts, |iu, iv| m[iv * nu + iu], nu, nv);
-    r.assert_passes(&format!("env importance, {name} (chart 64×32)"), alpha());
+    r.assert_passes(&format!("env {name} (chart 64×32)"), alpha());
     // Filtered radiance > 0 ⇒ pdf > 0, on a dense set of directions.
     for i in 0..200_000 {
         let d = luz::sampling::warp::uniform_sphere(u2(seed + 1, i));
@@ -725,35 +757,39 @@ fn env_consistency_and_normalisation() {
         ("gradient", gradient_map()),
         ("3x2", three_by_two()),
     ] {
-        let l = env(img.clone(), EnvSampling::Importance);
-        let (tw, th) = l.distribution().unwrap().resolution();
-        for i in 0..200_000 {
-            let Some(s) = l.sample_li(&c0, u2(91, i)) else {
-                continue;
-            };
-            assert!(s.pdf.is_finite() && s.pdf > 0.0 && (s.radiance / s.pdf).is_finite());
-            let q = l.pdf_li(&c0, s.wi, None);
-            assert!(
-                (q - s.pdf).abs() <= 1e-4 * s.pdf,
-                "{name}: {} vs {q}",
-                s.pdf
-            );
-            assert!(s.dist.is_infinite());
-            assert!(
-                (s.radiance - l.le(s.wi)).abs().max_element() <= 1e-5 * s.radiance.max_element()
-            );
-        }
-        let total: f64 = chart_masses(&l, tw, th, 4, &|d| l.pdf_li(&c0, d, None) as f64)
-            .iter()
-            .sum();
-        eprintln!("env {name}: ∫ pdf dω = {total:.6}");
-        assert!((total - 1.0).abs() < 1e-4, "{name}: ∫ pdf = {total}");
-        // Filtered radiance > 0 ⇒ pdf > 0 (dense directions).
-        for i in 0..200_000 {
-            let d = luz::sampling::warp::uniform_sphere(u2(92, i));
-            let lt = l.to_local(d);
-            if l.le(d).max_element() > 0.0 && (lt.x * lt.x + lt.z * lt.z) > 1e-6 {
-                assert!(l.pdf_li(&c0, d, None) > 0.0, "{name}: pdf 0 where Le > 0");
+        for sampling in MAP_STRATEGIES {
+            let l = env(img.clone(), sampling);
+            let name = format!("{name} {}", sampling.name());
+            let (tw, th) = sampler_resolution(&l, (img.width, img.height));
+            for i in 0..200_000 {
+                let Some(s) = l.sample_li(&c0, u2(91, i)) else {
+                    continue;
+                };
+                assert!(s.pdf.is_finite() && s.pdf > 0.0 && (s.radiance / s.pdf).is_finite());
+                let q = l.pdf_li(&c0, s.wi, None);
+                assert!(
+                    (q - s.pdf).abs() <= 1e-4 * s.pdf,
+                    "{name}: {} vs {q}",
+                    s.pdf
+                );
+                assert!(s.dist.is_infinite());
+                assert!(
+                    (s.radiance - l.le(s.wi)).abs().max_element()
+                        <= 1e-5 * s.radiance.max_element()
+                );
+            }
+            let total: f64 = chart_masses(&l, tw, th, 4, &|d| l.pdf_li(&c0, d, None) as f64)
+                .iter()
+                .sum();
+            eprintln!("env {name}: ∫ pdf dω = {total:.6}");
+            assert!((total - 1.0).abs() < 1e-4, "{name}: ∫ pdf = {total}");
+            // Filtered radiance > 0 ⇒ pdf > 0 (dense directions).
+            for i in 0..200_000 {
+                let d = luz::sampling::warp::uniform_sphere(u2(92, i));
+                let lt = l.to_local(d);
+                if l.le(d).max_element() > 0.0 && (lt.x * lt.x + lt.z * lt.z) > 1e-6 {
+                    assert!(l.pdf_li(&c0, d, None) > 0.0, "{name}: pdf 0 where Le > 0");
+                }
             }
         }
     }
@@ -913,21 +949,79 @@ fn env_mutation_missing_sin_theta_is_caught() {
         .assert_fails("MUTANT env pdf without sin θ", alpha());
 }
 
+/// The warp's samples against the density of a warp without the half-texel column shift
+/// (vertex x at u = x/w instead of the texel centre): the χ² must reject it.
+#[test]
+fn env_mutation_warp_without_half_texel_shift_is_caught() {
+    let hot = env(hot_texel_map(), EnvSampling::Importance);
+    let c0 = ctx(Vec3::ZERO, Vec3::ZERO);
+    let shifted = |d: Vec3| {
+        let uv = dir_to_uv(hot.to_local(d));
+        let u = (uv.x + 0.5 / 8.0).rem_euclid(1.0);
+        let d2 = hot.to_world(uv_to_dir(Vec2::new(u, uv.y)));
+        hot.pdf_li(&c0, d2, None) as f64
+    };
+    let pts: Vec<Vec2> = env_samples(&hot, &c0, 125)
+        .into_iter()
+        .map(|s| s.map_or(Vec2::NAN, |d| chart_point(&hot, d)))
+        .collect();
+    let m = chart_masses(&hot, 8, 4, 4, &shifted);
+    chi2_chart_mass(&pts, |iu, iv| m[iv * 8 + iu], 8, 4)
+        .assert_fails("MUTANT warp without the half-texel shift", alpha());
+}
+
+/// The compensated warp's samples against the plain warp's density (and the reverse): the
+/// χ² tells the two densities apart, so its pass for each is about that density.
+#[test]
+fn env_mutation_compensated_against_plain_density_is_caught() {
+    let comp = env(gradient_map(), EnvSampling::Compensated);
+    let plain = env(gradient_map(), EnvSampling::Importance);
+    let c0 = ctx(Vec3::ZERO, Vec3::ZERO);
+    for (name, sampler, claimed) in [
+        ("compensated samples, plain density", &comp, &plain),
+        ("plain samples, compensated density", &plain, &comp),
+    ] {
+        let pts: Vec<Vec2> = env_samples(sampler, &c0, 126)
+            .into_iter()
+            .map(|s| s.map_or(Vec2::NAN, |d| chart_point(sampler, d)))
+            .collect();
+        let m = chart_masses(sampler, 32, 16, 2, &|d| claimed.pdf_li(&c0, d, None) as f64);
+        chi2_chart_mass(&pts, |iu, iv| m[iv * 32 + iu], 32, 16)
+            .assert_fails(&format!("MUTANT {name}"), alpha());
+    }
+}
+
 #[test]
 fn env_mutation_raw_texel_table_is_caught() {
     let raw = EnvMap::from_image(
         hot_texel_map(),
         rotation(),
         1.5,
-        EnvSampling::Importance,
+        EnvSampling::Table,
         EnvTable {
             bound: TableBound::RawTexels,
             ..EnvTable::default()
         },
     );
-    let good = env(hot_texel_map(), EnvSampling::Importance);
+    let good = env(hot_texel_map(), EnvSampling::Table);
     let c0 = ctx(Vec3::ZERO, Vec3::ZERO);
     let exact = lum(exact_integral(&good, 8, 4, 4).as_vec3());
+    for (k, sampling) in [EnvSampling::Importance, EnvSampling::Compensated]
+        .into_iter()
+        .enumerate()
+    {
+        let l = Light::EnvMap(env(hot_texel_map(), sampling));
+        let (m, se) = env_integral_mc(&l, &c0, 134 + k as u64, N);
+        eprintln!(
+            "unbiasedness, hot texel, {}: {m:.5} ± {se:.1e}",
+            sampling.name()
+        );
+        assert!(
+            (m - exact).abs() <= 4.0 * se + 1e-4 * exact,
+            "{} biased",
+            sampling.name()
+        );
+    }
     let (mg, sg) = env_integral_mc(&Light::EnvMap(good.clone()), &c0, 131, N);
     let (mr, sr) = env_integral_mc(&Light::EnvMap(raw.clone()), &c0, 132, N);
     eprintln!(
@@ -985,7 +1079,7 @@ fn env_all_shared_maps_sanitised_and_consistent() {
         eprintln!(
             "{}: table {:?}, {rejected} of 20000 samples rejected",
             path.display(),
-            l.distribution().unwrap().resolution()
+            l.distribution().map(|d| d.resolution())
         );
         assert!(rejected < 20, "{}", path.display());
     }

@@ -533,7 +533,7 @@ impl LightSource for AreaLight {
         self.sampling.name()
     }
 
-    fn built(&self) -> &'static str {
-        ", triangle alias table built"
+    fn built(&self) -> String {
+        ", triangle alias table built".into()
     }
 }

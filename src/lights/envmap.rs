@@ -4,8 +4,10 @@
 //! - `file = "sky.exr"`: the map (any format OpenImageIO reads; values are linear radiance)
 //! - `scale = 1.0` multiplies the radiance (≥ 0)
 //! - `transform = [...]`: rotation steps from the map's frame to the world
-//! - `sampling = "importance"` (default), `"cosine"` or `"uniform"`
-//! - `table = [width, height]`: resolution of the importance table (default
+//! - `sampling = "importance"` (default), `"warp"`, `"compensated"`, `"table"`, `"cosine"` or
+//!   `"uniform"`; `importance` is `compensated` when the integrator combines light and BSDF
+//!   samples by MIS (`render.strategy = "mis"`, the default) and `warp` otherwise
+//! - `table = [width, height]`: resolution of the `table` strategy's grid (default
 //!   min(w, 512) × min(h, 256)); each side at most 65536, and the table within the memory
 //!   limit (it is allocated before it is filled)
 //!
@@ -25,14 +27,27 @@
 //! Strategies ([`EnvSampling`]):
 //! - `uniform`: uniform on the sphere, p = 1/4π;
 //! - `cosine`: cosine-weighted about `ctx.n`, p = max(cos θ, 0)/π (uniform when `ctx.n` is 0);
-//! - `importance`: a [`Distribution2D`] over a `table_width × table_height` grid in (u, v).
+//! - `warp` (Mitsuba's warp): a piecewise-bilinear density ([`Bilinear2D`]) whose vertices are
+//!   the texel centres of the map's own placement, at full resolution, with value luminance ×
+//!   sin θ of the texel's row. It is periodic in u (vertex column w repeats column 0) and, for
+//!   luz's placement, constant in v in the two polar half-texel bands, exactly as the bilinear
+//!   lookup is; so it is > 0 wherever the radiance is. With Mitsuba's placement the rows on the
+//!   poles have sin θ = 0; they get the sin θ of a quarter row instead, so that radiance there
+//!   keeps a density > 0. p(ω) = warp(u, v) / (∫warp · 2π² sin θ).
+//! - `compensated`: the same warp of max(L − L̄, ε L̄) where L > 0 (0 where L = 0), L̄ the mean
+//!   luminance over the sphere and ε = [`COMPENSATION_FLOOR`] (Karlík et al. 2019, "MIS
+//!   compensation"): BSDF samples cover what is below the mean, and the floor keeps the density
+//!   > 0 wherever L > 0, so the estimator stays unbiased without them.
+//! - `table` (luz's earlier sampler, kept for comparison): a [`Distribution2D`] over a
+//!   `table_width × table_height` grid in (u, v).
 //!   Each cell holds an upper bound of the *filtered* luminance over its footprint: the max
 //!   over every texel whose bilinear support overlaps the cell (u wraps, v clamps), so no
 //!   direction with radiance > 0 has density 0. Rows are weighted by the max of sin θ over
 //!   the row's θ range (> 0 for every row). The density of a direction is
 //!   p(ω) = p(u, v) / (2π² sin θ), with sin θ of the direction itself; at the poles it is 0
-//!   and samples there are rejected. A black map has no table: `sample_li` returns `None`
-//!   and `pdf_li` 0. The table is built once, at construction, and only for `importance`.
+//!   and samples there are rejected. A black map has no table or warp: `sample_li` returns
+//!   `None` and `pdf_li` 0. The table or warp is built once, at construction, and only for its
+//!   strategy.
 //!
 //! Bad texels: negative values are clamped to 0 and NaN/Inf replaced by 0 when the image is
 //! read (a warning on stderr counts them and names the file and the first bad texel); lookups
@@ -54,8 +69,8 @@ use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb, luminance};
 use crate::image::{ImageError, ImageF32, Texture, TextureSystem, Wrap, read_image_rgb};
-use crate::sampling::Distribution2D;
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
+use crate::sampling::{Bilinear2D, Distribution2D};
 use anyhow::{Context, Result, anyhow, bail};
 use glam::Mat4;
 use serde::Deserialize;
@@ -96,12 +111,13 @@ impl BuildLight for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light> {
-        let sampling = match cx.sampling(name, "envmap", &self.sampling).as_deref() {
-            None => EnvSampling::Importance,
-            Some(n) => EnvSampling::from_name(n).ok_or_else(|| {
-                anyhow!("envmap sampling `{n}` is not one of importance, cosine, uniform")
-            })?,
-        };
+        let n = cx.sampling(name, "envmap", &self.sampling);
+        let n = n.as_deref().unwrap_or("importance");
+        let sampling = EnvSampling::from_name(n, cx.bsdf_mis).ok_or_else(|| {
+            anyhow!(
+                "envmap sampling `{n}` is not one of importance, warp, compensated, table, cosine, uniform"
+            )
+        })?;
         checks::non_negative("scale", self.scale)?;
         transform::check(&self.transform, "transform")?;
         self.check_table()?;
@@ -138,21 +154,31 @@ impl Desc {
     }
 }
 
-/// Sampling strategy of an environment light (scene names `"uniform"`, `"cosine"`,
-/// `"importance"`).
+/// Sampling strategy of an environment light (scene names above).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum EnvSampling {
     Uniform,
     Cosine,
+    /// The piecewise-constant table of per-cell maxima (scene name `table`).
+    Table,
+    /// The piecewise-bilinear warp of L sin θ (scene name `warp`).
     #[default]
     Importance,
+    /// The warp of the MIS-compensated luminance (scene name `compensated`).
+    Compensated,
 }
 
 impl EnvSampling {
-    pub fn from_name(name: &str) -> Option<Self> {
+    /// The strategy a scene name selects; `importance` resolves by whether BSDF samples are
+    /// combined with light samples by MIS.
+    pub fn from_name(name: &str, bsdf_mis: bool) -> Option<Self> {
         match name {
             "uniform" => Some(EnvSampling::Uniform),
             "cosine" => Some(EnvSampling::Cosine),
+            "table" => Some(EnvSampling::Table),
+            "warp" => Some(EnvSampling::Importance),
+            "compensated" => Some(EnvSampling::Compensated),
+            "importance" if bsdf_mis => Some(EnvSampling::Compensated),
             "importance" => Some(EnvSampling::Importance),
             _ => None,
         }
@@ -161,10 +187,18 @@ impl EnvSampling {
         match self {
             EnvSampling::Uniform => "uniform",
             EnvSampling::Cosine => "cosine",
-            EnvSampling::Importance => "importance",
+            EnvSampling::Table => "table",
+            EnvSampling::Importance => "warp",
+            EnvSampling::Compensated => "compensated",
         }
     }
+    fn is_warp(self) -> bool {
+        matches!(self, EnvSampling::Importance | EnvSampling::Compensated)
+    }
 }
+
+/// ε of the compensated warp: the density's floor, ε × the mean luminance, where L > 0.
+pub const COMPENSATION_FLOOR: f32 = 0.05;
 
 /// How each importance-table cell bounds the radiance over it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -226,8 +260,12 @@ pub struct EnvMap {
     to_local: Mat3,
     scale: f32,
     sampling: EnvSampling,
-    /// `Some` iff `sampling` is importance and the map is not black.
+    /// `Some` iff `sampling` is `table` and the map is not black.
     distribution: Option<Arc<Distribution2D>>,
+    /// `Some` iff `sampling` is a warp and the map is not black.
+    warp: Option<Arc<EnvWarp>>,
+    /// Seconds spent building the table or warp (for the `-v` line).
+    sampler_build_s: f64,
     /// ∫ L dω over the sphere (RGB, before `scale`).
     integral: Rgb,
     rows: RowPlacement,
@@ -385,6 +423,91 @@ pub fn importance_weights_placed(
     out
 }
 
+/// The warp strategies' density over the chart, in the shifted coordinate u′ = u − ½/w (mod 1)
+/// that puts texel column x at u′ = x/w.
+#[derive(Clone, Debug)]
+pub struct EnvWarp {
+    dist: Bilinear2D,
+    u_shift: f32,
+}
+
+impl EnvWarp {
+    /// The warp of a sanitised image for a row placement; `compensate` subtracts the mean.
+    /// `None` for a black map.
+    pub fn new(img: &ImageF32, rows: RowPlacement, compensate: bool) -> Option<Self> {
+        let (w, h) = (img.width, img.height);
+        let lum: Vec<f32> = img.rgb.iter().map(|p| luminance(Vec3::from(*p))).collect();
+        let lum = if compensate {
+            let mean = luminance(sphere_integral(img)) / (4.0 * PI);
+            let floor = COMPENSATION_FLOOR * mean;
+            lum.iter()
+                .map(|&l| if l > 0.0 { (l - mean).max(floor) } else { 0.0 })
+                .collect()
+        } else {
+            lum
+        };
+        let (knots, rows, sin) = warp_rows(rows, h);
+        let nu = w + 1;
+        let mut values = Vec::with_capacity(nu * knots.len());
+        for (&y, &s) in rows.iter().zip(&sin) {
+            let row = &lum[y * w..(y + 1) * w];
+            values.extend(row.iter().chain(&row[..1]).map(|&l| l * s));
+        }
+        let dist = Bilinear2D::new(values, nu, knots)?;
+        Some(EnvWarp {
+            dist,
+            u_shift: 0.5 / w as f32,
+        })
+    }
+
+    /// Density in (u, v) at chart point `uv`.
+    pub fn pdf(&self, uv: Vec2) -> f32 {
+        self.dist
+            .pdf(Vec2::new((uv.x - self.u_shift).rem_euclid(1.0), uv.y))
+    }
+
+    /// A chart point drawn from [`Self::pdf`].
+    pub fn sample(&self, xi: Vec2) -> Vec2 {
+        let p = self.dist.sample(xi);
+        let u = p.x + self.u_shift;
+        Vec2::new(if u >= 1.0 { u - 1.0 } else { u }, p.y)
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.dist.memory_bytes()
+    }
+}
+
+/// The warp's row knots in v, the image row at each knot, and each knot's sin θ weight.
+fn warp_rows(rows: RowPlacement, h: usize) -> (Vec<f32>, Vec<usize>, Vec<f32>) {
+    match rows {
+        RowPlacement::Poles if h >= 2 => {
+            let n = (h - 1) as f32;
+            let pole = (0.25 * PI / n).sin();
+            let knots: Vec<f32> = (0..h).map(|y| y as f32 / n).collect();
+            let sin = (0..h)
+                .map(|y| (y as f32 / n * PI).sin().max(pole))
+                .collect();
+            (knots, (0..h).collect(), sin)
+        }
+        // Centres (or a one-row map in either placement, constant in v): row y at (y + ½)/h,
+        // and the polar bands [0, ½/h] and [1 − ½/h, 1] repeat the first and last rows.
+        _ => {
+            let mut knots = vec![0.0f32];
+            knots.extend((0..h).map(|y| (y as f32 + 0.5) / h as f32));
+            knots.push(1.0);
+            let mut idx = vec![0usize];
+            idx.extend(0..h);
+            idx.push(h - 1);
+            let sin = idx
+                .iter()
+                .map(|&y| ((y as f32 + 0.5) / h as f32 * PI).sin())
+                .collect();
+            (knots, idx, sin)
+        }
+    }
+}
+
 fn sphere_integral(img: &ImageF32) -> Rgb {
     let (w, h) = (img.width, img.height);
     let mut acc = glam::DVec3::ZERO;
@@ -410,7 +533,9 @@ impl EnvMap {
         let mut image = image;
         sanitize_image(&mut image, "in-memory environment map");
         let image = Arc::new(image);
-        let dist = (sampling == EnvSampling::Importance).then(|| Self::build_table(&image, table));
+        let t = std::time::Instant::now();
+        let (dist, warp) = Self::build_sampler(&image, sampling, table);
+        let build_s = t.elapsed().as_secs_f64();
         let integral = sphere_integral(&image);
         let height = image.height;
         Self::assemble(
@@ -418,9 +543,10 @@ impl EnvMap {
             to_world,
             scale,
             sampling,
-            dist.flatten(),
+            dist,
             integral,
         )
+        .with_warp(warp, build_s)
         .placed(table.rows, height)
     }
 
@@ -442,11 +568,9 @@ impl EnvMap {
         // its neighbours' footprints; a clean map is served by OpenImageIO.
         let mut image = read_image_rgb(path)?;
         let bad = sanitize_image(&mut image, &path.display().to_string());
-        let dist = if sampling == EnvSampling::Importance {
-            Self::build_table(&image, table)
-        } else {
-            None
-        };
+        let t = std::time::Instant::now();
+        let (dist, warp) = Self::build_sampler(&image, sampling, table);
+        let build_s = t.elapsed().as_secs_f64();
         let integral = sphere_integral(&image);
         let height = image.height;
         let source = if bad > 0 {
@@ -457,8 +581,32 @@ impl EnvMap {
         };
         Ok(
             Self::assemble(source, to_world, scale, sampling, dist, integral)
+                .with_warp(warp, build_s)
                 .placed(table.rows, height),
         )
+    }
+
+    /// The table or the warp of `sampling` (neither for uniform or cosine, or a black map).
+    fn build_sampler(
+        image: &ImageF32,
+        sampling: EnvSampling,
+        table: EnvTable,
+    ) -> (Option<Arc<Distribution2D>>, Option<Arc<EnvWarp>>) {
+        match sampling {
+            EnvSampling::Table => (Self::build_table(image, table), None),
+            EnvSampling::Importance | EnvSampling::Compensated => {
+                let compensate = sampling == EnvSampling::Compensated;
+                let warp = EnvWarp::new(image, table.rows, compensate).map(Arc::new);
+                (None, warp)
+            }
+            EnvSampling::Uniform | EnvSampling::Cosine => (None, None),
+        }
+    }
+
+    fn with_warp(mut self, warp: Option<Arc<EnvWarp>>, build_s: f64) -> Self {
+        self.warp = warp;
+        self.sampler_build_s = build_s;
+        self
     }
 
     fn build_table(image: &ImageF32, table: EnvTable) -> Option<Arc<Distribution2D>> {
@@ -493,6 +641,8 @@ impl EnvMap {
             scale,
             sampling,
             distribution,
+            warp: None,
+            sampler_build_s: 0.0,
             integral,
             rows: RowPlacement::Centres,
             height: 1,
@@ -510,6 +660,9 @@ impl EnvMap {
     }
     pub fn distribution(&self) -> Option<&Distribution2D> {
         self.distribution.as_deref()
+    }
+    pub fn warp(&self) -> Option<&EnvWarp> {
+        self.warp.as_deref()
     }
     pub fn to_local(&self, w: Vec3) -> Vec3 {
         self.to_local * w
@@ -532,6 +685,23 @@ impl EnvMap {
     pub fn radiance_integral(&self) -> Rgb {
         self.integral * self.scale
     }
+
+    /// Solid-angle density of the table or warp at local direction `l`: p(u, v)/(2π² sin θ),
+    /// with sin θ of the direction itself (0 on the poles).
+    fn chart_pdf(&self, l: Vec3) -> f32 {
+        let sin_theta = (l.x * l.x + l.z * l.z).sqrt();
+        if sin_theta.is_nan() || sin_theta <= 0.0 {
+            return 0.0;
+        }
+        let uv = dir_to_uv(l);
+        let p_uv = match (&self.distribution, &self.warp) {
+            (Some(d), _) if self.sampling == EnvSampling::Table => d.pdf(uv),
+            (_, Some(w)) if self.sampling.is_warp() => w.pdf(uv),
+            _ => return 0.0,
+        };
+        let p = p_uv / (2.0 * PI * PI * sin_theta);
+        if p.is_finite() { p } else { 0.0 }
+    }
 }
 
 impl LightSource for EnvMap {
@@ -550,10 +720,13 @@ impl LightSource for EnvMap {
                 Frame::from_normal(ctx.n.normalize()).to_world(cosine_hemisphere(u))
             }
             EnvSampling::Cosine => uniform_sphere(u),
-            EnvSampling::Importance => {
+            EnvSampling::Table => {
                 let d = self.distribution.as_ref()?;
                 let (uv, _) = d.sample_continuous(u);
                 self.to_world * uv_to_dir(uv)
+            }
+            EnvSampling::Importance | EnvSampling::Compensated => {
+                self.to_world * uv_to_dir(self.warp.as_ref()?.sample(u))
             }
         };
         let wi = wi.normalize();
@@ -571,17 +744,8 @@ impl LightSource for EnvMap {
             EnvSampling::Uniform => 1.0 / (4.0 * PI),
             EnvSampling::Cosine if ctx.n != Vec3::ZERO => ctx.n.normalize().dot(wi).max(0.0) / PI,
             EnvSampling::Cosine => 1.0 / (4.0 * PI),
-            EnvSampling::Importance => {
-                let Some(d) = &self.distribution else {
-                    return 0.0;
-                };
-                let l = self.to_local * wi;
-                let sin_theta = (l.x * l.x + l.z * l.z).sqrt();
-                if sin_theta.is_nan() || sin_theta <= 0.0 {
-                    return 0.0;
-                }
-                let p = d.pdf(dir_to_uv(l)) / (2.0 * PI * PI * sin_theta);
-                if p.is_finite() { p } else { 0.0 }
+            EnvSampling::Table | EnvSampling::Importance | EnvSampling::Compensated => {
+                self.chart_pdf(self.to_local * wi)
             }
         }
     }
@@ -594,10 +758,30 @@ impl LightSource for EnvMap {
         self.sampling().name()
     }
 
-    fn built(&self) -> &'static str {
-        match self.sampling() {
-            EnvSampling::Importance => ", importance table built",
-            EnvSampling::Uniform | EnvSampling::Cosine => ", no importance table (not needed)",
-        }
+    fn built(&self) -> String {
+        let mb = |bytes: usize| bytes as f64 / (1024.0 * 1024.0);
+        let (what, bytes) = match (self.sampling(), &self.distribution, &self.warp) {
+            (EnvSampling::Uniform | EnvSampling::Cosine, ..) => {
+                return ", no importance table (not needed)".into();
+            }
+            (EnvSampling::Table, Some(d), _) => {
+                let (w, h) = d.resolution();
+                (format!("importance table {w}×{h}"), d.memory_bytes())
+            }
+            (s, _, Some(w)) => {
+                let kind = if s == EnvSampling::Compensated {
+                    "compensated "
+                } else {
+                    ""
+                };
+                (format!("{kind}bilinear warp"), w.memory_bytes())
+            }
+            _ => return ", black map: nothing to sample".into(),
+        };
+        format!(
+            ", {what} built ({:.1} MiB, {:.3} s)",
+            mb(bytes),
+            self.sampler_build_s
+        )
     }
 }

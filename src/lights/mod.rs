@@ -227,8 +227,8 @@ pub trait LightSource {
     }
 
     /// What loading built for the light's sampling, for its `-v` line (e.g. a table).
-    fn built(&self) -> &'static str {
-        ""
+    fn built(&self) -> String {
+        String::new()
     }
 }
 
@@ -285,7 +285,7 @@ macro_rules! lights {
             }
 
             /// See [`LightSource::built`].
-            pub fn built(&self) -> &'static str {
+            pub fn built(&self) -> String {
                 match self { $(Light::$variant(l) => l.built(),)* }
             }
 

@@ -202,6 +202,12 @@ impl Distribution2D {
         self.marginal.integral()
     }
 
+    /// Bytes held by the conditional and marginal tables.
+    pub fn memory_bytes(&self) -> usize {
+        let one = |d: &Distribution1D| 4 * (d.func.len() + d.cdf.len() + d.guide.len());
+        self.conditional.iter().map(one).sum::<usize>() + one(&self.marginal)
+    }
+
     /// `(nu, nv)`.
     pub fn resolution(&self) -> (usize, usize) {
         (self.conditional[0].count(), self.marginal.count())

@@ -1,6 +1,7 @@
 //! Sample warps, discrete and piecewise-constant distributions, and MIS heuristics.
 
 pub mod alias;
+pub mod bilinear;
 pub mod distribution;
 pub mod mis;
 pub mod rng;
@@ -9,6 +10,7 @@ pub mod spherical;
 pub mod warp;
 
 pub use alias::AliasTable;
+pub use bilinear::Bilinear2D;
 pub use distribution::{Distribution1D, Distribution2D};
 pub use mis::{balance_heuristic, power_heuristic};
 pub use rng::SampleStream;

@@ -44,6 +44,9 @@ pub struct LoadCtx<'a> {
     pub base: PathBuf,
     /// `--light-sampling SELECTOR=STRATEGY` overrides, by light name or type.
     pub light_sampling: &'a [String],
+    /// Whether the integrator combines light and BSDF samples by MIS (`render.strategy =
+    /// "mis"`): lights whose best sampler depends on it (the env map's compensated warp) read it.
+    pub bsdf_mis: bool,
     images: OnceCell<TextureSystem>,
     files: RefCell<Vec<PathBuf>>,
 }
@@ -54,6 +57,7 @@ impl<'a> LoadCtx<'a> {
             world,
             base: base.to_path_buf(),
             light_sampling,
+            bsdf_mis: true,
             images: OnceCell::new(),
             files: RefCell::new(Vec::new()),
         }

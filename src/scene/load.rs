@@ -18,6 +18,7 @@ use super::{
 };
 use crate::accel::embree::{self, BuildOptions};
 use crate::geometry::{RayOffset, Rgb};
+use crate::integrator::Strategy;
 use crate::lights::selection::LightSelector;
 use crate::lights::{Light, SceneSphere};
 use crate::materials::{Diffuse, Material, Texture};
@@ -222,7 +223,7 @@ pub(super) fn build(
 ) -> Result<Scene> {
     let (camera, world, camera_note) = settings::camera(&file)?;
     let resolved = format!("{file:?}");
-    let cx = LoadCtx::new(world, base, &opts.light_sampling);
+    let mut cx = LoadCtx::new(world, base, &opts.light_sampling);
     let mut plan = plan(&file, &cx);
     let (materials, material_ids) = materials(&file, &cx)?;
     let build_opts = settings::build_options(&file.render, opts.build)?;
@@ -254,6 +255,8 @@ pub(super) fn build(
     b.stats.build_s += t.elapsed().as_secs_f64();
     plan.triangles = b.triangles;
     let sphere = bounding_sphere(&accel)?;
+    let (integrator_kind, mut integrator) = settings::integrator_settings(&file.render)?;
+    cx.bsdf_mis = integrator.strategy == Strategy::Mis;
     let (mut lights, mut light_names) = (b.lights, b.light_names);
     for (i, l) in file.lights.iter().enumerate() {
         let what = format!("lights[{i}]");
@@ -264,7 +267,6 @@ pub(super) fn build(
     }
     check_light_selectors(&opts.light_sampling, &lights, &light_names)?;
 
-    let (integrator_kind, mut integrator) = settings::integrator_settings(&file.render)?;
     if let RayOffset::Scaled { scene_scale } = &mut integrator.offset {
         // The scene's size sets the near-origin offset step (f32 errors there are relative to
         // the vertices, whose magnitude is about the scene's extent).
