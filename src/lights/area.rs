@@ -4,8 +4,9 @@
 //! Parameters (scene file): an `[shapes.emitter]` table below a `quad` or `obj` shape (the
 //! mesh, in world space after its transform):
 //! - `emission = [r, g, b]` radiance (W/(m²·sr)), or `emission = { texture = "file.exr" }` on
-//!   the shape's UVs (v up: the image's top row is at v = 1; values are linear radiance)
-//! - `emission_scale = 1.0` multiplies the emission
+//!   the shape's UVs (v up: the image's top row is at v = 1; values are linear radiance);
+//!   RGB ≥ 0, texels negative or non-finite are set to 0 with a warning
+//! - `emission_scale = 1.0` (≥ 0) multiplies the emission; their product must stay finite
 //! - `two_sided = false`: a one-sided emitter emits on the side of (v1 − v0) × (v2 − v0)
 //! - `name`, and `sampling = "area"` (default) or `"spherical"` (solid-angle sampling of
 //!   triangles and rectangles, [`area_spherical`])
@@ -45,17 +46,18 @@ pub use area_spherical::AreaSampling;
 use area_spherical::Rect;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::accel::embree::TriangleBuffers;
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap};
 use crate::sampling::AliasTable;
 use crate::sampling::warp::uniform_triangle;
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use serde::Deserialize;
 
 use super::Light;
 use crate::materials::ColorDesc;
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, SceneImage, TexelRange, checks};
 
 /// What makes a shape an area light: the `[shapes.emitter]` table below a mesh shape
 /// (parameters above; below a `sphere` it makes a sphere light instead).
@@ -81,6 +83,22 @@ fn default_one() -> f32 {
 }
 
 impl EmitterDesc {
+    /// Checks the emitted radiance: RGB ≥ 0, `emission_scale` ≥ 0, and their product (the
+    /// radiance, in f32) finite.
+    pub fn check(&self) -> Result<()> {
+        checks::non_negative("emitter.emission_scale", self.emission_scale)?;
+        if let ColorDesc::Rgb(c) = &self.emission {
+            checks::emission("emitter.emission", c)?;
+            if c.iter().any(|x| !(x * self.emission_scale).is_finite()) {
+                bail!(
+                    "fields `emitter.emission` {c:?} × `emission_scale` {} overflow f32",
+                    self.emission_scale
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// The area light of a mesh (sharing its triangle and UV buffers), and its name (the
     /// emitter's, else `what`).
     pub fn area_light(
@@ -90,6 +108,7 @@ impl EmitterDesc {
         what: &str,
         cx: &LoadCtx,
     ) -> Result<(Light, String)> {
+        self.check().with_context(|| what.to_string())?;
         let name = self.name.clone().unwrap_or_else(|| what.to_string());
         let sampling = match cx.sampling(&name, "area", &self.sampling) {
             None => AreaSampling::Area,
@@ -104,18 +123,9 @@ impl EmitterDesc {
                     bail!("{what}: textured emission needs UVs, and this mesh has none");
                 }
                 let path = cx.resolve(texture);
-                cx.record(&path);
-                // Lookups clamp bad values to 0; read the image once to warn about them.
-                let mut whole = crate::image::read_image_rgb(&path)?;
-                let report = super::envmap::sanitize_texels(&mut whole);
-                match super::envmap::bad_texel_warning(&path.display().to_string(), &report) {
-                    // OpenImageIO's bilinear would spread a bad texel over its neighbours:
-                    // serve the sanitised copy instead (same convention, Rust bilinear).
-                    Some(w) => {
-                        eprintln!("{w}");
-                        EmissionTexture::InMemory(Arc::new(whole))
-                    }
-                    None => EmissionTexture::Image(cx.texture(&path)?),
+                match cx.scene_texture(&path, TexelRange::Radiance)? {
+                    SceneImage::Oiio(t) => EmissionTexture::Image(t),
+                    SceneImage::Memory(img) => EmissionTexture::InMemory(img),
                 }
             }
             ColorDesc::Bitmap(_) | ColorDesc::Checkerboard(_) => {
@@ -406,13 +416,6 @@ impl AreaLight {
         self
     }
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
-        match self.sampling {
-            AreaSampling::Area => self.sample_li_area(ctx, u),
-            AreaSampling::Spherical => self.sample_li_spherical(ctx, u),
-        }
-    }
-
     fn sample_li_area(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         let table = self.table.as_ref()?;
         let (i, pmf, ur) = table.sample(u.x);
@@ -470,15 +473,6 @@ impl AreaLight {
         })
     }
 
-    /// Density of `sample_li` for the direction `wi` that reached `hit` (triangle `hit.prim` at
-    /// `hit.p`); 0 without a hit.
-    pub fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
-        match self.sampling {
-            AreaSampling::Area => self.pdf_li_area(ctx, wi, hit),
-            AreaSampling::Spherical => self.pdf_li_spherical(ctx, wi, hit),
-        }
-    }
-
     fn pdf_li_area(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
         let Some(hit) = hit else { return 0.0 };
         let area = self.triangle_area(hit.prim);
@@ -495,9 +489,30 @@ impl AreaLight {
         let pdf = (pmf as f64 / area as f64 * d2 / cos_o) as f32;
         if pdf.is_finite() { pdf } else { 0.0 }
     }
+}
+
+impl LightSource for AreaLight {
+    const TYPE_NAME: &'static str = "area";
+    const KIND: LightKind = LightKind::Area;
+
+    fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+        match self.sampling {
+            AreaSampling::Area => self.sample_li_area(ctx, u),
+            AreaSampling::Spherical => self.sample_li_spherical(ctx, u),
+        }
+    }
+
+    /// Density of `sample_li` for the direction `wi` that reached `hit` (triangle `hit.prim` at
+    /// `hit.p`); 0 without a hit.
+    fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32 {
+        match self.sampling {
+            AreaSampling::Area => self.pdf_li_area(ctx, wi, hit),
+            AreaSampling::Spherical => self.pdf_li_spherical(ctx, wi, hit),
+        }
+    }
 
     /// Radiance leaving the surface point `hit` towards `w` (pointing away from the surface).
-    pub fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
+    fn l(&self, hit: &EmitterHit, w: Vec3) -> Rgb {
         if hit.prim as usize >= self.areas.len() {
             return Rgb::ZERO;
         }
@@ -512,8 +527,16 @@ impl AreaLight {
         }
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
         std::f32::consts::PI * sides * self.total_area * self.scale * self.mean_emission
+    }
+
+    fn strategy_name(&self) -> &'static str {
+        self.sampling.name()
+    }
+
+    fn built(&self) -> String {
+        ", triangle alias table built".into()
     }
 }

@@ -3,7 +3,7 @@
 //! Parameters (scene file):
 //! - `direction = [x, y, z]`: the direction the light TRAVELS (need not be unit), or
 //!   `from = [x, y, z]` and `to = [x, y, z]` (travels from `from` towards `to`)
-//! - `irradiance = [r, g, b]`: E (W/m²) on a surface facing the light
+//! - `irradiance = [r, g, b]`: E (W/m²) on a surface facing the light, ≥ 0
 //!
 //! ```toml
 //! [[lights]]
@@ -22,12 +22,13 @@ use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, bail};
 use serde::Deserialize;
 
 use super::{BuildLight, Light};
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, checks};
 
 /// Distance of the stand-in `p_light` along `wi`.
 pub const FAR: f32 = 1e30;
@@ -60,6 +61,7 @@ impl BuildLight for Desc {
         if dir.length_squared() == 0.0 {
             bail!("the light's direction has zero length");
         }
+        checks::emission("irradiance", &self.irradiance)?;
         let irradiance = Vec3::from(self.irradiance);
         Ok(Light::Directional(DirectionalLight::new(dir, irradiance)))
     }
@@ -86,8 +88,13 @@ impl DirectionalLight {
     pub fn from_to(from: Vec3, to: Vec3, irradiance: Rgb) -> Self {
         Self::new(to - from, irradiance)
     }
+}
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
+impl LightSource for DirectionalLight {
+    const TYPE_NAME: &'static str = "directional";
+    const KIND: LightKind = LightKind::DeltaDirection;
+
+    fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
         let wi = -self.direction;
         Some(LightSample {
             radiance: self.irradiance,
@@ -100,11 +107,11 @@ impl DirectionalLight {
         })
     }
 
-    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         0.0
     }
 
-    pub fn phi(&self, sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, sphere: &SceneSphere) -> Rgb {
         self.irradiance * (PI * sphere.radius * sphere.radius)
     }
 }

@@ -1,8 +1,9 @@
 //! Line-segment light: a thin, isotropically emitting segment (a neon tube seen from afar).
 //!
 //! Parameters (scene file):
-//! - `p0 = [x, y, z]`, `p1 = [x, y, z]`: the endpoints
-//! - `intensity = [r, g, b]`: intensity per unit length I (W/(sr·m))
+//! - `p0 = [x, y, z]`, `p1 = [x, y, z]`: the endpoints (distinct after `world`, within the
+//!   coordinate range)
+//! - `intensity = [r, g, b]`: intensity per unit length I (W/(sr·m)), ≥ 0
 //! - `sampling = "angle"` (default) or `"uniform"` ([`LineSampling`])
 //!
 //! ```toml
@@ -36,12 +37,13 @@ use glam::{DVec3, Vec2, Vec3};
 use std::f32::consts::PI;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
 
 use super::{BuildLight, Light};
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "line"` (parameters above).
 #[derive(Debug, Deserialize)]
@@ -66,12 +68,18 @@ impl BuildLight for Desc {
             Some(n) => LineSampling::from_name(n)
                 .ok_or_else(|| anyhow!("line light sampling `{n}` is not one of angle, uniform"))?,
         };
-        if self.p0 == self.p1 {
+        checks::emission("intensity", &self.intensity)?;
+        let p0 = cx.world.transform_point3(Vec3::from(self.p0));
+        let p1 = cx.world.transform_point3(Vec3::from(self.p1));
+        checks::point("p0", p0)?;
+        checks::point("p1", p1)?;
+        // Compared after the transform: a huge translation can merge distinct endpoints.
+        if p0 == p1 {
             bail!("the line light's endpoints coincide");
         }
         Ok(Light::Line(LineLight::new(
-            cx.world.transform_point3(Vec3::from(self.p0)),
-            cx.world.transform_point3(Vec3::from(self.p1)),
+            p0,
+            p1,
             Vec3::from(self.intensity),
             sampling,
         )))
@@ -216,8 +224,13 @@ impl LineLight {
             Self::pdf_t_of(&g, t)
         }
     }
+}
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
+impl LightSource for LineLight {
+    const TYPE_NAME: &'static str = "line";
+    const KIND: LightKind = LightKind::DeltaLine;
+
+    fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         let (t, pdf_t) = self.sample_t(ctx.p, u.x)?;
         let (a, b) = (self.p0.as_dvec3(), self.p1.as_dvec3());
         let x: DVec3 = a + t * (b - a);
@@ -244,12 +257,16 @@ impl LineLight {
         })
     }
 
-    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         0.0
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         self.intensity * (self.length() as f32 * 4.0 * PI)
+    }
+
+    fn strategy_name(&self) -> &'static str {
+        self.sampling.name()
     }
 }
 

@@ -2,7 +2,9 @@
 //!
 //! Parameters (scene file):
 //! - `position = [x, y, z]`
-//! - `intensity = [r, g, b]` in W/sr, or `power = [r, g, b]` in W (then I = Φ / 4π)
+//! - `intensity = [r, g, b]` in W/sr, or `power = [r, g, b]` in W (then I = Φ / 4π); ≥ 0
+//!
+//! The position (after `world`) must lie within the coordinate range (`crate::limits`).
 //!
 //! ```toml
 //! [[lights]]
@@ -17,12 +19,13 @@
 use glam::{Vec2, Vec3};
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
+use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, bail};
 use serde::Deserialize;
 
 use super::{BuildLight, Light};
-use crate::scene::LoadCtx;
+use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "point"` (parameters above).
 #[derive(Debug, Deserialize)]
@@ -41,6 +44,12 @@ impl BuildLight for Desc {
 
     fn build(&self, cx: &LoadCtx, _name: &str) -> Result<Light> {
         let position = cx.world.transform_point3(Vec3::from(self.position));
+        checks::point("position", position)?;
+        for (field, v) in [("intensity", &self.intensity), ("power", &self.power)] {
+            if let Some(v) = v {
+                checks::emission(field, v)?;
+            }
+        }
         Ok(Light::Point(match (self.intensity, self.power) {
             (Some(i), None) => PointLight::new(position, Vec3::from(i)),
             (None, Some(p)) => PointLight::from_power(position, Vec3::from(p)),
@@ -67,8 +76,13 @@ impl PointLight {
     pub fn from_power(position: Vec3, power: Rgb) -> Self {
         Self::new(position, power / (4.0 * std::f32::consts::PI))
     }
+}
 
-    pub fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
+impl LightSource for PointLight {
+    const TYPE_NAME: &'static str = "point";
+    const KIND: LightKind = LightKind::DeltaPosition;
+
+    fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
         let (wi, dist, d2) = super::towards(ctx.p, self.position)?;
         let radiance = (self.intensity.as_dvec3() / d2).as_vec3();
         Some(LightSample::delta_from_point(
@@ -79,11 +93,11 @@ impl PointLight {
         ))
     }
 
-    pub fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
         0.0
     }
 
-    pub fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+    fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         4.0 * std::f32::consts::PI * self.intensity
     }
 }

@@ -45,7 +45,7 @@ impl BuildMaterial for Desc {
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
         Ok(Material::Mask(Box::new(Mask {
-            opacity: self.opacity.texture(cx)?,
+            opacity: self.opacity.reflectance("opacity", cx)?,
             nested: self.material.desc().build(cx).context("in `material`")?,
         })))
     }

@@ -130,7 +130,7 @@ impl BuildMaterial for Desc {
             specular: self
                 .specular_reflectance
                 .as_ref()
-                .map(|s| s.texture(cx))
+                .map(|s| s.reflectance("specular_reflectance", cx))
                 .transpose()?,
         }))
     }

@@ -63,12 +63,14 @@ impl BuildMaterial for Desc {
         if eta == 1.0 {
             bail!("field `ior` must differ from 1 (no interface)");
         }
-        let tint = |t: &Option<ColorDesc>| t.as_ref().map(|c| c.texture(cx)).transpose();
+        let tint = |t: &Option<ColorDesc>, field: &str| {
+            t.as_ref().map(|c| c.reflectance(field, cx)).transpose()
+        };
         Ok(Material::RoughDielectric(RoughDielectric {
             rough: self.roughness.build(cx)?,
             eta,
-            specular_reflectance: tint(&self.specular_reflectance)?,
-            specular_transmittance: tint(&self.specular_transmittance)?,
+            specular_reflectance: tint(&self.specular_reflectance, "specular_reflectance")?,
+            specular_transmittance: tint(&self.specular_transmittance, "specular_transmittance")?,
         }))
     }
 }

@@ -80,10 +80,11 @@ impl BuildMaterial for Desc {
         Ok(Material::RoughPlastic(Box::new(RoughPlastic::new(
             kind,
             check_roughness("alpha", self.alpha)?,
-            self.diffuse_reflectance.texture(cx)?,
+            self.diffuse_reflectance
+                .reflectance("diffuse_reflectance", cx)?,
             self.specular_reflectance
                 .as_ref()
-                .map(|s| s.texture(cx))
+                .map(|s| s.reflectance("specular_reflectance", cx))
                 .transpose()?,
             eta,
             self.nonlinear,

@@ -60,10 +60,11 @@ impl BuildMaterial for Desc {
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
         Ok(Material::SmoothPlastic(SmoothPlastic::new(
-            self.diffuse_reflectance.texture(cx)?,
+            self.diffuse_reflectance
+                .reflectance("diffuse_reflectance", cx)?,
             self.specular_reflectance
                 .as_ref()
-                .map(|s| s.texture(cx))
+                .map(|s| s.reflectance("specular_reflectance", cx))
                 .transpose()?,
             check_ior(self.ior)?,
             self.nonlinear,

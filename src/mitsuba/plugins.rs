@@ -7,8 +7,8 @@
 //! the `-v` notes and warnings of the conversion and the files it read (the XML files and
 //! spectra). Values outside luz's ranges (reflectances and opacities outside [0, 1]; negative
 //! emission, env-map `scale`, α, η or k) are clamped here, with a warning naming file, line
-//! and field, before the description exists; a TOML scene gets no such clamp (its
-//! description's checks refuse what they refuse, e.g. a negative α, η or k).
+//! and field, before the description exists; a TOML scene gets no such clamp: its
+//! description's checks refuse the same values.
 //!
 //! Unit changes: Mitsuba's `max_depth` counts path segments (luz's bounces + 1; −1 =
 //! unbounded); its `rr_depth` counts segments too (luz starts Russian roulette one bounce
@@ -1076,7 +1076,7 @@ fn camera_desc(m: &DMat4, x_fov: f64, resolution: [u32; 2], clip: [f64; 2]) -> R
     Ok(CameraDesc {
         from: origin.as_vec3().to_array(),
         to: (origin + forward).as_vec3().to_array(),
-        up: up.as_vec3().to_array(),
+        up: Some(up.as_vec3().to_array()),
         fov: v_fov as f32,
         resolution,
         clip: Some(clip.map(|c| c as f32)),
