@@ -5,7 +5,8 @@
 //! the opacity. Shadow rays stop at masked surfaces whatever the opacity, as Mitsuba's
 //! visibility test does (it does not look at materials), so the expectation matches Mitsuba's.
 //!
-//! Scene file (`type = "mask"`): `opacity`, a colour value read as a scalar (default 0.5), and
+//! Scene file (`type = "mask"`): `opacity`, a colour value read as a scalar (default 0.5; as
+//! RGB in [0, 1] per channel), and
 //! `material`, the nested material's table.
 //!
 //! ```toml

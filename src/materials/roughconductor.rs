@@ -13,7 +13,8 @@
 //! it, spectra already converted to RGB):
 //!
 //! * `eta = [r, g, b]` (default 0), `k = [r, g, b]` (default 1): the complex IOR, ≥ 0;
-//! * `specular_reflectance`: a colour value (tint on the Fresnel term, default none);
+//! * `specular_reflectance`: a colour value (tint on the Fresnel term, default none; as RGB in
+//!   [0, 1] per channel);
 //! * `roughness = { distribution = "beckmann" | "ggx", alpha = A }` or with `alpha_u`/`alpha_v`
 //!   ([`RoughnessDesc`], α colour values read as scalars, default α = 0.1); without
 //!   `roughness`, the smooth `conductor`.

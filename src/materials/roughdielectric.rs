@@ -10,7 +10,8 @@
 //!
 //! Scene file (`type = "mitsuba_roughdielectric"`): `ior` (interior over exterior, default
 //! Mitsuba's bk7/air; ≠ 1), `roughness` (as the conductor's, default Beckmann α = 0.1),
-//! `specular_reflectance`, `specular_transmittance` (colour values, default none).
+//! `specular_reflectance`, `specular_transmittance` (colour values, default none; as RGB in
+//! [0, 1] per channel).
 //!
 //! ```toml
 //! [materials.frosted]

@@ -17,6 +17,7 @@
 //! Scene file (`type = "mitsuba_roughplastic"`): as `mitsuba_plastic` (`diffuse_reflectance`,
 //! `specular_reflectance`, `ior` ≠ 1, `nonlinear`) plus `distribution` (`beckmann`, default,
 //! or `ggx`) and one constant `alpha` (default 0.1), Mitsuba's being isotropic and untextured.
+//! The reflectances, given as RGB, must be in [0, 1] per channel.
 //!
 //! ```toml
 //! [materials.satin]

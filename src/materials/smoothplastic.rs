@@ -12,7 +12,8 @@
 //!
 //! Scene file (`type = "mitsuba_plastic"`): `diffuse_reflectance` (colour value, default 0.5),
 //! `specular_reflectance` (default none), `ior` (interior over exterior, default Mitsuba's
-//! polypropylene/air), `nonlinear` (default false).
+//! polypropylene/air), `nonlinear` (default false). The two reflectances, given as RGB, must
+//! be in [0, 1] per channel (else refused; an XML scene's are clamped before).
 //!
 //! ```toml
 //! [materials.red]
