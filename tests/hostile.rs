@@ -264,6 +264,19 @@ fn reflectance_and_emission_ranges_in_toml_and_mtl() {
             "reflectance",
         ),
         ("type = \"plastic\"\nreflectance = [2, 2, 2]", "reflectance"),
+        // The materials Mitsuba XML loads into (an XML scene's values are clamped before).
+        (
+            "type = \"mitsuba_plastic\"\ndiffuse_reflectance = [1.5, 0.5, 0.5]",
+            "diffuse_reflectance",
+        ),
+        (
+            "type = \"mitsuba_conductor\"\nspecular_reflectance = [0.5, -0.1, 0.5]",
+            "specular_reflectance",
+        ),
+        (
+            "type = \"mask\"\nopacity = [1.2, 1.2, 1.2]\nmaterial = { type = \"diffuse\" }",
+            "opacity",
+        ),
     ] {
         let scene = format!("{CAMERA}{QUAD}material = \"m\"\n[materials.m]\n{mat}\n{LIGHT}");
         refused("refl", &scene, &[], &["material `m`", what, "[0, 1]"]);
