@@ -256,7 +256,8 @@ struct RenderArgs {
     /// Bounces before Russian roulette (default 3).
     #[arg(long)]
     rr_depth: Option<u32>,
-    /// Light selection for next-event estimation: `power` (default) or `uniform`.
+    /// Light selection for next-event estimation: `power` (default), `uniform`, `bvh` (a light
+    /// BVH) or `oracle` (tests and benchmarks: every light evaluated at every shading point).
     #[arg(long)]
     light_selection: Option<String>,
     /// Sample numbers: `independent` (default) or `sobol` (Owen-scrambled, padded per pair).

@@ -138,8 +138,10 @@ pub fn li_aov<A: AovSink>(
             for &i in &scene.infinite_lights {
                 let le = scene.lights[i].le(dir);
                 if le != Rgb::ZERO {
-                    let pdf_light =
-                        || scene.selector.pmf(i) * scene.lights[i].pdf_li(&prev.ctx, dir, None);
+                    let pdf_light = || {
+                        scene.selector.pmf_at(&scene.lights, &prev.ctx, i)
+                            * scene.lights[i].pdf_li(&prev.ctx, dir, None)
+                    };
                     l += beta * le * emission_weight(s, &prev, pdf_light);
                 }
             }
@@ -153,7 +155,7 @@ pub fn li_aov<A: AovSink>(
             let le = scene.lights[li_idx].l(&eh, wo_world);
             if le != Rgb::ZERO {
                 let pdf_light = || {
-                    scene.selector.pmf(li_idx)
+                    scene.selector.pmf_at(&scene.lights, &prev.ctx, li_idx)
                         * scene.lights[li_idx].pdf_li(&prev.ctx, dir, Some(&eh))
                 };
                 l += beta * le * emission_weight(s, &prev, pdf_light);
@@ -188,7 +190,7 @@ pub fn li_aov<A: AovSink>(
         if s.strategy != Strategy::Bsdf && !material.is_delta() {
             let u_sel = stream.next_f32();
             let u_light = stream.next_2d();
-            if let Some((i, sel_pmf, _)) = scene.selector.sample(u_sel) {
+            if let Some((i, sel_pmf)) = scene.selector.sample_at(&scene.lights, &ctx, u_sel) {
                 let light = &scene.lights[i];
                 if let Some(ls) = light.sample_li(&ctx, u_light) {
                     let wi = frame.to_local(ls.wi);

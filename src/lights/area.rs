@@ -529,6 +529,51 @@ impl LightSource for AreaLight {
         std::f32::consts::PI * sides * self.total_area * self.scale * self.mean_emission
     }
 
+    /// The box of the non-degenerate triangles, and the cone of their normals about the
+    /// area-weighted mean normal (the whole sphere when they cancel out).
+    fn bounds(&self) -> Option<super::LightBounds> {
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        let mut sum = DVec3::ZERO;
+        for (i, (&a, &n)) in self.areas.iter().zip(&self.normals).enumerate() {
+            if a > 0.0 {
+                for v in self.mesh.triangle(i as u32) {
+                    (lo, hi) = (lo.min(v), hi.max(v));
+                }
+                sum += n.as_dvec3() * a as f64;
+            }
+        }
+        if !(lo.is_finite() && hi.is_finite()) {
+            // Every triangle degenerate: no power, so never chosen (as by `power`).
+            return Some(super::LightBounds::omni(Vec3::ZERO, Vec3::ZERO, 0.0));
+        }
+        let w = sum.normalize_or_zero().as_vec3();
+        let cos_o = if w == Vec3::ZERO {
+            -1.0
+        } else {
+            let min = self
+                .areas
+                .iter()
+                .zip(&self.normals)
+                .filter(|(a, _)| **a > 0.0);
+            min.map(|(_, n)| w.dot(*n))
+                .fold(1.0f32, f32::min)
+                .clamp(-1.0, 1.0)
+        };
+        let sides = if self.two_sided { 2.0 } else { 1.0 };
+        let phi = std::f32::consts::PI * sides * self.total_area * self.scale * self.mean_emission;
+        Some(super::LightBounds {
+            min: lo,
+            max: hi,
+            phi: crate::geometry::luminance(phi),
+            w: if w == Vec3::ZERO { Vec3::Z } else { w },
+            // Normals within the cone; a little slack for the f32 normals of nearly
+            // coplanar triangles.
+            cos_theta_o: (cos_o - 1e-4).max(-1.0),
+            cos_theta_e: 0.0,
+            two_sided: self.two_sided,
+        })
+    }
+
     fn strategy_name(&self) -> &'static str {
         self.sampling.name()
     }

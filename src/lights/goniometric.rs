@@ -169,6 +169,11 @@ impl LightSource for GoniometricLight {
     fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         4.0 * PI * self.intensity * self.mean
     }
+
+    fn bounds(&self) -> Option<super::LightBounds> {
+        let phi = crate::geometry::luminance(4.0 * PI * self.intensity * self.mean);
+        Some(super::LightBounds::omni(self.position, self.position, phi))
+    }
 }
 
 /// Clarberg's equal-area map of the unit sphere onto [0, 1]²: the upper hemisphere (z ≥ 0)

@@ -265,6 +265,12 @@ impl LightSource for LineLight {
         self.intensity * (self.length() as f32 * 4.0 * PI)
     }
 
+    fn bounds(&self) -> Option<super::LightBounds> {
+        let phi = crate::geometry::luminance(self.intensity * (self.length() as f32 * 4.0 * PI));
+        let (lo, hi) = (self.p0.min(self.p1), self.p0.max(self.p1));
+        Some(super::LightBounds::omni(lo, hi, phi))
+    }
+
     fn strategy_name(&self) -> &'static str {
         self.sampling.name()
     }

@@ -3,6 +3,7 @@
 //! the integrator can weight strategies with MIS.
 
 pub mod area;
+pub mod bvh;
 pub mod constant;
 pub mod directional;
 pub mod envmap;
@@ -20,6 +21,7 @@ use serde::Deserialize;
 use crate::geometry::{Rgb, luminance};
 use crate::scene::LoadCtx;
 pub use area::{AreaLight, AreaSampling, EmissionTexture, EmitterDesc};
+pub use bvh::{LightBounds, LightBvh};
 pub use constant::ConstantEnv;
 pub use directional::DirectionalLight;
 pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
@@ -230,6 +232,12 @@ pub trait LightSource {
     fn built(&self) -> String {
         String::new()
     }
+
+    /// Where and how the light emits, for the light BVH; `None` for lights at infinity
+    /// (and the directional light), which are chosen beside the tree.
+    fn bounds(&self) -> Option<LightBounds> {
+        None
+    }
 }
 
 /// Declares `Light`, the enum of every light type, with its dispatch over [`LightSource`]: a
@@ -282,6 +290,11 @@ macro_rules! lights {
             /// See [`LightSource::strategy_name`].
             pub fn strategy_name(&self) -> &'static str {
                 match self { $(Light::$variant(l) => l.strategy_name(),)* }
+            }
+
+            /// See [`LightSource::bounds`].
+            pub fn bounds(&self) -> Option<LightBounds> {
+                match self { $(Light::$variant(l) => l.bounds(),)* }
             }
 
             /// See [`LightSource::built`].

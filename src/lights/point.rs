@@ -100,4 +100,9 @@ impl LightSource for PointLight {
     fn phi(&self, _sphere: &SceneSphere) -> Rgb {
         4.0 * std::f32::consts::PI * self.intensity
     }
+
+    fn bounds(&self) -> Option<super::LightBounds> {
+        let phi = crate::geometry::luminance(4.0 * std::f32::consts::PI * self.intensity);
+        Some(super::LightBounds::omni(self.position, self.position, phi))
+    }
 }

@@ -1,7 +1,14 @@
-//! Choosing one light among many for next-event estimation: `uniform` (every light equally)
-//! or `power` (an alias table on each light's power Φ). The probability of the choice is part
-//! of every pdf the integrator uses, for sampling and for MIS weights alike.
+//! Choosing one light among many for next-event estimation: `uniform` (every light equally),
+//! `power` (an alias table on each light's power Φ), `bvh` (a light BVH: by a bound of each
+//! light's contribution at the shading point, [`super::bvh`]) or `oracle` (for tests and
+//! benchmarks: by an estimate of each light's unoccluded contribution, every light evaluated
+//! at every shading point). The probability of the choice is part of every pdf the
+//! integrator uses, for sampling and for MIS weights alike.
 
+use glam::Vec2;
+
+use super::bvh::LightBvh;
+use super::{Light, LightSampleContext};
 use crate::sampling::AliasTable;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -9,6 +16,8 @@ pub enum Selection {
     Uniform,
     #[default]
     Power,
+    Bvh,
+    Oracle,
 }
 
 impl Selection {
@@ -16,8 +25,22 @@ impl Selection {
         match name {
             "uniform" => Some(Selection::Uniform),
             "power" => Some(Selection::Power),
+            "bvh" => Some(Selection::Bvh),
+            "oracle" => Some(Selection::Oracle),
             _ => None,
         }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Selection::Uniform => "uniform",
+            Selection::Power => "power",
+            Selection::Bvh => "bvh",
+            Selection::Oracle => "oracle",
+        }
+    }
+    /// The choice does not depend on the shading point.
+    pub fn is_context_free(self) -> bool {
+        matches!(self, Selection::Uniform | Selection::Power)
     }
 }
 
@@ -27,15 +50,29 @@ pub struct LightSelector {
     /// `None` with uniform selection, or when no light has power (then nothing is sampled).
     alias: Option<AliasTable>,
     selection: Selection,
+    /// The tree, with `bvh` selection.
+    bvh: Option<LightBvh>,
+    /// Each light's power (the oracle's floor weighs a light with power > 0 only).
+    powers: Vec<f32>,
 }
+
+/// The oracle's floor: every light with power gets at least this share of the largest
+/// estimate, so that no light that can contribute has probability 0.
+const ORACLE_FLOOR: f64 = 1e-3;
 
 impl LightSelector {
     /// `powers[i]` is light i's Φ; lights with zero power are never chosen by `power`.
     pub fn new(powers: &[f32], selection: Selection) -> Self {
         debug_assert!(powers.iter().all(|p| p.is_finite() && *p >= 0.0));
+        // The context-dependent selections keep the power table for `pmf(i)`.
+        let selection = if selection.is_context_free() {
+            selection
+        } else {
+            Selection::Power
+        };
         let alias = match selection {
-            Selection::Power => AliasTable::new(powers),
             Selection::Uniform => None,
+            _ => AliasTable::new(powers),
         };
         let count = match (selection, &alias) {
             (Selection::Power, None) => 0,
@@ -45,7 +82,136 @@ impl LightSelector {
             count,
             alias,
             selection,
+            bvh: None,
+            powers: powers.to_vec(),
         }
+    }
+
+    /// Any selection for `lights` (`powers[i]` = light i's Φ): the BVH is built here.
+    pub fn for_lights(lights: &[Light], powers: &[f32], selection: Selection) -> Self {
+        let mut s = Self::new(powers, Selection::Power);
+        match selection {
+            Selection::Uniform | Selection::Power => return Self::new(powers, selection),
+            Selection::Bvh => {
+                let bounds: Vec<_> = lights.iter().map(|l| l.bounds()).collect();
+                s.bvh = Some(LightBvh::new(&bounds));
+            }
+            Selection::Oracle => {}
+        }
+        s.selection = selection;
+        s.count = lights.len();
+        s
+    }
+
+    pub fn selection(&self) -> Selection {
+        self.selection
+    }
+
+    /// Nodes of the light BVH (0 without one).
+    pub fn bvh_nodes(&self) -> usize {
+        self.bvh.as_ref().map_or(0, |b| b.node_count())
+    }
+
+    /// Picks a light for shading point `ctx`: (index, probability).
+    pub fn sample_at(
+        &self,
+        lights: &[Light],
+        ctx: &LightSampleContext,
+        u: f32,
+    ) -> Option<(usize, f32)> {
+        match (self.selection, &self.bvh) {
+            (Selection::Bvh, Some(b)) => b.sample(ctx, u),
+            (Selection::Oracle, _) => self.oracle_sample(lights, ctx, u),
+            _ => self.sample(u).map(|(i, p, _)| (i, p)),
+        }
+    }
+
+    /// Probability that [`Self::sample_at`] at `ctx` picks light `i`.
+    pub fn pmf_at(&self, lights: &[Light], ctx: &LightSampleContext, i: usize) -> f32 {
+        match (self.selection, &self.bvh) {
+            (Selection::Bvh, Some(b)) => b.pmf(ctx, i),
+            (Selection::Oracle, _) => {
+                let w = self.oracle_weights(lights, ctx);
+                let total: f64 = w.iter().sum();
+                if total > 0.0 && i < w.len() {
+                    (w[i] / total) as f32
+                } else {
+                    0.0
+                }
+            }
+            _ => self.pmf(i),
+        }
+    }
+
+    /// The oracle's weights: each light's unoccluded contribution at `ctx`, estimated from 16
+    /// stratified samples of its own sampler (1 for a delta light, exact), times |cos| at the
+    /// receiver; floored at [`ORACLE_FLOOR`] × the largest for lights with power.
+    fn oracle_weights(&self, lights: &[Light], ctx: &LightSampleContext) -> Vec<f64> {
+        let n = if ctx.n == glam::Vec3::ZERO {
+            glam::Vec3::ZERO
+        } else {
+            ctx.n.normalize()
+        };
+        let est: Vec<f64> = lights
+            .iter()
+            .map(|l| {
+                let m = if l.kind().is_delta() { 1 } else { 4 };
+                let mut sum = 0.0f64;
+                for k in 0..m * m {
+                    let u = Vec2::new(
+                        ((k % m) as f32 + 0.5) / m as f32,
+                        ((k / m) as f32 + 0.5) / m as f32,
+                    );
+                    if let Some(s) = l.sample_li(ctx, u)
+                        && s.pdf > 0.0
+                    {
+                        let cos = if n == glam::Vec3::ZERO {
+                            1.0
+                        } else {
+                            n.dot(s.wi).abs()
+                        };
+                        let y = crate::geometry::luminance(s.radiance) as f64;
+                        sum += y * cos as f64 / s.pdf as f64;
+                    }
+                }
+                let e = sum / (m * m) as f64;
+                if e.is_finite() { e } else { 0.0 }
+            })
+            .collect();
+        let max = est.iter().cloned().fold(0.0, f64::max);
+        est.iter()
+            .zip(&self.powers)
+            .map(|(&e, &p)| {
+                if p > 0.0 {
+                    e.max(ORACLE_FLOOR * max)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    fn oracle_sample(
+        &self,
+        lights: &[Light],
+        ctx: &LightSampleContext,
+        u: f32,
+    ) -> Option<(usize, f32)> {
+        let w = self.oracle_weights(lights, ctx);
+        let total: f64 = w.iter().sum();
+        if total.is_nan() || total <= 0.0 {
+            return None;
+        }
+        let target = u as f64 * total;
+        let mut acc = 0.0;
+        let last = w.iter().rposition(|&x| x > 0.0)?;
+        for (i, &x) in w.iter().enumerate() {
+            acc += x;
+            if x > 0.0 && (target < acc || i == last) {
+                return Some((i, (x / total) as f32));
+            }
+        }
+        None
     }
 
     pub fn is_empty(&self) -> bool {

@@ -282,6 +282,17 @@ impl LightSource for SphereLight {
         (self.radiance.as_dvec3() * (PI64 * self.area())).as_vec3()
     }
 
+    fn bounds(&self) -> Option<super::LightBounds> {
+        let phi =
+            crate::geometry::luminance((self.radiance.as_dvec3() * (PI64 * self.area())).as_vec3());
+        let r = Vec3::splat(self.radius);
+        Some(super::LightBounds::omni(
+            self.center - r,
+            self.center + r,
+            phi,
+        ))
+    }
+
     fn strategy_name(&self) -> &'static str {
         self.sampling.name()
     }

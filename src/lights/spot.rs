@@ -184,6 +184,23 @@ impl LightSource for SpotLight {
         let (cs, ce) = (self.cos_falloff_start, self.cos_falloff_end);
         self.intensity * TAU * ((1.0 - cs) + (cs - ce) / 2.0)
     }
+
+    /// pbrt-v4's spot bounds: the power of an isotropic light of the peak intensity, the
+    /// axis cone out to the falloff start, emission up to the falloff end beyond it.
+    fn bounds(&self) -> Option<super::LightBounds> {
+        let phi = crate::geometry::luminance(2.0 * TAU * self.intensity);
+        let (cs, ce) = (self.cos_falloff_start, self.cos_falloff_end);
+        let theta_e = ce.clamp(-1.0, 1.0).acos() - cs.clamp(-1.0, 1.0).acos();
+        Some(super::LightBounds {
+            min: self.position,
+            max: self.position,
+            phi,
+            w: self.direction.normalize(),
+            cos_theta_o: cs,
+            cos_theta_e: theta_e.max(0.0).cos(),
+            two_sided: false,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -280,7 +280,7 @@ pub(super) fn build(
     let selection = settings::light_selection(&file.render)?;
     let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
     check_powers(&powers, &light_names)?;
-    let selector = LightSelector::new(&powers, selection);
+    let selector = LightSelector::for_lights(&lights, &powers, selection);
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].kind().is_infinite())
         .collect();
@@ -345,15 +345,26 @@ fn log_lights(
     powers: &[f32],
     selector: &LightSelector,
 ) {
-    for (i, l) in lights.iter().enumerate() {
+    let sel = selector.selection();
+    if sel == crate::lights::selection::Selection::Bvh {
         log.push(format!(
-            "light {i} `{}`: {} ({} sampling{}), power {:.4e} W, selection pmf {:.4}",
+            "light selection: bvh, {} nodes over the bounded lights, the others beside it",
+            selector.bvh_nodes()
+        ));
+    }
+    for (i, l) in lights.iter().enumerate() {
+        let pmf = if sel.is_context_free() {
+            format!("selection pmf {:.4}", selector.pmf(i))
+        } else {
+            format!("selection by {} per shading point", sel.name())
+        };
+        log.push(format!(
+            "light {i} `{}`: {} ({} sampling{}), power {:.4e} W, {pmf}",
             names[i],
             l.type_name(),
             l.strategy_name(),
             l.built(),
             powers[i],
-            selector.pmf(i)
         ));
     }
 }

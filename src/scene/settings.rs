@@ -88,12 +88,14 @@ pub fn parse_quality(q: &str) -> Option<BuildQuality> {
     }
 }
 
-/// `render.light_selection`: `power` (default) or `uniform`.
+/// `render.light_selection`: `power` (default), `uniform`, `bvh` or `oracle`.
 pub fn light_selection(r: &schema::RenderDesc) -> Result<Selection> {
     match &r.light_selection {
         None => Ok(Selection::Power),
         Some(n) => Selection::parse(n).ok_or_else(|| {
-            anyhow!("field `render.light_selection`: `{n}` is not one of power, uniform")
+            anyhow!(
+                "field `render.light_selection`: `{n}` is not one of power, uniform, bvh, oracle"
+            )
         }),
     }
 }

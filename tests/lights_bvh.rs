@@ -1,0 +1,263 @@
+//! The light BVH (`--light-selection bvh`): its pmf is the probability of its traversal and
+//! sums to 1; it is > 0 wherever a light can contribute; and renders by `bvh` agree with
+//! `uniform` within 3 standard errors on `scenes/many_lights.toml` and on a scene of 10,000
+//! small emitters. The oracle selection is checked the same way.
+
+mod common;
+
+use common::scenes::{agree, image_mean, load_path, load_toml, render_film, repo};
+use glam::{Vec2, Vec3};
+use luz::lights::selection::{LightSelector, Selection};
+use luz::lights::{
+    AreaLight, ConstantEnv, EnvSampling, Light, LightSampleContext, PointLight, SceneSphere,
+    SphereLight, SphereSampling, SpotLight,
+};
+use luz::sampling::SampleStream;
+
+/// A mix of every bounded kind (points, spots, spheres, one- and two-sided quads, a zero-power
+/// light) and one light beside the tree (a constant environment).
+fn mixed_lights() -> Vec<Light> {
+    let mut r = SampleStream::new(7, 0, 0, 0);
+    let mut v = Vec::new();
+    for k in 0..40 {
+        let p = Vec3::new(r.next_f32(), r.next_f32(), r.next_f32()) * 20.0 - 10.0;
+        let c = Vec3::new(r.next_f32(), r.next_f32(), r.next_f32()) * 3.0 + 0.01;
+        let light = match k % 5 {
+            0 => Light::Point(PointLight::new(p, c)),
+            1 => Light::Spot(SpotLight::look_at(p, p - Vec3::Y, c, 30.0 + k as f32, 10.0)),
+            2 => Light::Sphere(SphereLight::new(
+                p,
+                0.1 + r.next_f32(),
+                c,
+                SphereSampling::default(),
+            )),
+            3 => Light::Area(AreaLight::quad(p, Vec3::X, Vec3::Z, c, false)),
+            _ => Light::Area(AreaLight::quad(p, Vec3::Y, Vec3::X * 2.0, c, true)),
+        };
+        v.push(light);
+    }
+    v.push(Light::Point(PointLight::new(Vec3::ONE, Vec3::ZERO)));
+    v.push(Light::Constant(ConstantEnv::new(
+        Vec3::splat(0.2),
+        EnvSampling::Uniform,
+    )));
+    v
+}
+
+fn selector(lights: &[Light], sel: Selection) -> LightSelector {
+    let sphere = SceneSphere {
+        center: Vec3::ZERO,
+        radius: 20.0,
+    };
+    let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
+    LightSelector::for_lights(lights, &powers, sel)
+}
+
+fn contexts(n: usize) -> Vec<LightSampleContext> {
+    let mut r = SampleStream::new(11, 0, 0, 0);
+    (0..n)
+        .map(|k| {
+            let p = Vec3::new(r.next_f32(), r.next_f32(), r.next_f32()) * 24.0 - 12.0;
+            let n = if k % 4 == 0 {
+                Vec3::ZERO
+            } else {
+                luz::sampling::warp::uniform_sphere(r.next_2d())
+            };
+            LightSampleContext { p, n }
+        })
+        .collect()
+}
+
+/// Lights whose frequency of choice at `ctx` (over `n` stratified draws) differs from
+/// `claimed(i)` by more than 2/n (plus f32 rounding); each draw's returned pmf must equal
+/// `claimed` for the drawn light, else that light counts too.
+fn frequency_mismatches(
+    s: &LightSelector,
+    lights: &[Light],
+    ctx: &LightSampleContext,
+    n: usize,
+    claimed: &dyn Fn(usize) -> f32,
+) -> usize {
+    let mut counts = vec![0usize; lights.len()];
+    let mut wrong = vec![false; lights.len()];
+    for j in 0..n {
+        let u = (j as f32 + 0.5) / n as f32;
+        let (i, p) = s.sample_at(lights, ctx, u).expect("a light is reachable");
+        wrong[i] |= p != claimed(i);
+        counts[i] += 1;
+    }
+    (0..lights.len())
+        .filter(|&i| {
+            let f = counts[i] as f64 / n as f64;
+            wrong[i] || (f - claimed(i) as f64).abs() > 2.0 / n as f64 + 1e-5
+        })
+        .count()
+}
+
+/// (a) The pmf, computed on its own, is what the traversal returns, sums to 1 over the
+/// lights, and matches the frequencies of the choices.
+#[test]
+fn bvh_pmf_is_the_traversal_probability_and_sums_to_one() {
+    let lights = mixed_lights();
+    for sel in [Selection::Bvh, Selection::Oracle] {
+        let s = selector(&lights, sel);
+        for (k, ctx) in contexts(60).iter().enumerate() {
+            let pmf = |i: usize| s.pmf_at(&lights, ctx, i);
+            let total: f64 = (0..lights.len()).map(|i| pmf(i) as f64).sum();
+            assert!(
+                (total - 1.0).abs() < 1e-5,
+                "{sel:?} ctx {k}: Σ pmf = {total}"
+            );
+            assert_eq!(pmf(lights.len() - 2), 0.0, "zero-power light");
+            let n = if sel == Selection::Bvh { 20_000 } else { 2_000 };
+            let bad = frequency_mismatches(&s, &lights, ctx, n, &pmf);
+            assert_eq!(bad, 0, "{sel:?} ctx {k}: {bad} lights off their pmf");
+        }
+    }
+}
+
+/// A planted mutation: a pmf that ignores the receiver normal (so is not the traversal's
+/// probability) is caught by the frequency check of (a).
+#[test]
+fn bvh_mutation_pmf_without_the_normal_is_caught() {
+    let lights = mixed_lights();
+    let s = selector(&lights, Selection::Bvh);
+    let ctx = LightSampleContext {
+        p: Vec3::new(0.5, -2.0, 1.0),
+        n: Vec3::new(0.2, 1.0, -0.3).normalize(),
+    };
+    let free = LightSampleContext {
+        p: ctx.p,
+        n: Vec3::ZERO,
+    };
+    let mutant = |i: usize| s.pmf_at(&lights, &free, i);
+    let bad = frequency_mismatches(&s, &lights, &ctx, 20_000, &mutant);
+    eprintln!(
+        "MUTANT pmf without the normal: {bad} of {} lights off",
+        lights.len()
+    );
+    assert!(bad > 0, "MUTANT pmf without the normal not caught");
+}
+
+/// (b) Wherever a light's sample carries radiance to the point (unoccluded, with cos > 0 at a
+/// receiver), its pmf is > 0.
+#[test]
+fn bvh_pmf_is_positive_wherever_a_light_contributes() {
+    let lights = mixed_lights();
+    let s = selector(&lights, Selection::Bvh);
+    let mut checked = 0;
+    for ctx in contexts(400) {
+        for (i, l) in lights.iter().enumerate() {
+            let reaches = (0..16).any(|k| {
+                let u = Vec2::new((k % 4) as f32 / 4.0 + 0.125, (k / 4) as f32 / 4.0 + 0.125);
+                l.sample_li(&ctx, u).is_some_and(|ls| {
+                    ls.pdf > 0.0
+                        && ls.radiance.max_element() > 0.0
+                        && (ctx.n == Vec3::ZERO || ctx.n.dot(ls.wi).abs() > 0.0)
+                })
+            });
+            if reaches {
+                checked += 1;
+                assert!(
+                    s.pmf_at(&lights, &ctx, i) > 0.0,
+                    "light {i} reaches {:?} but has pmf 0",
+                    ctx.p
+                );
+            }
+        }
+    }
+    assert!(checked > 1000, "{checked}");
+}
+
+/// (c) Mean of `bvh` vs `uniform` on many_lights.toml: within 3 standard errors.
+#[test]
+fn bvh_agrees_with_uniform_on_many_lights() {
+    let path = repo().join("scenes/many_lights.toml");
+    let mut means = Vec::new();
+    for sel in ["uniform", "bvh"] {
+        let scene = load_path(
+            &path,
+            &[
+                "camera.resolution=[64,48]",
+                &format!("render.light_selection=\"{sel}\""),
+                "render.sampler=\"independent\"",
+            ],
+        );
+        let (m, se) = image_mean(&render_film(&scene, 64, 5));
+        eprintln!("many_lights {sel}: mean {m:.5} ± {se:.5}");
+        means.push((m, se));
+    }
+    assert!(
+        agree(means[0], means[1], 3.0),
+        "bvh {:?} vs uniform {:?}",
+        means[1],
+        means[0]
+    );
+    // The BVH's noise is lower than uniform's (it is the point of it).
+    assert!(means[1].1.length() < means[0].1.length());
+}
+
+/// The scene of 10,000 small emitters: one-sided square lamps facing down, of radiance spread
+/// over four decades, on a 100 × 100 grid over a floor (generated, as text). The camera sees
+/// their unlit backs, so the image's noise is the light selection's.
+pub fn ten_thousand_emitters() -> String {
+    let mut s = String::from(
+        "[camera]\nfrom = [0.0, 14.0, 22.0]\nto = [0.0, 0.0, 0.0]\nfov = 50.0\n\
+         resolution = [64, 48]\n\n[render]\nintegrator = \"direct\"\n\n\
+         [materials.floor]\ntype = \"diffuse\"\nreflectance = [0.6, 0.6, 0.6]\n\n\
+         [[shapes]]\ntype = \"quad\"\n\
+         vertices = [[-30, 0, -30], [-30, 0, 30], [30, 0, 30], [30, 0, -30]]\n\
+         material = \"floor\"\n",
+    );
+    let mut r = SampleStream::new(3, 0, 0, 0);
+    let a = 0.06;
+    for i in 0..100 {
+        for j in 0..100 {
+            let (x, z) = (-24.75 + 0.5 * i as f32, -24.75 + 0.5 * j as f32);
+            let y = 0.1 + 0.4 * r.next_f32();
+            let e = 10f32.powf(4.0 * r.next_f32() - 2.0);
+            let c = [e, e * (0.5 + 0.5 * r.next_f32()), e * r.next_f32()];
+            // (v1 − v0) × (v2 − v0) = −Y: the lamp emits downwards.
+            s += &format!(
+                "\n[[shapes]]\ntype = \"quad\"\n\
+                 vertices = [[{x}, {y}, {z}], [{}, {y}, {z}], [{}, {y}, {}], [{x}, {y}, {}]]\n\
+                 [shapes.emitter]\nemission = [{:.5}, {:.5}, {:.5}]\n",
+                x + a,
+                x + a,
+                z + a,
+                z + a,
+                c[0],
+                c[1],
+                c[2]
+            );
+        }
+    }
+    s
+}
+
+/// (c) On 10,000 small emitters: `bvh` agrees with `uniform` within 3 standard errors.
+#[test]
+fn bvh_agrees_with_uniform_on_ten_thousand_emitters() {
+    let text = ten_thousand_emitters();
+    let mut means = Vec::new();
+    for sel in ["uniform", "bvh"] {
+        let scene = load_toml(
+            &format!("ten-thousand-{sel}"),
+            &text,
+            &[
+                &format!("render.light_selection=\"{sel}\""),
+                "render.sampler=\"independent\"",
+            ],
+        );
+        assert_eq!(scene.lights.len(), 10_000);
+        let (m, se) = image_mean(&render_film(&scene, 32, 9));
+        eprintln!("10k emitters {sel}: mean {m:.5} ± {se:.5}");
+        means.push((m, se));
+    }
+    assert!(
+        agree(means[0], means[1], 3.0),
+        "bvh {:?} vs uniform {:?}",
+        means[1],
+        means[0]
+    );
+}
