@@ -475,9 +475,14 @@ fn fuzz_cmd(a: FuzzArgs) -> Result<()> {
         return fuzz::worker_main(a.seed, &root);
     }
     if a.list {
+        use std::io::Write;
+        let mut out = std::io::stdout().lock();
         for id in 0..a.cases {
             let c = fuzz::generate(a.seed, id);
-            println!("{id}\t{}\t{:?}\t{}", c.class, c.mode, c.what);
+            // A closed pipe (`luz fuzz --list | head`) ends the listing; it is not an error.
+            if writeln!(out, "{id}\t{}\t{:?}\t{}", c.class, c.mode, c.what).is_err() {
+                break;
+            }
         }
         return Ok(());
     }

@@ -56,6 +56,22 @@ pub struct LightSelector {
     powers: Vec<f32>,
 }
 
+/// From this many lights with bounds (all but env maps, constant and directional lights) the
+/// default selection is `bvh`; below it, `power`. Measured (README, "Light selection"): the
+/// BVH wins on every scene of two or more such lights that was tried.
+pub const BVH_DEFAULT_MIN_LIGHTS: usize = 2;
+
+/// The default selection for a scene's lights: `bvh` from [`BVH_DEFAULT_MIN_LIGHTS`] bounded
+/// lights, else `power` (with one bounded light the BVH would only add its traversal).
+pub fn default_for(lights: &[Light]) -> Selection {
+    let bounded = lights.iter().filter(|l| l.bounds().is_some()).count();
+    if bounded >= BVH_DEFAULT_MIN_LIGHTS {
+        Selection::Bvh
+    } else {
+        Selection::Power
+    }
+}
+
 /// The oracle's floor: every light with power gets at least this share of the largest
 /// estimate, so that no light that can contribute has probability 0.
 const ORACLE_FLOOR: f64 = 1e-3;

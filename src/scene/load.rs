@@ -286,6 +286,7 @@ pub(super) fn build(
     let selection = settings::light_selection(&file.render)?;
     let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
     check_powers(&powers, &light_names)?;
+    let selection = selection.unwrap_or_else(|| crate::lights::selection::default_for(&lights));
     let selector = LightSelector::for_lights(&lights, &powers, selection);
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].kind().is_infinite())

@@ -94,11 +94,12 @@ pub fn parse_quality(q: &str) -> Option<BuildQuality> {
     }
 }
 
-/// `render.light_selection`: `power` (default), `uniform`, `bvh` or `oracle`.
-pub fn light_selection(r: &schema::RenderDesc) -> Result<Selection> {
+/// `render.light_selection`: `power`, `uniform`, `bvh` or `oracle`; `None` when the scene
+/// leaves it to the default ([`crate::lights::selection::default_for`]).
+pub fn light_selection(r: &schema::RenderDesc) -> Result<Option<Selection>> {
     match &r.light_selection {
-        None => Ok(Selection::Power),
-        Some(n) => Selection::parse(n).ok_or_else(|| {
+        None => Ok(None),
+        Some(n) => Selection::parse(n).map(Some).ok_or_else(|| {
             anyhow!(
                 "field `render.light_selection`: `{n}` is not one of power, uniform, bvh, oracle"
             )

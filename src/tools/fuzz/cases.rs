@@ -396,70 +396,94 @@ const TARGETED: &[(&str, &str)] = &[
 /// A case's files: (path relative to the case folder, bytes).
 type Files = Vec<(String, Vec<u8>)>;
 
+/// A file case: (class, what, files, how the scene uses the file).
+type FileCase = (&'static str, String, Files, String);
+
+fn ply_shape(f: &str) -> String {
+    format!("[[shapes]]\ntype = \"ply\"\nfile = \"{f}\"\n")
+}
+
+fn obj_shape(f: &str) -> String {
+    format!("[[shapes]]\ntype = \"obj\"\nfile = \"{f}\"\n")
+}
+
+fn tex_quad(f: &str) -> String {
+    format!(
+        "[[shapes]]\ntype = \"quad\"\nmaterial = \"fztex\"\n[materials.fztex]\ntype = \"diffuse\"\nreflectance = {{ texture = \"{f}\" }}\n"
+    )
+}
+
+fn env_light(f: &str) -> String {
+    format!("[[lights]]\ntype = \"envmap\"\nfile = \"{f}\"\n")
+}
+
+fn emit_quad(f: &str) -> String {
+    format!("[[shapes]]\ntype = \"quad\"\n[shapes.emitter]\nemission = {{ texture = \"{f}\" }}\n")
+}
+
+fn one_file(name: &str, b: Vec<u8>) -> Files {
+    vec![(name.to_string(), b)]
+}
+
 /// File cases: (class, what, files, how the scene uses the file).
-fn mesh_or_image_case(r: &mut Rng) -> (&'static str, String, Files, String) {
+fn mesh_or_image_case(r: &mut Rng) -> FileCase {
     let k = r.below(22);
-    let ply_shape = |f: &str| format!("[[shapes]]\ntype = \"ply\"\nfile = \"{f}\"\n");
-    let obj_shape = |f: &str| format!("[[shapes]]\ntype = \"obj\"\nfile = \"{f}\"\n");
-    let tex_quad = |f: &str| {
-        format!(
-            "[[shapes]]\ntype = \"quad\"\nmaterial = \"fztex\"\n[materials.fztex]\ntype = \"diffuse\"\nreflectance = {{ texture = \"{f}\" }}\n"
-        )
-    };
-    let env = |f: &str| format!("[[lights]]\ntype = \"envmap\"\nfile = \"{f}\"\n");
-    let emit_quad = |f: &str| {
-        format!(
-            "[[shapes]]\ntype = \"quad\"\n[shapes.emitter]\nemission = {{ texture = \"{f}\" }}\n"
-        )
-    };
-    let f = |name: &str, b: Vec<u8>| vec![(name.to_string(), b)];
+    if k < 11 {
+        mesh_case(k, r)
+    } else {
+        image_case(k, r)
+    }
+}
+
+/// File cases 0–10 (meshes and MTLs, mostly).
+fn mesh_case(k: usize, r: &mut Rng) -> FileCase {
     match k {
         0 => (
             "ply",
             "PLY claiming 10^12 vertices".into(),
-            f("m.ply", ply_huge_claim()),
+            one_file("m.ply", ply_huge_claim()),
             ply_shape("m.ply"),
         ),
         1 => (
             "ply",
             "PLY with a fractional index".into(),
-            f("m.ply", ply_ascii("3 0 1.5 2\n")),
+            one_file("m.ply", ply_ascii("3 0 1.5 2\n")),
             ply_shape("m.ply"),
         ),
         2 => (
             "ply",
             "PLY with index out of range".into(),
-            f("m.ply", ply_ascii("3 0 1 99\n")),
+            one_file("m.ply", ply_ascii("3 0 1 99\n")),
             ply_shape("m.ply"),
         ),
         3 => (
             "ply",
             "PLY mutated bytes".into(),
-            f("m.ply", flip_bytes(r, ply_binary())),
+            one_file("m.ply", flip_bytes(r, ply_binary())),
             ply_shape("m.ply"),
         ),
         4 => (
             "ply",
             "PLY truncated".into(),
-            f("m.ply", truncate(r, ply_binary())),
+            one_file("m.ply", truncate(r, ply_binary())),
             ply_shape("m.ply"),
         ),
         5 => (
             "ply",
             "PLY.gz with a bad CRC".into(),
-            f("m.ply.gz", gz_bad_crc(ply_binary())),
+            one_file("m.ply.gz", gz_bad_crc(ply_binary())),
             ply_shape("m.ply.gz"),
         ),
         6 => (
             "ply",
             "PLY.gz without its trailer".into(),
-            f("m.ply.gz", gz_no_trailer(ply_binary())),
+            one_file("m.ply.gz", gz_no_trailer(ply_binary())),
             ply_shape("m.ply.gz"),
         ),
         7 => (
             "ply",
             "PLY header mutated".into(),
-            f("m.ply", mutate_header(r, ply_binary())),
+            one_file("m.ply", mutate_header(r, ply_binary())),
             ply_shape("m.ply"),
         ),
         8 => (
@@ -479,16 +503,22 @@ fn mesh_or_image_case(r: &mut Rng) -> (&'static str, String, Files, String) {
             ])),
             obj_shape("m.obj"),
         ),
-        10 => (
+        _ => (
             "obj",
             "missing MTL".into(),
-            f(
+            one_file(
                 "m.obj",
                 OBJ.replace("usemtl", "mtllib gone.mtl\nusemtl")
                     .into_bytes(),
             ),
             obj_shape("m.obj"),
         ),
+    }
+}
+
+/// File cases 11–21 (images, mostly).
+fn image_case(k: usize, r: &mut Rng) -> FileCase {
+    match k {
         11 => (
             "obj",
             "garbage MTL".into(),
@@ -502,52 +532,56 @@ fn mesh_or_image_case(r: &mut Rng) -> (&'static str, String, Files, String) {
         12 => (
             "obj",
             "OBJ mutated bytes".into(),
-            f("m.obj", flip_bytes(r, OBJ.as_bytes().to_vec())),
+            one_file("m.obj", flip_bytes(r, OBJ.as_bytes().to_vec())),
             obj_shape("m.obj"),
         ),
         13 => (
             "image",
             "PNG claiming 100000² as env map".into(),
-            f("big.png", png_claim(100_000, 100_000)),
-            env("big.png"),
+            one_file("big.png", png_claim(100_000, 100_000)),
+            env_light("big.png"),
         ),
         14 => (
             "image",
             "PNG claiming 100000² as texture".into(),
-            f("big.png", png_claim(100_000, 100_000)),
+            one_file("big.png", png_claim(100_000, 100_000)),
             tex_quad("big.png"),
         ),
         15 => (
             "image",
             "HDR claiming 2e9²".into(),
-            f("big.hdr", hdr_claim()),
-            r.pick(&[env("big.hdr"), tex_quad("big.hdr")]).clone(),
+            one_file("big.hdr", hdr_claim()),
+            r.pick(&[env_light("big.hdr"), tex_quad("big.hdr")]).clone(),
         ),
         16 => (
             "image",
             "truncated PNG texture".into(),
-            f("t.png", truncate_at(small_png(), 0.6)),
+            one_file("t.png", truncate_at(small_png(), 0.6)),
             tex_quad("t.png"),
         ),
         17 => (
             "image",
             "PNG header mutated".into(),
-            f("t.png", mutate_header(r, small_png())),
-            r.pick(&[env("t.png"), tex_quad("t.png"), emit_quad("t.png")])
+            one_file("t.png", mutate_header(r, small_png())),
+            r.pick(&[env_light("t.png"), tex_quad("t.png"), emit_quad("t.png")])
                 .clone(),
         ),
         18 => (
             "image",
             "EXR with NaN and negative texels".into(),
-            f("bad.exr", bad_texel_exr()),
-            r.pick(&[env("bad.exr"), tex_quad("bad.exr"), emit_quad("bad.exr")])
-                .clone(),
+            one_file("bad.exr", bad_texel_exr()),
+            r.pick(&[
+                env_light("bad.exr"),
+                tex_quad("bad.exr"),
+                emit_quad("bad.exr"),
+            ])
+            .clone(),
         ),
         19 => (
             "image",
             "env map /dev/zero".into(),
             vec![],
-            env("/dev/zero"),
+            env_light("/dev/zero"),
         ),
         20 => (
             "image",
@@ -558,8 +592,8 @@ fn mesh_or_image_case(r: &mut Rng) -> (&'static str, String, Files, String) {
         _ => (
             "image",
             "EXR mutated bytes".into(),
-            f("m.exr", flip_bytes(r, bad_texel_exr())),
-            r.pick(&[env("m.exr"), tex_quad("m.exr")]).clone(),
+            one_file("m.exr", flip_bytes(r, bad_texel_exr())),
+            r.pick(&[env_light("m.exr"), tex_quad("m.exr")]).clone(),
         ),
     }
 }
@@ -944,279 +978,34 @@ fn scene_case(
     }
 }
 
+/// A CLI case: what it tries, its command line, the outputs it may write, the expected
+/// exit class and the signal sent.
+type CliSpec = (&'static str, Vec<String>, Vec<String>, Expect, Signal);
+
+const CLI_SCENE: &str = "scenes/cornell.toml";
+
+/// `luz render` of the small Cornell box with `extra` flags.
+fn plain(extra: &[&str]) -> Vec<String> {
+    let mut a = vec!["render", CLI_SCENE, "-o", "out/x.exr", "{MAXMEM}"];
+    a.extend_from_slice(&["--set", "camera.resolution=[12,12]"]);
+    a.extend_from_slice(extra);
+    a.iter().map(|s| s.to_string()).collect()
+}
+
+fn outs(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
 /// The command-line cases (always subprocesses: they check exit codes).
 fn cli_case(id: u64, r: &mut Rng) -> Case {
-    let scene = "scenes/cornell.toml";
     let mut files = assets();
-    files.push((scene.into(), SCENES[0].1.as_bytes().to_vec()));
-    let small = ["--set", "camera.resolution=[12,12]"];
-    let plain = |extra: &[&str]| {
-        let mut a = vec!["render", scene, "-o", "out/x.exr", "{MAXMEM}"];
-        a.extend_from_slice(&small);
-        a.extend_from_slice(extra);
-        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
-    };
-    let outs = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    files.push((CLI_SCENE.into(), SCENES[0].1.as_bytes().to_vec()));
     let k = r.below(24);
-    let (what, args, outputs, expect, signal): (&str, Vec<String>, Vec<String>, Expect, Signal) =
-        match k {
-            0 => (
-                "--spp 0",
-                plain(&["--spp", "0"]),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            1 => (
-                "--time nan",
-                plain(&["--time", "nan", "--spp", "2"]),
-                outs(&["out/x.exr", "out/x.png"]),
-                Expect::Any,
-                Signal::None,
-            ),
-            2 => (
-                "--time inf",
-                plain(&["--time", "inf", "--spp", "2"]),
-                outs(&["out/x.exr", "out/x.png"]),
-                Expect::Any,
-                Signal::None,
-            ),
-            3 => (
-                "--threads 10000",
-                plain(&["--threads", "10000", "--spp", "1"]),
-                outs(&["out/x.exr", "out/x.png"]),
-                Expect::Any,
-                Signal::None,
-            ),
-            4 => (
-                "--crop 0,0,4,4",
-                plain(&["--crop", "0,0,4,4", "--spp", "1"]),
-                outs(&["out/x.exr", "out/x.png"]),
-                Expect::Any,
-                Signal::None,
-            ),
-            5 => (
-                "--crop 8,8,4,4",
-                plain(&["--crop", "8,8,4,4", "--spp", "1"]),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            6 => (
-                "-o scene.toml",
-                [
-                    "render",
-                    scene,
-                    "-o",
-                    scene,
-                    "--spp",
-                    "1",
-                    "--set",
-                    "camera.resolution=[12,12]",
-                ]
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            7 => (
-                "-o x.jpg",
-                ["render", scene, "-o", "out/x.jpg", "--spp", "1"]
-                    .iter()
-                    .map(|s| s.to_string())
-                    .collect(),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            8 => (
-                "-o DIR/",
-                [
-                    "render",
-                    scene,
-                    "-o",
-                    "out/",
-                    "--spp",
-                    "1",
-                    "--set",
-                    "camera.resolution=[12,12]",
-                ]
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            9 => (
-                "-o unwritable",
-                [
-                    "render",
-                    scene,
-                    "-o",
-                    "/proc/luz-fuzz.exr",
-                    "--spp",
-                    "1",
-                    "--set",
-                    "camera.resolution=[12,12]",
-                ]
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            10 => (
-                "sky --width 4294967295",
-                outs(&["sky", "-o", "out/sky.exr", "--width", "4294967295"]),
-                outs(&["out/sky.exr"]),
-                Expect::Any,
-                Signal::None,
-            ),
-            11 => (
-                "sky --width 0",
-                outs(&["sky", "-o", "out/sky.exr", "--width", "0"]),
-                outs(&["out/sky.exr"]),
-                Expect::Any,
-                Signal::None,
-            ),
-            12 => (
-                "SIGTERM during a render",
-                plain(&["--spp", "100000"]),
-                outs(&["out/x.exr", "out/x.png"]),
-                Expect::Stopped,
-                Signal::TermOnce,
-            ),
-            // 1024², one thread: the second signal arrives inside the first pass.
-            13 => (
-                "two SIGTERMs",
-                outs(&[
-                    "render",
-                    scene,
-                    "-o",
-                    "out/x.exr",
-                    "{MAXMEM}",
-                    "--spp",
-                    "100000",
-                    "--threads",
-                    "1",
-                    "--set",
-                    "camera.resolution=[1024,1024]",
-                ]),
-                outs(&["out/x.exr", "out/x.png"]),
-                Expect::Forced,
-                Signal::TermTwice,
-            ),
-            14 => (
-                "--part stopped by --time 0",
-                plain(&[
-                    "--part",
-                    "0/2",
-                    "--spp",
-                    "6",
-                    "--time",
-                    "0",
-                    "-o",
-                    "out/p.exr",
-                ]),
-                outs(&["out/p.exr"]),
-                Expect::Stopped,
-                Signal::None,
-            ),
-            15 => (
-                "SIGTERM during a part",
-                plain(&["--part", "1/2", "--spp", "100000", "-o", "out/p.exr"]),
-                outs(&["out/p.exr"]),
-                Expect::Stopped,
-                Signal::TermOnce,
-            ),
-            16 => (
-                "reference --spp 0",
-                {
-                    let mut a = plain(&["--spp", "0"]);
-                    a[0] = "reference".into();
-                    a
-                },
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            17 => (
-                "diff --window",
-                outs(&[
-                    "diff",
-                    "scenes/textures/sky.exr",
-                    "scenes/textures/sky.exr",
-                    "--window",
-                    "0,0,4,4",
-                ]),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            18 => (
-                "bvh-check on a zero-size mesh",
-                {
-                    files.push((
-                        "p.obj".into(),
-                        b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n".to_vec(),
-                    ));
-                    outs(&["bvh-check", "p.obj", "--rays", "200"])
-                },
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            19 => (
-                "merge of a non-part",
-                outs(&["merge", "scenes/textures/sky.exr", "-o", "out/m.exr"]),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            20 => (
-                "--max-memory 1K",
-                plain(&["--max-memory", "1K", "--spp", "1"]),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            21 => (
-                "render a directory",
-                outs(&["render", "scenes", "-o", "out/x.exr"]),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            22 => (
-                "render /dev/zero",
-                outs(&["render", "/dev/zero", "-o", "out/x.exr"]),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-            _ => (
-                "converge --spp 0",
-                outs(&[
-                    "converge",
-                    scene,
-                    "--reference",
-                    "scenes/textures/sky.exr",
-                    "--variant",
-                    "a=",
-                    "--spp",
-                    "0",
-                    "--out",
-                    "out/c",
-                ]),
-                vec![],
-                Expect::Any,
-                Signal::None,
-            ),
-        };
+    let (what, args, outputs, expect, signal) = match k {
+        0..8 => cli_spec_a(k),
+        8..16 => cli_spec_b(k),
+        _ => cli_spec_c(k, &mut files),
+    };
     Case {
         id,
         class: "cli",
@@ -1229,6 +1018,283 @@ fn cli_case(id: u64, r: &mut Rng) -> Case {
         mode: Mode::Subprocess,
         expect,
         signal,
+    }
+}
+
+/// CLI cases: Flag values (`--spp`, `--time`, `--threads`, `--crop`, outputs).
+fn cli_spec_a(k: usize) -> CliSpec {
+    let scene = CLI_SCENE;
+    match k {
+        0 => (
+            "--spp 0",
+            plain(&["--spp", "0"]),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        1 => (
+            "--time nan",
+            plain(&["--time", "nan", "--spp", "2"]),
+            outs(&["out/x.exr", "out/x.png"]),
+            Expect::Any,
+            Signal::None,
+        ),
+        2 => (
+            "--time inf",
+            plain(&["--time", "inf", "--spp", "2"]),
+            outs(&["out/x.exr", "out/x.png"]),
+            Expect::Any,
+            Signal::None,
+        ),
+        3 => (
+            "--threads 10000",
+            plain(&["--threads", "10000", "--spp", "1"]),
+            outs(&["out/x.exr", "out/x.png"]),
+            Expect::Any,
+            Signal::None,
+        ),
+        4 => (
+            "--crop 0,0,4,4",
+            plain(&["--crop", "0,0,4,4", "--spp", "1"]),
+            outs(&["out/x.exr", "out/x.png"]),
+            Expect::Any,
+            Signal::None,
+        ),
+        5 => (
+            "--crop 8,8,4,4",
+            plain(&["--crop", "8,8,4,4", "--spp", "1"]),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        6 => (
+            "-o scene.toml",
+            [
+                "render",
+                scene,
+                "-o",
+                scene,
+                "--spp",
+                "1",
+                "--set",
+                "camera.resolution=[12,12]",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        _ => (
+            "-o x.jpg",
+            ["render", scene, "-o", "out/x.jpg", "--spp", "1"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+    }
+}
+
+/// CLI cases: More flags, `sky`, and signals.
+fn cli_spec_b(k: usize) -> CliSpec {
+    let scene = CLI_SCENE;
+    match k {
+        8 => (
+            "-o DIR/",
+            [
+                "render",
+                scene,
+                "-o",
+                "out/",
+                "--spp",
+                "1",
+                "--set",
+                "camera.resolution=[12,12]",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        9 => (
+            "-o unwritable",
+            [
+                "render",
+                scene,
+                "-o",
+                "/proc/luz-fuzz.exr",
+                "--spp",
+                "1",
+                "--set",
+                "camera.resolution=[12,12]",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        10 => (
+            "sky --width 4294967295",
+            outs(&["sky", "-o", "out/sky.exr", "--width", "4294967295"]),
+            outs(&["out/sky.exr"]),
+            Expect::Any,
+            Signal::None,
+        ),
+        11 => (
+            "sky --width 0",
+            outs(&["sky", "-o", "out/sky.exr", "--width", "0"]),
+            outs(&["out/sky.exr"]),
+            Expect::Any,
+            Signal::None,
+        ),
+        12 => (
+            "SIGTERM during a render",
+            plain(&["--spp", "100000"]),
+            outs(&["out/x.exr", "out/x.png"]),
+            Expect::Stopped,
+            Signal::TermOnce,
+        ),
+        // 1024², one thread: the second signal arrives inside the first pass.
+        13 => (
+            "two SIGTERMs",
+            outs(&[
+                "render",
+                scene,
+                "-o",
+                "out/x.exr",
+                "{MAXMEM}",
+                "--spp",
+                "100000",
+                "--threads",
+                "1",
+                "--set",
+                "camera.resolution=[1024,1024]",
+            ]),
+            outs(&["out/x.exr", "out/x.png"]),
+            Expect::Forced,
+            Signal::TermTwice,
+        ),
+        14 => (
+            "--part stopped by --time 0",
+            plain(&[
+                "--part",
+                "0/2",
+                "--spp",
+                "6",
+                "--time",
+                "0",
+                "-o",
+                "out/p.exr",
+            ]),
+            outs(&["out/p.exr"]),
+            Expect::Stopped,
+            Signal::None,
+        ),
+        _ => (
+            "SIGTERM during a part",
+            plain(&["--part", "1/2", "--spp", "100000", "-o", "out/p.exr"]),
+            outs(&["out/p.exr"]),
+            Expect::Stopped,
+            Signal::TermOnce,
+        ),
+    }
+}
+
+/// CLI cases: Other subcommands and inputs.
+fn cli_spec_c(k: usize, files: &mut Files) -> CliSpec {
+    let scene = CLI_SCENE;
+    match k {
+        16 => (
+            "reference --spp 0",
+            {
+                let mut a = plain(&["--spp", "0"]);
+                a[0] = "reference".into();
+                a
+            },
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        17 => (
+            "diff --window",
+            outs(&[
+                "diff",
+                "scenes/textures/sky.exr",
+                "scenes/textures/sky.exr",
+                "--window",
+                "0,0,4,4",
+            ]),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        18 => (
+            "bvh-check on a zero-size mesh",
+            {
+                files.push((
+                    "p.obj".into(),
+                    b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n".to_vec(),
+                ));
+                outs(&["bvh-check", "p.obj", "--rays", "200"])
+            },
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        19 => (
+            "merge of a non-part",
+            outs(&["merge", "scenes/textures/sky.exr", "-o", "out/m.exr"]),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        20 => (
+            "--max-memory 1K",
+            plain(&["--max-memory", "1K", "--spp", "1"]),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        21 => (
+            "render a directory",
+            outs(&["render", "scenes", "-o", "out/x.exr"]),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        22 => (
+            "render /dev/zero",
+            outs(&["render", "/dev/zero", "-o", "out/x.exr"]),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
+        _ => (
+            "converge --spp 0",
+            outs(&[
+                "converge",
+                scene,
+                "--reference",
+                "scenes/textures/sky.exr",
+                "--variant",
+                "a=",
+                "--spp",
+                "0",
+                "--out",
+                "out/c",
+            ]),
+            vec![],
+            Expect::Any,
+            Signal::None,
+        ),
     }
 }
 
