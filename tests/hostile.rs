@@ -644,3 +644,34 @@ fn exit_codes_and_sigterm() {
         "a plain render stopped by --time is complete"
     );
 }
+
+/// An env map whose warp (8 bytes per texel) would take the load past `--max-memory` is
+/// refused with the estimate before the warp is allocated; the same map renders with a
+/// strategy that builds nothing. (A one-channel PNG: the image's own check is then smaller
+/// than the image and its warp together.)
+#[test]
+fn env_map_warp_is_checked_against_the_memory_limit() {
+    let dir = temp_dir("hostile-warp-memory");
+    let img = image::GrayImage::from_fn(512, 256, |x, y| image::Luma([((x ^ y) & 255) as u8]));
+    img.save(dir.join("m.png")).unwrap();
+    let scene = format!(
+        "[camera]\nfrom = [0, 0, 3]\nto = [0, 0, 0]\nresolution = [8, 8]\n{QUAD}\
+         [[lights]]\ntype = \"envmap\"\nfile = \"m.png\"\n"
+    );
+    std::fs::write(dir.join("s.toml"), scene).unwrap();
+    let run = |strategy: &str| {
+        Command::new(env!("CARGO_BIN_EXE_luz"))
+            .args(["render", "s.toml", "-o", "out/x.exr", "--spp", "1"])
+            .args(["--light-sampling", &format!("envmap={strategy}")])
+            .args(["--max-memory", "2400K"])
+            .current_dir(&dir)
+            .output()
+            .expect("run luz")
+    };
+    let o = run("warp");
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("memory estimate") && e.contains("warp"), "{e}");
+    let o = run("uniform");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

@@ -579,6 +579,14 @@ impl EnvMap {
         // its neighbours' footprints; a clean map is served by OpenImageIO.
         let mut image = read_image_rgb(path)?;
         let bad = sanitize_image(&mut image, &path.display().to_string());
+        if sampling.is_warp() {
+            // The warp's vertex values and row CDFs, beside the image already held.
+            let (w, h) = (image.width as u128, image.height as u128);
+            let bytes = (w + 1) * (h + 2) * 8 + w * h * 12;
+            let what = format!("{}: environment map and its warp", path.display());
+            crate::limits::check_claim(&what, bytes)
+                .map_err(|e| ImageError::Refused(e.to_string()))?;
+        }
         let t = std::time::Instant::now();
         let (dist, warp) = Self::build_sampler(&image, sampling, table);
         let build_s = t.elapsed().as_secs_f64();
