@@ -51,6 +51,10 @@ impl DirectionCone {
     }
 }
 
+fn unit_or_zero(n: Vec3) -> Vec3 {
+    if n == Vec3::ZERO { n } else { n.normalize() }
+}
+
 fn safe_acos(x: f32) -> f32 {
     x.clamp(-1.0, 1.0).acos()
 }
@@ -154,42 +158,60 @@ impl LightBounds {
     /// point in free space), up to a common factor: pbrt-v4's `LightBounds::Importance`. It is
     /// 0 only where no emitter inside can reach p, or p cannot receive from any of them.
     pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
-        let pc = self.centroid();
-        let diag = self.max - self.min;
-        let d2 = p
-            .distance_squared(pc)
-            .max(0.5 * diag.length())
-            .max(f32::MIN_POSITIVE);
-        let to_p = p - pc;
-        let wi = if to_p.length_squared() > 0.0 {
-            to_p.normalize()
-        } else {
-            self.w
-        };
-        let mut cos_w = self.w.dot(wi);
-        if self.two_sided {
+        Derived::of(self).importance(self, p, unit_or_zero(n))
+    }
+}
+
+/// What [`LightBounds::importance`] derives from the bounds alone, computed once per node.
+#[derive(Clone, Copy, Debug)]
+struct Derived {
+    centroid: Vec3,
+    /// Half the box diagonal's length: the floor of d² (pbrt-v4's).
+    half_diag: f32,
+    /// The squared radius of the box's bounding sphere.
+    r2: f32,
+    sin_o: f32,
+}
+
+impl Derived {
+    fn of(b: &LightBounds) -> Self {
+        let diag = b.max - b.min;
+        Derived {
+            centroid: b.centroid(),
+            half_diag: 0.5 * diag.length(),
+            r2: 0.25 * diag.length_squared(),
+            sin_o: safe_sqrt(1.0 - b.cos_theta_o * b.cos_theta_o),
+        }
+    }
+
+    /// [`LightBounds::importance`] with `n` already unit (or 0).
+    #[inline]
+    fn importance(&self, b: &LightBounds, p: Vec3, n: Vec3) -> f32 {
+        let to_p = p - self.centroid;
+        let dist2 = to_p.length_squared();
+        let d2 = dist2.max(self.half_diag).max(f32::MIN_POSITIVE);
+        let wi = if dist2 > 0.0 { to_p.normalize() } else { b.w };
+        let mut cos_w = b.w.dot(wi);
+        if b.two_sided {
             cos_w = cos_w.abs();
         }
         let sin_w = safe_sqrt(1.0 - cos_w * cos_w);
         // The angle the box subtends from p: its bounding sphere's cone (all of it inside).
-        let r2 = 0.25 * diag.length_squared();
-        let dist2 = p.distance_squared(pc);
-        let cos_b = if dist2 <= r2 {
+        let cos_b = if dist2 <= self.r2 {
             -1.0
         } else {
-            safe_sqrt(1.0 - r2 / dist2)
+            safe_sqrt(1.0 - self.r2 / dist2)
         };
         let sin_b = safe_sqrt(1.0 - cos_b * cos_b);
-        let sin_o = safe_sqrt(1.0 - self.cos_theta_o * self.cos_theta_o);
-        let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
-        let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
+        let cos_x = cos_sub_clamped(sin_w, cos_w, self.sin_o, b.cos_theta_o);
+        let sin_x = sin_sub_clamped(sin_w, cos_w, self.sin_o, b.cos_theta_o);
         let cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
-        if cos_p <= self.cos_theta_e {
+        if cos_p <= b.cos_theta_e {
             return 0.0;
         }
-        let mut imp = self.phi * cos_p / d2;
+        let mut imp = b.phi * cos_p / d2;
         if n != Vec3::ZERO {
-            let cos_i = wi.dot(n.normalize()).abs();
+            let cos_i = wi.dot(n).abs();
             let sin_i = safe_sqrt(1.0 - cos_i * cos_i);
             imp *= cos_sub_clamped(sin_i, cos_i, sin_b, cos_b);
         }
@@ -204,6 +226,7 @@ impl LightBounds {
 #[derive(Clone, Copy, Debug)]
 struct Node {
     bounds: LightBounds,
+    derived: Derived,
     /// A leaf's light, or an interior node's second child (the first is the next node).
     child_or_light: u32,
     leaf: bool,
@@ -290,6 +313,7 @@ impl LightBvh {
             self.trails[light] = Some(trail);
             self.nodes.push(Node {
                 bounds,
+                derived: Derived::of(&bounds),
                 child_or_light: light as u32,
                 leaf: true,
             });
@@ -302,6 +326,7 @@ impl LightBvh {
         };
         self.nodes.push(Node {
             bounds: items[0].1,
+            derived: Derived::of(&items[0].1),
             child_or_light: 0,
             leaf: false,
         });
@@ -310,6 +335,7 @@ impl LightBvh {
         let c1 = self.build(b, trail | (1u64 << depth), depth + 1);
         let union = LightBounds::union(&self.nodes[c0].bounds, &self.nodes[c1].bounds);
         self.nodes[at].bounds = union;
+        self.nodes[at].derived = Derived::of(&union);
         self.nodes[at].child_or_light = c1 as u32;
         at
     }
@@ -327,17 +353,16 @@ impl LightBvh {
     /// children's importances decide; when both are 0 (their tighter bounds exclude `ctx`
     /// though their parent's did not), their powers do, so that every traversal ends in a
     /// light and the pmf sums to 1 (such a light then contributes 0).
-    fn first_child_p(&self, at: usize, ctx: &LightSampleContext) -> (f64, usize) {
+    /// `n` is the context's normal made unit once per traversal (or 0).
+    fn first_child_p(&self, at: usize, p: Vec3, n: Vec3) -> (f64, usize) {
         let c1 = self.nodes[at].child_or_light as usize;
-        let (b0, b1) = (&self.nodes[at + 1].bounds, &self.nodes[c1].bounds);
-        let (i0, i1) = (
-            b0.importance(ctx.p, ctx.n) as f64,
-            b1.importance(ctx.p, ctx.n) as f64,
-        );
+        let (a, b) = (&self.nodes[at + 1], &self.nodes[c1]);
+        let i0 = a.derived.importance(&a.bounds, p, n) as f64;
+        let i1 = b.derived.importance(&b.bounds, p, n) as f64;
         let p0 = if i0 + i1 > 0.0 {
             i0 / (i0 + i1)
         } else {
-            b0.phi as f64 / (b0.phi as f64 + b1.phi as f64)
+            a.bounds.phi as f64 / (a.bounds.phi as f64 + b.bounds.phi as f64)
         };
         (p0, c1)
     }
@@ -356,13 +381,14 @@ impl LightBvh {
         }
         let mut u = ((u - p_inf) / p_tree).clamp(0.0, crate::sampling::ONE_MINUS_EPSILON) as f64;
         let mut pmf = p_tree as f64;
+        let n = unit_or_zero(ctx.n);
         let mut at = 0;
         loop {
             let node = &self.nodes[at];
             if node.leaf {
                 return Some((node.child_or_light as usize, pmf as f32));
             }
-            let (p0, c1) = self.first_child_p(at, ctx);
+            let (p0, c1) = self.first_child_p(at, ctx.p, n);
             if u < p0 {
                 u = (u / p0).min(1.0 - f64::EPSILON);
                 pmf *= p0;
@@ -387,13 +413,14 @@ impl LightBvh {
             return 0.0;
         };
         let mut pmf = self.p_tree() as f64;
+        let n = unit_or_zero(ctx.n);
         let mut at = 0;
         loop {
             let node = &self.nodes[at];
             if node.leaf {
                 return pmf as f32;
             }
-            let (p0, c1) = self.first_child_p(at, ctx);
+            let (p0, c1) = self.first_child_p(at, ctx.p, n);
             if trail & 1 == 0 {
                 pmf *= p0;
                 at += 1;
