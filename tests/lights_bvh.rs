@@ -261,3 +261,26 @@ fn bvh_agrees_with_uniform_on_ten_thousand_emitters() {
         means[0]
     );
 }
+
+/// The determinism contract holds with the BVH (the default on many_lights) and the
+/// compensated env-map warp: 1 and 2 threads give bit-identical images.
+#[test]
+fn bvh_and_warp_renders_are_bit_identical_across_threads() {
+    let dir = common::scenes::temp_dir("bvh-threads");
+    for scene in ["scenes/many_lights.toml", "scenes/lights/envmap.toml"] {
+        let mut images = Vec::new();
+        for threads in ["1", "2"] {
+            let out = dir.join(format!("t{threads}.exr"));
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_luz"))
+                .current_dir(repo())
+                .args(["render", scene, "--spp", "4", "--threads", threads])
+                .args(["--set", "camera.resolution=[40,30]", "-o"])
+                .arg(&out)
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            images.push(luz::output::read_exr(&out).unwrap().0.pixels);
+        }
+        assert!(images[0] == images[1], "{scene}: 1 and 2 threads differ");
+    }
+}
