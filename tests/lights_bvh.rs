@@ -37,6 +37,11 @@ fn mixed_lights() -> Vec<Light> {
         v.push(light);
     }
     v.push(Light::Point(PointLight::new(Vec3::ONE, Vec3::ZERO)));
+    // A black environment: no power, so never chosen (as by `power`).
+    v.push(Light::Constant(ConstantEnv::new(
+        Vec3::ZERO,
+        EnvSampling::Uniform,
+    )));
     v.push(Light::Constant(ConstantEnv::new(
         Vec3::splat(0.2),
         EnvSampling::Uniform,
@@ -108,7 +113,8 @@ fn bvh_pmf_is_the_traversal_probability_and_sums_to_one() {
                 (total - 1.0).abs() < 1e-5,
                 "{sel:?} ctx {k}: Σ pmf = {total}"
             );
-            assert_eq!(pmf(lights.len() - 2), 0.0, "zero-power light");
+            assert_eq!(pmf(lights.len() - 3), 0.0, "zero-power light");
+            assert_eq!(pmf(lights.len() - 2), 0.0, "zero-power environment");
             let n = if sel == Selection::Bvh { 20_000 } else { 2_000 };
             let bad = frequency_mismatches(&s, &lights, ctx, n, &pmf);
             assert_eq!(bad, 0, "{sel:?} ctx {k}: {bad} lights off their pmf");

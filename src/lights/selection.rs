@@ -109,7 +109,14 @@ impl LightSelector {
         match selection {
             Selection::Uniform | Selection::Power => return Self::new(powers, selection),
             Selection::Bvh => {
-                let bounds: Vec<_> = lights.iter().map(|l| l.bounds()).collect();
+                // A light without power (a black env map) is never chosen, as by `power`:
+                // zero-power bounds keep it out of the tree and out of the lights beside it.
+                let none = super::LightBounds::omni(glam::Vec3::ZERO, glam::Vec3::ZERO, 0.0);
+                let bounds: Vec<_> = lights
+                    .iter()
+                    .zip(powers)
+                    .map(|(l, &p)| if p > 0.0 { l.bounds() } else { Some(none) })
+                    .collect();
                 s.bvh = Some(LightBvh::new(&bounds));
             }
             Selection::Oracle => {}
