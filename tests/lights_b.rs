@@ -883,7 +883,7 @@ fn constant_env_irradiance_is_pi_l() {
     let lval = 0.75f64;
     let exact = PI * lval;
     let flat = image(8, 4, |_, _| [lval as f32; 3]);
-    let cases: [(&str, Light); 4] = [
+    let cases: [(&str, Light); 6] = [
         (
             "constant, uniform",
             Light::Constant(ConstantEnv::new(
@@ -905,6 +905,26 @@ fn constant_env_irradiance_is_pi_l() {
                 rotation(),
                 1.0,
                 EnvSampling::Importance,
+                EnvTable::default(),
+            )),
+        ),
+        (
+            "constant image, compensated",
+            Light::EnvMap(EnvMap::from_image(
+                flat.clone(),
+                rotation(),
+                1.0,
+                EnvSampling::Compensated,
+                EnvTable::default(),
+            )),
+        ),
+        (
+            "constant image, table",
+            Light::EnvMap(EnvMap::from_image(
+                flat.clone(),
+                rotation(),
+                1.0,
+                EnvSampling::Table,
                 EnvTable::default(),
             )),
         ),
