@@ -53,7 +53,7 @@ use crate::image::{ImageF32, Texture as ImageTexture, Wrap};
 use crate::sampling::AliasTable;
 use crate::sampling::warp::uniform_triangle;
 use anyhow::{Context, Result, anyhow, bail};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::Light;
 use crate::materials::ColorDesc;
@@ -61,7 +61,7 @@ use crate::scene::{LoadCtx, SceneImage, TexelRange, checks};
 
 /// What makes a shape an area light: the `[shapes.emitter]` table below a mesh shape
 /// (parameters above; below a `sphere` it makes a sphere light instead).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct EmitterDesc {
     /// Emitted radiance: RGB, or `{ texture = "file" }` on the shape's UVs.
@@ -73,8 +73,10 @@ pub struct EmitterDesc {
     #[serde(default)]
     pub two_sided: bool,
     /// The light's name for `--light-sampling NAME=STRATEGY`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// Sampling strategy (spheres: `solid_angle` (default) or `area`; meshes: `area`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sampling: Option<String>,
 }
 

@@ -28,18 +28,20 @@ use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb};
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
 use anyhow::{Result, bail};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
 use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "constant"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     pub radiance: [f32; 3],
     /// `uniform` (default) or `cosine`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sampling: Option<String>,
 }
 

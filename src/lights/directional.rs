@@ -25,7 +25,7 @@ use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, bail};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
 use crate::scene::{LoadCtx, checks};
@@ -34,13 +34,17 @@ use crate::scene::{LoadCtx, checks};
 pub const FAR: f32 = 1e30;
 
 /// A `[[lights]]` entry of `type = "directional"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// Direction the light travels; or `from`/`to`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub direction: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub from: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub to: Option<[f32; 3]>,
     /// Irradiance on a surface facing the light (W/m²).
     pub irradiance: [f32; 3],

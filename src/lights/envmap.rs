@@ -76,29 +76,32 @@ use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
 use crate::sampling::{Bilinear2D, Distribution2D};
 use anyhow::{Context, Result, anyhow, bail};
 use glam::Mat4;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
 use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, checks, transform};
 
 /// A `[[lights]]` entry of `type = "envmap"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     pub file: String,
     #[serde(default = "default_scale")]
     pub scale: f32,
     /// Rotation from the map's frame to the world (only rotations are meaningful).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
     /// `importance` (default), `cosine` or `uniform`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sampling: Option<String>,
     /// Importance-table resolution (0: min(w, 512) × min(h, 256)).
     #[serde(default)]
     pub table: [u32; 2],
     /// `luz` (default) or `mitsuba` (see [`RowPlacement`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub texel_placement: Option<String>,
 }
 

@@ -30,7 +30,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use glam::{Mat3, Mat4, Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, EmitterHit, Light, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
@@ -40,9 +40,10 @@ use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, checks, transform};
 
 /// A `[[lights]]` entry of `type = "goniometric"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     pub position: [f32; 3],
     pub file: String,
@@ -50,7 +51,7 @@ pub struct Desc {
     pub intensity: [f32; 3],
     #[serde(default = "default_scale")]
     pub scale: f32,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
 }
 

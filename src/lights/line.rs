@@ -40,20 +40,22 @@ use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, anyhow, bail};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
 use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "line"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     pub p0: [f32; 3],
     pub p1: [f32; 3],
     /// Intensity per unit length, W/(sr·m), emitted isotropically.
     pub intensity: [f32; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sampling: Option<String>,
 }
 

@@ -16,7 +16,7 @@ pub mod spot;
 
 use anyhow::Result;
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::geometry::{Rgb, luminance};
 use crate::scene::LoadCtx;
@@ -131,7 +131,7 @@ pub trait BuildLight {
 macro_rules! light_descs {
     ($($tag:literal => $variant:ident($module:ident)),* $(,)?) => {
         /// One `[[lights]]` entry: `type` selects the light's `Desc`.
-        #[derive(Debug, Deserialize)]
+        #[derive(Debug, PartialEq, Serialize, Deserialize)]
         #[serde(tag = "type")]
         pub enum LightDesc {
             $(#[serde(rename = $tag)] $variant($module::Desc),)*

@@ -22,18 +22,21 @@ use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use anyhow::{Result, bail};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
 use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "point"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     pub position: [f32; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub intensity: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub power: Option<[f32; 3]>,
 }
 

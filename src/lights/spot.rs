@@ -32,22 +32,26 @@ use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb};
 use anyhow::{Result, bail};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
 use crate::scene::{LoadCtx, checks};
 
 /// A `[[lights]]` entry of `type = "spot"` (parameters above).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     pub position: [f32; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub direction: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub to: Option<[f32; 3]>,
     pub intensity: [f32; 3],
     #[serde(default = "default_cone")]
     pub cone_angle: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub falloff_start: Option<f32>,
 }
 

@@ -41,24 +41,31 @@ use super::fresnel::{fr_complex_rgb, schlick};
 use super::microfacet::{TrowbridgeReitz, reflect};
 use crate::geometry::Rgb;
 use anyhow::{Result, anyhow, bail};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildMaterial, Material, check_roughness};
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "conductor"` (parameters above): GGX, with Fresnel
 /// from exactly one of `metal`, `eta` + `k`, `specular` (Schlick).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     /// Isotropic GGX α (default 0.1); excludes `roughness_u`/`roughness_v`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub roughness: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub roughness_u: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub roughness_v: Option<f32>,
     /// `"gold"`, `"silver"`, `"copper"` or `"aluminium"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub metal: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub eta: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub k: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub specular: Option<[f32; 3]>,
 }
 

@@ -24,13 +24,13 @@ use super::BsdfSample;
 use super::fresnel::{fr_dielectric, refract};
 use crate::geometry::Rgb;
 use anyhow::Result;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildMaterial, Material, check_ior, default_ior};
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "dielectric"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_ior")]

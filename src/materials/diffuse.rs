@@ -20,13 +20,13 @@ use super::{BsdfSample, Texture};
 use crate::geometry::Rgb;
 use crate::sampling::warp::{cosine_hemisphere, cosine_hemisphere_pdf};
 use anyhow::Result;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildMaterial, ColorDesc, Material, default_reflectance};
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "diffuse"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_reflectance")]

@@ -18,14 +18,14 @@
 
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BsdfSample, BuildMaterial, ColorDesc, Material, MaterialDesc, Texture};
 use crate::geometry::Rgb;
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "mask"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "half")]

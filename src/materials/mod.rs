@@ -46,7 +46,7 @@ use std::sync::Arc;
 
 use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap, oiio::srgb_to_linear};
@@ -143,7 +143,7 @@ impl Texture {
 /// UVs (`{ texture = "file" }`, relative to the scene file), or one of Mitsuba's textures on
 /// Mitsuba's UVs (`{ bitmap = "file", … }`, `{ checkerboard = [c0, c1], … }`, see
 /// [`textures`]).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(untagged)]
 pub enum ColorDesc {
     Rgb([f32; 3]),
@@ -248,7 +248,7 @@ pub trait BuildMaterial {
 macro_rules! material_descs {
     ($($tag:literal => $variant:ident($module:ident)),* $(,)?) => {
         /// One `[materials.NAME]` table: `type` selects the material's `Desc`.
-        #[derive(Debug, Deserialize, Clone)]
+        #[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
         #[serde(tag = "type")]
         pub enum MaterialDesc {
             $(#[serde(rename = $tag)] $variant($module::Desc),)*

@@ -46,7 +46,7 @@ use super::{BsdfSample, Texture};
 use crate::geometry::{Rgb, luminance};
 use crate::sampling::warp::cosine_hemisphere;
 use anyhow::Result;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{
     BuildMaterial, ColorDesc, Material, check_ior, check_roughness, default_ior,
@@ -55,7 +55,7 @@ use super::{
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "plastic"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_reflectance")]

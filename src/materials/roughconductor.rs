@@ -29,7 +29,7 @@
 
 use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::mi_microfacet::{Microfacet, MicrofacetKind, fresnel_conductor, reflect};
 use super::{BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_roughness};
@@ -37,15 +37,17 @@ use crate::geometry::Rgb;
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "mitsuba_conductor"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default)]
     pub eta: [f32; 3],
     #[serde(default = "one3")]
     pub k: [f32; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub specular_reflectance: Option<ColorDesc>,
     /// Absent: Mitsuba's smooth `conductor`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub roughness: Option<RoughnessDesc>,
 }
 
@@ -55,12 +57,16 @@ fn one3() -> [f32; 3] {
 
 /// Microfacet roughness: `distribution` (`beckmann`, default, or `ggx`) and `alpha` (default
 /// 0.1) or both of `alpha_u`, `alpha_v`; each α a colour value read as a scalar (luminance).
-#[derive(Debug, Deserialize, Clone, Default)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone, Default)]
 #[serde(deny_unknown_fields)]
 pub struct RoughnessDesc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub distribution: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub alpha: Option<ColorDesc>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub alpha_u: Option<ColorDesc>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub alpha_v: Option<ColorDesc>,
 }
 

@@ -22,7 +22,7 @@
 
 use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::mi_microfacet::{fresnel_dielectric, reflect, refract};
 use super::roughconductor::{Roughness, RoughnessDesc};
@@ -36,14 +36,16 @@ pub fn default_mitsuba_ior() -> f32 {
 }
 
 /// A `[materials.NAME]` table of `type = "mitsuba_roughdielectric"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_mitsuba_ior")]
     pub ior: f32,
     #[serde(default)]
     pub roughness: RoughnessDesc,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub specular_reflectance: Option<ColorDesc>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub specular_transmittance: Option<ColorDesc>,
 }
 

@@ -29,7 +29,7 @@
 
 use anyhow::{Result, anyhow, bail};
 use glam::{DVec2, Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::mi_microfacet::{Microfacet, MicrofacetKind, fresnel_dielectric, reflect, refract};
 use super::smoothplastic::{default_plastic_ior, specular_sampling_weight};
@@ -42,16 +42,18 @@ use crate::sampling::warp::cosine_hemisphere;
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "mitsuba_roughplastic"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_reflectance")]
     pub diffuse_reflectance: ColorDesc,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub specular_reflectance: Option<ColorDesc>,
     #[serde(default = "default_plastic_ior")]
     pub ior: f32,
     #[serde(default)]
     pub nonlinear: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub distribution: Option<String>,
     #[serde(default = "default_alpha")]
     pub alpha: f32,

@@ -24,7 +24,7 @@
 
 use anyhow::Result;
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::mi_microfacet::{fresnel_dielectric, fresnel_diffuse_reflectance};
 use super::{
@@ -40,11 +40,12 @@ pub fn default_plastic_ior() -> f32 {
 }
 
 /// A `[materials.NAME]` table of `type = "mitsuba_plastic"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default = "default_reflectance")]
     pub diffuse_reflectance: ColorDesc,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub specular_reflectance: Option<ColorDesc>,
     #[serde(default = "default_plastic_ior")]
     pub ior: f32,

@@ -26,7 +26,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{Affine2, Mat2, Vec2};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{ColorDesc, Texture};
 use crate::geometry::Rgb;
@@ -34,14 +34,16 @@ use crate::image::ImageF32;
 use crate::scene::LoadCtx;
 
 /// A `bitmap` colour value (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct BitmapDesc {
     /// The image file, relative to the scene file.
     pub bitmap: String,
     /// `bilinear` (default) or `nearest`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub filter: Option<String>,
     /// `repeat` (default), `mirror` or `clamp`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub wrap: Option<String>,
     /// Use 8-bit values as they are (no sRGB decoding).
     #[serde(default)]
@@ -51,7 +53,7 @@ pub struct BitmapDesc {
 }
 
 /// A `checkerboard` colour value: `[color0, color1]` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct CheckerboardDesc {
     pub checkerboard: Box<(ColorDesc, ColorDesc)>,

@@ -13,17 +13,18 @@
 
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BsdfSample, BuildMaterial, Material, MaterialDesc};
 use crate::geometry::Rgb;
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "twosided"` (parameters above).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     pub front: Box<MaterialDesc>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub back: Option<Box<MaterialDesc>>,
 }
 

@@ -3,7 +3,7 @@
 //! Scene-wide tables live here; each light, material and shape type's entry is its `Desc`, in
 //! the type's own file (registered in `LightDesc`, `MaterialDesc`, `ShapeDesc`).
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 pub use super::shapes::ShapeDesc;
@@ -11,7 +11,7 @@ pub use super::shapes::instance::MeshDesc;
 pub use crate::lights::{EmitterDesc, LightDesc};
 pub use crate::materials::{ColorDesc, MaterialDesc};
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
     pub camera: CameraDesc,
@@ -31,17 +31,18 @@ pub struct SceneFile {
     /// A transform of the whole scene (shapes, lights and camera), applied after each
     /// shape's own: e.g. `world = [{ translate = [1e5, 0, 0] }]` to test precision far from
     /// the origin. Point-light irradiance scales with it; radiance does not.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub world: Vec<TransformOp>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
     pub from: [f32; 3],
     pub to: [f32; 3],
     /// Default +Y; when +Y is parallel to the view, the loader picks ±Z and says so under `-v`.
     /// A degenerate `up` written in the file is an error.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub up: Option<[f32; 3]>,
     /// Vertical field of view in degrees.
     #[serde(default = "default_fov")]
@@ -50,6 +51,7 @@ pub struct CameraDesc {
     pub resolution: [u32; 2],
     /// `[near, far]`: rays start on the near plane and end on the far one, distances along
     /// the view axis (Mitsuba's `near_clip`, `far_clip`); default unclipped.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub clip: Option<[f32; 2]>,
 }
 
@@ -60,18 +62,20 @@ fn default_resolution() -> [u32; 2] {
     [256, 256]
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilmDesc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub spp: Option<u32>,
     /// Output path, relative to the scene file; `.exr` (with a `.png` beside it) or `.png`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub output: Option<String>,
     /// Jitter samples inside the pixel (box filter); `false` samples pixel centres only.
     #[serde(default = "default_true")]
     pub jitter: bool,
     /// AOV layers written beside the beauty pass: `albedo`, `normal`, `depth`, `variance`,
     /// `samples` (see `film::aov`).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub aovs: Vec<String>,
 }
 
@@ -88,38 +92,49 @@ impl Default for FilmDesc {
     }
 }
 
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RenderDesc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
     /// `path` (default) or `direct`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub integrator: Option<String>,
     /// `light`, `bsdf` or `mis` (default).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub strategy: Option<String>,
     /// `power` (default) or `balance`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub heuristic: Option<String>,
     /// Maximum bounces (default 8 for `path`, 1 for `direct`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub max_depth: Option<u32>,
     /// Bounces before Russian roulette (default 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rr_depth: Option<u32>,
     /// Light selection for next-event estimation: `power` (default) or `uniform`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub light_selection: Option<String>,
     /// The samples' uniform numbers: `independent` (default) or `sobol`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sampler: Option<String>,
     /// How rays leave surfaces: `"scaled"` (default, ulp-scaled offsets) or a fixed distance
     /// (only to show why it fails far from the origin).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub ray_offset: Option<OffsetDesc>,
     /// Camera-relative rebasing: translate the whole scene so the camera sits at the origin,
     /// where f32 has the most precision (needed at 1e7 and beyond).
     #[serde(default)]
     pub rebase: bool,
     /// Embree BVH build quality: `low`, `medium` (default) or `high`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub bvh_quality: Option<String>,
     /// Embree compact BVH (`RTC_SCENE_FLAG_COMPACT`): less memory, somewhat slower rays.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub bvh_compact: Option<bool>,
 }
 
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(untagged)]
 pub enum OffsetDesc {
     Named(String),
@@ -131,7 +146,7 @@ fn default_true() -> bool {
 }
 
 /// One step of a transform; a list of them applies in order (first listed, first applied).
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum TransformOp {
     Translate([f32; 3]),
@@ -145,7 +160,7 @@ pub enum TransformOp {
     Matrix([f32; 16]),
 }
 
-#[derive(Debug, Deserialize, Clone)]
+#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(untagged)]
 pub enum ScaleDesc {
     Uniform(f32),

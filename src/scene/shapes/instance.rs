@@ -9,7 +9,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use glam::Mat4;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part};
 use crate::scene::obj::load_obj;
@@ -17,12 +17,13 @@ use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, Mesh, Plan, transform};
 
 /// A `[[shapes]]` entry of `type = "instance"`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     pub mesh: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub material: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
 }
 
@@ -55,12 +56,12 @@ impl BuildShape for Desc {
 
 /// A named mesh (`[meshes.NAME]`): a PLY or OBJ file (all OBJ objects together), stored once
 /// and placed by `instance` shapes.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshDesc {
     pub file: String,
     /// Applied to the mesh's own vertices (its object space), before any instance transform.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
 }
 

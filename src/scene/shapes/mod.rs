@@ -18,7 +18,7 @@ pub mod sphere;
 
 use anyhow::Result;
 use glam::Mat4;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{LoadCtx, Mesh, Plan};
 use crate::accel::embree::SphereGeom;
@@ -72,7 +72,7 @@ pub trait BuildShape {
 macro_rules! shape_descs {
     ($($tag:literal => $variant:ident($module:ident)),* $(,)?) => {
         /// One `[[shapes]]` entry: `type` selects the shape's `Desc`.
-        #[derive(Debug, Deserialize)]
+        #[derive(Debug, PartialEq, Serialize, Deserialize)]
         #[serde(tag = "type")]
         pub enum ShapeDesc {
             $(#[serde(rename = $tag)] $variant($module::Desc),)*

@@ -10,7 +10,7 @@
 
 use anyhow::{Context, Result};
 use glam::Vec2;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::lights::area::EmitterDesc;
@@ -20,19 +20,21 @@ use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, Plan, transform};
 
 /// A `[[shapes]]` entry of `type = "obj"`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     pub file: String,
     /// Overrides every MTL material.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub material: Option<String>,
     /// Read each MTL material's emission from `Ka` instead of `Ke` (the Cornell box of
     /// Embree's tutorials stores the light's radiance there).
     #[serde(default)]
     pub emission_from_ka: bool,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
     /// Makes every object an area light (instead of its MTL emission).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub emitter: Option<EmitterDesc>,
     /// Read the MTL file's materials and emission (default true).
     #[serde(default = "yes")]

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::accel::embree::TriangleBuffers;
@@ -21,14 +21,16 @@ use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, Mesh, Plan, checks, ply, transform};
 
 /// A `[[shapes]]` entry of `type = "ply"`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     pub file: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub material: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
     /// Makes the shape an area light.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub emitter: Option<EmitterDesc>,
 }
 

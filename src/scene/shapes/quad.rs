@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::accel::embree::TriangleBuffers;
@@ -18,14 +18,17 @@ use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, Mesh, Plan, checks, transform};
 
 /// A `[[shapes]]` entry of `type = "quad"`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub vertices: Option<[[f32; 3]; 4]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub material: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
     /// Makes the shape an area light.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub emitter: Option<EmitterDesc>,
 }
 

@@ -8,7 +8,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use glam::Vec3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part};
 use crate::accel::embree::SphereGeom;
@@ -19,17 +19,19 @@ use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, Plan, checks, transform};
 
 /// A `[[shapes]]` entry of `type = "sphere"`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Desc {
     #[serde(default)]
     pub center: [f32; 3],
     #[serde(default = "default_radius")]
     pub radius: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub material: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
     /// Makes the shape a sphere light.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub emitter: Option<EmitterDesc>,
 }
 
