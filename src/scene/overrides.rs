@@ -131,8 +131,10 @@ fn check_value(v: &DeValue<'_>, path: &str) -> Result<()> {
                 Ok(x) if !x.is_finite() && (s.contains("inf") || s.contains("nan")) => {
                     bail!("field `{path}` is {x}: numbers in a scene must be finite")
                 }
-                // Scene numbers are f32: a larger value would become infinite when converted.
-                Ok(x) if x.abs() > f32::MAX as f64 => {
+                // Scene numbers are f32: a value that rounds past f32::MAX would become
+                // infinite when converted (f32::MAX's shortest decimal, 3.4028235e38, which
+                // `luz convert` writes, rounds to it).
+                Ok(x) if !(x as f32).is_finite() => {
                     bail!("field `{path}` is {x:e}: beyond the f32 range (±3.4e38)")
                 }
                 _ => {}
