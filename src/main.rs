@@ -56,12 +56,27 @@ enum Command {
     /// Mitsuba 3's render test (z-test against its references) on every scene of a
     /// mitsuba-data folder that has references, plus planted defects that must fail.
     MitsubaTest(MitsubaTestArgs),
+    /// Convert a Mitsuba 3 XML scene into the same scene as TOML (paths relative to the
+    /// output's folder).
+    Convert(ConvertArgs),
     /// Make large meshes from the Stanford dragon: 1:4 subdivisions (3.5M, 13.9M triangles)
     /// and 16 flattened copies, as binary PLY.
     GenMesh(GenMeshArgs),
     /// Run N seeded hostile-input cases (mutated scenes, meshes, MTLs, image headers, command
     /// lines) and print the outcome table; exit 1 on any failure.
     Fuzz(FuzzArgs),
+}
+
+#[derive(clap::Args)]
+struct ConvertArgs {
+    /// The Mitsuba 3 XML scene.
+    scene: PathBuf,
+    /// The TOML scene to write (never one of the scene's inputs).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// `-D name=value`: a parameter of the XML scene (`$name`), over its `<default>`.
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    define: Vec<String>,
 }
 
 #[derive(clap::Args)]
@@ -336,6 +351,18 @@ fn run() -> Result<()> {
     Ok(())
 }
 
+fn convert_cmd(a: ConvertArgs) -> Result<()> {
+    let mi = luz::mitsuba::to_toml::convert_file(&a.scene, &a.output, &a.define)?;
+    eprintln!(
+        "luz: wrote {} ({} materials, {} shapes, {} lights)",
+        a.output.display(),
+        mi.file.materials.len(),
+        mi.file.shapes.len(),
+        mi.file.lights.len()
+    );
+    Ok(())
+}
+
 fn run_tool(command: Command) -> Result<()> {
     match command {
         Command::Render(_) | Command::Reference(_) => unreachable!("handled by run"),
@@ -355,6 +382,7 @@ fn run_tool(command: Command) -> Result<()> {
             }
             Ok(())
         }
+        Command::Convert(a) => convert_cmd(a),
         Command::Check(a) => {
             let ctx = luz::check::CheckContext::new(&a.repo);
             let rows = luz::check::run_all(&ctx, &a.filter)?;

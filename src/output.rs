@@ -281,14 +281,39 @@ pub fn check_output(out: &Path, inputs: &[PathBuf]) -> Result<()> {
 
 pub fn check_output_with(out: &Path, inputs: &[PathBuf], only_replace_luz: bool) -> Result<()> {
     let shown = out.display();
-    if out.as_os_str().to_string_lossy().ends_with('/') || out.is_dir() {
-        bail!("output {shown} is a directory: name a file (.exr or .png)");
-    }
+    check_not_dir(out, ".exr or .png")?;
     if !(is_exr(out) || ext_is(out, "png")) {
         bail!(
             "output {shown}: luz writes .exr (with a .png beside it) or .png, not this extension"
         );
     }
+    let files = output_files(out);
+    check_not_input(out, &files, inputs)?;
+    for f in files {
+        if only_replace_luz && f.exists() && !written_by_luz(&f) {
+            bail!(
+                "film.output {shown}: {} exists and was not written by luz; luz replaces only its own outputs from a scene's film.output (use -o to choose)",
+                f.display()
+            );
+        }
+    }
+    check_writable(out)
+}
+
+/// Refuses an output path that names a folder; `kinds` lists the files it may name.
+pub fn check_not_dir(out: &Path, kinds: &str) -> Result<()> {
+    if out.as_os_str().to_string_lossy().ends_with('/') || out.is_dir() {
+        bail!(
+            "output {} is a directory: name a file ({kinds})",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// Refuses `files` (what writing `out` makes) when one of them is one of `inputs` (compared
+/// by their folders' real paths).
+pub fn check_not_input(out: &Path, files: &[PathBuf], inputs: &[PathBuf]) -> Result<()> {
     let canon = |p: &Path| -> PathBuf {
         let dir = p
             .parent()
@@ -300,21 +325,22 @@ pub fn check_output_with(out: &Path, inputs: &[PathBuf], only_replace_luz: bool)
         }
     };
     let ins: Vec<PathBuf> = inputs.iter().map(|p| canon(p.as_path())).collect();
-    for f in output_files(out) {
-        let c = canon(&f);
-        if ins.contains(&c) {
+    for f in files {
+        if ins.contains(&canon(f)) {
             bail!(
-                "output {shown} would overwrite {}, an input of the scene",
-                f.display()
-            );
-        }
-        if only_replace_luz && f.exists() && !written_by_luz(&f) {
-            bail!(
-                "film.output {shown}: {} exists and was not written by luz; luz replaces only its own outputs from a scene's film.output (use -o to choose)",
+                "output {} would overwrite {}, an input of the scene",
+                out.display(),
                 f.display()
             );
         }
     }
+    Ok(())
+}
+
+/// Creates `out`'s folder and checks it is writable (probed with the temporary file the
+/// atomic write will use, which is removed at once).
+pub fn check_writable(out: &Path) -> Result<()> {
+    let shown = out.display();
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("output {shown}: cannot create {}", dir.display()))?;

@@ -2,11 +2,13 @@
 //! parameters). [`xml`] parses the document as Mitsuba's parser does, [`plugins`] interprets
 //! each plugin with Mitsuba 3.9.1's parameters and defaults (refusing what luz does not
 //! support, with file and line) into the scene description a TOML file deserialises into,
-//! and [`spectrum`] converts spectra to RGB as Mitsuba's RGB variants do. The one loader
+//! [`spectrum`] converts spectra to RGB as Mitsuba's RGB variants do, and [`to_toml`]
+//! writes the description as a TOML scene (`luz convert`). The one loader
 //! then builds it. The supported plugins and parameters are listed in the README.
 
 pub mod plugins;
 pub mod spectrum;
+pub mod to_toml;
 pub mod xml;
 
 use std::path::Path;

@@ -67,6 +67,26 @@ pub struct MiScene {
     pub files: Vec<PathBuf>,
 }
 
+/// `p` relative to the folder `base`: below it, `p` without the prefix (as written); else,
+/// when both exist, the way from `base`'s real path up (`..`) and down to `p`'s (the
+/// converter's output folder need not hold the scene); else `p` as it is.
+pub fn relative_to(p: &Path, base: &Path) -> PathBuf {
+    if let Ok(rel) = p.strip_prefix(base) {
+        return rel.to_path_buf();
+    }
+    let (Ok(p_real), Ok(base_real)) = (p.canonicalize(), base.canonicalize()) else {
+        return p.to_path_buf();
+    };
+    let common = p_real
+        .components()
+        .zip(base_real.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    let mut rel: PathBuf = base_real.components().skip(common).map(|_| "..").collect();
+    rel.extend(p_real.components().skip(common));
+    rel
+}
+
 /// Interprets a parsed document; relative paths in the result are relative to `base` (the
 /// scene file's folder, which the loader resolves them against).
 pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
@@ -214,8 +234,8 @@ impl Cx<'_> {
         Ok(top)
     }
 
-    /// A file the scene names, found as Mitsuba finds it, as a path relative to the scene's
-    /// folder where it lies below it (the build opens and records it).
+    /// A file the scene names, found as Mitsuba finds it, as a path relative to `base` (the
+    /// build opens and records it).
     fn resolve(&mut self, obj: &Obj, loc: &Loc, name: &str) -> Result<String> {
         let p = self.doc.resolve(name).ok_or_else(|| {
             anyhow!(
@@ -224,7 +244,7 @@ impl Cx<'_> {
                 self.doc.search
             )
         })?;
-        let rel = p.strip_prefix(&self.base).unwrap_or(&p);
+        let rel = relative_to(&p, &self.base);
         rel.to_str()
             .map(str::to_string)
             .ok_or_else(|| anyhow!("{loc}: {}: file `{name}`: path is not UTF-8", obj.what()))
