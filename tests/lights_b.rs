@@ -1161,3 +1161,37 @@ fn env_uniform_cosine_consistency_and_textured_area_radiance() {
         assert!((want - s.radiance).abs().max_element() <= 1e-3 * want.max_element());
     }
 }
+
+/// Degenerate map shapes (1×1, one column, one row) and both row placements: the warps'
+/// density integrates to 1 over the sphere and every sample reports pdf_li's density.
+#[test]
+fn env_warp_degenerate_shapes_and_both_placements() {
+    use luz::lights::envmap::RowPlacement;
+    let c0 = ctx(Vec3::ZERO, Vec3::ZERO);
+    for (w, h) in [(1, 1), (1, 5), (7, 1), (2, 2)] {
+        for rows in [RowPlacement::Centres, RowPlacement::Poles] {
+            for sampling in [EnvSampling::Importance, EnvSampling::Compensated] {
+                let img = image(w, h, |x, y| [1.0 + x as f32, 0.5 + y as f32, 2.0]);
+                let table = EnvTable {
+                    rows,
+                    ..EnvTable::default()
+                };
+                let l = EnvMap::from_image(img, rotation(), 1.0, sampling, table);
+                let name = format!("{w}×{h} {rows:?} {}", sampling.name());
+                // Cells of 1/(2w) in u and 1/(2h(h − 1)) in v hold the kinks of both
+                // placements (texel centres (x + ½)/w, (y + ½)/h; rows on y/(h − 1)) on
+                // their edges, where the midpoint rule is exact for a bilinear warp.
+                let nv = 2 * h * (h - 1).max(1);
+                let total: f64 = chart_masses(&l, 2 * w, nv, 4, &|d| l.pdf_li(&c0, d, None) as f64)
+                    .iter()
+                    .sum();
+                assert!((total - 1.0).abs() < 1e-5, "{name}: ∫ pdf = {total}");
+                for i in 0..20_000 {
+                    let s = l.sample_li(&c0, u2(97, i)).expect("a lit map samples");
+                    assert_eq!(s.pdf, l.pdf_li(&c0, s.wi, None), "{name}");
+                    assert!(s.pdf > 0.0 && (s.radiance / s.pdf).is_finite(), "{name}");
+                }
+            }
+        }
+    }
+}
