@@ -1,9 +1,30 @@
-//! Pinhole perspective camera: look-at frame, vertical field of view, film resolution.
+//! Cameras on a look-at frame with a film resolution: the pinhole perspective camera
+//! (vertical field of view, optional principal-point shift), the thin-lens camera (Mitsuba's
+//! `thinlens`: a disk aperture and a focus plane) and the orthographic one (Mitsuba's
+//! `orthographic`: parallel rays from a scaled film plane).
+//!
+//! A thin-lens ray takes its aperture point from the sampler's lens entry
+//! ([`crate::sampling::Sampler::lens_2d`]), a fixed dimension apart from the path's, so the
+//! rest of the path draws the same numbers with or without a lens.
 
 use anyhow::{Result, bail};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::geometry::Ray;
+use crate::sampling::warp::concentric_disk;
+
+/// How film positions become rays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Pinhole at the eye.
+    Perspective,
+    /// Mitsuba's `thinlens`: rays leave a disk of `radius` around the eye (in the film plane)
+    /// and pass through the pinhole ray's point on the plane at `focus` along the view axis.
+    ThinLens { radius: f32, focus: f32 },
+    /// Mitsuba's `orthographic`: rays along the view from the film plane, which spans
+    /// `half.x` to either side of the eye and `half.y` above and below it.
+    Orthographic { half: Vec2 },
+}
 
 #[derive(Clone, Debug)]
 pub struct Camera {
@@ -12,6 +33,10 @@ pub struct Camera {
     right: Vec3,
     up: Vec3,
     tan_half_fov: f32,
+    /// Principal-point offset in film widths and heights (Mitsuba's
+    /// `principal_point_offset_x`/`_y`): the view moves right and down by this much.
+    shift: Vec2,
+    projection: Projection,
     pub width: u32,
     pub height: u32,
     /// Near and far clip distances along the view axis (Mitsuba's `near_clip`/`far_clip`);
@@ -36,10 +61,32 @@ impl Camera {
             right,
             up,
             tan_half_fov: (fov_deg.to_radians() * 0.5).tan(),
+            shift: Vec2::ZERO,
+            projection: Projection::Perspective,
             width,
             height,
             clip: None,
         }
+    }
+
+    /// Sets the projection (checked by the scene loader: a thin lens has radius ≥ 0 and
+    /// focus > 0, an orthographic view positive, finite half-extents).
+    pub fn set_projection(&mut self, p: Projection) {
+        self.projection = p;
+    }
+
+    /// Sets the principal-point offset (film widths, film heights).
+    pub fn set_shift(&mut self, shift: Vec2) {
+        self.shift = shift;
+    }
+
+    pub fn projection(&self) -> Projection {
+        self.projection
+    }
+
+    /// Whether rays need a lens sample (a thin lens of nonzero radius).
+    pub fn has_lens(&self) -> bool {
+        matches!(self.projection, Projection::ThinLens { radius, .. } if radius > 0.0)
     }
 
     /// Clips rays to `near..far` measured along the view axis, as Mitsuba's perspective
@@ -99,17 +146,59 @@ impl Camera {
         Ok((cam, note))
     }
 
-    /// Ray through film position (`x`, `y`) in pixels, (0, 0) at the top-left corner.
+    /// Ray through film position (`x`, `y`) in pixels, (0, 0) at the top-left corner; a thin
+    /// lens takes the centre of its aperture (the pinhole ray).
     pub fn generate_ray(&self, x: f32, y: f32) -> Ray {
+        self.sample_ray(x, y, Vec2::splat(0.5))
+    }
+
+    /// Ray through film position (`x`, `y`) with aperture sample `lens` ∈ [0, 1)², which only a
+    /// thin lens uses (concentric map onto its disk, as Mitsuba's).
+    pub fn sample_ray(&self, x: f32, y: f32, lens: Vec2) -> Ray {
+        let (w, h) = (self.width as f32, self.height as f32);
+        // Film coordinates in [−1, 1] (right, up); the shift is zero unless set, which leaves
+        // these expressions exactly the unshifted ones.
+        let fx = 2.0 * (x + self.shift.x * w) / w - 1.0;
+        let fy = 1.0 - 2.0 * (y + self.shift.y * h) / h;
+        match self.projection {
+            Projection::Perspective => self.clipped(self.origin, self.pinhole(fx, fy).normalize()),
+            Projection::ThinLens { radius, focus } => {
+                // Mitsuba's camera x axis points to the image's left.
+                let a = concentric_disk(lens) * radius;
+                let off = self.up * a.y - self.right * a.x;
+                // (focus · p − off) / focus: for radius 0 exactly the pinhole direction.
+                let d = (self.pinhole(fx, fy) - off / focus).normalize();
+                self.clipped(self.origin + off, d)
+            }
+            Projection::Orthographic { half } => {
+                let o = self.origin + self.right * (fx * half.x) + self.up * (fy * half.y);
+                match self.clip {
+                    None => Ray::new(o, self.forward),
+                    Some((near, far)) => {
+                        Ray::segment(o + self.forward * near, self.forward, far - near)
+                    }
+                }
+            }
+        }
+    }
+
+    /// The unnormalised pinhole direction through film coordinates (`fx`, `fy`): one unit
+    /// along the view axis.
+    fn pinhole(&self, fx: f32, fy: f32) -> Vec3 {
         let aspect = self.width as f32 / self.height as f32;
-        let sx = (2.0 * x / self.width as f32 - 1.0) * self.tan_half_fov * aspect;
-        let sy = (1.0 - 2.0 * y / self.height as f32) * self.tan_half_fov;
-        let d = (self.forward + self.right * sx + self.up * sy).normalize();
+        let sx = fx * self.tan_half_fov * aspect;
+        let sy = fy * self.tan_half_fov;
+        self.forward + self.right * sx + self.up * sy
+    }
+
+    /// A ray from `o` along unit `d`, clipped to the near and far planes along the view axis
+    /// when the camera has them (the ray starts on the near plane).
+    fn clipped(&self, o: Vec3, d: Vec3) -> Ray {
         match self.clip {
-            None => Ray::new(self.origin, d),
+            None => Ray::new(o, d),
             Some((near, far)) => {
                 let inv_z = 1.0 / d.dot(self.forward);
-                Ray::segment(self.origin + d * (near * inv_z), d, (far - near) * inv_z)
+                Ray::segment(o + d * (near * inv_z), d, (far - near) * inv_z)
             }
         }
     }

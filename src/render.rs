@@ -286,7 +286,14 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
                 } else {
                     Vec2::splat(0.5)
                 };
-                let ray = scene.camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
+                let lens = if scene.camera.has_lens() {
+                    stream.lens_2d()
+                } else {
+                    Vec2::splat(0.5)
+                };
+                let ray = scene
+                    .camera
+                    .sample_ray(x as f32 + j.x, y as f32 + j.y, lens);
                 if record_aovs {
                     let mut a = AovSample::default();
                     let l =

@@ -706,13 +706,14 @@ impl Cx<'_> {
         }
     }
 
-    /// The perspective sensor: the camera, its sampler's `sample_count` and luz's sampler.
+    /// The sensor (`perspective`, `thinlens`, `orthographic`): the camera, its sampler's
+    /// `sample_count` and luz's sampler.
     fn sensor(&mut self, obj: &Rc<Obj>) -> Result<(CameraDesc, u32, &'static str)> {
-        if obj.plugin != "perspective" {
+        let kind = obj.plugin.as_str();
+        if !matches!(kind, "perspective" | "thinlens" | "orthographic") {
             bail!(
-                "{}: sensor \"{}\" is not supported (luz has perspective)",
-                obj.loc,
-                obj.plugin
+                "{}: sensor \"{kind}\" is not supported (luz has perspective, thinlens, orthographic)",
+                obj.loc
             );
         }
         let film = obj
@@ -721,30 +722,68 @@ impl Cx<'_> {
             .cloned()
             .ok_or_else(|| anyhow!("{}: the sensor has no <film>", obj.loc))?;
         let (width, height) = self.film(&film)?;
-        let aspect = width as f64 / height as f64;
-        let x_fov = parse_fov(obj, aspect)?;
         let near_clip = obj.float_or("near_clip", 0.01)?;
         let far_clip = obj.float_or("far_clip", 10000.0)?;
         if !(near_clip > 0.0 && far_clip > near_clip) {
             bail!(
-                "{}: perspective: need 0 < near_clip < far_clip, got {near_clip}, {far_clip}",
+                "{}: {kind}: need 0 < near_clip < far_clip, got {near_clip}, {far_clip}",
                 obj.loc
             );
         }
         let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
-        for p in ["principal_point_offset_x", "principal_point_offset_y"] {
-            if obj.float(p)?.is_some_and(|v| v != 0.0) {
-                bail!("{}: perspective: `{p}` is not supported", obj.loc);
-            }
-        }
         let (spp, sampler) = match obj.children_tagged("sampler").next().cloned() {
             None => (4, "independent"),
             Some(s) => self.sampler(&s)?,
         };
-        let camera = camera_desc(&to_world, x_fov, [width, height], [near_clip, far_clip])
-            .with_context(|| obj.loc.to_string())?;
+        let res = [width, height];
+        let camera = match kind {
+            "orthographic" => orthographic_desc(&to_world, res, [near_clip, far_clip]),
+            _ => {
+                let x_fov = parse_fov(obj, width as f64 / height as f64)?;
+                let c = camera_desc(&to_world, x_fov, res, [near_clip, far_clip]);
+                c.and_then(|c| self.lens(obj, c, far_clip))
+            }
+        }
+        .with_context(|| obj.loc.to_string())?;
         obj.finish()?;
         Ok((camera, spp, sampler))
+    }
+
+    /// The perspective sensor's principal-point offsets, or the thin lens's aperture and
+    /// focus (Mitsuba 3.9.1's `thinlens` has no principal point: `finish` refuses one).
+    fn lens(&mut self, obj: &Obj, mut c: CameraDesc, far_clip: f64) -> Result<CameraDesc> {
+        if obj.plugin == "perspective" {
+            let x = obj.float("principal_point_offset_x")?;
+            let y = obj.float("principal_point_offset_y")?;
+            if x.is_some() || y.is_some() {
+                c.principal_point = Some([x.unwrap_or(0.0) as f32, y.unwrap_or(0.0) as f32]);
+            }
+            return Ok(c);
+        }
+        let radius = obj.float("aperture_radius")?.ok_or_else(|| {
+            anyhow!("thinlens: `aperture_radius` is required (Mitsuba has no default)")
+        })?;
+        let focus = obj.float_or("focus_distance", far_clip)?;
+        if !(radius >= 0.0) {
+            bail!("thinlens: `aperture_radius` is {radius}: it must be ≥ 0");
+        }
+        if !(focus > 0.0) {
+            bail!("thinlens: `focus_distance` is {focus}: it must be > 0");
+        }
+        // Mitsuba replaces a zero radius by dr::Epsilon<float> (2⁻²⁴), with a warning.
+        let radius = if radius == 0.0 {
+            self.warnings.push(format!(
+                "warning: {}: thinlens: `aperture_radius` = 0 is replaced by 2⁻²⁴, as Mitsuba does",
+                obj.loc
+            ));
+            2f64.powi(-24)
+        } else {
+            radius
+        };
+        c.kind = Some("thinlens".into());
+        c.aperture_radius = Some(radius as f32);
+        c.focus_distance = Some(focus as f32);
+        Ok(c)
     }
 
     fn film(&mut self, film: &Rc<Obj>) -> Result<(u32, u32)> {
@@ -858,16 +897,19 @@ impl Cx<'_> {
                 ));
                 self.integrator(&inner[0])?
             }
-            "path" => {
-                let max_depth = obj.int("max_depth")?.unwrap_or(-1);
-                let rr_depth = obj.int("rr_depth")?.unwrap_or(5);
-                if max_depth < -1 || rr_depth < 1 {
-                    bail!("{}: path: need max_depth ≥ −1 and rr_depth ≥ 1", obj.loc);
+            "path" => self.path_depths(obj, "path")?,
+            "ptracer" => {
+                if let Some(n) = obj.int("samples_per_pass")? {
+                    self.log.push(format!(
+                        "{}: ptracer: `samples_per_pass` = {n} has no effect on the image",
+                        obj.loc
+                    ));
                 }
-                if obj.bool_or("hide_emitters", false)? {
-                    bail!("{}: path: `hide_emitters` = true is not supported", obj.loc);
-                }
-                (MiIntegrator::Path, max_depth, rr_depth)
+                self.warnings.push(format!(
+                    "warning: {}: integrator \"ptracer\" (Mitsuba's particle tracer) is rendered with luz's path tracer: the same image in expectation, except what a particle tracer cannot connect to the camera (surfaces seen through smooth specular ones)",
+                    obj.loc
+                ));
+                self.path_depths(obj, "ptracer")?
             }
             "direct" => {
                 for p in ["shading_samples", "emitter_samples", "bsdf_samples"] {
@@ -887,12 +929,28 @@ impl Cx<'_> {
                 (MiIntegrator::Direct, 2, 5)
             }
             p => bail!(
-                "{}: integrator \"{p}\" is not supported (luz has path, direct, moment)",
+                "{}: integrator \"{p}\" is not supported (luz has path, direct, moment, and ptracer through path)",
                 obj.loc
             ),
         };
         obj.finish()?;
         Ok(r)
+    }
+
+    /// `path`'s (and `ptracer`'s) `max_depth` −1 and `rr_depth` 5, in Mitsuba's units.
+    fn path_depths(&mut self, obj: &Obj, name: &str) -> Result<(MiIntegrator, i64, i64)> {
+        let max_depth = obj.int("max_depth")?.unwrap_or(-1);
+        let rr_depth = obj.int("rr_depth")?.unwrap_or(5);
+        if max_depth < -1 || rr_depth < 1 {
+            bail!("{}: {name}: need max_depth ≥ −1 and rr_depth ≥ 1", obj.loc);
+        }
+        if obj.bool_or("hide_emitters", false)? {
+            bail!(
+                "{}: {name}: `hide_emitters` = true is not supported",
+                obj.loc
+            );
+        }
+        Ok((MiIntegrator::Path, max_depth, rr_depth))
     }
 
     fn shape(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
@@ -1100,7 +1158,42 @@ fn camera_desc(m: &DMat4, x_fov: f64, resolution: [u32; 2], clip: [f64; 2]) -> R
         fov: v_fov as f32,
         resolution,
         clip: Some(clip.map(|c| c as f32)),
+        kind: None,
+        aperture_radius: None,
+        focus_distance: None,
+        principal_point: None,
+        scale: None,
     })
+}
+
+/// Mitsuba's orthographic sensor: `to_world` is a look-at frame times a positive scale
+/// (x, y, z). The film is the camera-space square [−1, 1] × [−1/aspect, 1/aspect] scaled by
+/// (x, y); rays start on the near plane, which the z scale moves to z·near_clip, and run
+/// far_clip − near_clip (Mitsuba's `sample_ray`).
+fn orthographic_desc(m: &DMat4, resolution: [u32; 2], clip: [f64; 2]) -> Result<CameraDesc> {
+    let cols = [DVec3::X, DVec3::Y, DVec3::Z].map(|a| m.transform_vector3(a));
+    let s = cols.map(|c| c.length());
+    if !s.iter().all(|v| *v > 0.0 && v.is_finite()) {
+        bail!("orthographic: the to_world scale must be nonzero on every axis, got {s:?}");
+    }
+    let frame = DMat4::from_cols(
+        (cols[0] / s[0]).extend(0.0),
+        (cols[1] / s[1]).extend(0.0),
+        (cols[2] / s[2]).extend(0.0),
+        m.w_axis,
+    );
+    let [near, far] = clip;
+    let mut c = camera_desc(
+        &frame,
+        90.0,
+        resolution,
+        [near * s[2], near * s[2] + far - near],
+    )
+    .context("orthographic: to_world must be a look-at frame times a positive scale")?;
+    c.fov = 40.0;
+    c.kind = Some("orthographic".into());
+    c.scale = Some([s[0] as f32, s[1] as f32]);
+    Ok(c)
 }
 
 fn kind_name(k: MicrofacetKind) -> &'static str {
@@ -1130,13 +1223,11 @@ pub fn find_ior(doc: &Document, file: &str) -> Option<PathBuf> {
 /// Mitsuba's `parse_fov`: `fov` along `fov_axis` (x, y, diagonal, smaller, larger; default
 /// x), or `focal_length` (default 50 mm, on a 36 × 24 mm film's diagonal); returns fov_x.
 fn parse_fov(obj: &Obj, aspect: f64) -> Result<f64> {
+    let p = &obj.plugin;
     let fov = obj.float("fov")?;
     let focal = obj.string("focal_length")?;
     let (fov, axis) = match (fov, focal) {
-        (Some(_), Some(_)) => bail!(
-            "{}: perspective: give `fov` or `focal_length`, not both",
-            obj.loc
-        ),
+        (Some(_), Some(_)) => bail!("{}: {p}: give `fov` or `focal_length`, not both", obj.loc),
         (Some(f), None) => {
             let axis = obj
                 .string("fov_axis")?
@@ -1153,12 +1244,12 @@ fn parse_fov(obj: &Obj, aspect: f64) -> Result<f64> {
             let f = f.unwrap_or_else(|| "50mm".into());
             let v: f64 = f.trim_end_matches("mm").parse().map_err(|_| {
                 anyhow!(
-                    "{}: perspective: `focal_length` = `{f}` is not of the form <x>mm",
+                    "{}: {p}: `focal_length` = `{f}` is not of the form <x>mm",
                     obj.loc
                 )
             })?;
             if v.is_nan() || v <= 0.0 {
-                bail!("{}: perspective: `focal_length` must be positive", obj.loc);
+                bail!("{}: {p}: `focal_length` must be positive", obj.loc);
             }
             let diag = (36.0f64 * 36.0 + 24.0 * 24.0).sqrt();
             (
@@ -1176,13 +1267,13 @@ fn parse_fov(obj: &Obj, aspect: f64) -> Result<f64> {
             (2.0 * (w * 0.5).atan()).to_degrees()
         }
         a => bail!(
-            "{}: perspective: `fov_axis` = `{a}` is not x, y, diagonal, smaller or larger",
+            "{}: {p}: `fov_axis` = `{a}` is not x, y, diagonal, smaller or larger",
             obj.loc
         ),
     };
     if !(x > 0.0 && x < 180.0) {
         bail!(
-            "{}: perspective: the field of view must be in (0°, 180°), got {x}°",
+            "{}: {p}: the field of view must be in (0°, 180°), got {x}°",
             obj.loc
         );
     }

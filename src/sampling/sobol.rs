@@ -16,7 +16,8 @@
 //! | 2 + 7b + 4, 5     | bounce b: BSDF direction (2-D)                 |
 //! | 2 + 7b + 6        | bounce b: Russian roulette (1-D)               |
 //!
-//! for bounces b < [`SOBOL_BOUNCES`]. Each 2-D entry is the first two dimensions of the Sobol
+//! for bounces b < [`SOBOL_BOUNCES`], and the thin lens's aperture point (2-D) at
+//! [`LENS_DIMENSION`], read without moving the path's position ([`Sampler::lens_2d`]). Each 2-D entry is the first two dimensions of the Sobol
 //! sequence (a (0, 2)-sequence: every power-of-two prefix, and every aligned power-of-two block,
 //! stratifies all 2-D elementary intervals) and each 1-D entry its first dimension, with its own
 //! Owen scramble and its own index shuffle, seeded by (seed, pixel, dimension): "padding", so
@@ -68,6 +69,10 @@ pub const SOBOL_BOUNCES: u32 = 16;
 pub const SOBOL_DIMENSIONS: u32 = PIXEL_DIMENSIONS + BOUNCE_DIMENSIONS * SOBOL_BOUNCES;
 /// `sobol_burley` indexes at most 2^16 samples; later samples use the independent stream.
 pub const SOBOL_MAX_SAMPLES: u32 = 1 << 16;
+
+/// The thin-lens aperture entry: a fixed 2-D entry far past any bounce's dimensions (a Sobol
+/// pair with its own scramble; the independent stream's value at this dimension).
+pub const LENS_DIMENSION: u32 = 0xFFFF_0000;
 
 /// "sobol" in ASCII: keeps the Sobol scramble keys apart from the independent stream's keys.
 const SOBOL_TAG: u64 = 0x736f_626f_6c00;
@@ -145,6 +150,21 @@ impl Sampler {
         }
     }
 
+    /// The 2-D aperture sample of a thin lens, at [`LENS_DIMENSION`] whatever has been drawn;
+    /// the path's next dimension is unchanged, so a lens leaves the rest of the path's numbers
+    /// as they are without it.
+    #[inline]
+    pub fn lens_2d(&self) -> Vec2 {
+        if let Some(s) = &self.sobol {
+            let [x, y, _, _] =
+                sobol_burley::sample_4d(s.index, 0, entry_seed(s.key, LENS_DIMENSION));
+            return Vec2::new(x, y);
+        }
+        let mut lens = self.stream;
+        lens.set_dimension(LENS_DIMENSION);
+        lens.next_2d()
+    }
+
     /// Takes `width` dimensions: `Some((index, scramble seed))` inside the Sobol table, else
     /// `None` with the fallback stream positioned at the same dimension.
     #[inline]
@@ -153,16 +173,19 @@ impl Sampler {
         let d = s.dimension;
         s.dimension = d.saturating_add(width);
         if d.saturating_add(width) <= SOBOL_DIMENSIONS {
-            let z = mix64(
-                s.key
-                    .wrapping_add((d as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)),
-            );
-            Some((s.index, (z >> 32) as u32))
+            Some((s.index, entry_seed(s.key, d)))
         } else {
             self.stream.set_dimension(d);
             None
         }
     }
+}
+
+/// The Owen-scramble seed of the table entry at dimension `d` of the pixel keyed `key`.
+#[inline]
+fn entry_seed(key: u64, d: u32) -> u32 {
+    let z = mix64(key.wrapping_add((d as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+    (z >> 32) as u32
 }
 
 #[cfg(test)]

@@ -53,6 +53,23 @@ pub struct CameraDesc {
     /// the view axis (Mitsuba's `near_clip`, `far_clip`); default unclipped.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub clip: Option<[f32; 2]>,
+    /// `perspective` (default), `thinlens` or `orthographic` (Mitsuba's sensors).
+    #[serde(rename = "type", skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    /// `thinlens`: the aperture's radius (≥ 0; 0 is the pinhole), in scene units.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aperture_radius: Option<f32>,
+    /// `thinlens`: the distance of the plane in focus along the view axis (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub focus_distance: Option<f32>,
+    /// `perspective`, `thinlens`: the principal-point offset `[x, y]` in film widths and
+    /// heights (Mitsuba's `principal_point_offset_x`/`_y`): the view moves right and down.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub principal_point: Option<[f32; 2]>,
+    /// `orthographic`: Mitsuba's `to_world` x and y scale `[sx, sy]` (default [1, 1]): the
+    /// film spans 2·sx across and 2·sy/aspect up, centred on `from`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scale: Option<[f32; 2]>,
 }
 
 fn default_fov() -> f32 {

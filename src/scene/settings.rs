@@ -7,7 +7,7 @@ use glam::{Mat4, Vec3};
 use super::schema::{self, SceneFile};
 use super::transform;
 use crate::accel::embree::{BuildOptions, BuildQuality};
-use crate::camera::Camera;
+use crate::camera::{Camera, Projection};
 use crate::geometry::RayOffset;
 use crate::integrator::{Heuristic, IntegratorKind, PathSettings, Strategy};
 use crate::lights::selection::Selection;
@@ -25,6 +25,11 @@ use crate::sampling::SamplerKind;
 /// | `camera.fov` | in (0, 180) degrees |
 /// | `camera.from`, `to` | distinct points within the coordinate range (after `world`) |
 /// | `camera.up` | nonzero, not parallel to the view |
+/// | `camera.type` | `perspective` (default), `thinlens`, `orthographic` |
+/// | `camera.aperture_radius` | `thinlens` only, required: ≥ 0 |
+/// | `camera.focus_distance` | `thinlens` only, required: > 0 |
+/// | `camera.principal_point` | `perspective`, `thinlens`: finite, within ±10⁶ film sizes |
+/// | `camera.scale` | `orthographic` only: both > 0 (default [1, 1]) |
 /// | `world` | a uniform, nonsingular scale at most 1e15 (see [`transform::check`]) |
 /// | `film.spp` | at least 1 |
 pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4, Option<String>)> {
@@ -64,9 +69,92 @@ pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4, Option<String>)> {
         }
         camera.set_clip(near * scale, far * scale);
     }
+    let (projection, shift) = projection(c, scale)?;
+    camera.set_projection(projection);
+    camera.set_shift(shift);
     crate::film::check_size(c.resolution[0], c.resolution[1])
         .context("field `camera.resolution`")?;
     Ok((camera, world, note))
+}
+
+/// The camera's projection (lengths times the world's `scale`) and principal-point shift,
+/// each field checked and refused on the types it does not apply to.
+fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::Vec2)> {
+    let kind = c.kind.as_deref().unwrap_or("perspective");
+    let only = |field: &str, set: bool, types: &str| -> Result<()> {
+        if set {
+            bail!("field `camera.{field}` applies to `type = {types}` only, not `{kind}`");
+        }
+        Ok(())
+    };
+    let ortho = kind == "orthographic";
+    only(
+        "aperture_radius",
+        c.aperture_radius.is_some() && kind != "thinlens",
+        "\"thinlens\"",
+    )?;
+    only(
+        "focus_distance",
+        c.focus_distance.is_some() && kind != "thinlens",
+        "\"thinlens\"",
+    )?;
+    only("scale", c.scale.is_some() && !ortho, "\"orthographic\"")?;
+    only(
+        "principal_point",
+        c.principal_point.is_some() && ortho,
+        "\"perspective\" or \"thinlens\"",
+    )?;
+    let shift = glam::Vec2::from(c.principal_point.unwrap_or([0.0; 2]));
+    if !(shift.abs().max_element() <= 1e6) {
+        bail!(
+            "field `camera.principal_point` is {shift:?}: each offset must be within ±1e6 film sizes"
+        );
+    }
+    let p = match kind {
+        "perspective" => Projection::Perspective,
+        "thinlens" => {
+            let radius = c.aperture_radius.ok_or_else(|| {
+                anyhow!("field `camera.aperture_radius` is missing: `type = \"thinlens\"` needs it (0 is a pinhole)")
+            })?;
+            let focus = c.focus_distance.ok_or_else(|| {
+                anyhow!("field `camera.focus_distance` is missing: `type = \"thinlens\"` needs it")
+            })?;
+            if !(radius >= 0.0) {
+                bail!("field `camera.aperture_radius` is {radius}: it must be ≥ 0");
+            }
+            if !(focus > 0.0) {
+                bail!("field `camera.focus_distance` is {focus}: it must be > 0");
+            }
+            if !(radius * scale <= crate::limits::COORD_LIMIT && radius <= 1e6 * focus) {
+                bail!(
+                    "field `camera.aperture_radius` is {radius}: at most {:e} and 10⁶ × `focus_distance` ({focus})",
+                    crate::limits::COORD_LIMIT
+                );
+            }
+            Projection::ThinLens {
+                radius: radius * scale,
+                focus: focus * scale,
+            }
+        }
+        "orthographic" => {
+            let [sx, sy] = c.scale.unwrap_or([1.0, 1.0]);
+            if !(sx > 0.0 && sy > 0.0) {
+                bail!("field `camera.scale` is [{sx}, {sy}]: both must be > 0 (the view's size)");
+            }
+            if !(sx.max(sy) * scale <= crate::limits::COORD_LIMIT) {
+                bail!(
+                    "field `camera.scale` is [{sx}, {sy}]: at most {:e}",
+                    crate::limits::COORD_LIMIT
+                );
+            }
+            let aspect = c.resolution[0] as f32 / c.resolution[1] as f32;
+            Projection::Orthographic {
+                half: glam::Vec2::new(sx, sy / aspect) * scale,
+            }
+        }
+        k => bail!("field `camera.type`: `{k}` is not one of perspective, thinlens, orthographic"),
+    };
+    Ok((p, shift))
 }
 
 /// Effective BVH build options: the scene's `[render] bvh_quality` / `bvh_compact` (which
