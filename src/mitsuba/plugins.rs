@@ -46,6 +46,12 @@ pub enum Plant {
     SwapRoughDielectric,
     /// Every diffuse reflectance constant times this factor.
     ReflectanceScale(f32),
+    /// The principal-point offsets negated.
+    PrincipalPointFlip,
+    /// The thin lens's focus distance times this factor.
+    FocusScale(f32),
+    /// The orthographic view's scale times this factor.
+    OrthoScale(f32),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,9 +107,10 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         files: doc.files.clone(),
     };
     let top = cx.top_level(&doc.objects)?;
-    let (camera, spp, sampler) = top
+    let (mut camera, spp, sampler) = top
         .sensor
         .ok_or_else(|| anyhow!("the scene has no <sensor>"))?;
+    plant_camera(&mut camera, plant);
     let film = FilmDesc {
         spp: Some(spp),
         output: None,
@@ -143,6 +150,16 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         warnings: cx.warnings,
         files: cx.files,
     })
+}
+
+/// A planted camera defect (for the harness's power check).
+fn plant_camera(c: &mut CameraDesc, plant: Plant) {
+    match plant {
+        Plant::PrincipalPointFlip => c.principal_point = c.principal_point.map(|p| p.map(|v| -v)),
+        Plant::FocusScale(f) => c.focus_distance = c.focus_distance.map(|d| d * f),
+        Plant::OrthoScale(f) => c.scale = c.scale.map(|s| s.map(|v| v * f)),
+        _ => {}
+    }
 }
 
 /// The `[render]` table: Mitsuba's depths in luz's units (see the module docs).

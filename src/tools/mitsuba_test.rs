@@ -222,6 +222,9 @@ pub fn plant_name(p: Plant) -> String {
         Plant::MaxDepth(d) => format!("max_depth {d:+}"),
         Plant::SwapRoughDielectric => "GGX<->Beckmann (roughdielectric)".into(),
         Plant::ReflectanceScale(s) => format!("reflectance x{s:.2}"),
+        Plant::PrincipalPointFlip => "principal point negated".into(),
+        Plant::FocusScale(f) => format!("focus_distance x{f:.2}"),
+        Plant::OrthoScale(f) => format!("orthographic scale x{f:.2}"),
     }
 }
 
@@ -235,6 +238,10 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_envmap_path", Plant::MaxDepth(-1)),
         ("test_pointlight_path", Plant::SwapRoughDielectric),
         ("test_pointlight_path", Plant::ReflectanceScale(1.10)),
+        // tests/mitsuba_cameras (each camera's own parameter).
+        ("test_perspective_ppo_path", Plant::PrincipalPointFlip),
+        ("test_thinlens_path", Plant::FocusScale(0.8)),
+        ("test_orthographic_path", Plant::OrthoScale(1.05)),
     ]
 }
 
