@@ -208,6 +208,150 @@ impl Camera {
 mod tests {
     use super::*;
 
+    fn cam(p: Projection, shift: Vec2, clip: Option<(f32, f32)>) -> Camera {
+        let from = Vec3::new(0.3, 1.2, 4.0);
+        let mut c = Camera::look_at(from, Vec3::new(-0.2, 0.1, 0.0), Vec3::Y, 35.0, 32, 24);
+        c.set_projection(p);
+        c.set_shift(shift);
+        if let Some((n, f)) = clip {
+            c.set_clip(n, f);
+        }
+        c
+    }
+
+    /// A fixed spread of film positions and lens samples.
+    fn samples() -> Vec<(f32, f32, Vec2)> {
+        let mut out = Vec::new();
+        for i in 0..7 {
+            for j in 0..5 {
+                let lens = Vec2::new(
+                    (i as f32 * 0.37 + 0.05) % 1.0,
+                    (j as f32 * 0.61 + 0.13) % 1.0,
+                );
+                out.push((i as f32 * 32.0 / 6.0, j as f32 * 6.0, lens));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn orthographic_rays_are_parallel_and_span_the_scaled_view() {
+        let half = Vec2::new(2.2, 1.8 * 24.0 / 32.0);
+        let c = cam(Projection::Orthographic { half }, Vec2::ZERO, None);
+        for (x, y, lens) in samples() {
+            let r = c.sample_ray(x, y, lens);
+            assert_eq!(r.d, c.forward, "parallel to the view");
+            // The origin lies on the film plane through `from`, at the film position.
+            let o = r.o - c.origin;
+            assert!(o.dot(c.forward).abs() < 1e-5);
+            let want = Vec2::new(
+                (2.0 * x / 32.0 - 1.0) * half.x,
+                (1.0 - 2.0 * y / 24.0) * half.y,
+            );
+            let got = Vec2::new(o.dot(c.right), o.dot(c.up));
+            assert!((got - want).length() < 1e-5, "{got:?} vs {want:?}");
+        }
+        // The corners are the view's extent: 2·half across and up.
+        let a = c.generate_ray(0.0, 0.0).o;
+        let b = c.generate_ray(32.0, 24.0).o;
+        assert!(((b - a).dot(c.right) - 2.0 * half.x).abs() < 1e-5);
+        assert!(((a - b).dot(c.up) - 2.0 * half.y).abs() < 1e-5);
+        // Clipped: the ray starts `near` along the view and runs `far − near`.
+        let k = cam(
+            Projection::Orthographic { half },
+            Vec2::ZERO,
+            Some((0.3, 7.2)),
+        );
+        let (r0, r1) = (c.generate_ray(5.0, 7.0), k.generate_ray(5.0, 7.0));
+        assert!((r1.o - (r0.o + c.forward * 0.3)).length() < 1e-5);
+        assert!((r1.tmax - 6.9).abs() < 1e-5);
+    }
+
+    #[test]
+    fn thin_lens_rays_meet_the_pinhole_ray_on_the_focus_plane() {
+        let focus = 3.2;
+        for clip in [None, Some((0.3, 60.0))] {
+            let pin = cam(Projection::Perspective, Vec2::ZERO, clip);
+            let lens = cam(
+                Projection::ThinLens {
+                    radius: 0.12,
+                    focus,
+                },
+                Vec2::ZERO,
+                clip,
+            );
+            let mut spread = 0.0f32;
+            for (x, y, u) in samples() {
+                let p = pin.generate_ray(x, y);
+                let f = pin.origin + p.d * (focus / p.d.dot(pin.forward));
+                let r = lens.sample_ray(x, y, u);
+                // The ray's point on the focus plane (distance `focus` along the view).
+                let t = (focus - (r.o - lens.origin).dot(lens.forward)) / r.d.dot(lens.forward);
+                assert!((r.o + r.d * t - f).length() < 2e-5, "{x} {y} {u:?}");
+                // It left the aperture disk (in the plane of the eye, before the near clip).
+                let back = clip.map_or(0.0, |(n, _)| n / r.d.dot(lens.forward));
+                let a = r.o - r.d * back - lens.origin;
+                assert!(a.dot(lens.forward).abs() < 1e-5 && a.length() <= 0.12 + 1e-5);
+                spread = spread.max(a.length());
+            }
+            assert!(
+                spread > 0.08,
+                "the lens samples cover the aperture: {spread}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_zero_aperture_is_the_perspective_camera_bit_for_bit() {
+        for clip in [None, Some((0.01, 1e4))] {
+            for shift in [Vec2::ZERO, Vec2::new(0.18, -0.12)] {
+                let pin = cam(Projection::Perspective, shift, clip);
+                let zero = cam(
+                    Projection::ThinLens {
+                        radius: 0.0,
+                        focus: 2.0,
+                    },
+                    shift,
+                    clip,
+                );
+                for (x, y, u) in samples() {
+                    assert_eq!(pin.generate_ray(x, y), zero.sample_ray(x, y, u));
+                }
+            }
+        }
+    }
+
+    /// Mitsuba's perspective `sample_ray` with a principal point: the near-plane point of
+    /// position sample (u + ppx, v + ppy) in its camera frame (x to the image's left, y up,
+    /// z forward), with fov_x = 2·atan(tan(fov_y/2)·aspect).
+    #[test]
+    fn principal_point_offsets_shift_the_view_as_mitsuba_does() {
+        let shift = Vec2::new(0.18, -0.12);
+        let c = cam(Projection::Perspective, shift, None);
+        let plain = cam(Projection::Perspective, Vec2::ZERO, None);
+        let aspect = 32.0 / 24.0;
+        let tan_x = (35f32.to_radians() * 0.5).tan() * aspect;
+        for (x, y, _) in samples() {
+            let (u, v) = (x / 32.0 + shift.x, y / 24.0 + shift.y);
+            let m = Vec3::new(
+                (1.0 - 2.0 * u) * tan_x,
+                (1.0 - 2.0 * v) * tan_x / aspect,
+                1.0,
+            );
+            let want = (-c.right * m.x + c.up * m.y + c.forward * m.z).normalize();
+            let got = c.generate_ray(x, y).d;
+            assert!((got - want).length() < 1e-5, "{got:?} vs {want:?}");
+            // The same as the unshifted camera at the shifted pixel, bit for bit.
+            assert_eq!(
+                got,
+                plain.generate_ray(x + shift.x * 32.0, y + shift.y * 24.0).d
+            );
+        }
+        // +x moves the view right, −y moves it up.
+        let centre = c.generate_ray(16.0, 12.0).d;
+        assert!(centre.dot(c.right) > 0.0 && centre.dot(c.up) > 0.0);
+    }
+
     #[test]
     fn a_top_down_camera_with_the_default_up_gets_another_up_and_a_note() {
         for from in [Vec3::new(0.0, 5.0, 0.0), Vec3::new(0.0, -5.0, 0.0)] {

@@ -102,6 +102,58 @@ fn camera_frames_top_down_is_rendered_degenerate_ones_are_refused() {
 }
 
 #[test]
+fn degenerate_lens_and_orthographic_values_are_refused_naming_the_field() {
+    let cam = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nresolution = [8, 8]\n";
+    for (extra, what) in [
+        (
+            "type = \"thinlens\"\naperture_radius = -0.1\nfocus_distance = 2",
+            "`camera.aperture_radius` is -0.1",
+        ),
+        (
+            "type = \"thinlens\"\naperture_radius = 0.1\nfocus_distance = 0",
+            "`camera.focus_distance` is 0",
+        ),
+        (
+            "type = \"thinlens\"\naperture_radius = 0.1\nfocus_distance = -3",
+            "`camera.focus_distance` is -3",
+        ),
+        (
+            "type = \"thinlens\"\nfocus_distance = 2",
+            "`camera.aperture_radius` is missing",
+        ),
+        (
+            "type = \"orthographic\"\nscale = [0, 1]",
+            "`camera.scale` is [0, 1]",
+        ),
+        (
+            "type = \"orthographic\"\nscale = [1, -2]",
+            "`camera.scale` is [1, -2]",
+        ),
+        (
+            "type = \"orthographic\"\nscale = [1e30, 1]",
+            "`camera.scale`",
+        ),
+        (
+            "aperture_radius = 0.1",
+            "`camera.aperture_radius` applies to",
+        ),
+        ("scale = [1, 1]", "`camera.scale` applies to"),
+        (
+            "type = \"orthographic\"\nprincipal_point = [0.1, 0]",
+            "`camera.principal_point` applies to",
+        ),
+        ("principal_point = [1e9, 0]", "`camera.principal_point`"),
+        ("type = \"fisheye\"", "`camera.type`: `fisheye`"),
+    ] {
+        let scene = format!("{cam}{extra}\n{QUAD}{LIGHT}");
+        refused("lens", &scene, &[], &["s.toml", what]);
+    }
+    let ok =
+        format!("{cam}type = \"thinlens\"\naperture_radius = 0\nfocus_distance = 5\n{QUAD}{LIGHT}");
+    renders("pinhole-lens", &ok, &[], &[]);
+}
+
+#[test]
 fn coordinates_beyond_the_documented_range_are_refused() {
     let far_light = format!(
         "{CAMERA}{QUAD}[[lights]]\ntype = \"point\"\nposition = [0, 0, 2e19]\nintensity = [1, 1, 1]\n"

@@ -452,3 +452,136 @@ fn samplers_map_to_independent_or_luz_low_discrepancy_sampler_with_a_note() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A scene whose sensor is `sensor` (its film 16 × 8 with a box filter inside).
+fn scene_with_sensor(sensor: &str, inner: &str, body: &str) -> String {
+    format!(
+        r#"<scene version="3.0.0">
+  <sensor type="{sensor}">
+    {inner}
+    <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="8"/><rfilter type="box"/></film>
+  </sensor>
+{body}
+</scene>"#
+    )
+}
+
+fn camera_of(sensor: &str, inner: &str) -> anyhow::Result<luz::scene::schema::CameraDesc> {
+    let dir = scratch(
+        "sensors",
+        &[("scene.xml", &scene_with_sensor(sensor, inner, ""))],
+    );
+    let r = luz::mitsuba::convert(
+        &dir.join("scene.xml"),
+        &LoadOptions::default(),
+        Default::default(),
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(r?.file.camera)
+}
+
+#[test]
+fn thinlens_orthographic_and_principal_points_follow_mitsuba() {
+    let look = r#"<transform name="to_world"><scale x="2" y="3" z="0.5"/><lookat origin="0,0,-4" target="0,0,0" up="0,1,0"/></transform>"#;
+    let c = camera_of(
+        "orthographic",
+        &format!(
+            "{look}<float name=\"near_clip\" value=\"0.4\"/><float name=\"far_clip\" value=\"9\"/>"
+        ),
+    )
+    .unwrap();
+    assert_eq!(c.kind.as_deref(), Some("orthographic"));
+    assert_eq!(c.scale, Some([2.0, 3.0]));
+    // The z scale moves the near plane (0.5 · 0.4); rays run far − near = 8.6.
+    let [n, f] = c.clip.unwrap();
+    assert!(
+        (n - 0.2).abs() < 1e-6 && (f - n - 8.6).abs() < 1e-5,
+        "{n} {f}"
+    );
+    assert!((c.from[2] + 4.0).abs() < 1e-6 && c.to[2] > c.from[2]);
+    let zero = r#"<transform name="to_world"><scale x="0" y="1" z="1"/></transform>"#;
+    let e = format!("{:#}", camera_of("orthographic", zero).err().unwrap());
+    assert!(e.contains("scene.xml:2") && e.contains("scale"), "{e}");
+
+    let lens = r#"<float name="aperture_radius" value="0.25"/><float name="focus_distance" value="3"/><float name="fov" value="50"/>"#;
+    let c = camera_of("thinlens", lens).unwrap();
+    assert_eq!(
+        (c.kind.as_deref(), c.aperture_radius, c.focus_distance),
+        (Some("thinlens"), Some(0.25), Some(3.0))
+    );
+    // fov_x 50° on a 2:1 film is luz's vertical fov 2·atan(tan 25° / 2).
+    let v = 2.0 * (25f64.to_radians().tan() / 2.0).atan().to_degrees();
+    assert!((c.fov as f64 - v).abs() < 1e-4, "{}", c.fov);
+    // Mitsuba's defaults: focus at far_clip; a zero radius becomes 2⁻²⁴.
+    let c = camera_of("thinlens", r#"<float name="aperture_radius" value="0.1"/>"#).unwrap();
+    assert_eq!(c.focus_distance, Some(1e4));
+    let c = camera_of("thinlens", r#"<float name="aperture_radius" value="0"/>"#).unwrap();
+    assert_eq!(c.aperture_radius, Some(2f32.powi(-24)));
+    for (inner, want) in [
+        ("", "`aperture_radius` is required"),
+        (
+            r#"<float name="aperture_radius" value="-1"/>"#,
+            "`aperture_radius` is -1",
+        ),
+        (
+            r#"<float name="aperture_radius" value="1"/><float name="focus_distance" value="0"/>"#,
+            "`focus_distance` is 0",
+        ),
+        // Mitsuba 3.9.1's thinlens has no principal point.
+        (
+            r#"<float name="aperture_radius" value="1"/><float name="principal_point_offset_x" value="0.1"/>"#,
+            "principal_point_offset_x",
+        ),
+        (
+            r#"<float name="aperture_radius" value="1"/><transform name="to_world"><scale value="2"/></transform>"#,
+            "look-at",
+        ),
+    ] {
+        let e = format!(
+            "{:#}",
+            camera_of("thinlens", inner)
+                .err()
+                .unwrap_or_else(|| panic!("accepted {inner}"))
+        );
+        assert!(
+            e.contains(want) && e.contains("scene.xml"),
+            "`{want}` not in {e}"
+        );
+    }
+    let pp = r#"<float name="principal_point_offset_x" value="0.2"/><float name="principal_point_offset_y" value="-0.1"/>"#;
+    let c = camera_of("perspective", pp).unwrap();
+    assert_eq!((c.kind, c.principal_point), (None, Some([0.2, -0.1])));
+    let e = format!("{:#}", camera_of("irradiancemeter", "").err().unwrap());
+    assert!(e.contains("not supported") && e.contains("thinlens"), "{e}");
+}
+
+#[test]
+fn ptracer_is_rendered_by_the_path_tracer_with_a_warning() {
+    let body = r#"<integrator type="ptracer"><integer name="max_depth" value="4"/><integer name="rr_depth" value="3"/><integer name="samples_per_pass" value="4"/></integrator>"#;
+    let dir = scratch("ptracer", &[("scene.xml", &scene_with(body))]);
+    let mi = luz::mitsuba::convert(
+        &dir.join("scene.xml"),
+        &LoadOptions::default(),
+        Default::default(),
+    )
+    .unwrap();
+    assert!(
+        mi.warnings
+            .iter()
+            .any(|w| w.contains("ptracer") && w.contains("path tracer")),
+        "{:?}",
+        mi.warnings
+    );
+    let r = &mi.file.render;
+    // As for `path`: 4 segments are 3 bounces, roulette from segment 3 is bounce 2.
+    assert_eq!(
+        (r.integrator.as_deref(), r.max_depth, r.rr_depth),
+        (Some("path"), Some(3), Some(2))
+    );
+    let hide =
+        r#"<integrator type="ptracer"><boolean name="hide_emitters" value="true"/></integrator>"#;
+    std::fs::write(dir.join("scene.xml"), scene_with(hide)).unwrap();
+    let e = format!("{:#}", load(&dir).err().unwrap());
+    assert!(e.contains("ptracer") && e.contains("hide_emitters"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1160,6 +1160,12 @@ fn camera_desc(m: &DMat4, x_fov: f64, resolution: [u32; 2], clip: [f64; 2]) -> R
     let forward = m.transform_vector3(DVec3::Z).normalize();
     let up = m.transform_vector3(DVec3::Y).normalize();
     let left = m.transform_vector3(DVec3::X).normalize();
+    // Mitsuba refuses scale factors in a perspective or thin-lens to_world.
+    if !is_rotation(&DMat3::from_mat4(*m)) {
+        bail!(
+            "the sensor's to_world must be a rotation and translation (a look-at frame), without scale"
+        );
+    }
     if !(forward.is_finite() && up.is_finite())
         || forward.dot(up).abs() > 1e-6
         || (up.cross(forward) - left).length() > 1e-4

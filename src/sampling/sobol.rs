@@ -241,6 +241,31 @@ mod tests {
     }
 
     #[test]
+    fn the_lens_entry_stratifies_and_leaves_the_path_dimension_alone() {
+        for kind in [SamplerKind::Sobol, SamplerKind::Independent] {
+            let mut a = Sampler::new(kind, 3, 5, 6, 21);
+            a.next_2d();
+            let before = a.dimension();
+            let lens = a.lens_2d();
+            assert_eq!(a.dimension(), before);
+            // Whatever was drawn before, the lens entry is the same.
+            let b = Sampler::new(kind, 3, 5, 6, 21);
+            assert_eq!(b.lens_2d(), lens);
+            assert!(lens.x >= 0.0 && lens.x < 1.0 && lens.y >= 0.0 && lens.y < 1.0);
+        }
+        let pts: Vec<Vec2> = (0..256)
+            .map(|i| Sampler::new(SamplerKind::Sobol, 8, 1, 1, i).lens_2d())
+            .collect();
+        assert_elementary_intervals(&pts, "lens entry");
+        // Its own entry: not the pixel pair.
+        let s = Sampler::new(SamplerKind::Sobol, 8, 1, 1, 5);
+        assert_ne!(
+            s.lens_2d(),
+            Sampler::new(SamplerKind::Sobol, 8, 1, 1, 5).next_2d()
+        );
+    }
+
+    #[test]
     fn pairs_are_the_first_two_sobol_dimensions() {
         let mut s = Sampler::new(SamplerKind::Sobol, 4, 2, 9, 77);
         let seed = s.sobol_seed(0).unwrap().1;

@@ -1,0 +1,99 @@
+//! The camera scenes of `tests/mitsuba_cameras/` (orthographic, thinlens, perspective with a
+//! principal point; every parameter off its default): Mitsuba's z-test against Mitsuba 3.9.1
+//! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
+//! skipped when absent), with a planted defect per camera that must fail; thread-count
+//! determinism of a thin-lens render; and `luz convert`'s round trip of each scene.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use luz::mitsuba::{Plant, plugins, to_toml, xml};
+
+const SCENES: [&str; 3] = [
+    "test_orthographic_path",
+    "test_thinlens_path",
+    "test_perspective_ppo_path",
+];
+
+fn here() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mitsuba_cameras")
+}
+
+#[test]
+fn camera_scenes_match_mitsuba_and_planted_camera_defects_fail() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba_cameras");
+    if !root.join("tests/scenes/cameras/refs").is_dir() {
+        eprintln!(
+            "skipped: no references in {}; make them with \
+             `/work/mi-venv/bin/python tests/mitsuba_cameras/make_refs.py` (Mitsuba 3.9.1, ~30 s)",
+            root.display()
+        );
+        return;
+    }
+    let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba_cameras_out");
+    let ok = luz::tools::mitsuba_test::run_suite(&root, 0, &out, "", true).unwrap();
+    assert!(
+        ok,
+        "a camera scene failed Mitsuba's test or a planted defect passed it (table above)"
+    );
+}
+
+/// `luz render` of `scene` at 8 spp with `threads`, as f32 bits.
+fn render_bits(scene: &Path, threads: &str, exr: &Path) -> Vec<u32> {
+    let out = Command::new(env!("CARGO_BIN_EXE_luz"))
+        .args(["render", scene.to_str().unwrap(), "--spp", "8"])
+        .args(["--threads", threads, "-o", exr.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (img, _) = luz::output::read_exr(exr).unwrap();
+    img.pixels.iter().flatten().map(|v| v.to_bits()).collect()
+}
+
+#[test]
+fn a_thin_lens_render_is_the_same_on_one_and_two_threads_for_both_samplers() {
+    let dir = std::env::temp_dir().join(format!("luz-cameras-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let xml = here().join("test_thinlens_path.xml");
+    let toml = dir.join("thinlens.toml");
+    let mi = to_toml::convert_file(&xml, &toml, &["spp=8".into()]).unwrap();
+    let text = to_toml::to_toml(&mi.file, &toml).unwrap();
+    for sampler in ["independent", "sobol"] {
+        let t = text.replace(
+            "sampler = \"independent\"",
+            &format!("sampler = \"{sampler}\""),
+        );
+        assert!(t.contains(&format!("sampler = \"{sampler}\"")));
+        std::fs::write(&toml, t).unwrap();
+        let one = render_bits(&toml, "1", &dir.join("one.exr"));
+        let two = render_bits(&toml, "2", &dir.join("two.exr"));
+        assert!(one.iter().any(|&v| v != 0));
+        assert!(one == two, "{sampler}: 1 and 2 threads differ");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn each_camera_scene_converts_to_toml_and_reads_back_the_same() {
+    let dir = std::env::temp_dir().join(format!("luz-cameras-convert-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in SCENES {
+        let xml_path = here().join(format!("{name}.xml"));
+        let doc = xml::parse_file(&xml_path, &[]).unwrap();
+        let want = plugins::interpret(&doc, &dir.canonicalize().unwrap(), Plant::None)
+            .unwrap()
+            .file;
+        let text = to_toml::to_toml(&want, &dir.join(format!("{name}.toml"))).unwrap();
+        let got = luz::scene::parse(&text, &[]).unwrap();
+        assert_eq!(got, want, "{name}: the TOML reads back differently");
+        assert!(
+            text.contains("[camera]"),
+            "{name}: no camera table in {text}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
