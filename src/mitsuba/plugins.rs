@@ -781,10 +781,10 @@ impl Cx<'_> {
             anyhow!("thinlens: `aperture_radius` is required (Mitsuba has no default)")
         })?;
         let focus = obj.float_or("focus_distance", far_clip)?;
-        if !(radius >= 0.0) {
+        if radius.is_nan() || radius < 0.0 {
             bail!("thinlens: `aperture_radius` is {radius}: it must be ≥ 0");
         }
-        if !(focus > 0.0) {
+        if focus.is_nan() || focus <= 0.0 {
             bail!("thinlens: `focus_distance` is {focus}: it must be > 0");
         }
         // Mitsuba replaces a zero radius by dr::Epsilon<float> (2⁻²⁴), with a warning.

@@ -105,7 +105,7 @@ fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::V
         "\"perspective\" or \"thinlens\"",
     )?;
     let shift = glam::Vec2::from(c.principal_point.unwrap_or([0.0; 2]));
-    if !(shift.abs().max_element() <= 1e6) {
+    if !shift.is_finite() || shift.abs().max_element() > 1e6 {
         bail!(
             "field `camera.principal_point` is {shift:?}: each offset must be within ±1e6 film sizes"
         );
@@ -119,10 +119,10 @@ fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::V
             let focus = c.focus_distance.ok_or_else(|| {
                 anyhow!("field `camera.focus_distance` is missing: `type = \"thinlens\"` needs it")
             })?;
-            if !(radius >= 0.0) {
+            if radius.is_nan() || radius < 0.0 {
                 bail!("field `camera.aperture_radius` is {radius}: it must be ≥ 0");
             }
-            if !(focus > 0.0) {
+            if focus.is_nan() || focus <= 0.0 {
                 bail!("field `camera.focus_distance` is {focus}: it must be > 0");
             }
             if !(radius * scale <= crate::limits::COORD_LIMIT && radius <= 1e6 * focus) {
@@ -141,7 +141,7 @@ fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::V
             if !(sx > 0.0 && sy > 0.0) {
                 bail!("field `camera.scale` is [{sx}, {sy}]: both must be > 0 (the view's size)");
             }
-            if !(sx.max(sy) * scale <= crate::limits::COORD_LIMIT) {
+            if sx.max(sy) * scale > crate::limits::COORD_LIMIT {
                 bail!(
                     "field `camera.scale` is [{sx}, {sy}]: at most {:e}",
                     crate::limits::COORD_LIMIT
