@@ -112,30 +112,7 @@ fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::V
     }
     let p = match kind {
         "perspective" => Projection::Perspective,
-        "thinlens" => {
-            let radius = c.aperture_radius.ok_or_else(|| {
-                anyhow!("field `camera.aperture_radius` is missing: `type = \"thinlens\"` needs it (0 is a pinhole)")
-            })?;
-            let focus = c.focus_distance.ok_or_else(|| {
-                anyhow!("field `camera.focus_distance` is missing: `type = \"thinlens\"` needs it")
-            })?;
-            if radius.is_nan() || radius < 0.0 {
-                bail!("field `camera.aperture_radius` is {radius}: it must be ≥ 0");
-            }
-            if focus.is_nan() || focus <= 0.0 {
-                bail!("field `camera.focus_distance` is {focus}: it must be > 0");
-            }
-            if !(radius * scale <= crate::limits::COORD_LIMIT && radius <= 1e6 * focus) {
-                bail!(
-                    "field `camera.aperture_radius` is {radius}: at most {:e} and 10⁶ × `focus_distance` ({focus})",
-                    crate::limits::COORD_LIMIT
-                );
-            }
-            Projection::ThinLens {
-                radius: radius * scale,
-                focus: focus * scale,
-            }
-        }
+        "thinlens" => thin_lens(c, scale)?,
         "orthographic" => {
             let [sx, sy] = c.scale.unwrap_or([1.0, 1.0]);
             if !(sx > 0.0 && sy > 0.0) {
@@ -155,6 +132,32 @@ fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::V
         k => bail!("field `camera.type`: `{k}` is not one of perspective, thinlens, orthographic"),
     };
     Ok((p, shift))
+}
+
+/// `type = "thinlens"`: its required aperture radius (≥ 0) and focus distance (> 0).
+fn thin_lens(c: &schema::CameraDesc, scale: f32) -> Result<Projection> {
+    let radius = c.aperture_radius.ok_or_else(|| {
+        anyhow!("field `camera.aperture_radius` is missing: `type = \"thinlens\"` needs it (0 is a pinhole)")
+    })?;
+    let focus = c.focus_distance.ok_or_else(|| {
+        anyhow!("field `camera.focus_distance` is missing: `type = \"thinlens\"` needs it")
+    })?;
+    if radius.is_nan() || radius < 0.0 {
+        bail!("field `camera.aperture_radius` is {radius}: it must be ≥ 0");
+    }
+    if focus.is_nan() || focus <= 0.0 {
+        bail!("field `camera.focus_distance` is {focus}: it must be > 0");
+    }
+    if !(radius * scale <= crate::limits::COORD_LIMIT && radius <= 1e6 * focus) {
+        bail!(
+            "field `camera.aperture_radius` is {radius}: at most {:e} and 10⁶ × `focus_distance` ({focus})",
+            crate::limits::COORD_LIMIT
+        );
+    }
+    Ok(Projection::ThinLens {
+        radius: radius * scale,
+        focus: focus * scale,
+    })
 }
 
 /// Effective BVH build options: the scene's `[render] bvh_quality` / `bvh_compact` (which
