@@ -2,7 +2,8 @@
 //! principal point; every parameter off its default): Mitsuba's z-test against Mitsuba 3.9.1
 //! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
 //! skipped when absent), with a planted defect per camera that must fail; thread-count
-//! determinism of a thin-lens render; and `luz convert`'s round trip of each scene.
+//! determinism of a thin-lens render; and `luz convert`'s round trip of each scene (the same
+//! description and the same image).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -90,9 +91,14 @@ fn each_camera_scene_converts_to_toml_and_reads_back_the_same() {
         let text = to_toml::to_toml(&want, &dir.join(format!("{name}.toml"))).unwrap();
         let got = luz::scene::parse(&text, &[]).unwrap();
         assert_eq!(got, want, "{name}: the TOML reads back differently");
+        // The converted scene renders as the XML does, bit for bit.
+        let toml = dir.join(format!("{name}.toml"));
+        to_toml::convert_file(&xml_path, &toml, &[]).unwrap();
+        let a = render_bits(&xml_path, "2", &dir.join(format!("{name}-xml.exr")));
+        let b = render_bits(&toml, "2", &dir.join(format!("{name}-toml.exr")));
         assert!(
-            text.contains("[camera]"),
-            "{name}: no camera table in {text}"
+            a.iter().any(|&v| v != 0) && a == b,
+            "{name}: XML and TOML renders differ"
         );
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -210,6 +210,16 @@ scale = 2
 "#;
         let f = crate::scene::parse(text, &[]).unwrap();
         assert_eq!(round_trip(&f), f);
+        for cam in [
+            "type = \"thinlens\"\naperture_radius = 0.1\nfocus_distance = 3\nprincipal_point = [0.1, -0.2]",
+            "type = \"orthographic\"\nscale = [2.2, 1.8]",
+            "principal_point = [0.3, 0]",
+        ] {
+            let t = text.replace("clip = [0.5, 100]", &format!("clip = [0.5, 100]\n{cam}"));
+            let c = crate::scene::parse(&t, &[]).unwrap();
+            assert_ne!(c.camera, f.camera, "{cam}");
+            assert_eq!(round_trip(&c), c, "{cam}");
+        }
         let g = crate::scene::parse(
             &text.replace("ray_offset = 0.001", "ray_offset = \"scaled\""),
             &[],
