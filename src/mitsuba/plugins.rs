@@ -272,6 +272,11 @@ impl Cx<'_> {
             "warning: {loc}: {}: `{name}` = {from:?} is outside luz's range; clamped to {to:?}",
             obj.what(),
         );
+        self.warn(w);
+    }
+
+    /// Prints a warning (on stderr, whatever `-v`) and keeps it with the scene.
+    fn warn(&mut self, w: String) {
         eprintln!("{w}");
         self.warnings.push(w);
     }
@@ -789,7 +794,7 @@ impl Cx<'_> {
         }
         // Mitsuba replaces a zero radius by dr::Epsilon<float> (2⁻²⁴), with a warning.
         let radius = if radius == 0.0 {
-            self.warnings.push(format!(
+            self.warn(format!(
                 "warning: {}: thinlens: `aperture_radius` = 0 is replaced by 2⁻²⁴, as Mitsuba does",
                 obj.loc
             ));
@@ -922,7 +927,7 @@ impl Cx<'_> {
                         obj.loc
                     ));
                 }
-                self.warnings.push(format!(
+                self.warn(format!(
                     "warning: {}: integrator \"ptracer\" (Mitsuba's particle tracer) is rendered with luz's path tracer: the same image in expectation, except what a particle tracer cannot connect to the camera (surfaces seen through smooth specular ones)",
                     obj.loc
                 ));
