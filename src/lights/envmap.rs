@@ -446,13 +446,12 @@ pub struct EnvWarp {
 }
 
 impl EnvWarp {
-    /// The warp of a sanitised image for a row placement; `compensate` subtracts the mean.
-    /// `None` for a black map.
-    pub fn new(img: &ImageF32, rows: RowPlacement, compensate: bool) -> Option<Self> {
+    /// The warp of a sanitised image for a row placement; `compensate_mean` (the map's mean
+    /// luminance over the sphere) is subtracted when given. `None` for a black map.
+    pub fn new(img: &ImageF32, rows: RowPlacement, compensate_mean: Option<f32>) -> Option<Self> {
         let (w, h) = (img.width, img.height);
         let lum: Vec<f32> = img.rgb.iter().map(|p| luminance(Vec3::from(*p))).collect();
-        let lum = if compensate {
-            let mean = luminance(sphere_integral(img)) / (4.0 * PI);
+        let lum = if let Some(mean) = compensate_mean {
             let floor = COMPENSATION_FLOOR * mean;
             lum.iter()
                 .map(|&l| if l > 0.0 { (l - mean).max(floor) } else { 0.0 })
@@ -547,10 +546,10 @@ impl EnvMap {
         let mut image = image;
         sanitize_image(&mut image, "in-memory environment map");
         let image = Arc::new(image);
-        let t = std::time::Instant::now();
-        let (dist, warp) = Self::build_sampler(&image, sampling, table);
-        let build_s = t.elapsed().as_secs_f64();
         let integral = sphere_integral(&image);
+        let t = std::time::Instant::now();
+        let (dist, warp) = Self::build_sampler(&image, integral, sampling, table);
+        let build_s = t.elapsed().as_secs_f64();
         let height = image.height;
         Self::assemble(
             EnvSource::Image(image),
@@ -590,10 +589,10 @@ impl EnvMap {
             crate::limits::check_claim(&what, bytes)
                 .map_err(|e| ImageError::Refused(e.to_string()))?;
         }
-        let t = std::time::Instant::now();
-        let (dist, warp) = Self::build_sampler(&image, sampling, table);
-        let build_s = t.elapsed().as_secs_f64();
         let integral = sphere_integral(&image);
+        let t = std::time::Instant::now();
+        let (dist, warp) = Self::build_sampler(&image, integral, sampling, table);
+        let build_s = t.elapsed().as_secs_f64();
         let height = image.height;
         let source = if bad > 0 {
             EnvSource::Image(Arc::new(image))
@@ -609,16 +608,19 @@ impl EnvMap {
     }
 
     /// The table or the warp of `sampling` (neither for uniform or cosine, or a black map).
+    /// `integral` is the image's ∫ L dω, whose luminance / 4π the compensated warp subtracts.
     fn build_sampler(
         image: &ImageF32,
+        integral: Rgb,
         sampling: EnvSampling,
         table: EnvTable,
     ) -> (Option<Arc<Distribution2D>>, Option<Arc<EnvWarp>>) {
         match sampling {
             EnvSampling::Table => (Self::build_table(image, table), None),
             EnvSampling::Importance | EnvSampling::Compensated => {
-                let compensate = sampling == EnvSampling::Compensated;
-                let warp = EnvWarp::new(image, table.rows, compensate).map(Arc::new);
+                let mean = (sampling == EnvSampling::Compensated)
+                    .then(|| luminance(integral) / (4.0 * PI));
+                let warp = EnvWarp::new(image, table.rows, mean).map(Arc::new);
                 (None, warp)
             }
             EnvSampling::Uniform | EnvSampling::Cosine => (None, None),

@@ -105,9 +105,12 @@ impl LightSelector {
 
     /// Any selection for `lights` (`powers[i]` = light i's Φ): the BVH is built here.
     pub fn for_lights(lights: &[Light], powers: &[f32], selection: Selection) -> Self {
+        if selection.is_context_free() {
+            return Self::new(powers, selection);
+        }
         let mut s = Self::new(powers, Selection::Power);
         match selection {
-            Selection::Uniform | Selection::Power => return Self::new(powers, selection),
+            Selection::Uniform | Selection::Power => {}
             Selection::Bvh => {
                 // A light without power (a black env map) is never chosen, as by `power`:
                 // zero-power bounds keep it out of the tree and out of the lights beside it.
