@@ -24,6 +24,10 @@ pub struct Film {
 
 /// Bytes a render holds per pixel at once: the tiles' films and the assembled film (f64 sums
 /// and sums of squares and a u32 count: 52 B each), the f32 image (12 B) and the PNG (3 B).
+/// ε of relMSE and MAPE, (a − b)² / (b² + ε): keeps black reference pixels from dominating
+/// the average. Shared by the error estimate of a target-error stop and by `luz diff`.
+pub const RELMSE_EPSILON: f64 = 1e-2;
+
 pub const BYTES_PER_PIXEL: u128 = 2 * 52 + 12 + 3;
 
 /// Refuses a film whose accumulation would not fit in the memory limit, with the estimate.

@@ -5,6 +5,10 @@
 //! lights ([`lights`]) → integrator ([`integrator`]) → film and output ([`film`]) → CLI
 //! (`src/main.rs`). [`mitsuba`] reads Mitsuba 3 XML scenes into the same scene.
 
+// `unsafe` is allowed only in the modules that need it (FFI, libc, memory mapping), each of
+// which opts in with `#[allow(unsafe_code)]`.
+#![deny(unsafe_code)]
+
 pub mod accel;
 pub mod camera;
 pub mod check;
@@ -21,4 +25,6 @@ pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod sky;
+#[allow(unsafe_code)] // libc
+pub mod sys;
 pub mod tools;

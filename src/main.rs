@@ -1,4 +1,5 @@
 //! The `luz` command line: parse → load the scene → render → write.
+#![deny(unsafe_code)]
 
 use std::path::{Path, PathBuf};
 
@@ -12,6 +13,7 @@ use luz::tools::parts::{self, PartIndex, PartJob, PartMeta, Split};
 
 mod cli_outputs;
 mod cli_tools;
+#[allow(unsafe_code)] // signal handlers through libc
 mod signals;
 
 #[derive(Parser)]

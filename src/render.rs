@@ -13,12 +13,11 @@ use anyhow::{Result, bail};
 use glam::Vec2;
 use rayon::prelude::*;
 
-use crate::accel::embree::enable_flush_to_zero;
 use crate::film::Film;
 use crate::integrator::aov::AovSample;
 use crate::integrator::path::{self, PathSettings, PathStats};
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{Scene, prepare_tracing_thread};
 
 pub mod target;
 
@@ -154,9 +153,9 @@ pub fn render_with(
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .start_handler(|_| enable_flush_to_zero())
+        .start_handler(|_| prepare_tracing_thread())
         .build()?;
-    enable_flush_to_zero();
+    prepare_tracing_thread();
     if let Some(init) = initial {
         if (init.width, init.height) != size {
             bail!(

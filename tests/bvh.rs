@@ -9,8 +9,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::Vec3;
-use luz::accel::embree::{BuildOptions, Device, SceneBuilder, TriangleBuffers};
+use luz::accel::embree::{BuildOptions, Device, SceneBuilder};
 use luz::geometry::Ray;
+use luz::geometry::TriangleBuffers;
 use luz::tools::bvh_check::{self, CheckOptions, Class, Mutation, RayKind};
 
 fn shared(rel: &str) -> Option<PathBuf> {

@@ -4,8 +4,9 @@
 use std::sync::Arc;
 
 use glam::Vec3;
-use luz::accel::embree::{BuildOptions, Device, SceneBuilder, SphereGeom, TriangleBuffers};
+use luz::accel::embree::{BuildOptions, Device, SceneBuilder};
 use luz::geometry::Ray;
+use luz::geometry::{SphereGeom, TriangleBuffers};
 
 fn scene_with(sphere: SphereGeom, tri: [[f32; 3]; 3]) -> luz::accel::embree::Scene {
     let mut b = SceneBuilder::new(Device::new().unwrap(), BuildOptions::default()).unwrap();

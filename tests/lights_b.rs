@@ -11,7 +11,7 @@ use std::sync::Arc;
 use common::area::{area_pdf_fn, chi2_dirs, cone_cos, fine_masses, intersect};
 use common::chi2::{Chi2Result, SphericalGrid, chi2_chart_mass, chi2_from_counts, sidak_alpha};
 use glam::{DVec3, Mat3, Vec2, Vec3};
-use luz::accel::embree::TriangleBuffers;
+use luz::geometry::TriangleBuffers;
 use luz::image::{ImageF32, TextureSystem};
 use luz::lights::envmap::{TableBound, dir_to_uv, uv_to_dir};
 use luz::lights::{

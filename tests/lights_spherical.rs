@@ -12,7 +12,7 @@ use std::sync::Arc;
 use common::area::{area_pdf_fn, chi2_dirs, cone_cos, fine_masses, intersect};
 use common::chi2::{Chi2Result, SphericalGrid, sidak_alpha};
 use glam::{DVec2, Vec2, Vec3};
-use luz::accel::embree::TriangleBuffers;
+use luz::geometry::TriangleBuffers;
 use luz::lights::{AreaLight, AreaSampling, EmissionTexture, LightSampleContext, LightSource};
 use luz::sampling::SampleStream;
 use luz::sampling::spherical::{sample_bilinear, sample_spherical_triangle};

@@ -19,14 +19,15 @@ use std::sync::atomic::{AtomicI64, Ordering};
 
 use glam::{Mat4, Vec3};
 
-use crate::geometry::Ray;
+use crate::geometry::{Ray, SphereGeom, TriangleBuffers};
 
 #[allow(
     non_camel_case_types,
     non_snake_case,
     non_upper_case_globals,
     dead_code,
-    clippy::all
+    clippy::all,
+    clippy::undocumented_unsafe_blocks
 )]
 mod ffi {
     include!(concat!(env!("OUT_DIR"), "/embree_bindings.rs"));
@@ -42,14 +43,6 @@ pub enum EmbreeError {
     Device(String),
     #[error("Embree: {what} failed ({code})")]
     Call { what: &'static str, code: String },
-    #[error("mesh has {0} vertices and {1} triangles: Embree takes at most 2^32-1 of each")]
-    TooLarge(usize, usize),
-    #[error("triangle {tri} indexes vertex {index}, but the mesh has {count} vertices")]
-    BadIndex {
-        tri: usize,
-        index: u32,
-        count: usize,
-    },
 }
 
 /// Sets flush-to-zero and denormals-are-zero in MXCSR for the calling thread, as Embree asks.
@@ -182,123 +175,6 @@ pub fn device_config(threads: usize) -> String {
     parts.join(",")
 }
 
-/// Triangle data shared with Embree without a copy. Positions carry one trailing padding
-/// vertex because Embree reads each vertex with a 16-byte load.
-pub struct TriangleBuffers {
-    positions: Vec<[f32; 3]>,
-    vertex_count: usize,
-    indices: Vec<[u32; 3]>,
-}
-
-impl TriangleBuffers {
-    /// Takes ownership of the arrays (no copy); checks indices.
-    pub fn new(mut positions: Vec<[f32; 3]>, indices: Vec<[u32; 3]>) -> Result<Self, EmbreeError> {
-        let vertex_count = positions.len();
-        if vertex_count >= u32::MAX as usize || indices.len() >= u32::MAX as usize {
-            return Err(EmbreeError::TooLarge(vertex_count, indices.len()));
-        }
-        for (tri, idx) in indices.iter().enumerate() {
-            for &index in idx {
-                if index as usize >= vertex_count {
-                    return Err(EmbreeError::BadIndex {
-                        tri,
-                        index,
-                        count: vertex_count,
-                    });
-                }
-            }
-        }
-        positions.push([0.0; 3]);
-        Ok(TriangleBuffers {
-            positions,
-            vertex_count,
-            indices,
-        })
-    }
-    pub fn positions(&self) -> &[[f32; 3]] {
-        &self.positions[..self.vertex_count]
-    }
-    pub fn indices(&self) -> &[[u32; 3]] {
-        &self.indices
-    }
-    /// Bytes held by the two arrays (for memory reports).
-    pub fn bytes(&self) -> usize {
-        self.positions.capacity() * 12 + self.indices.capacity() * 12
-    }
-    #[inline]
-    pub fn triangle(&self, prim: u32) -> [Vec3; 3] {
-        let [a, b, c] = self.indices[prim as usize];
-        [
-            Vec3::from(self.positions[a as usize]),
-            Vec3::from(self.positions[b as usize]),
-            Vec3::from(self.positions[c as usize]),
-        ]
-    }
-}
-
-/// An analytic sphere; intersected in f64 by a user-geometry callback so that tiny or far
-/// spheres keep their precision.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SphereGeom {
-    pub center: Vec3,
-    pub radius: f32,
-}
-
-impl SphereGeom {
-    /// Nearest root of |o + t d − c|² = r² inside (tmin, tmax).
-    /// Solved in f64 with the numerically stable form of the quadratic.
-    pub fn intersect(&self, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> Option<f32> {
-        if self.misses_f32(o, d) {
-            return None;
-        }
-        let oc = o.as_dvec3() - self.center.as_dvec3();
-        let dd = d.as_dvec3();
-        let a = dd.length_squared();
-        let b = oc.dot(dd);
-        let r = self.radius as f64;
-        // b² − a(|oc|² − r²) computed as a·(r² − |oc − (b/a)d|²) (Hearn-Baker form, RTG ch.7).
-        let perp = oc - dd * (b / a);
-        let disc = a * (r * r - perp.length_squared());
-        if disc < 0.0 || a == 0.0 {
-            return None;
-        }
-        let sq = disc.sqrt();
-        // Roots q/a and c/q with q = −(b + sign(b)·√disc): no subtraction of close numbers.
-        let q = if b > 0.0 { -b - sq } else { -b + sq };
-        let c = oc.length_squared() - r * r;
-        let (mut t0, mut t1) = (q / a, if q != 0.0 { c / q } else { q / a });
-        if t0 > t1 {
-            std::mem::swap(&mut t0, &mut t1);
-        }
-        for t in [t0, t1] {
-            let tf = t as f32;
-            if tf > tmin && tf < tmax {
-                return Some(tf);
-            }
-        }
-        None
-    }
-}
-
-impl SphereGeom {
-    /// A cheap f32 test that proves a miss: the line passes farther from the centre than r by
-    /// more than the f32 error of that distance. oc = o − c is rounded once (relative error
-    /// ε), and perp = oc − d·(oc·d/|d|²) adds a few more roundings of terms no larger than
-    /// |oc|, so |perp| is within 8ε·|oc| ≈ 4.8e-7·|oc| of its exact value; the margin
-    /// 1e-5·(|oc| + r) is 20 times that. Everything it does not reject is solved in f64.
-    #[inline]
-    fn misses_f32(&self, o: Vec3, d: Vec3) -> bool {
-        let oc = o - self.center;
-        let a = d.length_squared();
-        if !(a > 0.0 && a.is_finite()) {
-            return false;
-        }
-        let perp = oc - d * (oc.dot(d) / a);
-        let reach = self.radius + 1e-5 * (oc.length() + self.radius);
-        perp.length_squared() > reach * reach
-    }
-}
-
 /// Scene build settings (Embree flags and quality).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BuildOptions {
@@ -420,20 +296,20 @@ impl SceneBuilder {
                 ffi::RTCBufferType::RTC_BUFFER_TYPE_VERTEX,
                 0,
                 ffi::RTCFormat::RTC_FORMAT_FLOAT3,
-                mesh.positions.as_ptr() as *const c_void,
+                mesh.padded_positions().as_ptr() as *const c_void,
                 0,
                 12,
-                mesh.vertex_count,
+                mesh.positions().len(),
             );
             ffi::rtcSetSharedGeometryBuffer(
                 geom,
                 ffi::RTCBufferType::RTC_BUFFER_TYPE_INDEX,
                 0,
                 ffi::RTCFormat::RTC_FORMAT_UINT3,
-                mesh.indices.as_ptr() as *const c_void,
+                mesh.indices().as_ptr() as *const c_void,
                 0,
                 12,
-                mesh.indices.len(),
+                mesh.indices().len(),
             );
             ffi::rtcSetGeometryBuildQuality(geom, quality(self.options.quality));
             ffi::rtcCommitGeometry(geom);

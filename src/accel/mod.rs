@@ -1,5 +1,6 @@
 //! Acceleration structures: Embree for every render query, obvhs for cross-checks.
 
+#[allow(unsafe_code)] // the Embree FFI
 pub mod embree;
 pub mod obvhs;
 pub mod record;

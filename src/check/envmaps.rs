@@ -7,8 +7,8 @@ use anyhow::Result;
 use glam::DVec3;
 
 use super::{CheckContext, Outcome, nonfinite, pixel};
+use crate::image::sanitize_texels;
 use crate::image::{ImageF32, read_image_rgb};
-use crate::lights::envmap::sanitize_texels;
 use crate::output::{Metadata, RgbImage, write_exr};
 
 /// Gauss–Legendre nodes and weights on [−1, 1] (8 points: exact for degree 15).
@@ -193,7 +193,7 @@ pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
     ));
     // The warning names the file, counts the texels and gives the first one.
     let name = bad.display().to_string();
-    let warning = crate::lights::envmap::bad_texel_warning(&name, &report).unwrap_or_default();
+    let warning = crate::image::bad_texel_warning(&name, &report).unwrap_or_default();
     let says_all = warning.contains(&name)
         && warning.contains("4 texel(s)")
         && warning.contains("x = 3, y = 2");

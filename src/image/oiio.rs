@@ -34,7 +34,8 @@ use std::sync::{Arc, OnceLock};
     non_snake_case,
     dead_code,
     unsafe_op_in_unsafe_fn,
-    clippy::all
+    clippy::all,
+    clippy::undocumented_unsafe_blocks
 )]
 mod ffi {
     //! bindgen's view of `ffi/oiio_shim.h`, with a run-time loader (`OiioShim`).

@@ -47,8 +47,8 @@ use area_spherical::Rect;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
-use crate::accel::embree::TriangleBuffers;
 use crate::geometry::Rgb;
+use crate::geometry::TriangleBuffers;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap};
 use crate::sampling::AliasTable;
 use crate::sampling::warp::uniform_triangle;

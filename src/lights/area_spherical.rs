@@ -16,7 +16,7 @@
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
 use super::{AreaLight, EmitterHit, LightSample, LightSampleContext, PointDensity};
-use crate::accel::embree::TriangleBuffers;
+use crate::geometry::TriangleBuffers;
 use crate::sampling::spherical::{
     SphRect, bilinear_pdf, invert_spherical_triangle_sample, sample_bilinear,
     sample_spherical_triangle, triangle_solid_angle,

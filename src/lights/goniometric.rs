@@ -94,8 +94,8 @@ impl BuildLight for Desc {
                 image.height
             );
         }
-        let report = super::envmap::sanitize_texels(&mut image);
-        if let Some(w) = super::envmap::bad_texel_warning(&path.display().to_string(), &report) {
+        let report = crate::image::sanitize_texels(&mut image);
+        if let Some(w) = crate::image::bad_texel_warning(&path.display().to_string(), &report) {
             eprintln!("{w}");
         }
         Ok(Light::Goniometric(GoniometricLight::new(

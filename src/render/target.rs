@@ -2,7 +2,7 @@
 //!
 //! **Estimate.** relMSE ≈ mean over pixels and channels of Var(pixel mean) / (mean² + ε), with
 //! Var(pixel mean) = s²/n from the film's sums and sums of squares and ε the `luz diff`
-//! default ([`DEFAULT_EPSILON`]): the expected relMSE of the image against the converged one.
+//! default ([`RELMSE_EPSILON`]): the expected relMSE of the image against the converged one.
 //!
 //! **Schedule.** The estimate is checked only at fixed sample counts: 16, then each previous
 //! one times 1.25 rounded up (16, 20, 25, 32, 40, 50, 63, 79, 99, 124, 155, 194, 243, 304, 380,
@@ -17,10 +17,9 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 
-use crate::film::Film;
+use crate::film::{Film, RELMSE_EPSILON};
 use crate::render::{Control, Progress, RenderResult, RenderSettings, render_with};
 use crate::scene::Scene;
-use crate::tools::diff::DEFAULT_EPSILON;
 
 /// The first check of the schedule.
 pub const FIRST_CHECK: u32 = 16;
@@ -80,7 +79,7 @@ pub fn next_scheduled(spp: u32) -> u32 {
 
 /// The estimated relMSE of the film's mean image (see the module docs).
 pub fn estimate(film: &Film) -> f64 {
-    estimate_with(film, DEFAULT_EPSILON)
+    estimate_with(film, RELMSE_EPSILON)
 }
 
 pub fn estimate_with(film: &Film, epsilon: f64) -> f64 {
@@ -260,6 +259,6 @@ mod tests {
         f.add(0, crate::geometry::Rgb::splat(1.0));
         f.add(0, crate::geometry::Rgb::splat(3.0));
         assert!((estimate_with(&f, 0.0) - 0.25).abs() < 1e-12);
-        assert!((estimate(&f) - 1.0 / (4.0 + DEFAULT_EPSILON)).abs() < 1e-12);
+        assert!((estimate(&f) - 1.0 / (4.0 + RELMSE_EPSILON)).abs() < 1e-12);
     }
 }

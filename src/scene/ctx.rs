@@ -18,7 +18,7 @@ use anyhow::Result;
 use glam::Mat4;
 
 use crate::image::{ImageF32, Texture, TextureSystem, Wrap};
-use crate::lights::envmap::{bad_texel_warning, clamp_texels, texel_warning};
+use crate::image::{bad_texel_warning, clamp_texels, texel_warning};
 
 /// What a scene texture's texels may be (see [`LoadCtx::scene_texture`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -25,9 +25,10 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
-use crate::accel::embree::{self, BuildOptions, SphereGeom, TriangleBuffers};
+use crate::accel::embree::{self, BuildOptions};
 use crate::camera::Camera;
 use crate::geometry::Ray;
+use crate::geometry::{SphereGeom, TriangleBuffers};
 use crate::integrator::{IntegratorKind, PathSettings};
 use crate::lights::selection::LightSelector;
 use crate::lights::{Light, SceneSphere};
@@ -347,6 +348,12 @@ impl Scene {
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {
         &self.materials[self.shapes[hit.shape].material]
     }
+}
+
+/// Prepares the calling thread for ray queries (Embree asks for flush-to-zero and
+/// denormals-are-zero); every thread that traces calls it once, before its first ray.
+pub fn prepare_tracing_thread() {
+    embree::enable_flush_to_zero();
 }
 
 /// The hit point o + t·d and a bound on its error per coordinate. Nothing about the triangle

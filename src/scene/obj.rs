@@ -22,8 +22,8 @@ use glam::{Mat4, Vec2, Vec3};
 
 use super::ctx::resolve_in;
 use super::{LoadCtx, Mesh, checks, transform};
-use crate::accel::embree::TriangleBuffers;
 use crate::geometry::Rgb;
+use crate::geometry::TriangleBuffers;
 use crate::materials::{
     Conductor, ConductorFresnel, Diffuse, Material, Plastic, Texture, TrowbridgeReitz,
     image_texture,

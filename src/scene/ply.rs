@@ -3,7 +3,7 @@
 //! property map per element (a `HashMap` per vertex), several times the size of the mesh, while
 //! this reader parses straight into the final position and index arrays (allocated once, with
 //! room for the padding vertex Embree needs, so handing them to
-//! [`TriangleBuffers`](crate::accel::embree::TriangleBuffers) copies nothing).
+//! [`TriangleBuffers`](crate::geometry::TriangleBuffers) copies nothing).
 //!
 //! Reads `vertex` (`x y z`, optional `nx ny nz`, optional `u v` / `s t` / `texture_u
 //! texture_v`; other properties are skipped) and `face` (`vertex_indices` or `vertex_index`
@@ -82,6 +82,7 @@ struct Element {
     props: Vec<Property>,
 }
 
+#[allow(unsafe_code)] // memory-maps the file it parses
 mod parallel;
 
 /// Longest header line or ASCII body line accepted (a file without newlines, such as

@@ -22,9 +22,10 @@ use anyhow::{Result, bail};
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 
-use crate::accel::embree::{self, BuildOptions, TriangleBuffers};
+use crate::accel::embree::{self, BuildOptions};
 use crate::accel::obvhs::ObvhsMesh;
 use crate::geometry::Ray;
+use crate::geometry::TriangleBuffers;
 use crate::tools::bvh_check::{self, RayKind};
 
 /// `VmHWM` (peak resident set) of this process, bytes.

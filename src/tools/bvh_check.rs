@@ -31,10 +31,11 @@ use anyhow::{Result, bail};
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::accel::embree::{self, BuildOptions, TriangleBuffers};
+use crate::accel::embree::{self, BuildOptions};
 use crate::accel::obvhs::ObvhsMesh;
 use crate::camera::Camera;
 use crate::geometry::Ray;
+use crate::geometry::TriangleBuffers;
 use crate::sampling::rng::mix64;
 
 /// Distance (times the bounding-box diagonal) from an edge within which a ray counts as

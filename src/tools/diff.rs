@@ -16,8 +16,8 @@ use anyhow::{Result, bail};
 use crate::output::RgbImage;
 use crate::output::preview::inferno;
 
-/// ε of relMSE and MAPE: keeps black reference pixels from dominating the average.
-pub const DEFAULT_EPSILON: f64 = 1e-2;
+/// ε of relMSE and MAPE unless given (the film's [`RELMSE_EPSILON`](crate::film::RELMSE_EPSILON)).
+pub const DEFAULT_EPSILON: f64 = crate::film::RELMSE_EPSILON;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Metrics {

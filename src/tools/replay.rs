@@ -17,19 +17,7 @@ use crate::accel::record::{self, RecordedRay};
 use crate::render::{RenderSettings, render};
 use crate::scene::{LoadOptions, Scene};
 
-/// User + system CPU seconds of this process so far.
-pub fn process_cpu_seconds() -> f64 {
-    let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
-    // SAFETY: getrusage writes one rusage struct through a valid pointer.
-    let rc = unsafe { libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr()) };
-    if rc != 0 {
-        return 0.0;
-    }
-    // SAFETY: initialised by the successful call above.
-    let u = unsafe { u.assume_init() };
-    let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    tv(u.ru_utime) + tv(u.ru_stime)
-}
+pub use crate::sys::process_cpu_seconds;
 
 /// Seconds of CPU each side spends per repetition, at least.
 pub const MIN_SIDE_SECONDS: f64 = 2.0;

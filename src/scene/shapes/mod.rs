@@ -21,7 +21,7 @@ use glam::Mat4;
 use serde::{Deserialize, Serialize};
 
 use super::{LoadCtx, Mesh, Plan};
-use crate::accel::embree::SphereGeom;
+use crate::geometry::SphereGeom;
 use crate::lights::Light;
 use crate::materials::Material;
 

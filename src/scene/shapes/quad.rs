@@ -12,7 +12,7 @@ use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
-use crate::accel::embree::TriangleBuffers;
+use crate::geometry::TriangleBuffers;
 use crate::lights::area::EmitterDesc;
 use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, Mesh, Plan, checks, transform};

@@ -11,7 +11,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part};
-use crate::accel::embree::SphereGeom;
+use crate::geometry::SphereGeom;
 use crate::lights::area::EmitterDesc;
 use crate::lights::{Light, SphereLight, SphereSampling};
 use crate::materials::ColorDesc;

@@ -249,8 +249,7 @@ pub fn run_subprocess(bin: &Path, case: &Case, dir: &Path, legacy: bool) -> Outc
         // 300 ms apart: a second SIGTERM sent while the first is still pending would merge
         // with it (standard signals do not queue).
         if sent < wants && t > Duration::from_millis(700 + 300 * sent as u64) {
-            // SAFETY: kill(2) on our own child's pid, which has not been reaped yet.
-            unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+            crate::sys::terminate(&child);
             sent += 1;
         }
         if t > Duration::from_secs(WALL_LIMIT_S) {
@@ -339,25 +338,12 @@ fn exit_zero(case: &Case, dir: &Path, err: &str) -> Outcome {
 
 /// RLIMIT_CPU and RLIMIT_AS for a case's process.
 fn limit_child(cmd: &mut Command) {
-    use std::os::unix::process::CommandExt;
-    // SAFETY: the closure runs in the child between fork and exec and only calls setrlimit,
-    // which is async-signal-safe, with valid pointers to locals.
-    unsafe {
-        cmd.pre_exec(|| {
-            let cpu = libc::rlimit {
-                rlim_cur: CPU_LIMIT_S,
-                rlim_max: CPU_LIMIT_S + 5,
-            };
-            libc::setrlimit(libc::RLIMIT_CPU, &cpu);
-            let mem = libc::rlimit {
-                rlim_cur: 16 << 30,
-                rlim_max: 16 << 30,
-            };
-            libc::setrlimit(libc::RLIMIT_AS, &mem);
-            Ok(())
-        });
-    }
+    crate::sys::limit_child(cmd, Some(CPU_LIMIT_S), CHILD_MEMORY_BYTES);
 }
+
+/// The address-space limit of every child: far above what a case may use, low enough that
+/// a runaway allocation fails instead of swapping the machine.
+const CHILD_MEMORY_BYTES: u64 = 16 << 30;
 
 /// Options of a harness run.
 #[derive(Clone, Debug)]
@@ -536,18 +522,7 @@ impl Drop for Worker {
 
 /// Workers get RLIMIT_AS only (their CPU time spans many cases; the wall watchdog guards each).
 fn limit_child_memory(cmd: &mut Command) {
-    use std::os::unix::process::CommandExt;
-    // SAFETY: as in `limit_child`: only setrlimit between fork and exec.
-    unsafe {
-        cmd.pre_exec(|| {
-            let mem = libc::rlimit {
-                rlim_cur: 16 << 30,
-                rlim_max: 16 << 30,
-            };
-            libc::setrlimit(libc::RLIMIT_AS, &mem);
-            Ok(())
-        });
-    }
+    crate::sys::limit_child(cmd, None, CHILD_MEMORY_BYTES);
 }
 
 fn encode(o: &Outcome) -> String {

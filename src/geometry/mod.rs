@@ -1,4 +1,11 @@
-//! Rays, orthonormal frames and colour helpers shared by every stage of the pipeline.
+//! Rays, orthonormal frames, colour helpers and the shape data (meshes, spheres) shared by
+//! every stage of the pipeline.
+
+mod mesh;
+mod sphere;
+
+pub use mesh::{MeshError, TriangleBuffers};
+pub use sphere::SphereGeom;
 
 use glam::Vec3;
 
