@@ -11,6 +11,7 @@
 
 pub mod accel;
 pub mod camera;
+#[cfg(feature = "tools")]
 pub mod check;
 pub mod film;
 pub mod geometry;
@@ -27,4 +28,5 @@ pub mod scene;
 pub mod sky;
 #[allow(unsafe_code)] // libc
 pub mod sys;
+#[cfg(feature = "tools")]
 pub mod tools;

@@ -2,5 +2,6 @@
 
 #[allow(unsafe_code)] // the Embree FFI
 pub mod embree;
+#[cfg(feature = "tools")]
 pub mod obvhs;
 pub mod record;
