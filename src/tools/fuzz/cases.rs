@@ -980,7 +980,13 @@ fn scene_case(
 
 /// A CLI case: what it tries, its command line, the outputs it may write, the expected
 /// exit class and the signal sent.
-type CliSpec = (&'static str, Vec<String>, Vec<String>, Expect, Signal);
+type CliSpec = (
+    &'static str,
+    &'static [&'static str],
+    &'static [&'static str],
+    Expect,
+    Signal,
+);
 
 const CLI_SCENE: &str = "scenes/cornell.toml";
 
@@ -1000,303 +1006,73 @@ fn outs(v: &[&str]) -> Vec<String> {
 fn cli_case(id: u64, r: &mut Rng) -> Case {
     let mut files = assets();
     files.push((CLI_SCENE.into(), SCENES[0].1.as_bytes().to_vec()));
-    let k = r.below(24);
-    let (what, args, outputs, expect, signal) = match k {
-        0..8 => cli_spec_a(k),
-        8..16 => cli_spec_b(k),
-        _ => cli_spec_c(k, &mut files),
-    };
+    let k = r.below(CLI_ROWS.len());
+    let (what, args, outputs, expect, signal) = CLI_ROWS[k];
+    if what == ZERO_SIZE_MESH_CASE {
+        files.push((
+            "p.obj".into(),
+            b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n".to_vec(),
+        ));
+    }
     Case {
         id,
         class: "cli",
         what: what.into(),
         files,
-        args,
+        args: cli_args(args),
         scene: None,
         overrides: vec![],
-        outputs,
+        outputs: outs(outputs),
         mode: Mode::Subprocess,
         expect,
         signal,
     }
 }
 
-/// CLI cases: Flag values (`--spp`, `--time`, `--threads`, `--crop`, outputs).
-fn cli_spec_a(k: usize) -> CliSpec {
-    let scene = CLI_SCENE;
-    match k {
-        0 => (
-            "--spp 0",
-            plain(&["--spp", "0"]),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        1 => (
-            "--time nan",
-            plain(&["--time", "nan", "--spp", "2"]),
-            outs(&["out/x.exr", "out/x.png"]),
-            Expect::Any,
-            Signal::None,
-        ),
-        2 => (
-            "--time inf",
-            plain(&["--time", "inf", "--spp", "2"]),
-            outs(&["out/x.exr", "out/x.png"]),
-            Expect::Any,
-            Signal::None,
-        ),
-        3 => (
-            "--threads 10000",
-            plain(&["--threads", "10000", "--spp", "1"]),
-            outs(&["out/x.exr", "out/x.png"]),
-            Expect::Any,
-            Signal::None,
-        ),
-        4 => (
-            "--crop 0,0,4,4",
-            plain(&["--crop", "0,0,4,4", "--spp", "1"]),
-            outs(&["out/x.exr", "out/x.png"]),
-            Expect::Any,
-            Signal::None,
-        ),
-        5 => (
-            "--crop 8,8,4,4",
-            plain(&["--crop", "8,8,4,4", "--spp", "1"]),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        6 => (
-            "-o scene.toml",
-            [
-                "render",
-                scene,
-                "-o",
-                scene,
-                "--spp",
-                "1",
-                "--set",
-                "camera.resolution=[12,12]",
-            ]
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        _ => (
-            "-o x.jpg",
-            ["render", scene, "-o", "out/x.jpg", "--spp", "1"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
+/// A row's arguments: a leading `@` stands for [`plain`]'s render of the small Cornell box.
+fn cli_args(args: &[&str]) -> Vec<String> {
+    match args.split_first() {
+        Some((&"@", rest)) => plain(rest),
+        _ => outs(args),
     }
 }
 
-/// CLI cases: More flags, `sky`, and signals.
-fn cli_spec_b(k: usize) -> CliSpec {
-    let scene = CLI_SCENE;
-    match k {
-        8 => (
-            "-o DIR/",
-            [
-                "render",
-                scene,
-                "-o",
-                "out/",
-                "--spp",
-                "1",
-                "--set",
-                "camera.resolution=[12,12]",
-            ]
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        9 => (
-            "-o unwritable",
-            [
-                "render",
-                scene,
-                "-o",
-                "/proc/luz-fuzz.exr",
-                "--spp",
-                "1",
-                "--set",
-                "camera.resolution=[12,12]",
-            ]
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        10 => (
-            "sky --width 4294967295",
-            outs(&["sky", "-o", "out/sky.exr", "--width", "4294967295"]),
-            outs(&["out/sky.exr"]),
-            Expect::Any,
-            Signal::None,
-        ),
-        11 => (
-            "sky --width 0",
-            outs(&["sky", "-o", "out/sky.exr", "--width", "0"]),
-            outs(&["out/sky.exr"]),
-            Expect::Any,
-            Signal::None,
-        ),
-        12 => (
-            "SIGTERM during a render",
-            plain(&["--spp", "100000"]),
-            outs(&["out/x.exr", "out/x.png"]),
-            Expect::Stopped,
-            Signal::TermOnce,
-        ),
-        // 1024², one thread: the second signal arrives inside the first pass.
-        13 => (
-            "two SIGTERMs",
-            outs(&[
-                "render",
-                scene,
-                "-o",
-                "out/x.exr",
-                "{MAXMEM}",
-                "--spp",
-                "100000",
-                "--threads",
-                "1",
-                "--set",
-                "camera.resolution=[1024,1024]",
-            ]),
-            outs(&["out/x.exr", "out/x.png"]),
-            Expect::Forced,
-            Signal::TermTwice,
-        ),
-        14 => (
-            "--part stopped by --time 0",
-            plain(&[
-                "--part",
-                "0/2",
-                "--spp",
-                "6",
-                "--time",
-                "0",
-                "-o",
-                "out/p.exr",
-            ]),
-            outs(&["out/p.exr"]),
-            Expect::Stopped,
-            Signal::None,
-        ),
-        _ => (
-            "SIGTERM during a part",
-            plain(&["--part", "1/2", "--spp", "100000", "-o", "out/p.exr"]),
-            outs(&["out/p.exr"]),
-            Expect::Stopped,
-            Signal::TermOnce,
-        ),
-    }
-}
+/// The outputs of a render of the small Cornell box.
+const XO: &[&str] = &["out/x.exr", "out/x.png"];
 
-/// CLI cases: Other subcommands and inputs.
-fn cli_spec_c(k: usize, files: &mut Files) -> CliSpec {
-    let scene = CLI_SCENE;
-    match k {
-        16 => (
-            "reference --spp 0",
-            {
-                let mut a = plain(&["--spp", "0"]);
-                a[0] = "reference".into();
-                a
-            },
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        17 => (
-            "diff --window",
-            outs(&[
-                "diff",
-                "scenes/textures/sky.exr",
-                "scenes/textures/sky.exr",
-                "--window",
-                "0,0,4,4",
-            ]),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        18 => (
-            "bvh-check on a zero-size mesh",
-            {
-                files.push((
-                    "p.obj".into(),
-                    b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n".to_vec(),
-                ));
-                outs(&["bvh-check", "p.obj", "--rays", "200"])
-            },
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        19 => (
-            "merge of a non-part",
-            outs(&["merge", "scenes/textures/sky.exr", "-o", "out/m.exr"]),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        20 => (
-            "--max-memory 1K",
-            plain(&["--max-memory", "1K", "--spp", "1"]),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        21 => (
-            "render a directory",
-            outs(&["render", "scenes", "-o", "out/x.exr"]),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        22 => (
-            "render /dev/zero",
-            outs(&["render", "/dev/zero", "-o", "out/x.exr"]),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-        _ => (
-            "converge --spp 0",
-            outs(&[
-                "converge",
-                scene,
-                "--reference",
-                "scenes/textures/sky.exr",
-                "--variant",
-                "a=",
-                "--spp",
-                "0",
-                "--out",
-                "out/c",
-            ]),
-            vec![],
-            Expect::Any,
-            Signal::None,
-        ),
-    }
-}
+/// The case that also writes `p.obj`, a mesh whose one triangle has zero area.
+const ZERO_SIZE_MESH_CASE: &str = "bvh-check on a zero-size mesh";
+
+/// The CLI cases, one row each: what it tries, its command line, the outputs it may write,
+/// the expected exit class and the signal sent. `two SIGTERMs` renders 1024² on one thread, so
+/// that the second signal arrives inside the first pass.
+#[rustfmt::skip]
+const CLI_ROWS: [CliSpec; 24] = [
+    ("--spp 0", &["@", "--spp", "0"], &[], Expect::Any, Signal::None),
+    ("--time nan", &["@", "--time", "nan", "--spp", "2"], XO, Expect::Any, Signal::None),
+    ("--time inf", &["@", "--time", "inf", "--spp", "2"], XO, Expect::Any, Signal::None),
+    ("--threads 10000", &["@", "--threads", "10000", "--spp", "1"], XO, Expect::Any, Signal::None),
+    ("--crop 0,0,4,4", &["@", "--crop", "0,0,4,4", "--spp", "1"], XO, Expect::Any, Signal::None),
+    ("--crop 8,8,4,4", &["@", "--crop", "8,8,4,4", "--spp", "1"], &[], Expect::Any, Signal::None),
+    ("-o scene.toml", &["render", CLI_SCENE, "-o", CLI_SCENE, "--spp", "1", "--set", "camera.resolution=[12,12]"], &[], Expect::Any, Signal::None),
+    ("-o x.jpg", &["render", CLI_SCENE, "-o", "out/x.jpg", "--spp", "1"], &[], Expect::Any, Signal::None),
+    ("-o DIR/", &["render", CLI_SCENE, "-o", "out/", "--spp", "1", "--set", "camera.resolution=[12,12]"], &[], Expect::Any, Signal::None),
+    ("-o unwritable", &["render", CLI_SCENE, "-o", "/proc/luz-fuzz.exr", "--spp", "1", "--set", "camera.resolution=[12,12]"], &[], Expect::Any, Signal::None),
+    ("sky --width 4294967295", &["sky", "-o", "out/sky.exr", "--width", "4294967295"], &["out/sky.exr"], Expect::Any, Signal::None),
+    ("sky --width 0", &["sky", "-o", "out/sky.exr", "--width", "0"], &["out/sky.exr"], Expect::Any, Signal::None),
+    ("SIGTERM during a render", &["@", "--spp", "100000"], XO, Expect::Stopped, Signal::TermOnce),
+    ("two SIGTERMs", &["render", CLI_SCENE, "-o", "out/x.exr", "{MAXMEM}", "--spp", "100000", "--threads", "1", "--set", "camera.resolution=[1024,1024]"], XO, Expect::Forced, Signal::TermTwice),
+    ("--part stopped by --time 0", &["@", "--part", "0/2", "--spp", "6", "--time", "0", "-o", "out/p.exr"], &["out/p.exr"], Expect::Stopped, Signal::None),
+    ("SIGTERM during a part", &["@", "--part", "1/2", "--spp", "100000", "-o", "out/p.exr"], &["out/p.exr"], Expect::Stopped, Signal::TermOnce),
+    ("reference --spp 0", &["reference", CLI_SCENE, "-o", "out/x.exr", "{MAXMEM}", "--set", "camera.resolution=[12,12]", "--spp", "0"], &[], Expect::Any, Signal::None),
+    ("diff --window", &["diff", "scenes/textures/sky.exr", "scenes/textures/sky.exr", "--window", "0,0,4,4"], &[], Expect::Any, Signal::None),
+    ("bvh-check on a zero-size mesh", &["bvh-check", "p.obj", "--rays", "200"], &[], Expect::Any, Signal::None),
+    ("merge of a non-part", &["merge", "scenes/textures/sky.exr", "-o", "out/m.exr"], &[], Expect::Any, Signal::None),
+    ("--max-memory 1K", &["@", "--max-memory", "1K", "--spp", "1"], &[], Expect::Any, Signal::None),
+    ("render a directory", &["render", "scenes", "-o", "out/x.exr"], &[], Expect::Any, Signal::None),
+    ("render /dev/zero", &["render", "/dev/zero", "-o", "out/x.exr"], &[], Expect::Any, Signal::None),
+    ("converge --spp 0", &["converge", CLI_SCENE, "--reference", "scenes/textures/sky.exr", "--variant", "a=", "--spp", "0", "--out", "out/c"], &[], Expect::Any, Signal::None),
+];
 
 /// Case `id` of the run seeded `seed`.
 pub fn generate(seed: u64, id: u64) -> Case {
