@@ -68,17 +68,28 @@ pub fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f64, f64)> {
 }
 
 impl LightSample {
-    /// A sample of a delta light at `p_light` (point-like: no surface normal).
-    pub fn delta_from_point(radiance: Rgb, wi: Vec3, dist: f32, p_light: Vec3) -> Self {
-        LightSample {
-            radiance,
+    /// The sample of a point emitter at `p_light` seen from `p`: radiance I(ω)/d², with the
+    /// intensity `intensity(ω)` along ω = the direction from the light to `p`, and d² in f64
+    /// (see [`towards`]). `None` when the points coincide or no intensity leaves towards `p`.
+    pub fn from_point_emitter(
+        p: Vec3,
+        p_light: Vec3,
+        intensity: impl FnOnce(Vec3) -> Rgb,
+    ) -> Option<Self> {
+        let (wi, dist, d2) = towards(p, p_light)?;
+        let i = intensity(-wi);
+        if i == Rgb::ZERO {
+            return None;
+        }
+        Some(LightSample {
+            radiance: (i.as_dvec3() / d2).as_vec3(),
             wi,
             pdf: 1.0,
-            dist,
+            dist: dist as f32,
             p_light,
             n_light: Vec3::ZERO,
             delta: true,
-        }
+        })
     }
 
     /// A sample of a light at infinity in direction `wi` (the shadow ray must escape).

@@ -86,14 +86,7 @@ impl LightSource for PointLight {
     const KIND: LightKind = LightKind::DeltaPosition;
 
     fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
-        let (wi, dist, d2) = super::towards(ctx.p, self.position)?;
-        let radiance = (self.intensity.as_dvec3() / d2).as_vec3();
-        Some(LightSample::delta_from_point(
-            radiance,
-            wi,
-            dist as f32,
-            self.position,
-        ))
+        LightSample::from_point_emitter(ctx.p, self.position, |_| self.intensity)
     }
 
     fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {

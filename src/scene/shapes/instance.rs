@@ -33,9 +33,7 @@ impl BuildShape for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
-        transform::check(&self.transform, "transform").context(what.to_string())?;
-        // The whole-scene transform too (`world`, `rebase`), as for every other shape.
-        let m = cx.world * transform::compose(&self.transform);
+        let m = super::placement(cx, &self.transform, what)?;
         if !m.is_finite() || m.determinant() == 0.0 {
             bail!("{what}: the instance transform is singular or not finite");
         }

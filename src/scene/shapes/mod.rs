@@ -10,6 +10,30 @@
 //! | `obj` | [`obj`] | one mesh per OBJ object, MTL materials and emission |
 //! | `instance` | [`instance`] | a placement of a named mesh (`[meshes.NAME]`) |
 
+/// Declares a shape file's `Desc`: its own fields, then the three that every geometric shape
+/// has, with one serde policy (an unknown field is an error). Serde's `flatten` would share
+/// them as a struct, but it cannot be combined with `deny_unknown_fields`.
+macro_rules! shape_desc {
+    ($(#[$doc:meta])* { $($fields:tt)* }) => {
+        $(#[$doc])*
+        #[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct Desc {
+            $($fields)*
+            /// The `[materials.NAME]` it uses (for an OBJ: instead of every MTL material).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub material: Option<String>,
+            /// Applied in order, before the scene's own (`world`, `rebase`).
+            #[serde(default, skip_serializing_if = "Vec::is_empty")]
+            pub transform: Vec<$crate::scene::schema::TransformOp>,
+            /// Makes the shape an emitter: an area light, a sphere light for `sphere`; for
+            /// an OBJ every object, instead of its MTL emission.
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub emitter: Option<$crate::lights::area::EmitterDesc>,
+        }
+    };
+}
+
 pub mod instance;
 pub mod obj;
 pub mod ply;
@@ -93,6 +117,14 @@ shape_descs! {
     "instance" => Instance(instance),
     "sphere" => Sphere(sphere),
     "quad" => Quad(quad),
+}
+
+/// A shape's placement in the world: its `transform` (checked), then the whole-scene
+/// transform (`world`, `rebase`), as for every shape.
+fn placement(cx: &LoadCtx, ops: &[crate::scene::schema::TransformOp], what: &str) -> Result<Mat4> {
+    use anyhow::Context;
+    super::transform::check(ops, "transform").context(what.to_string())?;
+    Ok(cx.world * super::transform::compose(ops))
 }
 
 /// Counts a mesh shape and its emitter (an area light, perhaps textured) into the plan.

@@ -10,41 +10,31 @@
 
 use anyhow::{Context, Result};
 use glam::Vec2;
-use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::lights::area::EmitterDesc;
 use crate::materials::ColorDesc;
 use crate::scene::obj::{ObjObject, load_obj};
-use crate::scene::schema::TransformOp;
-use crate::scene::{LoadCtx, Plan, transform};
+use crate::scene::{LoadCtx, Plan};
 
-/// A `[[shapes]]` entry of `type = "obj"`.
-#[derive(Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Desc {
-    pub file: String,
-    /// Overrides every MTL material.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub material: Option<String>,
-    /// Read each MTL material's emission from `Ka` instead of `Ke` (the Cornell box of
-    /// Embree's tutorials stores the light's radiance there).
-    #[serde(default)]
-    pub emission_from_ka: bool,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub transform: Vec<TransformOp>,
-    /// Makes every object an area light (instead of its MTL emission).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub emitter: Option<EmitterDesc>,
-    /// Read the MTL file's materials and emission (default true).
-    #[serde(default = "yes")]
-    pub mtl: bool,
-    /// v ← 1 − v on every texture coordinate.
-    #[serde(default)]
-    pub flip_tex_coords: bool,
-    /// Flat shading: ignore the file's vertex normals.
-    #[serde(default)]
-    pub face_normals: bool,
+shape_desc! {
+    /// A `[[shapes]]` entry of `type = "obj"`.
+    {
+        pub file: String,
+        /// Read each MTL material's emission from `Ka` instead of `Ke` (the Cornell box of
+        /// Embree's tutorials stores the light's radiance there).
+        #[serde(default)]
+        pub emission_from_ka: bool,
+        /// Read the MTL file's materials and emission (default true).
+        #[serde(default = "yes")]
+        pub mtl: bool,
+        /// v ← 1 − v on every texture coordinate.
+        #[serde(default)]
+        pub flip_tex_coords: bool,
+        /// Flat shading: ignore the file's vertex normals.
+        #[serde(default)]
+        pub face_normals: bool,
+    }
 }
 
 fn yes() -> bool {
@@ -57,9 +47,8 @@ impl BuildShape for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
-        transform::check(&self.transform, "transform").context(what.to_string())?;
+        let m = super::placement(cx, &self.transform, what)?;
         let path = cx.open(&self.file);
-        let m = cx.world * transform::compose(&self.transform);
         let with_mtl = self.mtl && self.material.is_none();
         let loaded = load_obj(&path, &m, with_mtl, self.emission_from_ka, cx)
             .with_context(|| format!("{what}: OBJ file {}", path.display()))?;

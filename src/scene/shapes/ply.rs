@@ -12,26 +12,16 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::geometry::TriangleBuffers;
-use crate::lights::area::EmitterDesc;
-use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, Mesh, Plan, checks, ply, transform};
 
-/// A `[[shapes]]` entry of `type = "ply"`.
-#[derive(Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Desc {
-    pub file: String,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub material: Option<String>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub transform: Vec<TransformOp>,
-    /// Makes the shape an area light.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub emitter: Option<EmitterDesc>,
+shape_desc! {
+    /// A `[[shapes]]` entry of `type = "ply"`.
+    {
+        pub file: String,
+    }
 }
 
 impl BuildShape for Desc {
@@ -40,10 +30,8 @@ impl BuildShape for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
-        transform::check(&self.transform, "transform").context(what.to_string())?;
+        let m = super::placement(cx, &self.transform, what)?;
         let path = cx.open(&self.file);
-        // The whole-scene transform too (`world`, `rebase`), as for every other shape.
-        let m = cx.world * transform::compose(&self.transform);
         let mesh =
             load_ply(&path, &m).with_context(|| format!("{what}: PLY file {}", path.display()))?;
         let light = match &self.emitter {

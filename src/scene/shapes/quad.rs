@@ -7,29 +7,19 @@
 
 use std::sync::Arc;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use glam::{Vec2, Vec3};
-use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::geometry::TriangleBuffers;
-use crate::lights::area::EmitterDesc;
-use crate::scene::schema::TransformOp;
-use crate::scene::{LoadCtx, Mesh, Plan, checks, transform};
+use crate::scene::{LoadCtx, Mesh, Plan, checks};
 
-/// A `[[shapes]]` entry of `type = "quad"`.
-#[derive(Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Desc {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub vertices: Option<[[f32; 3]; 4]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub material: Option<String>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub transform: Vec<TransformOp>,
-    /// Makes the shape an area light.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub emitter: Option<EmitterDesc>,
+shape_desc! {
+    /// A `[[shapes]]` entry of `type = "quad"`.
+    {
+        #[serde(skip_serializing_if = "Option::is_none")]
+        pub vertices: Option<[[f32; 3]; 4]>,
+    }
 }
 
 impl BuildShape for Desc {
@@ -44,8 +34,7 @@ impl BuildShape for Desc {
             [1.0, 1.0, 0.0],
             [-1.0, 1.0, 0.0],
         ]);
-        transform::check(&self.transform, "transform").context(what.to_string())?;
-        let m = cx.world * transform::compose(&self.transform);
+        let m = super::placement(cx, &self.transform, what)?;
         let pos: Vec<[f32; 3]> = v
             .iter()
             .map(|p| m.transform_point3(Vec3::from(*p)).to_array())

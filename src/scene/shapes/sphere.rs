@@ -8,31 +8,22 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use glam::Vec3;
-use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part};
 use crate::geometry::SphereGeom;
 use crate::lights::area::EmitterDesc;
 use crate::lights::{Light, SphereLight, SphereSampling};
 use crate::materials::ColorDesc;
-use crate::scene::schema::TransformOp;
 use crate::scene::{LoadCtx, Plan, checks, transform};
 
-/// A `[[shapes]]` entry of `type = "sphere"`.
-#[derive(Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Desc {
-    #[serde(default)]
-    pub center: [f32; 3],
-    #[serde(default = "default_radius")]
-    pub radius: f32,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub material: Option<String>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub transform: Vec<TransformOp>,
-    /// Makes the shape a sphere light.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub emitter: Option<EmitterDesc>,
+shape_desc! {
+    /// A `[[shapes]]` entry of `type = "sphere"`.
+    {
+        #[serde(default)]
+        pub center: [f32; 3],
+        #[serde(default = "default_radius")]
+        pub radius: f32,
+    }
 }
 
 fn default_radius() -> f32 {
@@ -48,8 +39,7 @@ impl BuildShape for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
-        transform::check(&self.transform, "transform").context(what.to_string())?;
-        let m = cx.world * transform::compose(&self.transform);
+        let m = super::placement(cx, &self.transform, what)?;
         let center = m.transform_point3(Vec3::from(self.center));
         // A sphere stays a sphere under similarity transforms only.
         let scale = transform::uniform_scale(&m)
