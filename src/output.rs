@@ -136,17 +136,26 @@ pub fn write_exr_layers(
     })
 }
 
-/// The named channels of the first layer of an EXR (for tests and tools reading AOV layers).
-pub fn read_exr_channels(path: &Path) -> Result<Vec<Channel>> {
+/// The first layer of an EXR, every channel as flat samples, with its attributes.
+pub type FirstLayer =
+    exr::image::Image<exr::image::Layer<exr::image::AnyChannels<exr::image::FlatSamples>>>;
+
+/// Reads the first valid layer of an EXR at its largest resolution level (no deep data).
+pub fn read_first_layer(path: &Path) -> exr::error::Result<FirstLayer> {
     use exr::prelude::*;
-    let image = read()
+    read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .with_context(|| format!("reading EXR {}", path.display()))?;
+}
+
+/// The named channels of the first layer of an EXR (for tests and tools reading AOV layers).
+pub fn read_exr_channels(path: &Path) -> Result<Vec<Channel>> {
+    let image =
+        read_first_layer(path).with_context(|| format!("reading EXR {}", path.display()))?;
     Ok(image
         .layer_data
         .channel_data

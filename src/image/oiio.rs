@@ -279,9 +279,13 @@ pub struct ImageF32 {
     pub rgb: Vec<[f32; 3]>,
 }
 
-/// Reads the first subimage of an image file (EXR of any compression, HDR, PNG, TX, ...) as
-/// float RGB. Grey images are replicated to RGB and alpha is dropped (not multiplied in).
-pub fn read_image_rgb(path: &Path) -> Result<ImageF32, ImageError> {
+/// The file's header through ImageInput (no pixel is read), checked against the file's size
+/// and luz's limits before anything is allocated: the C path, width, height and channels.
+/// The file is checked before `shim` is called, so a missing file never loads OpenImageIO.
+fn checked_header(
+    path: &Path,
+    shim: impl FnOnce() -> Result<&'static ffi::OiioShim, ImageError>,
+) -> Result<(CString, usize, usize, usize), ImageError> {
     let file_len = precheck(path)?;
     let shim = shim()?;
     let cpath = c_path(path)?;
@@ -292,6 +296,14 @@ pub fn read_image_rgb(path: &Path) -> Result<ImageF32, ImageError> {
         return Err(oiio_error(shim, path));
     }
     check_claim(path, w, h, nc, file_len)?;
+    Ok((cpath, w, h, nc))
+}
+
+/// Reads the first subimage of an image file (EXR of any compression, HDR, PNG, TX, ...) as
+/// float RGB. Grey images are replicated to RGB and alpha is dropped (not multiplied in).
+pub fn read_image_rgb(path: &Path) -> Result<ImageF32, ImageError> {
+    let (cpath, w, h, _) = checked_header(path, shim)?;
+    let shim = shim()?;
     let n = w
         .checked_mul(h)
         .filter(|&n| n.checked_mul(3).is_some())
@@ -415,18 +427,10 @@ impl TextureSystem {
     /// Opens a texture for bilinear lookups with the given wrap modes. The file's header is read
     /// now, so a missing or unreadable file is an error here, not at lookup time.
     pub fn open(&self, path: &Path, wrap_s: Wrap, wrap_t: Wrap) -> Result<Texture, ImageError> {
-        let file_len = precheck(path)?;
         let shim = self.inner.shim;
-        let cpath = c_path(path)?;
         // Header first, through ImageInput (no tile is read), so a hostile claim is refused
         // before the texture system allocates or decodes anything.
-        let (mut w, mut h, mut nc) = (0usize, 0usize, 0usize);
-        // SAFETY: cpath is NUL-terminated and outlives the call; the out-pointers are valid.
-        let rc = unsafe { shim.oiio_image_info(cpath.as_ptr(), &mut w, &mut h, &mut nc) };
-        if rc != 0 {
-            return Err(oiio_error(shim, path));
-        }
-        check_claim(path, w, h, nc, file_len)?;
+        let (cpath, ..) = checked_header(path, || Ok(shim))?;
         // SAFETY: the texture system pointer is live (we hold the Arc); cpath is NUL-terminated.
         let raw = unsafe { shim.oiio_texture_open(self.inner.raw, cpath.as_ptr()) };
         if raw.is_null() {

@@ -21,8 +21,8 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
+use super::{LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::Rgb;
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
@@ -109,10 +109,6 @@ impl LightSource for DirectionalLight {
             n_light: self.direction,
             delta: true,
         })
-    }
-
-    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
-        0.0
     }
 
     fn phi(&self, sphere: &SceneSphere) -> Rgb {

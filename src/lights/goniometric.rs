@@ -32,7 +32,7 @@ use anyhow::{Context, Result, bail};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
-use super::{BuildLight, EmitterHit, Light, LightSample, LightSampleContext, SceneSphere};
+use super::{BuildLight, Light, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, read_image_rgb};
@@ -153,10 +153,6 @@ impl LightSource for GoniometricLight {
 
     fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
         LightSample::from_point_emitter(ctx.p, self.position, |w| self.i(w))
-    }
-
-    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
-        0.0
     }
 
     fn phi(&self, _sphere: &SceneSphere) -> Rgb {

@@ -36,8 +36,8 @@
 use glam::{DVec3, Vec2, Vec3};
 use std::f32::consts::PI;
 
-use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
+use super::{LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::Rgb;
 use anyhow::{Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
@@ -257,10 +257,6 @@ impl LightSource for LineLight {
             n_light: Vec3::ZERO,
             delta: true,
         })
-    }
-
-    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
-        0.0
     }
 
     fn phi(&self, _sphere: &SceneSphere) -> Rgb {

@@ -215,8 +215,16 @@ pub trait LightSource {
     /// contribute (behind it, zero radiance).
     fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample>;
 
-    /// Solid-angle density with which `sample_li` would return `wi`; 0 for delta lights.
-    fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3, hit: Option<&EmitterHit>) -> f32;
+    /// Solid-angle density with which `sample_li` would return `wi`. Delta lights keep this
+    /// default, 0: no queried direction has a density (their samples carry the delta flag).
+    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
+        debug_assert!(
+            Self::KIND.is_delta(),
+            "{} must give its pdf_li",
+            Self::TYPE_NAME
+        );
+        0.0
+    }
 
     /// RGB power Φ (W).
     fn phi(&self, sphere: &SceneSphere) -> Rgb;

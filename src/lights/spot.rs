@@ -28,8 +28,8 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::TAU;
 
-use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
+use super::{LightSample, LightSampleContext, SceneSphere};
 use crate::geometry::{Frame, Rgb};
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
@@ -167,10 +167,6 @@ impl LightSource for SpotLight {
 
     fn sample_li(&self, ctx: &LightSampleContext, _u: Vec2) -> Option<LightSample> {
         LightSample::from_point_emitter(ctx.p, self.position, |w| self.i(w))
-    }
-
-    fn pdf_li(&self, _ctx: &LightSampleContext, _wi: Vec3, _hit: Option<&EmitterHit>) -> f32 {
-        0.0
     }
 
     fn phi(&self, _sphere: &SceneSphere) -> Rgb {

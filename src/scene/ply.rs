@@ -364,6 +364,22 @@ fn value<R: BufRead>(
     }
 }
 
+/// Where a vertex property goes: 0..3 position, 3..6 normal, 6..8 uv, `usize::MAX` skipped
+/// (the names Mitsuba, Blender and the Stanford files use).
+pub(super) fn vertex_slot(name: &str) -> usize {
+    match name {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        "nx" => 3,
+        "ny" => 4,
+        "nz" => 5,
+        "u" | "s" | "texture_u" | "texture_s" => 6,
+        "v" | "t" | "texture_v" | "texture_t" => 7,
+        _ => usize::MAX,
+    }
+}
+
 fn read_vertices<R: BufRead>(
     r: &mut R,
     format: Format,
@@ -375,17 +391,7 @@ fn read_vertices<R: BufRead>(
     let mut slots = Vec::new();
     for p in &el.props {
         match p {
-            Property::Scalar(_, name) => slots.push(match name.as_str() {
-                "x" => 0,
-                "y" => 1,
-                "z" => 2,
-                "nx" => 3,
-                "ny" => 4,
-                "nz" => 5,
-                "u" | "s" | "texture_u" | "texture_s" => 6,
-                "v" | "t" | "texture_v" | "texture_t" => 7,
-                _ => usize::MAX,
-            }),
+            Property::Scalar(_, name) => slots.push(vertex_slot(name)),
             Property::List(..) => slots.push(usize::MAX),
         }
     }

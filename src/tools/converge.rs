@@ -371,13 +371,7 @@ pub fn curves(rows: &[Checkpoint], axis: Axis, points: usize) -> Vec<Curve> {
                     }
                 })
                 .collect();
-            let (mut mean, mut std) = (Vec::new(), Vec::new());
-            for &xi in &x {
-                let vals: Vec<f64> = ser.iter().map(|s| interp_loglog(s, xi)).collect();
-                let (m, sd) = mean_std(&vals);
-                mean.push(m);
-                std.push(sd);
-            }
+            let (mean, std) = x.iter().map(|&xi| relmse_at(&ser, xi)).unzip();
             Some(Curve {
                 strategy: name,
                 seeds: ser.len(),
@@ -387,6 +381,13 @@ pub fn curves(rows: &[Checkpoint], axis: Axis, points: usize) -> Vec<Curve> {
             })
         })
         .collect()
+}
+
+/// Mean and standard deviation over seeds of the relMSE at `x`, each seed's series
+/// interpolated log-log.
+fn relmse_at(ser: &[Vec<(f64, f64)>], x: f64) -> (f64, f64) {
+    let vals: Vec<f64> = ser.iter().map(|s| interp_loglog(s, x)).collect();
+    mean_std(&vals)
 }
 
 /// A strategy's relMSE at one abscissa: mean and standard deviation over seeds.
@@ -407,8 +408,7 @@ pub fn at(rows: &[Checkpoint], axis: Axis, x: f64) -> Vec<AtX> {
             if ser.is_empty() {
                 return None;
             }
-            let vals: Vec<f64> = ser.iter().map(|s| interp_loglog(s, x)).collect();
-            let (m, sd) = mean_std(&vals);
+            let (m, sd) = relmse_at(&ser, x);
             Some(AtX {
                 strategy: name,
                 seeds: ser.len(),

@@ -379,14 +379,7 @@ pub fn read_part(path: &Path) -> Result<Part> {
     use exr::prelude::*;
     let ctx = || format!("reading part file {}", path.display());
     crate::output::check_exr_claim(path).with_context(ctx)?;
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .with_context(ctx)?;
+    let image = crate::output::read_first_layer(path).with_context(ctx)?;
     let layer = &image.layer_data;
     let mut m = Metadata::new();
     for (k, v) in &layer.attributes.other {

@@ -178,17 +178,7 @@ fn vertices(rows: &[u8], format: Format, el: &Element, mesh: &mut PlyMesh) -> Re
         let Property::Scalar(t, name) = p else {
             unreachable!("fixed-size rows")
         };
-        let slot = match name.as_str() {
-            "x" => 0,
-            "y" => 1,
-            "z" => 2,
-            "nx" => 3,
-            "ny" => 4,
-            "nz" => 5,
-            "u" | "s" | "texture_u" | "texture_s" => 6,
-            "v" | "t" | "texture_v" | "texture_t" => 7,
-            _ => usize::MAX,
-        };
+        let slot = super::vertex_slot(name);
         if slot != usize::MAX {
             slots[slot] = Some((off, *t));
         }

@@ -127,6 +127,29 @@ fn placement(cx: &LoadCtx, ops: &[crate::scene::schema::TransformOp], what: &str
     Ok(cx.world * super::transform::compose(ops))
 }
 
+/// What a shape of one mesh makes: one part, with its area light when it has an emitter.
+fn one_mesh(
+    mesh: Mesh,
+    emitter: Option<&crate::lights::area::EmitterDesc>,
+    material: &Option<String>,
+    what: &str,
+    cx: &LoadCtx,
+) -> Result<Built> {
+    let light = match emitter {
+        Some(e) => Some(e.area_light(&mesh.tris, &mesh.uvs, what, cx)?),
+        None => None,
+    };
+    Ok(Built {
+        parts: vec![Part {
+            name: what.to_string(),
+            geom: Geom::Mesh(mesh),
+            material: MaterialRef::Named(material.clone()),
+            light,
+        }],
+        materials: Vec::new(),
+    })
+}
+
 /// Counts a mesh shape and its emitter (an area light, perhaps textured) into the plan.
 fn plan_mesh(plan: &mut Plan, cx: &LoadCtx, emitter: Option<&crate::lights::area::EmitterDesc>) {
     plan.meshes += 1;

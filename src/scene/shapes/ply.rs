@@ -13,7 +13,7 @@ use anyhow::{Context, Result, bail};
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 
-use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
+use super::{BuildShape, Built, plan_mesh};
 use crate::geometry::TriangleBuffers;
 use crate::scene::{LoadCtx, Mesh, Plan, checks, ply, transform};
 
@@ -34,19 +34,7 @@ impl BuildShape for Desc {
         let path = cx.open(&self.file);
         let mesh =
             load_ply(&path, &m).with_context(|| format!("{what}: PLY file {}", path.display()))?;
-        let light = match &self.emitter {
-            Some(e) => Some(e.area_light(&mesh.tris, &mesh.uvs, what, cx)?),
-            None => None,
-        };
-        Ok(Built {
-            parts: vec![Part {
-                name: what.to_string(),
-                geom: Geom::Mesh(mesh),
-                material: MaterialRef::Named(self.material.clone()),
-                light,
-            }],
-            materials: Vec::new(),
-        })
+        super::one_mesh(mesh, self.emitter.as_ref(), &self.material, what, cx)
     }
 }
 

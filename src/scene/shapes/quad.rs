@@ -10,7 +10,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use glam::{Vec2, Vec3};
 
-use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
+use super::{BuildShape, Built, plan_mesh};
 use crate::geometry::TriangleBuffers;
 use crate::scene::{LoadCtx, Mesh, Plan, checks};
 
@@ -52,18 +52,6 @@ impl BuildShape for Desc {
             normals: None,
             uvs: Some(uvs),
         };
-        let light = match &self.emitter {
-            Some(e) => Some(e.area_light(&mesh.tris, &mesh.uvs, what, cx)?),
-            None => None,
-        };
-        Ok(Built {
-            parts: vec![Part {
-                name: what.to_string(),
-                geom: Geom::Mesh(mesh),
-                material: MaterialRef::Named(self.material.clone()),
-                light,
-            }],
-            materials: Vec::new(),
-        })
+        super::one_mesh(mesh, self.emitter.as_ref(), &self.material, what, cx)
     }
 }
