@@ -290,18 +290,25 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
                 } else {
                     Vec2::splat(0.5)
                 };
-                let ray = scene
-                    .camera
-                    .sample_ray(x as f32 + j.x, y as f32 + j.y, lens);
+                // The box filter's sample is the jittered point itself; other filters move it
+                // by an offset drawn ∝ |f| and weight the sample (its sign is f's).
+                let (p, weight) = match &scene.filter {
+                    None => (Vec2::new(x as f32, y as f32) + j, 1.0),
+                    Some(f) => {
+                        let (o, w) = f.sample(x, y, j);
+                        (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + o, w)
+                    }
+                };
+                let ray = scene.camera.sample_ray(p.x, p.y, lens);
                 if record_aovs {
                     let mut a = AovSample::default();
                     let l =
                         path::li_aov(scene, ray, &s.integrator, &mut stream, &mut stats, &mut a);
-                    tile.film.add(idx, l);
+                    tile.film.add(idx, l * weight);
                     tile.film.add_aov(idx, &a);
                 } else {
                     let l = path::li(scene, ray, &s.integrator, &mut stream, &mut stats);
-                    tile.film.add(idx, l);
+                    tile.film.add(idx, l * weight);
                 }
             }
         }

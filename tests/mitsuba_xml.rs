@@ -218,12 +218,22 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
 }
 
 #[test]
-fn film_without_rfilter_is_refused_and_no_op_parameters_are_listed() {
+fn film_without_rfilter_is_gaussian_and_no_op_parameters_are_listed() {
+    use luz::sampling::filter::PixelFilter;
     let no_filter = scene_with("").replace("<rfilter type=\"box\"/>", "");
     let dir = scratch("rfilter", &[("scene.xml", &no_filter)]);
+    let scene = load(&dir).unwrap();
+    let f = scene.filter.as_ref().map(|f| f.filter());
+    assert_eq!(
+        f,
+        Some(PixelFilter::Gaussian { stddev: 0.5 }),
+        "Mitsuba's default"
+    );
+    let other = scene_with("").replace("<rfilter type=\"box\"/>", "<rfilter type=\"catmullrom\"/>");
+    std::fs::write(dir.join("scene.xml"), other).unwrap();
     let msg = format!("{:#}", load(&dir).err().unwrap());
     assert!(
-        msg.contains("gaussian") && msg.contains("scene.xml:4"),
+        msg.contains("catmullrom") && msg.contains("scene.xml:4"),
         "{msg}"
     );
     let with_formats = scene_with("").replace(

@@ -32,7 +32,9 @@ use crate::materials::mi_microfacet::MicrofacetKind;
 use crate::materials::roughconductor::RoughnessDesc;
 use crate::materials::textures::{BitmapDesc, CheckerboardDesc, WrapMode, identity_uv};
 use crate::materials::{self, ColorDesc, MaterialDesc};
-use crate::scene::schema::{CameraDesc, FilmDesc, RenderDesc, SceneFile, ShapeDesc, TransformOp};
+use crate::scene::schema::{
+    CameraDesc, FilmDesc, FilterDesc, RenderDesc, SceneFile, ShapeDesc, TransformOp,
+};
 use crate::scene::shapes;
 
 /// A deliberate defect, for the render-test harness to show that its test can fail.
@@ -52,6 +54,8 @@ pub enum Plant {
     FocusScale(f32),
     /// The orthographic view's scale times this factor.
     OrthoScale(f32),
+    /// The film's pixel filter replaced by the box.
+    BoxFilter,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -105,6 +109,7 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         materials: BTreeMap::new(),
         bsdf_names: HashMap::new(),
         files: doc.files.clone(),
+        filter: FilterDesc::Gaussian { stddev: 0.5 },
     };
     let top = cx.top_level(&doc.objects)?;
     let (mut camera, spp, sampler) = top
@@ -114,9 +119,9 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
     let film = FilmDesc {
         spp: Some(spp),
         output: None,
-        // A box filter of one pixel: jittered samples (`FilmDesc::default()` has none).
         jitter: true,
         aovs: Vec::new(),
+        filter: cx.filter,
     };
     let (shapes, lights) = (top.shapes, top.lights);
     let (kind, mut max_depth, rr_depth) = top.integrator.unwrap_or((MiIntegrator::Path, -1, 5));
@@ -201,6 +206,8 @@ struct Cx<'a> {
     /// The name each BSDF object (shared through `id`/`<ref>`, by address) got.
     bsdf_names: HashMap<*const Obj, String>,
     files: Vec<PathBuf>,
+    /// The sensor film's `<rfilter>` (Mitsuba's default: gaussian).
+    filter: FilterDesc,
 }
 
 /// Which bound a colour parameter has in luz, and how a spectrum converts for it.
@@ -845,26 +852,13 @@ impl Cx<'_> {
                 );
             }
         }
-        let rf = film.children_tagged("rfilter").next().cloned().ok_or_else(|| {
-            anyhow!(
-                "{}: hdrfilm without an <rfilter> means Mitsuba's default gaussian filter, which luz does not have yet; add <rfilter type=\"box\"/>",
-                film.loc
-            )
-        })?;
-        if rf.plugin != "box" {
-            bail!(
-                "{}: rfilter \"{}\" is not supported (luz has box)",
-                rf.loc,
-                rf.plugin
-            );
+        if let Some(rf) = film.children_tagged("rfilter").next().cloned() {
+            self.filter = rfilter(&rf)?;
+            rf.finish()?;
         }
-        if rf.float_or("radius", 0.5)? != 0.5 {
-            bail!(
-                "{}: box rfilter: only `radius` = 0.5 is supported (one pixel)",
-                rf.loc
-            );
+        if self.plant == Plant::BoxFilter {
+            self.filter = FilterDesc::Box;
         }
-        rf.finish()?;
         film.finish()?;
         Ok((w as u32, h as u32))
     }
@@ -1350,4 +1344,44 @@ pub const IOR_TABLE: &[(&str, f64)] = &[
 pub fn ior_by_name(name: &str) -> Option<f64> {
     let n = name.to_ascii_lowercase();
     IOR_TABLE.iter().find(|e| e.0 == n).map(|e| e.1)
+}
+
+/// An `<rfilter>`: Mitsuba 3's parameters and defaults (`src/rfilters/*.cpp`), checked.
+fn rfilter(rf: &Obj) -> Result<FilterDesc> {
+    let f = match rf.plugin.as_str() {
+        // Mitsuba's box is one pixel wide whatever `radius` says; luz accepts only 0.5.
+        "box" => {
+            if rf.float_or("radius", 0.5)? != 0.5 {
+                bail!(
+                    "{}: box rfilter: only `radius` = 0.5 is supported (one pixel)",
+                    rf.loc
+                );
+            }
+            FilterDesc::Box
+        }
+        "tent" => FilterDesc::Tent {
+            radius: rf.float_or("radius", 1.0)? as f32,
+        },
+        "gaussian" => FilterDesc::Gaussian {
+            stddev: rf.float_or("stddev", 0.5)? as f32,
+        },
+        "mitchell" => FilterDesc::Mitchell {
+            b: rf.float_or("B", 1.0 / 3.0)? as f32,
+            c: rf.float_or("C", 1.0 / 3.0)? as f32,
+        },
+        "lanczos" => FilterDesc::Lanczos {
+            lobes: u32::try_from(rf.int("lobes")?.unwrap_or(3))
+                .map_err(|_| anyhow!("{}: lanczos rfilter: `lobes` must be positive", rf.loc))?,
+        },
+        other => bail!(
+            "{}: rfilter \"{other}\" is not supported (luz has box, tent, gaussian, mitchell, lanczos)",
+            rf.loc
+        ),
+    };
+    let radius = f
+        .filter("rfilter")
+        .with_context(|| rf.loc.to_string())?
+        .radius();
+    // Mitsuba takes any filter of radius ½ for its box (`is_box_filter`) and splats it as one.
+    Ok(if radius == 0.5 { FilterDesc::Box } else { f })
 }

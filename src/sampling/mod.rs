@@ -3,6 +3,7 @@
 pub mod alias;
 pub mod bilinear;
 pub mod distribution;
+pub mod filter;
 pub mod mis;
 pub mod rng;
 pub mod sobol;

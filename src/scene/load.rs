@@ -299,7 +299,14 @@ pub(super) fn build(
             path.display()
         );
     }
+    let filter = pixel_filter(&file.film, &camera)?;
     let mut log: Vec<String> = camera_note.into_iter().collect();
+    if !file.film.filter.is_box() {
+        log.push(format!(
+            "pixel filter: {:?} (filter importance sampling)",
+            file.film.filter
+        ));
+    }
     log.push(format!(
         "geometry: {} meshes ({} triangles), {} spheres; bounding sphere radius {:.4}",
         plan.meshes, plan.triangles, plan.spheres, sphere.radius
@@ -324,6 +331,7 @@ pub(super) fn build(
         spp: file.film.spp,
         output: file.film.output.as_deref().map(|o| cx.resolve(o)),
         jitter: file.film.jitter,
+        filter,
         aovs: crate::film::aov::Aovs::parse(&file.film.aovs).context("film.aovs")?,
         seed: file.render.seed,
         shapes: b.shapes,
@@ -387,4 +395,23 @@ fn check_light_selectors(cli: &[String], lights: &[Light], names: &[String]) -> 
         }
     }
     Ok(())
+}
+
+/// The film's pixel filter as a sampler over the camera's image (`None` for the box).
+fn pixel_filter(
+    film: &super::schema::FilmDesc,
+    camera: &crate::camera::Camera,
+) -> Result<Option<Arc<crate::sampling::filter::FilterSampler>>> {
+    let f = film.filter.filter("film.filter")?;
+    if f == crate::sampling::filter::PixelFilter::Box {
+        return Ok(None);
+    }
+    if !film.jitter {
+        bail!("field `film.filter`: a {f:?} filter needs `film.jitter = true`");
+    }
+    Ok(Some(Arc::new(crate::sampling::filter::FilterSampler::new(
+        f,
+        camera.width,
+        camera.height,
+    ))))
 }

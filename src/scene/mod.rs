@@ -121,6 +121,9 @@ pub struct Scene {
     pub spp: Option<u32>,
     pub output: Option<PathBuf>,
     pub jitter: bool,
+    /// Filter importance sampling of the pixel filter; `None` for the box filter, whose
+    /// samples are the jittered points themselves (weight 1).
+    pub filter: Option<Arc<crate::sampling::filter::FilterSampler>>,
     /// AOV layers to write (`film.aovs`).
     pub aovs: crate::film::aov::Aovs,
     pub seed: Option<u64>,

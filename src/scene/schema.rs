@@ -94,6 +94,70 @@ pub struct FilmDesc {
     /// `samples` (see `film::aov`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub aovs: Vec<String>,
+    /// The pixel filter (`box` unless given), sampled by filter importance sampling; see
+    /// `sampling::filter`.
+    #[serde(default, skip_serializing_if = "FilterDesc::is_box")]
+    pub filter: FilterDesc,
+}
+
+/// `[film] filter = { type = "gaussian", stddev = 0.5 }`: Mitsuba 3's filters and defaults.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum FilterDesc {
+    #[default]
+    Box,
+    Tent {
+        #[serde(default = "one")]
+        radius: f32,
+    },
+    Gaussian {
+        #[serde(default = "half")]
+        stddev: f32,
+    },
+    Mitchell {
+        #[serde(default = "third")]
+        b: f32,
+        #[serde(default = "third")]
+        c: f32,
+    },
+    Lanczos {
+        #[serde(default = "three")]
+        lobes: u32,
+    },
+}
+
+fn one() -> f32 {
+    1.0
+}
+fn half() -> f32 {
+    0.5
+}
+fn third() -> f32 {
+    1.0 / 3.0
+}
+fn three() -> u32 {
+    3
+}
+
+impl FilterDesc {
+    pub fn is_box(&self) -> bool {
+        *self == FilterDesc::Box
+    }
+
+    /// The filter it describes, checked (`field` names it in the error).
+    pub fn filter(self, field: &str) -> anyhow::Result<crate::sampling::filter::PixelFilter> {
+        use crate::sampling::filter::PixelFilter as F;
+        let f = match self {
+            FilterDesc::Box => F::Box,
+            FilterDesc::Tent { radius } => F::Tent { radius },
+            FilterDesc::Gaussian { stddev } => F::Gaussian { stddev },
+            FilterDesc::Mitchell { b, c } => F::Mitchell { b, c },
+            FilterDesc::Lanczos { lobes } => F::Lanczos { lobes },
+        };
+        f.check()
+            .map_err(|e| anyhow::anyhow!("field `{field}`: {e}"))?;
+        Ok(f)
+    }
 }
 
 /// The defaults of a scene without a `[film]` table: the same as an empty `[film]` table
@@ -105,6 +169,7 @@ impl Default for FilmDesc {
             output: None,
             jitter: default_true(),
             aovs: Vec::new(),
+            filter: FilterDesc::Box,
         }
     }
 }

@@ -225,6 +225,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::PrincipalPointFlip => "principal point negated".into(),
         Plant::FocusScale(f) => format!("focus_distance x{f:.2}"),
         Plant::OrthoScale(f) => format!("orthographic scale x{f:.2}"),
+        Plant::BoxFilter => "box pixel filter".into(),
     }
 }
 
@@ -242,6 +243,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_perspective_ppo_path", Plant::PrincipalPointFlip),
         ("test_thinlens_path", Plant::FocusScale(0.8)),
         ("test_orthographic_path", Plant::OrthoScale(1.05)),
+        ("test_rfilter_gaussian_path", Plant::BoxFilter),
     ]
 }
 

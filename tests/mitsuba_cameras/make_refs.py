@@ -60,12 +60,18 @@ def main():
     ap.add_argument("--spp", type=int, default=32768, help="samples per pixel (>= 32000)")
     ap.add_argument("--threads", type=int, default=2, help="threads (>= 2)")
     ap.add_argument("--variant", default="scalar_rgb")
+    ap.add_argument(
+        "--filter-variant",
+        default="llvm_ad_rgb",
+        help="variant for the rfilter scenes: Mitsuba's scalar variants splat with a 31-step "
+        "discretised filter, its JIT variants (and luz) with the filter itself; "
+        "llvm_ad_rgb needs Debian's libllvm19 (LLVM 15 aborts on `path`)",
+    )
     ap.add_argument("--out", default="target/mitsuba_cameras")
     ap.add_argument("--only", default="", help="only scenes whose file name contains this")
     args = ap.parse_args()
     if args.spp < 32000 or args.threads < 2:
         sys.exit("need --spp >= 32000 and --threads >= 2")
-    mi.set_variant(args.variant)
     dr.set_thread_count(args.threads)
     dest = os.path.join(args.out, "tests", "scenes", "cameras")
     refs = os.path.join(dest, "refs")
@@ -74,6 +80,7 @@ def main():
         if args.only not in name:
             continue
         t = time.time()
+        mi.set_variant(args.filter_variant if "rfilter" in name else args.variant)
         scene = mi.load_file(os.path.join(dest, name), spp=args.spp)
         scene.integrator().render(scene, seed=0, develop=False)
         bmp = scene.sensors()[0].film().bitmap(raw=False)
@@ -81,7 +88,7 @@ def main():
         base = name[: -len(".xml")].rsplit("_", 1)[0]
         xyz_to_rgb_bmp(img).write(os.path.join(refs, base + "_ref_rgb.exr"))
         xyz_to_rgb_bmp(var).write(os.path.join(refs, base + "_ref_rgb_var.exr"))
-        print(f"{name}: {args.spp} spp, {time.time() - t:.1f} s -> {refs}/{base}_ref_rgb*.exr")
+        print(f"{name}: {mi.variant()}, {args.spp} spp, {time.time() - t:.1f} s -> {refs}/{base}_ref_rgb*.exr")
 
 
 if __name__ == "__main__":
