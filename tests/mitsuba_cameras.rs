@@ -1,5 +1,5 @@
 //! The camera and pixel-filter scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
-//! perspective with a principal point, tent and gaussian filters; every parameter off its
+//! perspective with a principal point, tent and gaussian filters, ply and rectangle shapes; every parameter off its
 //! default; the signed filters' scenes are judged in `tests/filters.rs`): Mitsuba's z-test against Mitsuba 3.9.1
 //! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
 //! skipped when absent), with a planted defect per camera that must fail; thread-count
@@ -11,7 +11,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 7] = [
+const SCENES: [&str; 9] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -19,6 +19,8 @@ const SCENES: [&str; 7] = [
     "test_rfilter_tent_path",
     "test_signed_rfilter_mitchell_splat",
     "test_signed_rfilter_lanczos_splat",
+    "test_shape_ply_path",
+    "test_shape_rectangle_path",
 ];
 
 fn here() -> PathBuf {

@@ -56,6 +56,10 @@ pub enum Plant {
     OrthoScale(f32),
     /// The film's pixel filter replaced by the box.
     BoxFilter,
+    /// Every PLY's `face_normals` and `flip_tex_coords` negated.
+    PlyFlags,
+    /// Every rectangle turned over (its normal, and so its emission, reversed).
+    RectangleFlip,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -969,68 +973,118 @@ impl Cx<'_> {
         Ok((MiIntegrator::Path, max_depth, rr_depth))
     }
 
+    /// A `<shape>`: `obj`, `ply` (meshes from files) or `rectangle`, with its BSDF, area
+    /// emitter and `to_world`.
     fn shape(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
-        if obj.plugin != "obj" {
+        let kind = obj.plugin.as_str();
+        if !matches!(kind, "obj" | "ply" | "rectangle") {
             bail!(
-                "{}: shape \"{}\" is not supported (luz reads obj)",
-                obj.loc,
-                obj.plugin
+                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, rectangle)",
+                obj.loc
             );
         }
-        let name = obj
-            .string("filename")?
-            .ok_or_else(|| anyhow!("{}: obj needs `filename`", obj.loc))?;
-        let file = self.resolve(obj, &obj.loc, &name)?;
         let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
         let m = to_world.as_mat4();
         if !m.is_finite() || m.determinant() == 0.0 {
-            bail!("{}: obj: `to_world` is singular or not finite", obj.loc);
+            bail!("{}: {kind}: `to_world` is singular or not finite", obj.loc);
         }
-        let flip_tex_coords = obj.bool_or("flip_tex_coords", true)?;
-        let face_normals = obj.bool_or("face_normals", false)?;
         if obj.bool_or("flip_normals", false)? {
-            bail!("{}: obj: `flip_normals` = true is not supported", obj.loc);
+            bail!(
+                "{}: {kind}: `flip_normals` = true is not supported",
+                obj.loc
+            );
         }
-        let bsdfs: Vec<Rc<Obj>> = obj.children_tagged("bsdf").cloned().collect();
-        let material = match bsdfs.as_slice() {
-            // Mitsuba's default, a diffuse BSDF of reflectance 0.5, is luz's default grey.
-            [] => None,
-            [b] => Some(self.bsdf(b)?),
-            _ => bail!("{}: a shape takes one BSDF", obj.loc),
-        };
-        let emitters: Vec<Rc<Obj>> = obj.children_tagged("emitter").cloned().collect();
-        let emitter = match emitters.as_slice() {
-            [] => None,
-            [e] => {
-                if e.plugin != "area" {
-                    bail!(
-                        "{}: a shape's emitter must be \"area\", got \"{}\"",
-                        e.loc,
-                        e.plugin
-                    );
-                }
-                let radiance = self.constant(e, "radiance", Range::Emitter, 1.0)?;
-                e.finish()?;
-                Some(EmitterDesc {
-                    emission: ColorDesc::Rgb(radiance),
-                    emission_scale: 1.0,
-                    two_sided: false,
-                    name: None,
-                    sampling: None,
-                })
+        let file = match kind {
+            "rectangle" => None,
+            _ => {
+                let name = obj
+                    .string("filename")?
+                    .ok_or_else(|| anyhow!("{}: {kind} needs `filename`", obj.loc))?;
+                Some(self.resolve(obj, &obj.loc, &name)?)
             }
+        };
+        // Mitsuba's defaults: an OBJ's v is flipped, a PLY's is not.
+        let flip_tex_coords = match kind {
+            "rectangle" => false,
+            _ => obj.bool_or("flip_tex_coords", kind == "obj")?,
+        };
+        let mut face_normals = obj.bool_or("face_normals", false)?;
+        let (material, emitter) = (self.shape_bsdf(obj)?, self.shape_emitter(obj)?);
+        obj.finish()?;
+        let (mut flip_tex_coords, mut to_world) = (flip_tex_coords, to_world);
+        match (self.plant, kind) {
+            (Plant::PlyFlags, "ply") => {
+                (face_normals, flip_tex_coords) = (!face_normals, !flip_tex_coords);
+            }
+            (Plant::RectangleFlip, "rectangle") => {
+                to_world *= DMat4::from_rotation_x(std::f64::consts::PI);
+            }
+            _ => {}
+        }
+        let transform = matrix_op(&to_world);
+        Ok(match (kind, file) {
+            ("obj", Some(file)) => ShapeDesc::Obj(shapes::obj::Desc {
+                file,
+                material,
+                emission_from_ka: false,
+                transform,
+                emitter,
+                mtl: false,
+                flip_tex_coords,
+                face_normals,
+            }),
+            (_, Some(file)) => ShapeDesc::Ply(shapes::ply::Desc {
+                file,
+                flip_tex_coords,
+                face_normals,
+                material,
+                transform,
+                emitter,
+            }),
+            // Mitsuba's rectangle: [−1, 1]² in z = 0, normal +z, uv = ((x + 1)/2, (y + 1)/2),
+            // which is luz's default quad.
+            _ => ShapeDesc::Quad(shapes::quad::Desc {
+                vertices: None,
+                material,
+                transform,
+                emitter,
+            }),
+        })
+    }
+
+    /// A shape's BSDF (none: Mitsuba's default, diffuse 0.5, which is luz's default grey).
+    fn shape_bsdf(&mut self, obj: &Rc<Obj>) -> Result<Option<String>> {
+        let bsdfs: Vec<Rc<Obj>> = obj.children_tagged("bsdf").cloned().collect();
+        match bsdfs.as_slice() {
+            [] => Ok(None),
+            [b] => Ok(Some(self.bsdf(b)?)),
+            _ => bail!("{}: a shape takes one BSDF", obj.loc),
+        }
+    }
+
+    /// A shape's `area` emitter, if it has one.
+    fn shape_emitter(&mut self, obj: &Rc<Obj>) -> Result<Option<EmitterDesc>> {
+        let emitters: Vec<Rc<Obj>> = obj.children_tagged("emitter").cloned().collect();
+        let e = match emitters.as_slice() {
+            [] => return Ok(None),
+            [e] => e,
             _ => bail!("{}: a shape takes one emitter", obj.loc),
         };
-        obj.finish()?;
-        Ok(ShapeDesc::Obj(shapes::obj::Desc {
-            file,
-            material,
-            emission_from_ka: false,
-            transform: matrix_op(&to_world),
-            emitter,
-            mtl: false,
-            flip_tex_coords,
-            face_normals,
+        if e.plugin != "area" {
+            bail!(
+                "{}: a shape's emitter must be \"area\", got \"{}\"",
+                e.loc,
+                e.plugin
+            );
+        }
+        let radiance = self.constant(e, "radiance", Range::Emitter, 1.0)?;
+        e.finish()?;
+        Ok(Some(EmitterDesc {
+            emission: ColorDesc::Rgb(radiance),
+            emission_scale: 1.0,
+            two_sided: false,
+            name: None,
+            sampling: None,
         }))
     }
 

@@ -1,8 +1,9 @@
 //! `ply` shape: one triangle mesh from a Stanford PLY file (ASCII or binary, `.gz` too; the
 //! reader is `src/scene/ply.rs`), with its normals and UVs when the file has them.
 //!
-//! Parameters: `file` (relative to the scene file), `material`, `transform`, `emitter` (an
-//! area light, `src/lights/area.rs`). The reader checks the counts the header claims before
+//! Parameters: `file` (relative to the scene file), `flip_tex_coords` (v ← 1 − v, default
+//! false), `face_normals` (ignore the file's normals, default false), `material`, `transform`,
+//! `emitter` (an area light, `src/lights/area.rs`). The reader checks the counts the header claims before
 //! it allocates (`src/scene/ply.rs`); every vertex, after the transforms, must lie within the
 //! coordinate range.
 
@@ -10,7 +11,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
 use super::{BuildShape, Built, plan_mesh};
@@ -21,6 +22,12 @@ shape_desc! {
     /// A `[[shapes]]` entry of `type = "ply"`.
     {
         pub file: String,
+        /// v ← 1 − v on every texture coordinate.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        pub flip_tex_coords: bool,
+        /// Flat shading: ignore the file's vertex normals.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        pub face_normals: bool,
     }
 }
 
@@ -32,8 +39,18 @@ impl BuildShape for Desc {
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
         let m = super::placement(cx, &self.transform, what)?;
         let path = cx.open(&self.file);
-        let mesh =
+        let mut mesh =
             load_ply(&path, &m).with_context(|| format!("{what}: PLY file {}", path.display()))?;
+        if self.face_normals {
+            mesh.normals = None;
+        }
+        if self.flip_tex_coords {
+            let flipped = mesh
+                .uvs
+                .as_ref()
+                .map(|uv| uv.iter().map(|t| Vec2::new(t.x, 1.0 - t.y)).collect());
+            mesh.uvs = flipped;
+        }
         super::one_mesh(mesh, self.emitter.as_ref(), &self.material, what, cx)
     }
 }

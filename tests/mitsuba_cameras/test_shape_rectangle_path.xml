@@ -1,0 +1,43 @@
+<scene version="3.0.0">
+    <default name="spp" value="32"/>
+    <default name="integrator" value="path"/>
+
+    <integrator type="moment">
+        <integrator type="$integrator">
+            <integer name="max_depth" value="4"/>
+        </integrator>
+    </integrator>
+
+    <include filename="fragments/content.xml"/>
+
+    <!-- A rectangle area light, placed, scaled and tilted by to_world: it emits along its
+         +z normal only, so a flipped orientation shows. -->
+    <shape type="rectangle">
+        <transform name="to_world">
+            <scale x="0.5" y="0.3"/>
+            <rotate x="1" angle="120"/>
+            <translate value="0.2, 1.4, 0.5"/>
+        </transform>
+        <emitter type="area">
+            <rgb name="radiance" value="6, 5, 4"/>
+        </emitter>
+        <bsdf type="diffuse">
+            <rgb name="reflectance" value="0.3, 0.3, 0.3"/>
+        </bsdf>
+    </shape>
+
+    <sensor type="perspective">
+        <float name="fov" value="45"/>
+        <transform name="to_world">
+            <lookat origin="1.8, 1.6, 3.6" target="0, 0.5, 0" up="0, 1, 0"/>
+        </transform>
+        <sampler type="independent">
+            <integer name="sample_count" value="$spp"/>
+        </sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="32"/>
+            <integer name="height" value="24"/>
+            <rfilter type="box"/>
+        </film>
+    </sensor>
+</scene>
