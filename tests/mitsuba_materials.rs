@@ -5,7 +5,8 @@
 
 mod common;
 
-use common::chi2::{Chi2Result, SphericalGrid, chi2_directions, sidak_alpha};
+use common::chi2::{Chi2Result, SphericalGrid, chi2_directions};
+use common::stats::{mean_se, sidak_alpha};
 use glam::{Vec2, Vec3};
 use luz::geometry::{Rgb, luminance};
 use luz::materials::mi_microfacet::MicrofacetKind;
@@ -397,18 +398,13 @@ fn albedo_quadrature(m: &Material, wo: Vec3, n_theta: usize) -> f64 {
     refl + trans
 }
 
+/// Mean and standard error of Y(weight) over the non-delta samples (others count 0).
 fn albedo_mc(m: &Material, wo: Vec3, seed: u64, n: usize) -> (f64, f64) {
-    let (mut s, mut s2) = (0.0f64, 0.0f64);
-    for x in draw(m, wo, seed, n) {
-        let w = x
-            .filter(|x| !x.delta)
-            .map_or(0.0, |x| luminance(x.weight) as f64);
-        s += w;
-        s2 += w * w;
-    }
-    let mean = s / n as f64;
-    let var = (s2 / n as f64 - mean * mean).max(0.0);
-    (mean, (var / n as f64).sqrt())
+    let e = mean_se(draw(m, wo, seed, n).map(|x| {
+        x.filter(|x| !x.delta)
+            .map_or(0.0, |x| luminance(x.weight) as f64)
+    }));
+    (e.mean, e.se)
 }
 
 #[test]

@@ -4,8 +4,9 @@
 mod common;
 
 use common::chi2::{
-    Chi2Result, SphericalGrid, chi2_1d, chi2_chart, chi2_directions, one_minus_cos, sidak_alpha,
+    Chi2Result, SphericalGrid, chi2_1d, chi2_chart, chi2_directions, one_minus_cos,
 };
+use common::stats::sidak_alpha;
 use glam::{Vec2, Vec3};
 use luz::geometry::Frame;
 use luz::sampling::warp::*;

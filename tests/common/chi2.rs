@@ -10,40 +10,12 @@ use luz::geometry::Frame;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::f64::consts::TAU;
 
+use super::quadrature::{integrate_1d, integrate_2d};
+
 /// Cells expecting fewer samples than this are pooled (Pearson's rule of thumb).
 pub const MIN_EXPECTED: f64 = 5.0;
 /// A cell expecting fewer samples than this is "empty": any sample in it fails the test.
 pub const ZERO_EXPECTED: f64 = 1e-3;
-
-/// 5-point Gauss–Legendre nodes and weights on [−1, 1]: exact for polynomials of degree 9 per
-/// cell, and exact for the piecewise-constant densities whose steps lie on cell edges.
-const GL_X: [f64; 5] = [
-    -0.906_179_845_938_664,
-    -0.538_469_310_105_683,
-    0.0,
-    0.538_469_310_105_683,
-    0.906_179_845_938_664,
-];
-const GL_W: [f64; 5] = [
-    0.236_926_885_056_189,
-    0.478_628_670_499_366,
-    0.568_888_888_888_889,
-    0.478_628_670_499_366,
-    0.236_926_885_056_189,
-];
-
-/// ∫∫ f over [x0, x1] × [y0, y1] by tensor Gauss–Legendre.
-fn integrate_2d(f: &mut impl FnMut(f64, f64) -> f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-    let (hx, hy) = (0.5 * (x1 - x0), 0.5 * (y1 - y0));
-    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-    let mut s = 0.0;
-    for (xi, wi) in GL_X.iter().zip(GL_W) {
-        for (yj, wj) in GL_X.iter().zip(GL_W) {
-            s += wi * wj * f(cx + hx * xi, cy + hy * yj);
-        }
-    }
-    s * hx * hy
-}
 
 /// Outcome of one χ² test. `passes(α)` requires `p_value ≥ α` and no sample in an empty cell.
 #[derive(Clone, Debug)]
@@ -97,12 +69,6 @@ impl Chi2Result {
             "{name}: broken sampler was not detected at α = {alpha:e}: {self:#?}"
         );
     }
-}
-
-/// Šidák-corrected per-test level so that `n_tests` independent tests at it reject a correct
-/// sampler with overall probability `alpha`: 1 − (1 − α)^(1/n).
-pub fn sidak_alpha(alpha: f64, n_tests: usize) -> f64 {
-    1.0 - (1.0 - alpha).powf(1.0 / n_tests as f64)
 }
 
 /// Pearson's test over grid cells plus the "outside" bin (`observed`/`expected` as counts).
@@ -258,46 +224,53 @@ impl SphericalGrid {
         let d: DVec3 = s * (sin_theta * phi.cos()) + tt * (sin_theta * phi.sin()) + n * (1.0 - t);
         d.as_vec3()
     }
+}
 
-    /// Expected probability of each cell under `pdf` (per steradian).
-    pub fn cell_masses(&self, pdf: &impl Fn(Vec3) -> f64) -> Vec<f64> {
-        let dt = (self.omc_max - self.omc_min) / self.n_theta as f64;
-        let dp = TAU / self.n_phi as f64;
-        let mut f = |t: f64, phi: f64| pdf(self.direction(t, phi));
-        let mut m = Vec::with_capacity(self.cells());
-        for it in 0..self.n_theta {
-            let t0 = self.omc_min + it as f64 * dt;
-            for ip in 0..self.n_phi {
-                let p0 = ip as f64 * dp;
-                m.push(integrate_2d(&mut f, t0, t0 + dt, p0, p0 + dp));
+/// Counts of direction samples per cell of `grid`, and the number of samples off the grid or
+/// failed (`None`).
+pub struct Histogram {
+    pub observed: Vec<f64>,
+    pub outside: usize,
+    pub n: usize,
+}
+
+impl Histogram {
+    pub fn of_directions(
+        grid: &SphericalGrid,
+        samples: impl IntoIterator<Item = Option<Vec3>>,
+    ) -> Self {
+        let mut h = Histogram {
+            observed: vec![0.0; grid.cells()],
+            outside: 0,
+            n: 0,
+        };
+        for s in samples {
+            h.n += 1;
+            match s.and_then(|d| grid.cell_of(d)) {
+                Some(c) => h.observed[c] += 1.0,
+                None => h.outside += 1,
             }
         }
-        m
+        h
+    }
+
+    /// The χ² test of these counts against cell probabilities `masses` (of the same cells).
+    pub fn test(&self, masses: &[f64]) -> Chi2Result {
+        let n = self.n as f64;
+        let expected: Vec<f64> = masses.iter().map(|m| m * n).collect();
+        chi2_from_counts(&self.observed, &expected, self.outside, self.n)
     }
 }
 
-/// χ² test of a direction sampler against the solid-angle density it claims. `None` samples
-/// are failures: they count as mass the density must leave off the grid.
+/// χ² test of a direction sampler against the solid-angle density it claims (cell masses by
+/// [`SphericalGrid::cell_masses`]). `None` samples are failures: they count as mass the
+/// density must leave off the grid.
 pub fn chi2_directions(
     grid: &SphericalGrid,
     samples: impl IntoIterator<Item = Option<Vec3>>,
     pdf: impl Fn(Vec3) -> f64,
 ) -> Chi2Result {
-    let mut observed = vec![0.0; grid.cells()];
-    let (mut n, mut outside) = (0usize, 0usize);
-    for s in samples {
-        n += 1;
-        match s.and_then(|d| grid.cell_of(d)) {
-            Some(c) => observed[c] += 1.0,
-            None => outside += 1,
-        }
-    }
-    let expected: Vec<f64> = grid
-        .cell_masses(&pdf)
-        .into_iter()
-        .map(|m| m * n as f64)
-        .collect();
-    chi2_from_counts(&observed, &expected, outside, n)
+    Histogram::of_directions(grid, samples).test(&grid.cell_masses(&pdf))
 }
 
 /// χ² test of samples on [a, b] against a density `pdf` on the real line, with `bins` equal bins.
@@ -324,13 +297,7 @@ pub fn chi2_1d(
     let expected: Vec<f64> = (0..bins)
         .map(|i| {
             let x0 = a + i as f64 * w;
-            let h = 0.5 * w;
-            n * h
-                * GL_X
-                    .iter()
-                    .zip(GL_W)
-                    .map(|(x, wt)| wt * pdf(x0 + h * (1.0 + x)))
-                    .sum::<f64>()
+            n * integrate_1d(&pdf, x0, x0 + w)
         })
         .collect();
     chi2_from_counts(&observed, &expected, outside, samples.len())
