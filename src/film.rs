@@ -108,6 +108,18 @@ impl Film {
         (self.variance(idx) / n).map(f64::sqrt)
     }
 
+    /// Mean over all pixels of the pixel means (per channel), and the standard error of that
+    /// mean: pixels are independent, so Var(mean) = Σ Var(pixel mean) / P².
+    pub fn mean_and_se(&self) -> (DVec3, DVec3) {
+        let p = self.sum.len().max(1) as f64;
+        let (mut mean, mut var) = (DVec3::ZERO, DVec3::ZERO);
+        for i in 0..self.sum.len() {
+            mean += self.mean(i);
+            var += self.variance(i) / self.count[i].max(1) as f64;
+        }
+        (mean / p, (var / (p * p)).map(f64::sqrt))
+    }
+
     /// Mean image as f32 RGB, row-major from the top.
     pub fn image(&self) -> Vec<[f32; 3]> {
         (0..self.sum.len())

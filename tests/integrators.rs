@@ -4,9 +4,7 @@
 
 mod common;
 
-use common::scenes::{
-    agree, assert_finite, image_mean, load_path, load_toml, render_film, repo, temp_dir,
-};
+use common::scenes::{agree, assert_finite, load_path, load_toml, render_film, repo, temp_dir};
 use glam::DVec3;
 use luz::render::{RenderSettings, render};
 
@@ -118,7 +116,7 @@ fn light_bsdf_and_mis_agree() {
                 let scene = load_toml(&format!("agree-{name}"), &text, &[&ov_i, &ov_s, &ov_r]);
                 let film = render_film(&scene, spp, 11);
                 assert_finite(&film, name);
-                estimates.push((strategy, image_mean(&film)));
+                estimates.push((strategy, film.mean_and_se()));
             }
             for i in 0..3 {
                 for j in i + 1..3 {
@@ -215,7 +213,7 @@ emission = [0.5, 0.5, 0.5]
         ];
         let scene = load_path(&path, &[&ov[0], &ov[1]]);
         let film = render_film(&scene, 512, 5);
-        let (m, se) = image_mean(&film);
+        let (m, se) = film.mean_and_se();
         let err = (m - DVec3::ONE).abs();
         assert!(
             err.cmple(se * 3.0 + 1e-9).all(),
@@ -291,10 +289,10 @@ fn cornell_box_low_spp_agrees_with_high_spp() {
         assert_finite(&low, "cornell 4 spp");
         assert_finite(&high, "cornell 64 spp");
         assert!(
-            agree(image_mean(&low), image_mean(&high), 3.0),
+            agree(low.mean_and_se(), high.mean_and_se(), 3.0),
             "{sampler}: {:?} vs {:?}",
-            image_mean(&low),
-            image_mean(&high)
+            low.mean_and_se(),
+            high.mean_and_se()
         );
     }
 }

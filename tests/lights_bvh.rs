@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::scenes::{agree, image_mean, load_path, load_toml, render_film, repo};
+use common::scenes::{agree, load_path, load_toml, render_film, repo};
 use glam::{Vec2, Vec3};
 use luz::lights::selection::{LightSelector, Selection};
 use luz::lights::{
@@ -189,7 +189,7 @@ fn bvh_agrees_with_uniform_on_many_lights() {
                 "render.sampler=\"independent\"",
             ],
         );
-        let (m, se) = image_mean(&render_film(&scene, 64, 5));
+        let (m, se) = render_film(&scene, 64, 5).mean_and_se();
         eprintln!("many_lights {sel}: mean {m:.5} ± {se:.5}");
         means.push((m, se));
     }
@@ -256,7 +256,7 @@ fn bvh_agrees_with_uniform_on_ten_thousand_emitters() {
             ],
         );
         assert_eq!(scene.lights.len(), 10_000);
-        let (m, se) = image_mean(&render_film(&scene, 32, 9));
+        let (m, se) = render_film(&scene, 32, 9).mean_and_se();
         eprintln!("10k emitters {sel}: mean {m:.5} ± {se:.5}");
         means.push((m, se));
     }

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::scenes::{assert_finite, image_mean, load_path, render_film, repo};
+use common::scenes::{assert_finite, load_path, render_film, repo};
 
 fn scene_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
@@ -32,7 +32,7 @@ fn every_shipped_scene_renders() {
         let scene = load_path(f, &["camera.resolution=[32,24]"]);
         let film = render_film(&scene, 4, 0);
         assert_finite(&film, &f.display().to_string());
-        let (m, _) = image_mean(&film);
+        let (m, _) = film.mean_and_se();
         assert!(
             m.max_element() > 1e-4,
             "{}: the image is black ({m})",
@@ -113,7 +113,7 @@ emission_from_ka = {ka}
     let film = render_film(&lit, 8, 1);
     assert_finite(&film, "shared cornell box");
     assert!(
-        image_mean(&film).0.max_element() > 1e-3,
+        film.mean_and_se().0.max_element() > 1e-3,
         "the box is not lit"
     );
     let dark = common::scenes::load_toml("cornell-no-ka", &text(false), &[]);

@@ -135,17 +135,10 @@ pub fn pixel(film: &Film, x: u32, y: u32) -> (f64, f64) {
     (avg(film.mean(i)), avg(film.std_error(i)))
 }
 
-/// Mean over all pixels and channels, and its standard error.
+/// Mean over all pixels and channels, and its standard error (channels taken as independent).
 pub fn image_mean(film: &Film) -> (f64, f64) {
-    let n = film.sum.len() as f64;
-    let (mut m, mut v) = (0.0, 0.0);
-    for i in 0..film.sum.len() {
-        let mean = film.mean(i);
-        m += (mean.x + mean.y + mean.z) / 3.0;
-        let var = film.variance(i) / film.count[i].max(1) as f64;
-        v += (var.x + var.y + var.z) / 9.0;
-    }
-    (m / n, (v / (n * n)).sqrt())
+    let (m, se) = film.mean_and_se();
+    (m.element_sum() / 3.0, (se * se).element_sum().sqrt() / 3.0)
 }
 
 /// A case group: runs its cases and returns their rows.

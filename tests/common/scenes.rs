@@ -1,5 +1,5 @@
-//! Scene helpers for integration tests: load a scene from TOML text, render it, and summarise
-//! a film by its mean and the standard error of that mean.
+//! Scene helpers for integration tests: load a scene from TOML text, render it, and compare
+//! films by their means and standard errors (`Film::mean_and_se`).
 
 use std::path::{Path, PathBuf};
 
@@ -43,19 +43,6 @@ pub fn render_film(scene: &Scene, spp: u32, seed: u64) -> Film {
         ..Default::default()
     };
     render(scene, &settings).unwrap().film
-}
-
-/// Mean over all pixels of the luminance-free RGB average, and its standard error: pixels are
-/// independent, so var(mean) = Σ var_i / n_i / P².
-pub fn image_mean(film: &Film) -> (DVec3, DVec3) {
-    let p = film.sum.len() as f64;
-    let mut mean = DVec3::ZERO;
-    let mut var = DVec3::ZERO;
-    for i in 0..film.sum.len() {
-        mean += film.mean(i);
-        var += film.variance(i) / film.count[i].max(1) as f64;
-    }
-    (mean / p, (var / (p * p)).map(f64::sqrt))
 }
 
 /// Whether two estimates agree within `k` combined standard errors in every channel.
