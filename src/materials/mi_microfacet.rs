@@ -11,7 +11,7 @@
 use std::f64::consts::PI as PI64;
 
 use glam::{Vec2, Vec3};
-use statrs::function::erf::{erf, erf_inv};
+use pxfm::{f_erf as erf, f_erfinv as erf_inv};
 
 use crate::sampling::warp::concentric_disk;
 

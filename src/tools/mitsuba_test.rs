@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use glam::DVec3;
-use statrs::function::erf::erfc;
+use pxfm::f_erfc as erfc;
 
 use crate::mitsuba::spectrum::srgb_to_xyz;
 use crate::mitsuba::{self, Plant};
