@@ -175,30 +175,43 @@ fn bvh_pmf_is_positive_wherever_a_light_contributes() {
     assert!(checked > 1000, "{checked}");
 }
 
+/// Renders the scene by `uniform` and by `bvh` selection (independent samples) and checks that
+/// their means agree within 3 combined standard errors; returns both (uniform first).
+fn bvh_against_uniform(
+    what: &str,
+    spp: u32,
+    seed: u64,
+    load: impl Fn(&[&str]) -> luz::scene::Scene,
+) -> Vec<(glam::DVec3, glam::DVec3)> {
+    let means: Vec<_> = ["uniform", "bvh"]
+        .into_iter()
+        .map(|sel| {
+            let overrides = [
+                format!("render.light_selection=\"{sel}\""),
+                "render.sampler=\"independent\"".to_string(),
+            ];
+            let scene = load(&[&overrides[0], &overrides[1]]);
+            let (m, se) = render_film(&scene, spp, seed).mean_and_se();
+            eprintln!("{what} {sel}: mean {m:.5} ± {se:.5}");
+            (m, se)
+        })
+        .collect();
+    assert!(
+        agree(means[0], means[1], 3.0),
+        "{what}: bvh {:?} vs uniform {:?}",
+        means[1],
+        means[0]
+    );
+    means
+}
+
 /// (c) Mean of `bvh` vs `uniform` on many_lights.toml: within 3 standard errors.
 #[test]
 fn bvh_agrees_with_uniform_on_many_lights() {
     let path = repo().join("scenes/many_lights.toml");
-    let mut means = Vec::new();
-    for sel in ["uniform", "bvh"] {
-        let scene = load_path(
-            &path,
-            &[
-                "camera.resolution=[64,48]",
-                &format!("render.light_selection=\"{sel}\""),
-                "render.sampler=\"independent\"",
-            ],
-        );
-        let (m, se) = render_film(&scene, 64, 5).mean_and_se();
-        eprintln!("many_lights {sel}: mean {m:.5} ± {se:.5}");
-        means.push((m, se));
-    }
-    assert!(
-        agree(means[0], means[1], 3.0),
-        "bvh {:?} vs uniform {:?}",
-        means[1],
-        means[0]
-    );
+    let means = bvh_against_uniform("many_lights", 64, 5, |o| {
+        load_path(&path, &["camera.resolution=[64,48]", o[0], o[1]])
+    });
     // The BVH's noise is lower than uniform's (it is the point of it).
     assert!(means[1].1.length() < means[0].1.length());
 }
@@ -245,27 +258,11 @@ pub fn ten_thousand_emitters() -> String {
 #[test]
 fn bvh_agrees_with_uniform_on_ten_thousand_emitters() {
     let text = ten_thousand_emitters();
-    let mut means = Vec::new();
-    for sel in ["uniform", "bvh"] {
-        let scene = load_toml(
-            &format!("ten-thousand-{sel}"),
-            &text,
-            &[
-                &format!("render.light_selection=\"{sel}\""),
-                "render.sampler=\"independent\"",
-            ],
-        );
+    bvh_against_uniform("10k emitters", 32, 9, |o| {
+        let scene = load_toml("ten-thousand", &text, o);
         assert_eq!(scene.lights.len(), 10_000);
-        let (m, se) = render_film(&scene, 32, 9).mean_and_se();
-        eprintln!("10k emitters {sel}: mean {m:.5} ± {se:.5}");
-        means.push((m, se));
-    }
-    assert!(
-        agree(means[0], means[1], 3.0),
-        "bvh {:?} vs uniform {:?}",
-        means[1],
-        means[0]
-    );
+        scene
+    });
 }
 
 /// The determinism contract holds with the BVH (the default on many_lights) and the

@@ -13,7 +13,6 @@ use glam::{Vec2, Vec3};
 use luz::geometry::{Rgb, luminance};
 use luz::materials::fresnel::fr_dielectric;
 use luz::materials::*;
-use luz::sampling::SampleStream;
 
 const N: usize = 1_000_000;
 /// χ² tests a correct sampler must pass: diffuse 2, conductor 9 + 1 anisotropic, plastic 4.
@@ -26,26 +25,15 @@ fn alpha() -> f64 {
 
 /// Incident direction at polar angle θ (degrees), slightly off the x axis in azimuth.
 fn wo_at(theta_deg: f32) -> Vec3 {
-    let (t, p) = (theta_deg.to_radians(), 0.3f32);
-    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).normalize()
+    common::bsdf::wo_at(theta_deg, 0.3)
+}
+
+fn draw(m: &Material, wo: Vec3, seed: u64, n: usize) -> impl Iterator<Item = Option<BsdfSample>> {
+    common::bsdf::draw(m, wo, UV, seed, n)
 }
 
 fn mirror(wo: Vec3) -> Vec3 {
     Vec3::new(-wo.x, -wo.y, wo.z)
-}
-
-/// The i-th sample's uniforms (lobe choice, 2-D direction) from its own stream.
-fn us(seed: u64, i: usize) -> (f32, Vec2) {
-    let mut s = SampleStream::new(seed, 0, 0, i as u32);
-    let ul = s.next_f32();
-    (ul, s.next_2d())
-}
-
-fn draw(m: &Material, wo: Vec3, seed: u64, n: usize) -> impl Iterator<Item = Option<BsdfSample>> {
-    (0..n).map(move |i| {
-        let (ul, u) = us(seed, i);
-        m.sample(wo, UV, ul, u)
-    })
 }
 
 fn conductor_gold(alpha: f32) -> Material {

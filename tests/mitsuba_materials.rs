@@ -11,7 +11,6 @@ use glam::{Vec2, Vec3};
 use luz::geometry::{Rgb, luminance};
 use luz::materials::mi_microfacet::MicrofacetKind;
 use luz::materials::*;
-use luz::sampling::SampleStream;
 
 const N: usize = 1_000_000;
 /// χ² tests a correct sampler must pass (see the tests below).
@@ -22,22 +21,13 @@ fn alpha() -> f64 {
     sidak_alpha(0.01, N_PASS_TESTS)
 }
 
+/// Incident direction at polar angle θ (degrees), slightly off the x axis in azimuth.
 fn wo_at(theta_deg: f32) -> Vec3 {
-    let (t, p) = (theta_deg.to_radians(), 0.4f32);
-    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).normalize()
-}
-
-fn us(seed: u64, i: usize) -> (f32, Vec2) {
-    let mut s = SampleStream::new(seed, 0, 0, i as u32);
-    let ul = s.next_f32();
-    (ul, s.next_2d())
+    common::bsdf::wo_at(theta_deg, 0.4)
 }
 
 fn draw(m: &Material, wo: Vec3, seed: u64, n: usize) -> impl Iterator<Item = Option<BsdfSample>> {
-    (0..n).map(move |i| {
-        let (ul, u) = us(seed, i);
-        m.sample(wo, UV, ul, u)
-    })
+    common::bsdf::draw(m, wo, UV, seed, n)
 }
 
 fn k(v: f32) -> Texture {

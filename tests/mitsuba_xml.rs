@@ -180,6 +180,15 @@ fn load(dir: &Path) -> anyhow::Result<Scene> {
     Scene::load(&dir.join("scene.xml"), &LoadOptions::default())
 }
 
+/// The first warning the load logged.
+fn first_warning(scene: &Scene) -> &str {
+    scene
+        .log
+        .iter()
+        .find(|l| l.starts_with("warning"))
+        .expect("a warning")
+}
+
 #[test]
 fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter() {
     for (body, want) in [
@@ -256,11 +265,7 @@ fn out_of_range_reflectance_is_clamped_with_a_warning_naming_the_field() {
         &[("scene.xml", &scene_with(body)), ("tri.obj", TRI_OBJ)],
     );
     let scene = load(&dir).unwrap();
-    let w = scene
-        .log
-        .iter()
-        .find(|l| l.starts_with("warning"))
-        .expect("a warning");
+    let w = first_warning(&scene);
     assert!(
         w.contains("scene.xml:6") && w.contains("`reflectance`") && w.contains("clamped"),
         "{w}"
@@ -322,11 +327,7 @@ fn negative_envmap_scale_is_clamped_to_zero_with_a_warning() {
     assert!(scene.lights[0].phi(&scene.sphere) > 0.0);
     std::fs::write(dir.join("scene.xml"), scene_with(&body("-2"))).unwrap();
     let scene = load(&dir).unwrap();
-    let w = scene
-        .log
-        .iter()
-        .find(|l| l.starts_with("warning"))
-        .expect("a warning");
+    let w = first_warning(&scene);
     assert!(
         w.contains("scene.xml:8") && w.contains("`scale`") && w.contains("clamped to 0"),
         "{w}"

@@ -101,6 +101,18 @@ fn merge(dir: &Path) -> Output {
     luz(&["merge", &d("p0.exr"), &d("p1.exr"), "-o", &d("merged.exr")])
 }
 
+/// The names of the files the scene's load records (sorted).
+fn recorded_files(scene: &Path) -> Vec<String> {
+    let sc = luz::scene::Scene::load(scene, &Default::default()).unwrap();
+    let mut names: Vec<String> = sc
+        .files
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
 /// Changes one byte of `file`, `at` bytes from its end, to another digit.
 fn change_one_byte(file: &Path, at: usize) {
     let mut bytes = std::fs::read(file).unwrap();
@@ -121,35 +133,34 @@ fn merge_refuses_parts_after_any_opened_file_changed() {
     ];
     for (file, at) in cases {
         let dir = temp_dir(&format!("scene-hash-{}", file.replace('.', "-")));
-        let scene = write_scene(&dir);
-        render_part(&scene, &dir.join("p0.exr"), 0);
-        render_part(&scene, &dir.join("p1.exr"), 1);
-        let same = merge(&dir);
-        assert!(
-            same.status.success(),
-            "unchanged assets must merge: {}",
-            String::from_utf8_lossy(&same.stderr)
-        );
-        change_one_byte(&dir.join(file), at);
-        render_part(&scene, &dir.join("p1.exr"), 1);
-        let out = merge(&dir);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{file} changed, yet merge accepted");
-        assert!(err.contains("scene hash"), "{file}: {err}");
+        assert_merge_refuses_a_change(&dir, write_scene(&dir), file, |f| change_one_byte(f, at));
     }
+}
+
+/// Parts 0 and 1 of `scene` merge; after `change` to `file` (in `dir`) and a new part 1, the
+/// merge must refuse them for their scene hashes.
+fn assert_merge_refuses_a_change(dir: &Path, scene: PathBuf, file: &str, change: impl Fn(&Path)) {
+    render_part(&scene, &dir.join("p0.exr"), 0);
+    render_part(&scene, &dir.join("p1.exr"), 1);
+    let same = merge(dir);
+    assert!(
+        same.status.success(),
+        "unchanged files must merge: {}",
+        String::from_utf8_lossy(&same.stderr)
+    );
+    change(&dir.join(file));
+    render_part(&scene, &dir.join("p1.exr"), 1);
+    let out = merge(dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{file} changed, yet merge accepted");
+    assert!(err.contains("scene hash"), "{file}: {err}");
 }
 
 #[test]
 fn the_load_records_every_file_it_opened() {
     let dir = temp_dir("scene-hash-files");
     let scene = write_scene(&dir);
-    let sc = luz::scene::Scene::load(&scene, &Default::default()).unwrap();
-    let mut names: Vec<String> = sc
-        .files
-        .iter()
-        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
+    let names = recorded_files(&scene);
     assert_eq!(
         names,
         ["lamp.mtl", "lamp.obj", "named.obj", "tex.ppm", "tri.ply"]
@@ -217,20 +228,7 @@ fn merge_refuses_xml_scene_parts_after_a_referenced_file_changed() {
     for (file, needle) in cases {
         let dir = temp_dir(&format!("scene-hash-xml-{}", file.replace('.', "-")));
         let scene = write_xml_scene(&dir);
-        render_part(&scene, &dir.join("p0.exr"), 0);
-        render_part(&scene, &dir.join("p1.exr"), 1);
-        let same = merge(&dir);
-        assert!(
-            same.status.success(),
-            "unchanged files must merge: {}",
-            String::from_utf8_lossy(&same.stderr)
-        );
-        change_digit_after(&dir.join(file), needle);
-        render_part(&scene, &dir.join("p1.exr"), 1);
-        let out = merge(&dir);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{file} changed, yet merge accepted");
-        assert!(err.contains("scene hash"), "{file}: {err}");
+        assert_merge_refuses_a_change(&dir, scene, file, |f| change_digit_after(f, needle));
     }
 }
 
@@ -238,12 +236,6 @@ fn merge_refuses_xml_scene_parts_after_a_referenced_file_changed() {
 fn the_xml_load_records_every_file_it_opened() {
     let dir = temp_dir("scene-hash-xml-files");
     let scene = write_xml_scene(&dir);
-    let sc = luz::scene::Scene::load(&scene, &Default::default()).unwrap();
-    let mut names: Vec<String> = sc
-        .files
-        .iter()
-        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
+    let names = recorded_files(&scene);
     assert_eq!(names, ["floor.obj", "light.xml", "s.xml", "tex.ppm"]);
 }

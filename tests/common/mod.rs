@@ -4,6 +4,7 @@
 // Each test binary compiles this module and uses only part of it.
 #![allow(dead_code)]
 
+pub mod bsdf;
 pub mod chi2;
 pub mod fixtures;
 pub mod lights;
