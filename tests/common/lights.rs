@@ -941,8 +941,14 @@ fn delta_cases() -> Vec<LightCase> {
             .seed(702)
             .phi(Vec3::ZERO, 1.0, 1e-6),
     );
-    // A constant profile: Φ = 4π I · mean is then exact.
-    let profile = Arc::new(image(2, 2, |_, _| [0.5; 3]));
+    // Nearest-texel lookups on an equal-area map: Φ = 4π I · (texel mean) exactly.
+    let profile = Arc::new(image(8, 8, |x, y| {
+        [
+            0.1 + 0.3 * x as f32,
+            0.2 + 0.1 * y as f32,
+            ((x * y) % 5) as f32 * 0.4,
+        ]
+    }));
     let gl = GoniometricLight::new(
         Vec3::new(0.0, 1.0, 0.0),
         glam::Mat3::IDENTITY,
@@ -978,7 +984,14 @@ fn mutant(name: &'static str, case: &'static str, check: Check, mutation: Mutati
 
 /// The table's planted mutants; every check has at least one.
 pub fn mutants() -> Vec<Mutant> {
-    use Check::*;
+    let mut v = chi2_mutants();
+    v.extend(normalisation_consistency_and_phi_mutants());
+    v
+}
+
+/// Broken samplers and densities that the χ² fit must reject.
+fn chi2_mutants() -> Vec<Mutant> {
+    use Check::Chi2;
     vec![
         mutant(
             "sphere pdf × 1.05",
@@ -1052,6 +1065,14 @@ pub fn mutants() -> Vec<Mutant> {
             Chi2,
             env_density(EnvSampling::Compensated),
         ),
+    ]
+}
+
+/// Densities that do not integrate to one, samples whose pdf or radiance is not the light's,
+/// and powers that are not the flux.
+fn normalisation_consistency_and_phi_mutants() -> Vec<Mutant> {
+    use Check::*;
+    vec![
         mutant(
             "area pdf × 1.05",
             "area triangle, grazing",
