@@ -13,7 +13,7 @@ use rayon::prelude::*;
 /// Runs the χ² fit and normalisation of every case `keep` selects, in parallel.
 fn fit_cases(keep: impl Fn(&LightCase) -> bool + Sync) {
     let cases = table();
-    let alpha = alpha(&cases);
+    let alpha = alpha(cases);
     let chosen: Vec<&LightCase> = cases.iter().filter(|c| keep(c)).collect();
     assert!(!chosen.is_empty());
     chosen.par_iter().for_each(|c| assert_fit_passes(c, alpha));
@@ -50,7 +50,7 @@ fn every_case_is_consistent() {
 #[test]
 fn power_matches_the_flux_of_the_samples() {
     let cases = table();
-    let alpha = alpha(&cases);
+    let alpha = alpha(cases);
     let failed: Vec<&str> = cases
         .par_iter()
         .filter(|c| phi_passes(c, &Mutation::None, alpha) == Some(false))
@@ -63,7 +63,7 @@ fn power_matches_the_flux_of_the_samples() {
 #[test]
 fn every_planted_mutant_fails_its_check() {
     let cases = table();
-    let alpha = alpha(&cases);
+    let alpha = alpha(cases);
     let ms = mutants();
     let checks: BTreeSet<String> = ms.iter().map(|m| format!("{:?}", m.check)).collect();
     assert_eq!(checks.len(), 4, "a check without a mutant: {checks:?}");
@@ -132,7 +132,7 @@ fn table_covers_every_light_and_strategy() {
     eprintln!(
         "{} cases, Šidák family of {} tests, per-test α = {:.2e}",
         cases.len(),
-        family_size(&cases),
-        alpha(&cases)
+        family_size(cases),
+        alpha(cases)
     );
 }

@@ -533,8 +533,13 @@ pub fn alpha(cases: &[LightCase]) -> f64 {
 // ---------------------------------------------------------------------------------- the table
 
 /// Every light case: the non-delta lights with each sampling strategy on a domain, the delta
-/// lights for consistency and power.
-pub fn table() -> Vec<LightCase> {
+/// lights for consistency and power. Built once per test binary (the shared maps are read).
+pub fn table() -> &'static [LightCase] {
+    static TABLE: std::sync::OnceLock<Vec<LightCase>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(build_table)
+}
+
+fn build_table() -> Vec<LightCase> {
     let mut t = Vec::new();
     t.extend(sphere_cases());
     t.extend(line_cases());
