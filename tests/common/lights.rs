@@ -668,6 +668,14 @@ fn area_cases() -> Vec<LightCase> {
     let n = tq.face_normal(0);
     let in_front = ctx(centroid(&tq) + n, -n);
     let origin = Vec3::ZERO;
+    let two_sided = AreaLight::quad(
+        Vec3::new(-0.5, -0.5, 0.0),
+        Vec3::X,
+        Vec3::Y,
+        Vec3::splat(2.0),
+        true,
+    );
+    let behind = ctx(Vec3::new(0.2, 0.1, -0.7), Vec3::Z);
     vec![
         area_case(
             "area quad, normal incidence",
@@ -697,6 +705,9 @@ fn area_cases() -> Vec<LightCase> {
         .phi(origin, 1.0, 1e-6),
         // The texture's mean is integrated with 64 points per triangle: 0.5 %.
         area_case("area textured quad", tq, in_front, 116).phi(Vec3::new(1.2, 0.0, 1.2), 1.5, 5e-3),
+        // Seen from behind, a two-sided quad emits too (and its Φ is twice a one-sided one's).
+        area_case("area two-sided quad, from behind", two_sided, behind, 117)
+            .phi(origin, 1.0, 1e-6),
     ]
 }
 
