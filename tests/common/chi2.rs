@@ -226,8 +226,7 @@ impl SphericalGrid {
     }
 }
 
-/// Counts of direction samples per cell of `grid`, and the number of samples off the grid or
-/// failed (`None`).
+/// Counts of samples per cell, and the number of samples off the cells, not finite or failed.
 pub struct Histogram {
     pub observed: Vec<f64>,
     pub outside: usize,
@@ -235,23 +234,54 @@ pub struct Histogram {
 }
 
 impl Histogram {
-    pub fn of_directions(
-        grid: &SphericalGrid,
-        samples: impl IntoIterator<Item = Option<Vec3>>,
-    ) -> Self {
+    /// Counts `cells` cells from each sample's cell (`None`: outside).
+    pub fn of_cells(cells: usize, samples: impl IntoIterator<Item = Option<usize>>) -> Self {
         let mut h = Histogram {
-            observed: vec![0.0; grid.cells()],
+            observed: vec![0.0; cells],
             outside: 0,
             n: 0,
         };
         for s in samples {
             h.n += 1;
-            match s.and_then(|d| grid.cell_of(d)) {
+            match s {
                 Some(c) => h.observed[c] += 1.0,
                 None => h.outside += 1,
             }
         }
         h
+    }
+
+    /// Direction samples on the cells of `grid` (`None` samples are failures).
+    pub fn of_directions(
+        grid: &SphericalGrid,
+        samples: impl IntoIterator<Item = Option<Vec3>>,
+    ) -> Self {
+        let cells = samples.into_iter().map(|s| s.and_then(|d| grid.cell_of(d)));
+        Self::of_cells(grid.cells(), cells)
+    }
+
+    /// Points of the chart [0, 1)² on `nu × nv` cells (row-major, u fastest).
+    pub fn of_chart(samples: impl IntoIterator<Item = Vec2>, nu: usize, nv: usize) -> Self {
+        let cell = |p: Vec2| {
+            let inside = p.is_finite() && (0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y);
+            inside.then(|| {
+                let iu = ((p.x as f64 * nu as f64) as usize).min(nu - 1);
+                let iv = ((p.y as f64 * nv as f64) as usize).min(nv - 1);
+                iv * nu + iu
+            })
+        };
+        Self::of_cells(nu * nv, samples.into_iter().map(cell))
+    }
+
+    /// Values on [a, b) in `bins` equal bins.
+    pub fn of_line(samples: impl IntoIterator<Item = f64>, a: f64, b: f64, bins: usize) -> Self {
+        assert!(a < b && bins > 0);
+        let w = (b - a) / bins as f64;
+        let cell = |x: f64| {
+            let k = (x - a) / w;
+            (x.is_finite() && (0.0..bins as f64).contains(&k)).then_some(k as usize)
+        };
+        Self::of_cells(bins, samples.into_iter().map(cell))
     }
 
     /// The χ² test of these counts against cell probabilities `masses` (of the same cells).
@@ -273,6 +303,14 @@ pub fn chi2_directions(
     Histogram::of_directions(grid, samples).test(&grid.cell_masses(&pdf))
 }
 
+/// Probabilities of `bins` equal bins of [a, b] under the density `pdf`.
+pub fn line_masses(pdf: impl Fn(f64) -> f64, a: f64, b: f64, bins: usize) -> Vec<f64> {
+    let w = (b - a) / bins as f64;
+    (0..bins)
+        .map(|i| integrate_1d(&pdf, a + i as f64 * w, a + (i + 1) as f64 * w))
+        .collect()
+}
+
 /// χ² test of samples on [a, b] against a density `pdf` on the real line, with `bins` equal bins.
 pub fn chi2_1d(
     samples: &[f64],
@@ -281,26 +319,8 @@ pub fn chi2_1d(
     b: f64,
     bins: usize,
 ) -> Chi2Result {
-    assert!(a < b && bins > 0);
-    let w = (b - a) / bins as f64;
-    let mut observed = vec![0.0; bins];
-    let mut outside = 0;
-    for &x in samples {
-        let k = (x - a) / w;
-        if x.is_finite() && (0.0..bins as f64).contains(&k) {
-            observed[k as usize] += 1.0;
-        } else {
-            outside += 1;
-        }
-    }
-    let n = samples.len() as f64;
-    let expected: Vec<f64> = (0..bins)
-        .map(|i| {
-            let x0 = a + i as f64 * w;
-            n * integrate_1d(&pdf, x0, x0 + w)
-        })
-        .collect();
-    chi2_from_counts(&observed, &expected, outside, samples.len())
+    let h = Histogram::of_line(samples.iter().copied(), a, b, bins);
+    h.test(&line_masses(pdf, a, b, bins))
 }
 
 /// χ² test of points in the chart [0, 1)² (env-map (u, v), warped squares) on an `nu × nv`
@@ -311,23 +331,11 @@ pub fn chi2_chart_mass(
     nu: usize,
     nv: usize,
 ) -> Chi2Result {
-    let mut observed = vec![0.0; nu * nv];
-    let mut outside = 0;
-    for &p in samples {
-        if p.is_finite() && (0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y) {
-            let iu = ((p.x as f64 * nu as f64) as usize).min(nu - 1);
-            let iv = ((p.y as f64 * nv as f64) as usize).min(nv - 1);
-            observed[iv * nu + iu] += 1.0;
-        } else {
-            outside += 1;
-        }
-    }
-    let n = samples.len() as f64;
-    let expected: Vec<f64> = (0..nv)
+    let masses: Vec<f64> = (0..nv)
         .flat_map(|iv| (0..nu).map(move |iu| (iu, iv)))
-        .map(|(iu, iv)| n * mass(iu, iv))
+        .map(|(iu, iv)| mass(iu, iv))
         .collect();
-    chi2_from_counts(&observed, &expected, outside, samples.len())
+    Histogram::of_chart(samples.iter().copied(), nu, nv).test(&masses)
 }
 
 /// [`chi2_chart_mass`] with cell masses integrated from a density over [0, 1)².

@@ -26,7 +26,7 @@ use luz::lights::*;
 use luz::sampling::SampleStream;
 use luz::sampling::warp::{uniform_cone_stable, uniform_sphere, uniform_triangle};
 
-use super::chi2::{Chi2Result, Histogram, SphericalGrid, chi2_1d, chi2_chart_mass};
+use super::chi2::{Chi2Result, Histogram, SphericalGrid, line_masses};
 use super::fixtures::*;
 use super::quadrature::{chart_direction_masses, chart_masses, silhouette_masses};
 use super::stats::{Estimate, mc, sidak_alpha, z_two_sided};
@@ -230,6 +230,13 @@ impl Adapter<'_> {
         self.pdf_at(d, None)
     }
 
+    fn sphere(&self) -> &SphereLight {
+        match &self.case.light {
+            Light::Sphere(s) => s,
+            _ => panic!("{}: the domain needs a sphere light", self.case.name),
+        }
+    }
+
     fn line(&self) -> &LineLight {
         match &self.case.light {
             Light::Line(l) => l,
@@ -257,60 +264,82 @@ pub struct Fit {
 /// χ² of `N` samples against the claimed density on the case's domain (`None` for deltas).
 pub fn fit(case: &LightCase, mutation: &Mutation) -> Option<Fit> {
     let a = Adapter { case, mutation };
-    let pdf = |d: Vec3| a.pdf(d);
-    let chi2 = match case.domain {
-        Domain::Delta => return None,
-        Domain::Directions { grid, sub } => {
-            Histogram::of_directions(&grid, (0..N).map(|i| a.direction(i)))
-                .test(&silhouette_masses(&grid, sub, &pdf))
-        }
-        Domain::EnvDirections { grid, fu, fv } => {
-            let e = case.env();
-            let masses = chart_direction_masses(&grid, fu, fv, |l| e.to_world(l), &pdf);
-            Histogram::of_directions(&grid, (0..N).map(|i| a.direction(i))).test(&masses)
-        }
-        Domain::Chart { nu, nv, sub } => {
-            let e = case.env();
-            let pts: Vec<Vec2> = (0..N)
-                .map(|i| a.direction(i).map_or(Vec2::NAN, |d| chart_point(e, d)))
-                .collect();
-            let m = chart_masses(nu, nv, sub, |l| e.to_world(l), &pdf);
-            chi2_chart_mass(&pts, |iu, iv| m[iv * nu + iu], nu, nv)
-        }
-        Domain::SpherePoints { grid } => sphere_points_chi2(&a, &grid),
-        Domain::LineParam { bins } => {
-            let (l, p) = (a.line(), case.ctx.p);
-            let ts: Vec<f64> = (0..N)
-                .map(|i| l.sample_t(p, a.u(i).x).map_or(f64::NAN, |(t, _)| t))
-                .collect();
-            chi2_1d(&ts, |t| a.pdf_t(t), 0.0, 1.0, bins)
-        }
-    };
-    let integral = chi2.expected_total / chi2.n_samples as f64;
-    Some(Fit { chi2, integral })
+    let masses = masses(&a)?;
+    let chi2 = histogram(&a).test(&masses);
+    Some(Fit {
+        chi2,
+        integral: masses.iter().sum(),
+    })
 }
 
-fn sphere_points_chi2(a: &Adapter, grid: &SphericalGrid) -> Chi2Result {
-    let Light::Sphere(s) = &a.case.light else {
-        panic!("{}: the domain needs a sphere light", a.case.name)
+/// ∫ pdf over the case's domain, by its quadrature (`None` for deltas).
+pub fn integral(case: &LightCase, mutation: &Mutation) -> Option<f64> {
+    masses(&Adapter { case, mutation }).map(|m| m.iter().sum())
+}
+
+/// The claimed probability of each cell of the case's domain.
+fn masses(a: &Adapter) -> Option<Vec<f64>> {
+    let pdf = |d: Vec3| a.pdf(d);
+    Some(match a.case.domain {
+        Domain::Delta => return None,
+        Domain::Directions { grid, sub } => silhouette_masses(&grid, sub, &pdf),
+        Domain::EnvDirections { grid, fu, fv } => {
+            let e = a.case.env();
+            chart_direction_masses(&grid, fu, fv, |l| e.to_world(l), &pdf)
+        }
+        Domain::Chart { nu, nv, sub } => {
+            let e = a.case.env();
+            chart_masses(nu, nv, sub, |l| e.to_world(l), &pdf)
+        }
+        Domain::SpherePoints { grid } => grid.cell_masses(&|q| sphere_point_pdf(a, q)),
+        Domain::LineParam { bins } => line_masses(|t| a.pdf_t(t), 0.0, 1.0, bins),
+    })
+}
+
+/// The `N` samples binned on the cells of the case's domain.
+fn histogram(a: &Adapter) -> Histogram {
+    match a.case.domain {
+        Domain::Delta => unreachable!("no density to fit"),
+        Domain::Directions { grid, .. } | Domain::EnvDirections { grid, .. } => {
+            Histogram::of_directions(&grid, (0..N).map(|i| a.direction(i)))
+        }
+        Domain::Chart { nu, nv, .. } => {
+            let e = a.case.env();
+            let pts = (0..N).map(|i| a.direction(i).map_or(Vec2::NAN, |d| chart_point(e, d)));
+            Histogram::of_chart(pts, nu, nv)
+        }
+        Domain::SpherePoints { grid } => {
+            let s = a.sphere();
+            let points = (0..N).map(|i| a.sample(i).map(|x| (x.p_light - s.center) / s.radius));
+            Histogram::of_directions(&grid, points)
+        }
+        Domain::LineParam { bins } => {
+            let (l, p) = (a.line(), a.case.ctx.p);
+            let ts = (0..N).map(|i| l.sample_t(p, a.u(i).x).map_or(f64::NAN, |(t, _)| t));
+            Histogram::of_line(ts, 0.0, 1.0, bins)
+        }
+    }
+}
+
+/// The claimed density of a sphere light's point at unit normal `q`, per unit area of the
+/// unit sphere: p_ω · |cos θo| / d² · r², with the point built in f64 from the centre (the f32
+/// p_light alone makes grazing |cos θo| inexact).
+fn sphere_point_pdf(a: &Adapter, q: Vec3) -> f64 {
+    let s = a.sphere();
+    let (c, r, p) = (
+        s.center.as_dvec3(),
+        s.radius as f64,
+        a.case.ctx.p.as_dvec3(),
+    );
+    let q = q.as_dvec3().normalize();
+    let v = c + r * q - p;
+    let hit = EmitterHit {
+        p: (c + r * q).as_vec3(),
+        n: q.as_vec3(),
+        prim: 0,
     };
-    let (c, r, p) = (s.center, s.radius, a.case.ctx.p);
-    let points = (0..N).map(|i| a.sample(i).map(|x| (x.p_light - c) / r));
-    // Density per unit area of the unit sphere: p_ω · |cos θo| / d² · r², with the point
-    // built in f64 from the centre (the f32 p_light alone makes grazing |cos θo| inexact).
-    let pdf = |q: Vec3| {
-        let q = q.as_dvec3().normalize();
-        let v = c.as_dvec3() + r as f64 * q - p.as_dvec3();
-        let wi = (v / v.length()).as_vec3();
-        let hit = EmitterHit {
-            p: (c.as_dvec3() + r as f64 * q).as_vec3(),
-            n: q.as_vec3(),
-            prim: 0,
-        };
-        let cos_o = q.dot(-v.normalize()).abs();
-        a.pdf_at(wi, Some(hit)) * cos_o * (r as f64).powi(2) / v.length_squared()
-    };
-    Histogram::of_directions(grid, points).test(&grid.cell_masses(&pdf))
+    let cos_o = q.dot(-v.normalize()).abs();
+    a.pdf_at((v / v.length()).as_vec3(), Some(hit)) * cos_o * r * r / v.length_squared()
 }
 
 /// The χ² fit must pass at `alpha` and the density must integrate to one.
@@ -505,9 +534,9 @@ pub fn passes(case: &LightCase, check: Check, mutation: &Mutation, alpha: f64) -
             f.chi2.report(&case.name);
             f.chi2.passes(alpha)
         }),
-        Check::Normalisation => fit(case, mutation).map(|f| {
-            eprintln!("{}: ∫ pdf = {:.6}", case.name, f.integral);
-            (f.integral - 1.0).abs() <= case.domain.quadrature_tolerance()
+        Check::Normalisation => integral(case, mutation).map(|i| {
+            eprintln!("{}: ∫ pdf = {i:.6}", case.name);
+            (i - 1.0).abs() <= case.domain.quadrature_tolerance()
         }),
         Check::Consistency => Some(match consistency(case, mutation) {
             Ok(()) => true,
