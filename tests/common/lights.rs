@@ -11,7 +11,7 @@
 //! - [`consistency`]: each sample's pdf is `pdf_li` of its own direction, its radiance is the
 //!   light's emission there (`l` or `le`), so radiance/pdf is the weight the light claims, and
 //!   its point lies along its direction;
-//! - [`phi_check`]: Φ against the Monte Carlo flux of the samples through a sphere.
+//! - [`phi_passes`]: Φ against the Monte Carlo flux of the samples through a sphere.
 //!
 //! The statistical checks (χ² and Φ) form one family: Šidák's per-test level comes from
 //! [`family_size`], counted over the table. Every check has planted mutants ([`mutants`]): the
@@ -244,6 +244,10 @@ impl Adapter<'_> {
         }
     }
 
+    fn line_sample_t(&self, i: usize) -> Option<(f64, f64)> {
+        self.line().sample_t(self.case.ctx.p, self.u(i).x)
+    }
+
     fn pdf_t(&self, t: f64) -> f64 {
         match self.mutation {
             Mutation::LinePdf(f) => f(t),
@@ -387,12 +391,6 @@ pub fn consistency(case: &LightCase, mutation: &Mutation) -> Result<(), String> 
         ));
     }
     Ok(())
-}
-
-impl Adapter<'_> {
-    fn line_sample_t(&self, i: usize) -> Option<(f64, f64)> {
-        self.line().sample_t(self.case.ctx.p, self.u(i).x)
-    }
 }
 
 fn ensure(ok: bool, what: impl FnOnce() -> String) -> Result<(), String> {
