@@ -5,12 +5,12 @@
 
 mod common;
 
-use common::chi2::{Chi2Result, SphericalGrid, chi2_directions, sidak_alpha};
+use common::chi2::{Chi2Result, SphericalGrid, chi2_directions};
+use common::stats::{mean_se, sidak_alpha};
 use glam::{Vec2, Vec3};
 use luz::geometry::{Rgb, luminance};
 use luz::materials::mi_microfacet::MicrofacetKind;
 use luz::materials::*;
-use luz::sampling::SampleStream;
 
 const N: usize = 1_000_000;
 /// χ² tests a correct sampler must pass (see the tests below).
@@ -21,22 +21,13 @@ fn alpha() -> f64 {
     sidak_alpha(0.01, N_PASS_TESTS)
 }
 
+/// Incident direction at polar angle θ (degrees), slightly off the x axis in azimuth.
 fn wo_at(theta_deg: f32) -> Vec3 {
-    let (t, p) = (theta_deg.to_radians(), 0.4f32);
-    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).normalize()
-}
-
-fn us(seed: u64, i: usize) -> (f32, Vec2) {
-    let mut s = SampleStream::new(seed, 0, 0, i as u32);
-    let ul = s.next_f32();
-    (ul, s.next_2d())
+    common::bsdf::wo_at(theta_deg, 0.4)
 }
 
 fn draw(m: &Material, wo: Vec3, seed: u64, n: usize) -> impl Iterator<Item = Option<BsdfSample>> {
-    (0..n).map(move |i| {
-        let (ul, u) = us(seed, i);
-        m.sample(wo, UV, ul, u)
-    })
+    common::bsdf::draw(m, wo, UV, seed, n)
 }
 
 fn k(v: f32) -> Texture {
@@ -397,18 +388,13 @@ fn albedo_quadrature(m: &Material, wo: Vec3, n_theta: usize) -> f64 {
     refl + trans
 }
 
+/// Mean and standard error of Y(weight) over the non-delta samples (others count 0).
 fn albedo_mc(m: &Material, wo: Vec3, seed: u64, n: usize) -> (f64, f64) {
-    let (mut s, mut s2) = (0.0f64, 0.0f64);
-    for x in draw(m, wo, seed, n) {
-        let w = x
-            .filter(|x| !x.delta)
-            .map_or(0.0, |x| luminance(x.weight) as f64);
-        s += w;
-        s2 += w * w;
-    }
-    let mean = s / n as f64;
-    let var = (s2 / n as f64 - mean * mean).max(0.0);
-    (mean, (var / n as f64).sqrt())
+    let e = mean_se(draw(m, wo, seed, n).map(|x| {
+        x.filter(|x| !x.delta)
+            .map_or(0.0, |x| luminance(x.weight) as f64)
+    }));
+    (e.mean, e.se)
 }
 
 #[test]

@@ -10,40 +10,12 @@ use luz::geometry::Frame;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::f64::consts::TAU;
 
+use super::quadrature::{integrate_1d, integrate_2d};
+
 /// Cells expecting fewer samples than this are pooled (Pearson's rule of thumb).
 pub const MIN_EXPECTED: f64 = 5.0;
 /// A cell expecting fewer samples than this is "empty": any sample in it fails the test.
 pub const ZERO_EXPECTED: f64 = 1e-3;
-
-/// 5-point Gauss–Legendre nodes and weights on [−1, 1]: exact for polynomials of degree 9 per
-/// cell, and exact for the piecewise-constant densities whose steps lie on cell edges.
-const GL_X: [f64; 5] = [
-    -0.906_179_845_938_664,
-    -0.538_469_310_105_683,
-    0.0,
-    0.538_469_310_105_683,
-    0.906_179_845_938_664,
-];
-const GL_W: [f64; 5] = [
-    0.236_926_885_056_189,
-    0.478_628_670_499_366,
-    0.568_888_888_888_889,
-    0.478_628_670_499_366,
-    0.236_926_885_056_189,
-];
-
-/// ∫∫ f over [x0, x1] × [y0, y1] by tensor Gauss–Legendre.
-fn integrate_2d(f: &mut impl FnMut(f64, f64) -> f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-    let (hx, hy) = (0.5 * (x1 - x0), 0.5 * (y1 - y0));
-    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-    let mut s = 0.0;
-    for (xi, wi) in GL_X.iter().zip(GL_W) {
-        for (yj, wj) in GL_X.iter().zip(GL_W) {
-            s += wi * wj * f(cx + hx * xi, cy + hy * yj);
-        }
-    }
-    s * hx * hy
-}
 
 /// Outcome of one χ² test. `passes(α)` requires `p_value ≥ α` and no sample in an empty cell.
 #[derive(Clone, Debug)]
@@ -97,12 +69,6 @@ impl Chi2Result {
             "{name}: broken sampler was not detected at α = {alpha:e}: {self:#?}"
         );
     }
-}
-
-/// Šidák-corrected per-test level so that `n_tests` independent tests at it reject a correct
-/// sampler with overall probability `alpha`: 1 − (1 − α)^(1/n).
-pub fn sidak_alpha(alpha: f64, n_tests: usize) -> f64 {
-    1.0 - (1.0 - alpha).powf(1.0 / n_tests as f64)
 }
 
 /// Pearson's test over grid cells plus the "outside" bin (`observed`/`expected` as counts).
@@ -258,46 +224,91 @@ impl SphericalGrid {
         let d: DVec3 = s * (sin_theta * phi.cos()) + tt * (sin_theta * phi.sin()) + n * (1.0 - t);
         d.as_vec3()
     }
+}
 
-    /// Expected probability of each cell under `pdf` (per steradian).
-    pub fn cell_masses(&self, pdf: &impl Fn(Vec3) -> f64) -> Vec<f64> {
-        let dt = (self.omc_max - self.omc_min) / self.n_theta as f64;
-        let dp = TAU / self.n_phi as f64;
-        let mut f = |t: f64, phi: f64| pdf(self.direction(t, phi));
-        let mut m = Vec::with_capacity(self.cells());
-        for it in 0..self.n_theta {
-            let t0 = self.omc_min + it as f64 * dt;
-            for ip in 0..self.n_phi {
-                let p0 = ip as f64 * dp;
-                m.push(integrate_2d(&mut f, t0, t0 + dt, p0, p0 + dp));
+/// Counts of samples per cell, and the number of samples off the cells, not finite or failed.
+pub struct Histogram {
+    pub observed: Vec<f64>,
+    pub outside: usize,
+    pub n: usize,
+}
+
+impl Histogram {
+    /// Counts `cells` cells from each sample's cell (`None`: outside).
+    pub fn of_cells(cells: usize, samples: impl IntoIterator<Item = Option<usize>>) -> Self {
+        let mut h = Histogram {
+            observed: vec![0.0; cells],
+            outside: 0,
+            n: 0,
+        };
+        for s in samples {
+            h.n += 1;
+            match s {
+                Some(c) => h.observed[c] += 1.0,
+                None => h.outside += 1,
             }
         }
-        m
+        h
+    }
+
+    /// Direction samples on the cells of `grid` (`None` samples are failures).
+    pub fn of_directions(
+        grid: &SphericalGrid,
+        samples: impl IntoIterator<Item = Option<Vec3>>,
+    ) -> Self {
+        let cells = samples.into_iter().map(|s| s.and_then(|d| grid.cell_of(d)));
+        Self::of_cells(grid.cells(), cells)
+    }
+
+    /// Points of the chart [0, 1)² on `nu × nv` cells (row-major, u fastest).
+    pub fn of_chart(samples: impl IntoIterator<Item = Vec2>, nu: usize, nv: usize) -> Self {
+        let cell = |p: Vec2| {
+            let inside = p.is_finite() && (0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y);
+            inside.then(|| {
+                let iu = ((p.x as f64 * nu as f64) as usize).min(nu - 1);
+                let iv = ((p.y as f64 * nv as f64) as usize).min(nv - 1);
+                iv * nu + iu
+            })
+        };
+        Self::of_cells(nu * nv, samples.into_iter().map(cell))
+    }
+
+    /// Values on [a, b) in `bins` equal bins.
+    pub fn of_line(samples: impl IntoIterator<Item = f64>, a: f64, b: f64, bins: usize) -> Self {
+        assert!(a < b && bins > 0);
+        let w = (b - a) / bins as f64;
+        let cell = |x: f64| {
+            let k = (x - a) / w;
+            (x.is_finite() && (0.0..bins as f64).contains(&k)).then_some(k as usize)
+        };
+        Self::of_cells(bins, samples.into_iter().map(cell))
+    }
+
+    /// The χ² test of these counts against cell probabilities `masses` (of the same cells).
+    pub fn test(&self, masses: &[f64]) -> Chi2Result {
+        let n = self.n as f64;
+        let expected: Vec<f64> = masses.iter().map(|m| m * n).collect();
+        chi2_from_counts(&self.observed, &expected, self.outside, self.n)
     }
 }
 
-/// χ² test of a direction sampler against the solid-angle density it claims. `None` samples
-/// are failures: they count as mass the density must leave off the grid.
+/// χ² test of a direction sampler against the solid-angle density it claims (cell masses by
+/// [`SphericalGrid::cell_masses`]). `None` samples are failures: they count as mass the
+/// density must leave off the grid.
 pub fn chi2_directions(
     grid: &SphericalGrid,
     samples: impl IntoIterator<Item = Option<Vec3>>,
     pdf: impl Fn(Vec3) -> f64,
 ) -> Chi2Result {
-    let mut observed = vec![0.0; grid.cells()];
-    let (mut n, mut outside) = (0usize, 0usize);
-    for s in samples {
-        n += 1;
-        match s.and_then(|d| grid.cell_of(d)) {
-            Some(c) => observed[c] += 1.0,
-            None => outside += 1,
-        }
-    }
-    let expected: Vec<f64> = grid
-        .cell_masses(&pdf)
-        .into_iter()
-        .map(|m| m * n as f64)
-        .collect();
-    chi2_from_counts(&observed, &expected, outside, n)
+    Histogram::of_directions(grid, samples).test(&grid.cell_masses(&pdf))
+}
+
+/// Probabilities of `bins` equal bins of [a, b] under the density `pdf`.
+pub fn line_masses(pdf: impl Fn(f64) -> f64, a: f64, b: f64, bins: usize) -> Vec<f64> {
+    let w = (b - a) / bins as f64;
+    (0..bins)
+        .map(|i| integrate_1d(&pdf, a + i as f64 * w, a + (i + 1) as f64 * w))
+        .collect()
 }
 
 /// χ² test of samples on [a, b] against a density `pdf` on the real line, with `bins` equal bins.
@@ -308,32 +319,8 @@ pub fn chi2_1d(
     b: f64,
     bins: usize,
 ) -> Chi2Result {
-    assert!(a < b && bins > 0);
-    let w = (b - a) / bins as f64;
-    let mut observed = vec![0.0; bins];
-    let mut outside = 0;
-    for &x in samples {
-        let k = (x - a) / w;
-        if x.is_finite() && (0.0..bins as f64).contains(&k) {
-            observed[k as usize] += 1.0;
-        } else {
-            outside += 1;
-        }
-    }
-    let n = samples.len() as f64;
-    let expected: Vec<f64> = (0..bins)
-        .map(|i| {
-            let x0 = a + i as f64 * w;
-            let h = 0.5 * w;
-            n * h
-                * GL_X
-                    .iter()
-                    .zip(GL_W)
-                    .map(|(x, wt)| wt * pdf(x0 + h * (1.0 + x)))
-                    .sum::<f64>()
-        })
-        .collect();
-    chi2_from_counts(&observed, &expected, outside, samples.len())
+    let h = Histogram::of_line(samples.iter().copied(), a, b, bins);
+    h.test(&line_masses(pdf, a, b, bins))
 }
 
 /// χ² test of points in the chart [0, 1)² (env-map (u, v), warped squares) on an `nu × nv`
@@ -344,23 +331,11 @@ pub fn chi2_chart_mass(
     nu: usize,
     nv: usize,
 ) -> Chi2Result {
-    let mut observed = vec![0.0; nu * nv];
-    let mut outside = 0;
-    for &p in samples {
-        if p.is_finite() && (0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y) {
-            let iu = ((p.x as f64 * nu as f64) as usize).min(nu - 1);
-            let iv = ((p.y as f64 * nv as f64) as usize).min(nv - 1);
-            observed[iv * nu + iu] += 1.0;
-        } else {
-            outside += 1;
-        }
-    }
-    let n = samples.len() as f64;
-    let expected: Vec<f64> = (0..nv)
+    let masses: Vec<f64> = (0..nv)
         .flat_map(|iv| (0..nu).map(move |iu| (iu, iv)))
-        .map(|(iu, iv)| n * mass(iu, iv))
+        .map(|(iu, iv)| mass(iu, iv))
         .collect();
-    chi2_from_counts(&observed, &expected, outside, samples.len())
+    Histogram::of_chart(samples.iter().copied(), nu, nv).test(&masses)
 }
 
 /// [`chi2_chart_mass`] with cell masses integrated from a density over [0, 1)².
