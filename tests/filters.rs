@@ -175,21 +175,24 @@ fn min_p(xml: &Path, reference: &[f64], dir: &Path) -> f64 {
         .fold(1.0, f64::min)
 }
 
-/// Mitchell and Lanczos (negative lobes) against Mitsuba 3.9.1, by 4 × 4 block means. Mitsuba's
-/// z-test (`luz mitsuba-test`) cannot judge them: it takes the variance of Mitsuba's splatting,
-/// which is 0 where the radiance is constant over a filter's support (Σ f L / Σ f = L), while
-/// FIS samples carry weights of both signs there. So this test takes luz's own error: 12
-/// seeds of 256 spp, Student-t with 11 degrees of freedom, Šidák α = 1e-3 over the 144 blocks
-/// and channels of each scene. Planted: the box filter in place of each must fail.
-/// References: `tests/mitsuba_cameras/make_refs.py` (skipped when absent).
+/// Every filter against Mitsuba 3.9.1 (`llvm_ad_rgb`, which splats with the filter itself), by
+/// 4 × 4 block means. Mitsuba's z-test (`luz mitsuba-test`) cannot judge FIS: it takes the
+/// variance of Mitsuba's splatting, whose per-pixel estimate shares samples with the
+/// neighbours. Measured: luz's z over the tent and gaussian scenes has a standard deviation of
+/// 1.17 (1.00 for box-filtered scenes), and where the radiance is constant that variance is 0
+/// (Σ f L / Σ f = L) while signed FIS samples there carry weights of both signs. So this test
+/// takes luz's own error: 12 seeds of 256 spp, Student-t with 11 degrees of freedom, Šidák
+/// α = 1e-3 over the 144 blocks and channels of each scene. Planted: the box filter in place
+/// of the gaussian and the lanczos must fail. References: `tests/mitsuba_cameras/make_refs.py`
+/// (skipped when absent).
 #[test]
-fn signed_filters_match_mitsuba_in_expectation() {
+fn filters_match_mitsuba_in_expectation() {
     let root =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba_cameras/tests/scenes/cameras");
     let alpha = 1.0 - (1.0f64 - 1e-3).powf(1.0 / 144.0);
-    for name in ["mitchell", "lanczos"] {
-        let xml = root.join(format!("test_signed_rfilter_{name}_splat.xml"));
-        let refs = root.join(format!("refs/test_signed_rfilter_{name}_ref_rgb.exr"));
+    for name in ["tent", "gaussian", "mitchell", "lanczos"] {
+        let xml = root.join(format!("test_rfilter_{name}_splat.xml"));
+        let refs = root.join(format!("refs/test_rfilter_{name}_ref_rgb.exr"));
         if !refs.exists() {
             eprintln!(
                 "skipped: no {}; make it with `/work/mi-venv/bin/python \
@@ -203,6 +206,10 @@ fn signed_filters_match_mitsuba_in_expectation() {
         let p = min_p(&xml, &reference, &dir);
         eprintln!("{name}: min p {p:.3e} (α {alpha:.2e})");
         assert!(p > alpha, "{name}: min p {p:.3e} ≤ α {alpha:.2e}");
+        if !matches!(name, "gaussian" | "lanczos") {
+            let _ = std::fs::remove_dir_all(&dir);
+            continue;
+        }
         // The planted box filter, in a copy of the scene beside it (same fragments).
         let text = std::fs::read_to_string(&xml).unwrap();
         let a = text.find("<rfilter").unwrap();

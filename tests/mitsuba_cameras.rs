@@ -1,6 +1,7 @@
-//! The camera and pixel-filter scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
-//! perspective with a principal point, tent and gaussian filters, ply and rectangle shapes; every parameter off its
-//! default; the signed filters' scenes are judged in `tests/filters.rs`): Mitsuba's z-test against Mitsuba 3.9.1
+//! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
+//! perspective with a principal point; ply, rectangle and sphere shapes; every parameter off
+//! its default; the pixel-filter scenes `*_splat.xml` are judged in `tests/filters.rs`):
+//! Mitsuba's z-test against Mitsuba 3.9.1
 //! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
 //! skipped when absent), with a planted defect per camera that must fail; thread-count
 //! determinism of a thin-lens render; and `luz convert`'s round trip of each scene (the same
@@ -11,16 +12,17 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 9] = [
+const SCENES: [&str; 10] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
-    "test_rfilter_gaussian_path",
-    "test_rfilter_tent_path",
-    "test_signed_rfilter_mitchell_splat",
-    "test_signed_rfilter_lanczos_splat",
+    "test_rfilter_gaussian_splat",
+    "test_rfilter_tent_splat",
+    "test_rfilter_mitchell_splat",
+    "test_rfilter_lanczos_splat",
     "test_shape_ply_path",
     "test_shape_rectangle_path",
+    "test_shape_sphere_path",
 ];
 
 fn here() -> PathBuf {

@@ -54,12 +54,12 @@ pub enum Plant {
     FocusScale(f32),
     /// The orthographic view's scale times this factor.
     OrthoScale(f32),
-    /// The film's pixel filter replaced by the box.
-    BoxFilter,
     /// Every PLY's `face_normals` and `flip_tex_coords` negated.
     PlyFlags,
     /// Every rectangle turned over (its normal, and so its emission, reversed).
     RectangleFlip,
+    /// Spheres parameterised as luz's (world axes, y up) instead of Mitsuba's.
+    SphereLuzUv,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -860,9 +860,6 @@ impl Cx<'_> {
             self.filter = rfilter(&rf)?;
             rf.finish()?;
         }
-        if self.plant == Plant::BoxFilter {
-            self.filter = FilterDesc::Box;
-        }
         film.finish()?;
         Ok((w as u32, h as u32))
     }
@@ -973,17 +970,26 @@ impl Cx<'_> {
         Ok((MiIntegrator::Path, max_depth, rr_depth))
     }
 
-    /// A `<shape>`: `obj`, `ply` (meshes from files) or `rectangle`, with its BSDF, area
-    /// emitter and `to_world`.
+    /// A `<shape>`: `obj`, `ply` (meshes from files), `rectangle` or `sphere`, with its BSDF,
+    /// area emitter and `to_world`.
     fn shape(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
         let kind = obj.plugin.as_str();
-        if !matches!(kind, "obj" | "ply" | "rectangle") {
+        if !matches!(kind, "obj" | "ply" | "rectangle" | "sphere") {
             bail!(
-                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, rectangle)",
+                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, rectangle, sphere)",
                 obj.loc
             );
         }
-        let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        let mut to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        if kind == "sphere" {
+            // Mitsuba's sphere is to_world · translate(center) · scale(radius) of the unit one.
+            let c = obj.vector("center")?.unwrap_or(DVec3::ZERO);
+            let r = obj.float_or("radius", 1.0)?;
+            if !(r.is_finite() && r > 0.0) {
+                bail!("{}: sphere: `radius` must be positive, got {r}", obj.loc);
+            }
+            to_world = to_world * DMat4::from_translation(c) * DMat4::from_scale(DVec3::splat(r));
+        }
         let m = to_world.as_mat4();
         if !m.is_finite() || m.determinant() == 0.0 {
             bail!("{}: {kind}: `to_world` is singular or not finite", obj.loc);
@@ -995,7 +1001,7 @@ impl Cx<'_> {
             );
         }
         let file = match kind {
-            "rectangle" => None,
+            "rectangle" | "sphere" => None,
             _ => {
                 let name = obj
                     .string("filename")?
@@ -1005,11 +1011,25 @@ impl Cx<'_> {
         };
         // Mitsuba's defaults: an OBJ's v is flipped, a PLY's is not.
         let flip_tex_coords = match kind {
-            "rectangle" => false,
+            "rectangle" | "sphere" => false,
             _ => obj.bool_or("flip_tex_coords", kind == "obj")?,
         };
-        let mut face_normals = obj.bool_or("face_normals", false)?;
-        let (material, emitter) = (self.shape_bsdf(obj)?, self.shape_emitter(obj)?);
+        let mut face_normals = kind != "sphere" && obj.bool_or("face_normals", false)?;
+        let emitter = self.shape_emitter(obj)?;
+        if kind == "sphere" && emitter.is_some() {
+            // Measured: a small sphere light lit its surroundings about 7 % differently from
+            // Mitsuba 3.9.1 (the sphere itself and its UVs match); refused until that is found.
+            bail!(
+                "{}: an area emitter on a sphere is not supported yet",
+                obj.loc
+            );
+        }
+        let material = match self.shape_bsdf(obj)? {
+            // Mitsuba gives an emitting shape without a BSDF a black diffuse one (`shape.cpp`):
+            // it emits and reflects nothing.
+            None if emitter.is_some() => Some(self.black_bsdf()),
+            m => m,
+        };
         obj.finish()?;
         let (mut flip_tex_coords, mut to_world) = (flip_tex_coords, to_world);
         match (self.plant, kind) {
@@ -1041,6 +1061,18 @@ impl Cx<'_> {
                 transform,
                 emitter,
             }),
+            ("sphere", None) => ShapeDesc::Sphere(shapes::sphere::Desc {
+                center: [0.0; 3],
+                radius: 1.0,
+                uv: if self.plant == Plant::SphereLuzUv {
+                    shapes::sphere::UvParam::Luz
+                } else {
+                    shapes::sphere::UvParam::Mitsuba
+                },
+                material,
+                transform,
+                emitter,
+            }),
             // Mitsuba's rectangle: [−1, 1]² in z = 0, normal +z, uv = ((x + 1)/2, (y + 1)/2),
             // which is luz's default quad.
             _ => ShapeDesc::Quad(shapes::quad::Desc {
@@ -1050,6 +1082,18 @@ impl Cx<'_> {
                 emitter,
             }),
         })
+    }
+
+    /// The black diffuse BSDF Mitsuba gives emitters without one, registered once.
+    fn black_bsdf(&mut self) -> String {
+        let name = "black (Mitsuba's default for emitting shapes)".to_string();
+        self.materials.entry(name.clone()).or_insert_with(|| {
+            MaterialDesc::Diffuse(materials::diffuse::Desc {
+                reflectance: ColorDesc::Rgb([0.0; 3]),
+                two_sided: false,
+            })
+        });
+        name
     }
 
     /// A shape's BSDF (none: Mitsuba's default, diffuse 0.5, which is luz's default grey).

@@ -507,4 +507,31 @@ mod tests {
         }
         1.0 - ChiSquared::new((dof - 1) as f64).unwrap().cdf(stat)
     }
+
+    /// The second moment E[w·x²] = ∫ f x² / ∫ f at an interior pixel: the first moment of a
+    /// symmetric filter is 0 whatever its width, so this is what checks the width.
+    #[test]
+    fn the_weighted_second_moment_is_the_filters() {
+        for f in ALL {
+            let s = FilterSampler::new(f, 64, 64);
+            let w = s.window(32, 64);
+            let n = 40_000;
+            let h = (w.hi - w.lo) / n as f64;
+            let mut acc = 0.0;
+            for k in 0..=n {
+                let t = w.lo + k as f64 * h;
+                let c = if k == 0 || k == n {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                acc += c * t * t * f.eval(t);
+            }
+            let want = acc * h / 3.0 / w.integral;
+            let (m, se) = weighted_mean(&s, 32, 32, 400_000, |o| (o.x as f64).powi(2));
+            assert!((m - want).abs() <= 4.0 * se, "{f:?}: {m} vs {want} ± {se}");
+        }
+    }
 }

@@ -90,9 +90,9 @@ impl Builder<'_> {
                     self.triangles += mesh.tris.indices().len();
                     ShapeGeom::Mesh(mesh)
                 }
-                Geom::Sphere(s) => {
+                Geom::Sphere(s, uv) => {
                     self.accel.add_sphere(s)?;
-                    ShapeGeom::Sphere(s)
+                    ShapeGeom::Sphere(s, uv)
                 }
                 Geom::Instance { mesh, to_world } => self.instance(&mesh, to_world, what, cx)?,
             };

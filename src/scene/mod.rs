@@ -51,10 +51,40 @@ pub struct Mesh {
 
 pub enum ShapeGeom {
     Mesh(Mesh),
-    Sphere(SphereGeom),
+    Sphere(SphereGeom, SphereUv),
     /// A placement of a named mesh group (stored once, in its own Embree scene); the hit's
     /// `geom_id` indexes `meshes`.
     Instance(Instance),
+}
+
+/// How a sphere's surface is parameterised (its texture coordinates).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SphereUv {
+    /// luz's: u = atan2(n.x, −n.z) / 2π, v = acos(n.y) / π, in world axes (y up).
+    Luz,
+    /// Mitsuba's: u = atan2(l.y, l.x) / 2π, v = acos(l.z) / π, with l = R⁻¹ n the normal in the
+    /// sphere's own frame (this matrix is R⁻¹, R the rotation of its transform).
+    Mitsuba(glam::Mat3),
+}
+
+impl SphereUv {
+    /// The texture coordinates of the unit normal `n`.
+    pub fn uv(self, n: Vec3) -> Vec2 {
+        use std::f32::consts::FRAC_1_PI;
+        match self {
+            SphereUv::Luz => Vec2::new(
+                (n.x.atan2(-n.z) * 0.5 * FRAC_1_PI).rem_euclid(1.0),
+                n.y.clamp(-1.0, 1.0).acos() * FRAC_1_PI,
+            ),
+            SphereUv::Mitsuba(to_local) => {
+                let l = to_local * n;
+                Vec2::new(
+                    (l.y.atan2(l.x) * 0.5 * FRAC_1_PI).rem_euclid(1.0),
+                    l.z.clamp(-1.0, 1.0).acos() * FRAC_1_PI,
+                )
+            }
+        }
+    }
 }
 
 /// One placement of a named mesh.
@@ -256,16 +286,13 @@ impl Scene {
                     t: hit.t,
                 }
             }
-            ShapeGeom::Sphere(s) => {
+            ShapeGeom::Sphere(s, param) => {
                 let p64 = ray.o.as_dvec3() + ray.d.as_dvec3() * hit.t as f64;
                 let n64 = (p64 - s.center.as_dvec3()).normalize();
                 // Reproject onto the sphere so the point's error is relative to the radius.
                 let p = (s.center.as_dvec3() + n64 * s.radius as f64).as_vec3();
                 let n = n64.as_vec3();
-                let uv = Vec2::new(
-                    (n.x.atan2(-n.z) * 0.5 * std::f32::consts::FRAC_1_PI).rem_euclid(1.0),
-                    n.y.clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI,
-                );
+                let uv = param.uv(n);
                 SurfaceHit {
                     p,
                     p_err: 0.0,
@@ -306,7 +333,7 @@ impl Scene {
                         push(m, Some(&inst.to_world));
                     }
                 }
-                ShapeGeom::Sphere(_) => {}
+                ShapeGeom::Sphere(..) => {}
             }
         }
         (pos, idx)

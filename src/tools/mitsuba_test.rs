@@ -225,9 +225,9 @@ pub fn plant_name(p: Plant) -> String {
         Plant::PrincipalPointFlip => "principal point negated".into(),
         Plant::FocusScale(f) => format!("focus_distance x{f:.2}"),
         Plant::OrthoScale(f) => format!("orthographic scale x{f:.2}"),
-        Plant::BoxFilter => "box pixel filter".into(),
         Plant::PlyFlags => "PLY face_normals and flip_tex_coords negated".into(),
         Plant::RectangleFlip => "rectangle turned over".into(),
+        Plant::SphereLuzUv => "sphere uv in luz's frame".into(),
     }
 }
 
@@ -245,9 +245,9 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_perspective_ppo_path", Plant::PrincipalPointFlip),
         ("test_thinlens_path", Plant::FocusScale(0.8)),
         ("test_orthographic_path", Plant::OrthoScale(1.05)),
-        ("test_rfilter_gaussian_path", Plant::BoxFilter),
         ("test_shape_ply_path", Plant::PlyFlags),
         ("test_shape_rectangle_path", Plant::RectangleFlip),
+        ("test_shape_sphere_path", Plant::SphereLuzUv),
     ]
 }
 

@@ -8,8 +8,9 @@ Usage (from the checkout's root):
 Copies the scenes (and their fragments and meshes) to
 target/mitsuba_cameras/tests/scenes/cameras/ and renders each `test_*.xml` there with its
 `moment` integrator, exactly as Mitsuba's `src/render/tests/test_renders.py` makes its
-references (`render_ref_images`: seed 0, `develop=False`, the film's bitmap, the moment AOVs
-as mean and m2 − mean², written as RGB from XYZ), into `refs/<name>_ref_rgb.exr` and
+references (`render_ref_images`: `develop=False`, the film's bitmap, the moment AOVs as mean
+and m2 − mean², written as RGB from XYZ), except that the samples are rendered in passes of
+`--pass-spp` (seeds 0, 1, ...) whose moments are averaged in f64 (see `render_moments`), into `refs/<name>_ref_rgb.exr` and
 `refs/<name>_ref_rgb_var.exr`. Then `luz mitsuba-test target/mitsuba_cameras` (or
 `cargo test --test mitsuba_cameras`) compares luz with them. Nothing here is committed.
 
@@ -29,14 +30,27 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def bitmap_extract(bmp):
-    """test_renders.py's bitmap_extract: the moment integrator's mean and variance (XYZ)."""
+def bitmap_moments(bmp):
+    """The moment integrator's first and second moments (XYZ), as test_renders.py's
+    bitmap_extract reads them."""
     split = bmp.split()
     if len(split) == 1:
         raise RuntimeError("no moment AOVs: wrap the integrator in a `moment` integrator")
-    img = np.array(split[1][1], copy=False)
-    img_m2 = np.array(split[2][1], copy=False)
-    return img, img_m2 - img * img
+    return (np.array(split[1][1], dtype=np.float64), np.array(split[2][1], dtype=np.float64))
+
+
+def render_moments(scene, spp, pass_spp):
+    """Mean and variance over `spp` samples, rendered in passes of `pass_spp` (seeds 0, 1, ...)
+    and averaged in f64. One render of 32768 spp sums each pixel in f32, whose rounding
+    biases a bright constant pixel by up to ~3e-4 (a directly seen emitter of radiance 12:
+    Z 9.0284 instead of 9.0258), far beyond the z-test's variance floor of 1e-4."""
+    passes = max(1, spp // pass_spp)
+    m1 = m2 = 0.0
+    for seed in range(passes):
+        scene.integrator().render(scene, seed=seed, spp=pass_spp, develop=False)
+        a, b = bitmap_moments(scene.sensors()[0].film().bitmap(raw=False))
+        m1, m2 = m1 + a / passes, m2 + b / passes
+    return m1.astype(np.float32), (m2 - m1 * m1).astype(np.float32)
 
 
 def xyz_to_rgb_bmp(arr):
@@ -59,6 +73,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spp", type=int, default=32768, help="samples per pixel (>= 32000)")
     ap.add_argument("--threads", type=int, default=2, help="threads (>= 2)")
+    ap.add_argument("--pass-spp", type=int, default=256, help="samples per pass (f64 average)")
     ap.add_argument("--variant", default="scalar_rgb")
     ap.add_argument(
         "--filter-variant",
@@ -81,10 +96,8 @@ def main():
             continue
         t = time.time()
         mi.set_variant(args.filter_variant if "rfilter" in name else args.variant)
-        scene = mi.load_file(os.path.join(dest, name), spp=args.spp)
-        scene.integrator().render(scene, seed=0, develop=False)
-        bmp = scene.sensors()[0].film().bitmap(raw=False)
-        img, var = bitmap_extract(bmp)
+        scene = mi.load_file(os.path.join(dest, name), spp=args.pass_spp)
+        img, var = render_moments(scene, args.spp, args.pass_spp)
         base = name[: -len(".xml")].rsplit("_", 1)[0]
         xyz_to_rgb_bmp(img).write(os.path.join(refs, base + "_ref_rgb.exr"))
         xyz_to_rgb_bmp(var).write(os.path.join(refs, base + "_ref_rgb_var.exr"))

@@ -67,7 +67,7 @@ pub struct Part {
 
 pub enum Geom {
     Mesh(Mesh),
-    Sphere(SphereGeom),
+    Sphere(SphereGeom, super::SphereUv),
     /// A placement of the named mesh `mesh` (loaded once, by the loader).
     Instance {
         mesh: String,

@@ -2,12 +2,15 @@
 //! its `transform` (similarities only); with an `[shapes.emitter]` it is a sphere light
 //! (`src/lights/sphere.rs`).
 //!
-//! Parameters: `center = [0, 0, 0]`, `radius = 1`, `material`, `transform`, `emitter`. The
+//! Parameters: `center = [0, 0, 0]`, `radius = 1`, `uv = "luz"` (texture coordinates in world
+//! axes, y up) or `"mitsuba"` (Mitsuba's: z up in the sphere's own frame, which `transform`
+//! rotates), `material`, `transform`, `emitter`. The
 //! centre and radius after every transform must lie within the coordinate range
 //! (`crate::limits`).
 
 use anyhow::{Context, Result, anyhow, bail};
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part};
 use crate::geometry::SphereGeom;
@@ -23,6 +26,25 @@ shape_desc! {
         pub center: [f32; 3],
         #[serde(default = "default_radius")]
         pub radius: f32,
+        /// Texture coordinates: `luz` (default; world axes, y up) or `mitsuba` (Mitsuba's
+        /// sphere: z up in the sphere's own frame, which its `transform` rotates).
+        #[serde(default, skip_serializing_if = "UvParam::is_luz")]
+        pub uv: UvParam,
+    }
+}
+
+/// A sphere's parameterisation, by name (see [`SphereUv`](crate::scene::SphereUv)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UvParam {
+    #[default]
+    Luz,
+    Mitsuba,
+}
+
+impl UvParam {
+    pub fn is_luz(&self) -> bool {
+        *self == UvParam::Luz
     }
 }
 
@@ -61,12 +83,29 @@ impl BuildShape for Desc {
         Ok(Built {
             parts: vec![Part {
                 name: what.to_string(),
-                geom: Geom::Sphere(SphereGeom { center, radius }),
+                geom: Geom::Sphere(
+                    SphereGeom { center, radius },
+                    self.parameterisation(&m, scale),
+                ),
                 material: MaterialRef::Named(self.material.clone()),
                 light,
             }],
             materials: Vec::new(),
         })
+    }
+}
+
+impl Desc {
+    /// The texture parameterisation; for Mitsuba's, the inverse of the placement's rotation
+    /// (`scale` is its uniform scale; the transpose of a rotation is its inverse).
+    fn parameterisation(&self, m: &glam::Mat4, scale: f32) -> crate::scene::SphereUv {
+        match self.uv {
+            UvParam::Luz => crate::scene::SphereUv::Luz,
+            UvParam::Mitsuba => {
+                let r = glam::Mat3::from_mat4(*m) * (1.0 / scale);
+                crate::scene::SphereUv::Mitsuba(r.transpose())
+            }
+        }
     }
 }
 
