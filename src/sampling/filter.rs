@@ -389,6 +389,25 @@ mod tests {
         }
     }
 
+    /// ∫ f(x) xᵏ dx / ∫ f over the window (Simpson's rule, 40 000 panels).
+    fn moment(f: PixelFilter, w: Window, k: i32) -> f64 {
+        let n = 40_000;
+        let h = (w.hi - w.lo) / n as f64;
+        let mut acc = 0.0;
+        for i in 0..=n {
+            let t = w.lo + i as f64 * h;
+            let c = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            acc += c * t.powi(k) * f.eval(t);
+        }
+        acc * h / 3.0 / w.integral
+    }
+
     /// Mean and standard error of `g(offset) · weight` over `n` samples of pixel (x, y).
     fn weighted_mean(
         s: &FilterSampler,
@@ -419,25 +438,7 @@ mod tests {
             for (x, y) in [(8, 4), (0, 4), (15, 8)] {
                 let (wx, wy) = (s.window(x, 16), s.window(y, 9));
                 let ramp = |o: Vec2| 1.0 + 0.3 * o.x as f64 - 0.2 * o.y as f64;
-                // ∫ f(x) x dx / ∫ f over the window, by the same Simpson rule on x·f.
-                let first_moment = |w: Window| {
-                    let n = 20_000;
-                    let h = (w.hi - w.lo) / n as f64;
-                    let mut acc = 0.0;
-                    for k in 0..=n {
-                        let t = w.lo + k as f64 * h;
-                        let c = if k == 0 || k == n {
-                            1.0
-                        } else if k % 2 == 1 {
-                            4.0
-                        } else {
-                            2.0
-                        };
-                        acc += c * t * f.eval(t);
-                    }
-                    acc * h / 3.0 / w.integral
-                };
-                let want_ramp = 1.0 + 0.3 * first_moment(wx) - 0.2 * first_moment(wy);
+                let want_ramp = 1.0 + 0.3 * moment(f, wx, 1) - 0.2 * moment(f, wy, 1);
                 for (name, g, want) in [
                     (
                         "one",
@@ -514,22 +515,7 @@ mod tests {
     fn the_weighted_second_moment_is_the_filters() {
         for f in ALL {
             let s = FilterSampler::new(f, 64, 64);
-            let w = s.window(32, 64);
-            let n = 40_000;
-            let h = (w.hi - w.lo) / n as f64;
-            let mut acc = 0.0;
-            for k in 0..=n {
-                let t = w.lo + k as f64 * h;
-                let c = if k == 0 || k == n {
-                    1.0
-                } else if k % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                acc += c * t * t * f.eval(t);
-            }
-            let want = acc * h / 3.0 / w.integral;
+            let want = moment(f, s.window(32, 64), 2);
             let (m, se) = weighted_mean(&s, 32, 32, 400_000, |o| (o.x as f64).powi(2));
             assert!((m - want).abs() <= 4.0 * se, "{f:?}: {m} vs {want} ± {se}");
         }

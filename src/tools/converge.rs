@@ -349,36 +349,44 @@ pub struct Curve {
 /// One curve per strategy, on `points` geometrically spaced abscissae over the range every
 /// seed covers.
 pub fn curves(rows: &[Checkpoint], axis: Axis, points: usize) -> Vec<Curve> {
+    per_strategy(rows, axis, |name, ser| {
+        let lo = ser.iter().map(|s| s[0].0).fold(0.0, f64::max);
+        let hi = ser
+            .iter()
+            .map(|s| s[s.len() - 1].0)
+            .fold(f64::MAX, f64::min);
+        let n = if hi > lo { points.max(2) } else { 1 };
+        let x: Vec<f64> = (0..n)
+            .map(|i| {
+                if n == 1 {
+                    hi
+                } else {
+                    lo * (hi / lo).powf(i as f64 / (n - 1) as f64)
+                }
+            })
+            .collect();
+        let (mean, std) = x.iter().map(|&xi| relmse_at(&ser, xi)).unzip();
+        Curve {
+            strategy: name,
+            seeds: ser.len(),
+            x,
+            mean,
+            std,
+        }
+    })
+}
+
+/// `f(strategy, its series per seed)` for every strategy that has rows on `axis`.
+fn per_strategy<T>(
+    rows: &[Checkpoint],
+    axis: Axis,
+    f: impl Fn(String, Vec<Vec<(f64, f64)>>) -> T,
+) -> Vec<T> {
     strategies(rows)
         .into_iter()
         .filter_map(|name| {
             let ser = series(rows, &name, axis);
-            if ser.is_empty() {
-                return None;
-            }
-            let lo = ser.iter().map(|s| s[0].0).fold(0.0, f64::max);
-            let hi = ser
-                .iter()
-                .map(|s| s[s.len() - 1].0)
-                .fold(f64::MAX, f64::min);
-            let n = if hi > lo { points.max(2) } else { 1 };
-            let x: Vec<f64> = (0..n)
-                .map(|i| {
-                    if n == 1 {
-                        hi
-                    } else {
-                        lo * (hi / lo).powf(i as f64 / (n - 1) as f64)
-                    }
-                })
-                .collect();
-            let (mean, std) = x.iter().map(|&xi| relmse_at(&ser, xi)).unzip();
-            Some(Curve {
-                strategy: name,
-                seeds: ser.len(),
-                x,
-                mean,
-                std,
-            })
+            (!ser.is_empty()).then(|| f(name, ser))
         })
         .collect()
 }
@@ -401,22 +409,15 @@ pub struct AtX {
 
 /// Every strategy's relMSE at `x` (seconds or spp).
 pub fn at(rows: &[Checkpoint], axis: Axis, x: f64) -> Vec<AtX> {
-    strategies(rows)
-        .into_iter()
-        .filter_map(|name| {
-            let ser = series(rows, &name, axis);
-            if ser.is_empty() {
-                return None;
-            }
-            let (m, sd) = relmse_at(&ser, x);
-            Some(AtX {
-                strategy: name,
-                seeds: ser.len(),
-                relmse_mean: m,
-                relmse_std: sd,
-            })
-        })
-        .collect()
+    per_strategy(rows, axis, |name, ser| {
+        let (m, sd) = relmse_at(&ser, x);
+        AtX {
+            strategy: name,
+            seeds: ser.len(),
+            relmse_mean: m,
+            relmse_std: sd,
+        }
+    })
 }
 
 /// The largest abscissa that every run reached.
