@@ -37,8 +37,8 @@ pub struct OutputArgs {
         allow_negative_numbers = true
     )]
     pub exposure: f32,
-    /// Tone curve of the PNG preview: clamp (default), reinhard or aces.
-    #[arg(long, default_value = "clamp", value_name = "clamp|reinhard|aces")]
+    /// Tone curve of the PNG preview.
+    #[arg(long, value_enum, default_value_t = Tonemap::Clamp)]
     pub tonemap: Tonemap,
     /// Also write OUTPUT.error.png: each pixel's estimated relative error in false colour.
     #[arg(long)]
@@ -46,19 +46,6 @@ pub struct OutputArgs {
 }
 
 impl OutputArgs {
-    /// `--aov` as a scene override, so the resolved scene (and its hash) says what is written.
-    pub fn overrides(&self) -> Vec<String> {
-        if self.aov.is_empty() {
-            return Vec::new();
-        }
-        let list: Vec<toml::Value> = self
-            .aov
-            .iter()
-            .map(|a| toml::Value::String(a.trim().to_string()))
-            .collect();
-        vec![format!("film.aovs={}", toml::Value::Array(list))]
-    }
-
     pub fn target(&self) -> Result<Option<Target>> {
         self.target_relmse
             .map(|x| Target::new(x, self.min_spp, self.max_spp))

@@ -8,6 +8,7 @@ use clap::Parser;
 use luz::film::Film;
 use luz::output::{self, Metadata};
 use luz::scene::Scene;
+use luz::settings::Strategy;
 use luz::tools::converge::{self, Budget, Options, Variant};
 use luz::tools::diff::{self, DEFAULT_EPSILON};
 use luz::tools::plot::{self, PlotInfo};
@@ -276,10 +277,10 @@ pub fn converge_cmd(a: ConvergeArgs) -> Result<()> {
 
 /// A reference always uses MIS, whatever the scene or the flags say.
 pub fn force_mis(args: &mut RenderArgs) {
-    if args.strategy.as_deref().is_some_and(|s| s != "mis") {
+    if args.strategy.is_some_and(|s| s != Strategy::Mis) {
         eprintln!("luz: reference: --strategy is forced to mis");
     }
-    args.strategy = Some("mis".into());
+    args.strategy = Some(Strategy::Mis);
 }
 
 /// Records how a reference was made and its noise floor.

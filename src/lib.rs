@@ -20,5 +20,6 @@ pub mod output;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod settings;
 pub mod sky;
 pub mod tools;

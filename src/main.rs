@@ -5,9 +5,14 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+use luz::accel::embree::BuildQuality;
+use luz::lights::LightSampling;
+use luz::lights::selection::Selection;
 use luz::output::{self, Metadata, RgbImage};
 use luz::render::{RenderSettings, render};
-use luz::scene::{LoadOptions, Scene};
+use luz::sampling::SamplerKind;
+use luz::scene::{LoadOptions, Scene, ScenePatch};
+use luz::settings::{Heuristic, IntegratorKind, Strategy};
 use luz::tools::parts::{self, PartIndex, PartJob, PartMeta, Split};
 
 mod cli_outputs;
@@ -153,8 +158,8 @@ struct BenchArgs {
     /// Scene for the renderer/raw-Embree ratio (needs a point light).
     #[arg(long, default_value = "benches/dragon.toml")]
     scene: PathBuf,
-    #[arg(long, value_parser = ["low", "medium", "high"])]
-    bvh_quality: Option<String>,
+    #[arg(long)]
+    bvh_quality: Option<BuildQuality>,
     #[arg(long)]
     bvh_compact: bool,
     /// Only the replay benchmark: this scene's renderer rays/s over raw Embree's on exactly
@@ -256,32 +261,33 @@ struct RenderArgs {
     /// Seed of the random streams (default: the scene's, else 0).
     #[arg(long)]
     seed: Option<u64>,
-    /// Integrator: `path` (default) or `direct` (one bounce).
+    /// Integrator (default `path`; `direct` is one bounce).
     #[arg(long)]
-    integrator: Option<String>,
-    /// Strategy: `light` (next-event estimation), `bsdf`, or `mis` (default).
+    integrator: Option<IntegratorKind>,
+    /// Strategy (default `mis`; `light` is next-event estimation).
     #[arg(long)]
-    strategy: Option<String>,
-    /// MIS heuristic: `power` (default) or `balance`.
+    strategy: Option<Strategy>,
+    /// MIS heuristic (default `power`).
     #[arg(long)]
-    heuristic: Option<String>,
+    heuristic: Option<Heuristic>,
     /// Maximum path length in bounces (default 8; direct uses 1).
     #[arg(long)]
     max_depth: Option<u32>,
     /// Bounces before Russian roulette (default 3).
     #[arg(long)]
     rr_depth: Option<u32>,
-    /// Light selection for next-event estimation: `power` (default), `uniform`, `bvh` (a light
-    /// BVH) or `oracle` (tests and benchmarks: every light evaluated at every shading point).
+    /// Light selection for next-event estimation (default `power`).
     #[arg(long)]
-    light_selection: Option<String>,
-    /// Sample numbers: `independent` (default) or `sobol` (Owen-scrambled, padded per pair).
+    light_selection: Option<Selection>,
+    /// Sample numbers (default `independent`; `sobol` is Owen-scrambled, padded per pair).
     #[arg(long)]
-    sampler: Option<String>,
+    sampler: Option<SamplerKind>,
     /// A light's sampling strategy: `NAME=STRATEGY` or `TYPE=STRATEGY` (all lights of a type),
-    /// e.g. `sphere=area`, `envmap=uniform` (repeatable).
+    /// e.g. `sphere=area`, `envmap=uniform` (repeatable). STRATEGY is one of solid_angle, area
+    /// (sphere); area, spherical (area); angle, uniform (line); uniform, cosine (constant);
+    /// importance, warp, compensated, table, cosine, uniform (envmap).
     #[arg(long = "light-sampling", value_name = "SELECTOR=STRATEGY")]
-    light_sampling: Vec<String>,
+    light_sampling: Vec<LightSampling>,
     /// Render for this many seconds (stopping at the end of a whole pass); `--spp` is then an
     /// upper bound.
     #[arg(long, value_parser = cli_tools::parse_seconds)]
@@ -298,7 +304,7 @@ struct RenderArgs {
     part: Option<PartIndex>,
     /// How parts divide the work: `samples` (sample ranges, every pixel) or `tiles` (bands of
     /// pixel rows, all samples).
-    #[arg(long, default_value = "samples", value_name = "samples|tiles")]
+    #[arg(long, default_value = "samples")]
     split: Split,
     /// Write the accumulation state atomically every SECONDS (and at the end): into the part
     /// file with `--part`, else into `OUTPUT.checkpoint.exr`.
@@ -308,8 +314,8 @@ struct RenderArgs {
     #[arg(long, value_name = "FILE")]
     resume: Option<PathBuf>,
     /// Embree BVH build quality (scene field `render.bvh_quality`).
-    #[arg(long, value_parser = ["low", "medium", "high"])]
-    bvh_quality: Option<String>,
+    #[arg(long)]
+    bvh_quality: Option<BuildQuality>,
     /// Compact Embree BVH: less memory, slower rays (scene field `render.bvh_compact`).
     #[arg(long)]
     bvh_compact: bool,
@@ -461,11 +467,7 @@ fn run_tool(command: Command) -> Result<()> {
                 meshes.push(a.meshes.join("dragon_13.9m.ply"));
             }
             let build = luz::accel::embree::BuildOptions {
-                quality: a
-                    .bvh_quality
-                    .as_deref()
-                    .and_then(luz::scene::parse_quality)
-                    .unwrap_or(luz::accel::embree::BuildQuality::Medium),
+                quality: a.bvh_quality.unwrap_or(BuildQuality::Medium),
                 compact: a.bvh_compact,
                 ..Default::default()
             };
@@ -745,7 +747,8 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<i32> {
 
 fn load_options(args: &RenderArgs) -> LoadOptions {
     LoadOptions {
-        overrides: cli_overrides(args),
+        overrides: args.overrides.clone(),
+        patch: scene_patch(args),
         light_sampling: args.light_sampling.clone(),
         threads: args.threads,
         defines: args.define.clone(),
@@ -777,40 +780,21 @@ fn render_settings(args: &RenderArgs, scene: &Scene) -> RenderSettings {
     }
 }
 
-/// The render flags that mirror `[render]` fields become overrides of the scene, so the
-/// resolved scene is the one source of truth (and what a scene hash would cover).
-fn cli_overrides(args: &RenderArgs) -> Vec<String> {
-    let mut out = Vec::new();
-    let strings = [
-        ("integrator", &args.integrator),
-        ("strategy", &args.strategy),
-        ("heuristic", &args.heuristic),
-        ("light_selection", &args.light_selection),
-        ("sampler", &args.sampler),
-    ];
-    for (key, value) in strings {
-        if let Some(v) = value {
-            out.push(format!("render.{key}={}", toml::Value::String(v.clone())));
-        }
+/// The render flags that mirror `[render]` and `[film]` fields, as a patch of the scene, so
+/// the resolved scene is the one source of truth (and what the scene hash covers).
+fn scene_patch(args: &RenderArgs) -> ScenePatch {
+    ScenePatch {
+        integrator: args.integrator,
+        strategy: args.strategy,
+        heuristic: args.heuristic,
+        max_depth: args.max_depth,
+        rr_depth: args.rr_depth,
+        light_selection: args.light_selection,
+        sampler: args.sampler,
+        bvh_quality: args.bvh_quality,
+        bvh_compact: args.bvh_compact,
+        aovs: args.outputs.aov.clone(),
     }
-    if let Some(d) = args.max_depth {
-        out.push(format!("render.max_depth={d}"));
-    }
-    if let Some(d) = args.rr_depth {
-        out.push(format!("render.rr_depth={d}"));
-    }
-    if let Some(q) = &args.bvh_quality {
-        out.push(format!(
-            "render.bvh_quality={}",
-            toml::Value::String(q.clone())
-        ));
-    }
-    if args.bvh_compact {
-        out.push("render.bvh_compact=true".into());
-    }
-    out.extend(args.outputs.overrides());
-    out.extend(args.overrides.iter().cloned());
-    out
 }
 
 /// A render through the part machinery: `--part`, `--checkpoint` or `--resume`.

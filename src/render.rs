@@ -16,9 +16,10 @@ use rayon::prelude::*;
 use crate::accel::embree::enable_flush_to_zero;
 use crate::film::Film;
 use crate::integrator::aov::AovSample;
-use crate::integrator::path::{self, PathSettings, PathStats};
+use crate::integrator::path::{self, PathStats};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
+use crate::settings::PathSettings;
 
 pub mod target;
 

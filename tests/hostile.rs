@@ -143,7 +143,8 @@ fn degenerate_lens_and_orthographic_values_are_refused_naming_the_field() {
             "`camera.principal_point` applies to",
         ),
         ("principal_point = [1e9, 0]", "`camera.principal_point`"),
-        ("type = \"fisheye\"", "`camera.type`: `fisheye`"),
+        ("type = \"fisheye\"", "unknown variant `fisheye`"),
+        ("type = \"fisheye\"", "field `camera.type`"),
     ] {
         let scene = format!("{cam}{extra}\n{QUAD}{LIGHT}");
         refused("lens", &scene, &[], &["s.toml", what]);

@@ -138,14 +138,24 @@ fn bad_scene_files_give_clear_errors() {
         (
             "bad sampler",
             format!("{base}[render]\nsampler = \"halton\"\n"),
-            &["render.sampler", "halton", "independent, sobol"],
+            &[
+                "field `render.sampler`",
+                "line 5",
+                "halton",
+                "`independent` or `sobol`",
+            ],
         ),
         (
             "bad area sampling",
             format!(
                 "{base}[[shapes]]\ntype = \"quad\"\nvertices = [[0,0,0],[1,0,0],[1,1,0],[0,1,0]]\n[shapes.emitter]\nemission = [1, 1, 1]\nsampling = \"cone\"\n"
             ),
-            &["cone", "area, spherical"],
+            &[
+                "cone",
+                "`solid_angle`, `area`, `spherical`",
+                "line 4",
+                "field `shapes[0]`",
+            ],
         ),
     ];
     for (what, text, needles) in cases {
@@ -265,7 +275,7 @@ fn light_sampling_overrides_by_type_and_by_name() {
     let veach = root.join("scenes/veach.toml");
     let load = |sel: &[&str]| {
         let opts = LoadOptions {
-            light_sampling: sel.iter().map(|s| s.to_string()).collect(),
+            light_sampling: sel.iter().map(|s| s.parse().unwrap()).collect(),
             ..Default::default()
         };
         Scene::load(&veach, &opts)
@@ -291,9 +301,17 @@ fn light_sampling_overrides_by_type_and_by_name() {
         format!("{err:#}").contains("no light is named or typed `lamp`"),
         "{err:#}"
     );
-    let err = load(&["sphere=cone"]).err().unwrap();
+    let err = "sphere=cone"
+        .parse::<luz::lights::LightSampling>()
+        .unwrap_err();
     assert!(
-        format!("{err:#}").contains("`cone` is not one of"),
+        err.contains("`cone` is not a light sampling strategy"),
+        "{err}"
+    );
+    // A strategy of another light type: refused when the light is built.
+    let err = load(&["sphere=cosine"]).err().unwrap();
+    assert!(
+        format!("{err:#}").contains("`cosine` is not one of `area`, `solid_angle`"),
         "{err:#}"
     );
 }

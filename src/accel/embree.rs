@@ -317,7 +317,11 @@ impl Default for BuildOptions {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// `render.bvh_quality`, `--bvh-quality`.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum BuildQuality {
     Low,
     Medium,

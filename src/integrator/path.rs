@@ -18,71 +18,9 @@ use glam::Vec3;
 use crate::geometry::{Frame, Ray, RayOffset, Rgb};
 use crate::integrator::aov::{AovSink, NoAov};
 use crate::lights::{EmitterHit, LightSample, LightSampleContext};
-use crate::sampling::{Sampler, SamplerKind};
-use crate::sampling::{balance_heuristic, power_heuristic};
+use crate::sampling::Sampler;
 use crate::scene::{Scene, SurfaceHit};
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Strategy {
-    Light,
-    Bsdf,
-    #[default]
-    Mis,
-}
-
-impl Strategy {
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "light" => Some(Strategy::Light),
-            "bsdf" => Some(Strategy::Bsdf),
-            "mis" => Some(Strategy::Mis),
-            _ => None,
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Heuristic {
-    #[default]
-    Power,
-    Balance,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PathSettings {
-    pub strategy: Strategy,
-    pub heuristic: Heuristic,
-    /// Maximum number of bounces (1 = direct lighting only).
-    pub max_depth: u32,
-    /// Bounces before Russian roulette may end a path.
-    pub rr_depth: u32,
-    /// How rays leave surfaces.
-    pub offset: RayOffset,
-    /// Which uniform numbers the samples use (`render.sampler`).
-    pub sampler: SamplerKind,
-}
-
-impl Default for PathSettings {
-    fn default() -> Self {
-        PathSettings {
-            strategy: Strategy::Mis,
-            heuristic: Heuristic::Power,
-            max_depth: 8,
-            rr_depth: 3,
-            offset: RayOffset::default(),
-            sampler: SamplerKind::default(),
-        }
-    }
-}
-
-impl PathSettings {
-    fn weight(&self, pdf_a: f32, pdf_b: f32) -> f32 {
-        match self.heuristic {
-            Heuristic::Power => power_heuristic(1, pdf_a, 1, pdf_b),
-            Heuristic::Balance => balance_heuristic(1, pdf_a, 1, pdf_b),
-        }
-    }
-}
+use crate::settings::{PathSettings, Strategy};
 
 /// Counters a render reports (rays traced, for Mrays/s).
 #[derive(Clone, Copy, Debug, Default)]

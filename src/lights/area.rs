@@ -52,7 +52,7 @@ use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap};
 use crate::sampling::AliasTable;
 use crate::sampling::warp::uniform_triangle;
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use super::Light;
@@ -75,9 +75,24 @@ pub struct EmitterDesc {
     /// The light's name for `--light-sampling NAME=STRATEGY`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
-    /// Sampling strategy (spheres: `solid_angle` (default) or `area`; meshes: `area`).
+    /// Sampling strategy (spheres: `solid_angle` (default) or `area`; meshes: `area`
+    /// (default) or `spherical`).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub sampling: Option<String>,
+    pub sampling: Option<EmitterSampling>,
+}
+
+/// An emitter's `sampling`: the strategies of sphere lights and of mesh lights, which share
+/// the `[shapes.emitter]` table; each narrows it to its own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
+pub enum EmitterSampling {
+    /// Spheres: uniform over the subtended cone.
+    SolidAngle,
+    /// Spheres and meshes: uniform over the area.
+    Area,
+    /// Meshes: uniform in solid angle.
+    Spherical,
 }
 
 fn default_one() -> f32 {
@@ -112,12 +127,16 @@ impl EmitterDesc {
     ) -> Result<(Light, String)> {
         self.check().with_context(|| what.to_string())?;
         let name = self.name.clone().unwrap_or_else(|| what.to_string());
-        let sampling = match cx.sampling(&name, "area", &self.sampling) {
-            None => AreaSampling::Area,
-            Some(n) => AreaSampling::parse(&n).ok_or_else(|| {
-                anyhow!("{what}: area light sampling `{n}` is not one of area, spherical")
-            })?,
-        };
+        let scene = self
+            .sampling
+            .as_ref()
+            .map(crate::settings::narrow)
+            .transpose();
+        let scene = scene.with_context(|| format!("{what}: field `emitter.sampling` of a mesh"))?;
+        let sampling = cx
+            .sampling(&name, "area", scene)
+            .context(what.to_string())?;
+        let sampling = sampling.unwrap_or(AreaSampling::Area);
         let emission = match &self.emission {
             ColorDesc::Rgb(c) => EmissionTexture::Constant(Vec3::from(*c)),
             ColorDesc::Texture { texture } => {

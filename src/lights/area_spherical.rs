@@ -23,7 +23,18 @@ use crate::sampling::spherical::{
 };
 
 /// How an area light picks its points (`sampling` in the scene, `--light-sampling`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum AreaSampling {
     /// Uniform in area (p(ω) = d²/(A |cos θo|)).
     #[default]
@@ -33,13 +44,6 @@ pub enum AreaSampling {
 }
 
 impl AreaSampling {
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "area" => Some(AreaSampling::Area),
-            "spherical" => Some(AreaSampling::Spherical),
-            _ => None,
-        }
-    }
     pub fn name(self) -> &'static str {
         match self {
             AreaSampling::Area => "area",

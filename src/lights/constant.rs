@@ -27,7 +27,7 @@ use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb};
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
-use anyhow::{Result, bail};
+use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
@@ -42,7 +42,18 @@ pub struct Desc {
     pub radiance: [f32; 3],
     /// `uniform` (default) or `cosine`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub sampling: Option<String>,
+    pub sampling: Option<ConstantSampling>,
+}
+
+/// A constant light's `sampling`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstantSampling {
+    /// Uniform over the sphere.
+    #[default]
+    Uniform,
+    /// Cosine-weighted about the shading normal.
+    Cosine,
 }
 
 impl BuildLight for Desc {
@@ -51,10 +62,9 @@ impl BuildLight for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light> {
-        let sampling = match cx.sampling(name, "constant", &self.sampling).as_deref() {
-            None | Some("uniform") => EnvSampling::Uniform,
-            Some("cosine") => EnvSampling::Cosine,
-            Some(n) => bail!("constant light sampling `{n}` is not one of uniform, cosine"),
+        let sampling = match cx.sampling(name, "constant", self.sampling)? {
+            None | Some(ConstantSampling::Uniform) => EnvSampling::Uniform,
+            Some(ConstantSampling::Cosine) => EnvSampling::Cosine,
         };
         checks::emission("radiance", &self.radiance)?;
         let radiance = Vec3::from(self.radiance);

@@ -74,7 +74,7 @@ use crate::geometry::{Frame, Rgb, luminance};
 use crate::image::{ImageError, ImageF32, Texture, TextureSystem, Wrap, read_image_rgb};
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
 use crate::sampling::{Bilinear2D, Distribution2D};
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use glam::Mat4;
 use serde::{Deserialize, Serialize};
 
@@ -94,9 +94,9 @@ pub struct Desc {
     /// Rotation from the map's frame to the world (only rotations are meaningful).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
-    /// `importance` (default), `cosine` or `uniform`.
+    /// `importance` (default), `warp`, `compensated`, `table`, `cosine` or `uniform`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub sampling: Option<String>,
+    pub sampling: Option<EnvmapSampling>,
     /// Importance-table resolution (0: min(w, 512) × min(h, 256)).
     #[serde(default)]
     pub table: [u32; 2],
@@ -119,13 +119,8 @@ impl BuildLight for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light> {
-        let n = cx.sampling(name, "envmap", &self.sampling);
-        let n = n.as_deref().unwrap_or("importance");
-        let sampling = EnvSampling::from_name(n, cx.bsdf_mis).ok_or_else(|| {
-            anyhow!(
-                "envmap sampling `{n}` is not one of importance, warp, compensated, table, cosine, uniform"
-            )
-        })?;
+        let choice = cx.sampling(name, "envmap", self.sampling)?;
+        let sampling = choice.unwrap_or_default().resolve(cx.bsdf_mis);
         checks::non_negative("scale", self.scale)?;
         transform::check(&self.transform, "transform")?;
         self.check_table()?;
@@ -168,6 +163,36 @@ impl Desc {
     }
 }
 
+/// An environment light's `sampling`, as the scene names it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum EnvmapSampling {
+    /// `warp`, or `compensated` when BSDF samples are combined by MIS.
+    #[default]
+    Importance,
+    Warp,
+    Compensated,
+    Table,
+    Cosine,
+    Uniform,
+}
+
+impl EnvmapSampling {
+    /// The strategy this name selects; `importance` resolves by whether BSDF samples are
+    /// combined with light samples by MIS.
+    pub fn resolve(self, bsdf_mis: bool) -> EnvSampling {
+        match self {
+            EnvmapSampling::Uniform => EnvSampling::Uniform,
+            EnvmapSampling::Cosine => EnvSampling::Cosine,
+            EnvmapSampling::Table => EnvSampling::Table,
+            EnvmapSampling::Warp => EnvSampling::Importance,
+            EnvmapSampling::Compensated => EnvSampling::Compensated,
+            EnvmapSampling::Importance if bsdf_mis => EnvSampling::Compensated,
+            EnvmapSampling::Importance => EnvSampling::Importance,
+        }
+    }
+}
+
 /// Sampling strategy of an environment light (scene names above).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum EnvSampling {
@@ -183,20 +208,6 @@ pub enum EnvSampling {
 }
 
 impl EnvSampling {
-    /// The strategy a scene name selects; `importance` resolves by whether BSDF samples are
-    /// combined with light samples by MIS.
-    pub fn from_name(name: &str, bsdf_mis: bool) -> Option<Self> {
-        match name {
-            "uniform" => Some(EnvSampling::Uniform),
-            "cosine" => Some(EnvSampling::Cosine),
-            "table" => Some(EnvSampling::Table),
-            "warp" => Some(EnvSampling::Importance),
-            "compensated" => Some(EnvSampling::Compensated),
-            "importance" if bsdf_mis => Some(EnvSampling::Compensated),
-            "importance" => Some(EnvSampling::Importance),
-            _ => None,
-        }
-    }
     pub fn name(self) -> &'static str {
         match self {
             EnvSampling::Uniform => "uniform",

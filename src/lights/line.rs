@@ -39,7 +39,7 @@ use std::f32::consts::PI;
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::Rgb;
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
@@ -55,8 +55,9 @@ pub struct Desc {
     pub p1: [f32; 3],
     /// Intensity per unit length, W/(sr·m), emitted isotropically.
     pub intensity: [f32; 3],
+    /// `angle` (default) or `uniform`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub sampling: Option<String>,
+    pub sampling: Option<LineSampling>,
 }
 
 impl BuildLight for Desc {
@@ -65,11 +66,8 @@ impl BuildLight for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light> {
-        let sampling = match cx.sampling(name, "line", &self.sampling).as_deref() {
-            None => LineSampling::Angle,
-            Some(n) => LineSampling::from_name(n)
-                .ok_or_else(|| anyhow!("line light sampling `{n}` is not one of angle, uniform"))?,
-        };
+        let sampling = cx.sampling(name, "line", self.sampling)?;
+        let sampling = sampling.unwrap_or(LineSampling::Angle);
         checks::emission("intensity", &self.intensity)?;
         let p0 = cx.world.transform_point3(Vec3::from(self.p0));
         let p1 = cx.world.transform_point3(Vec3::from(self.p1));
@@ -90,7 +88,17 @@ impl BuildLight for Desc {
 
 /// How [`LineLight::sample_li`] picks points on the segment.
 /// Deserialises from its scene name (`serde(rename_all = "snake_case")`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum LineSampling {
     /// Uniform in length (scene name `"uniform"`).
@@ -102,11 +110,7 @@ pub enum LineSampling {
 
 impl LineSampling {
     pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "uniform" => Some(LineSampling::Uniform),
-            "angle" => Some(LineSampling::Angle),
-            _ => None,
-        }
+        <Self as clap::ValueEnum>::from_str(name, false).ok()
     }
     pub fn name(self) -> &'static str {
         match self {

@@ -13,6 +13,7 @@ pub mod point;
 pub mod selection;
 pub mod sphere;
 pub mod spot;
+pub mod strategy;
 
 use anyhow::Result;
 use glam::{Vec2, Vec3};
@@ -30,6 +31,7 @@ pub use line::{LineLight, LineSampling};
 pub use point::PointLight;
 pub use sphere::{SphereLight, SphereSampling};
 pub use spot::SpotLight;
+pub use strategy::{LightSampling, LightStrategy};
 
 /// Where light arrives: the shading point and its normal (zero for a point in free space).
 /// Deliberately not the whole hit record, so lights can be tested without a scene.

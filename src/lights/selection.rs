@@ -11,25 +11,32 @@ use super::bvh::LightBvh;
 use super::{Light, LightSampleContext};
 use crate::sampling::AliasTable;
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// `render.light_selection`, `--light-selection`.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum Selection {
+    /// Every light equally.
     Uniform,
+    /// By each light's power Φ.
     #[default]
     Power,
+    /// A light BVH: by a bound of each light's contribution at the shading point.
     Bvh,
+    /// Tests and benchmarks: every light evaluated at every shading point.
     Oracle,
 }
 
 impl Selection {
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "uniform" => Some(Selection::Uniform),
-            "power" => Some(Selection::Power),
-            "bvh" => Some(Selection::Bvh),
-            "oracle" => Some(Selection::Oracle),
-            _ => None,
-        }
-    }
     pub fn name(self) -> &'static str {
         match self {
             Selection::Uniform => "uniform",

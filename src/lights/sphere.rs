@@ -48,8 +48,19 @@ pub const INSIDE_MARGIN: f64 = 1e-4;
 
 /// How [`SphereLight::sample_li`] picks points.
 /// Deserialises from its scene name (`serde(rename_all = "snake_case")`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
 pub enum SphereSampling {
     /// Uniform over the sphere's area (scene name `"area"`).
     Area,
@@ -60,11 +71,7 @@ pub enum SphereSampling {
 
 impl SphereSampling {
     pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "area" => Some(SphereSampling::Area),
-            "solid_angle" => Some(SphereSampling::SolidAngle),
-            _ => None,
-        }
+        <Self as clap::ValueEnum>::from_str(name, false).ok()
     }
     pub fn name(self) -> &'static str {
         match self {

@@ -32,10 +32,10 @@ pub fn load(path: &Path, opts: &LoadOptions, plant: Plant) -> Result<Scene> {
 
 /// Reads a Mitsuba XML scene into luz's scene description (nothing is built yet).
 pub fn convert(path: &Path, opts: &LoadOptions, plant: Plant) -> Result<plugins::MiScene> {
-    if !opts.overrides.is_empty() {
+    if !opts.overrides.is_empty() || !opts.patch.is_empty() {
         anyhow::bail!(
             "--set, and the flags that set scene fields ({}), apply to TOML scenes only; pass parameters of an XML scene with -D name=value",
-            "--integrator, --strategy, --heuristic, --max-depth, --rr-depth, --light-selection, --sampler, --bvh-quality, --bvh-compact, --aov"
+            crate::scene::ScenePatch::FLAGS
         );
     }
     let doc = xml::parse_file(path, &opts.defines)?;

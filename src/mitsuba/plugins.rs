@@ -16,6 +16,7 @@
 //! (continue with probability min(max β, 0.95)); both rules are unbiased, so the expected
 //! image is unchanged.
 
+use crate::settings::IntegratorKind;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Debug;
 use std::path::{Path, PathBuf};
@@ -166,15 +167,16 @@ fn plant_camera(c: &mut CameraDesc, plant: Plant) {
 fn render_desc(kind: MiIntegrator, max_depth: i64, rr_depth: i64, sampler: &str) -> RenderDesc {
     let (integrator, max_depth) = match kind {
         // luz's `direct` is one bounce whatever `max_depth` says.
-        MiIntegrator::Direct => ("direct", None),
-        MiIntegrator::Path if max_depth < 0 => ("path", Some(u32::MAX)),
-        MiIntegrator::Path => ("path", Some((max_depth.max(1) - 1) as u32)),
+        MiIntegrator::Direct => (IntegratorKind::Direct, None),
+        MiIntegrator::Path if max_depth < 0 => (IntegratorKind::Path, Some(u32::MAX)),
+        MiIntegrator::Path => (IntegratorKind::Path, Some((max_depth.max(1) - 1) as u32)),
     };
     RenderDesc {
-        integrator: Some(integrator.into()),
+        integrator: Some(integrator),
         max_depth,
         rr_depth: Some((rr_depth.max(1) - 1) as u32),
-        sampler: Some(sampler.into()),
+        // luz's own sampler names (`independent`, `sobol`), from `sensor`.
+        sampler: <crate::sampling::SamplerKind as clap::ValueEnum>::from_str(sampler, false).ok(),
         ..Default::default()
     }
 }
@@ -802,7 +804,7 @@ impl Cx<'_> {
         } else {
             radius
         };
-        c.kind = Some("thinlens".into());
+        c.kind = Some(crate::scene::schema::CameraType::Thinlens);
         c.aperture_radius = Some(radius as f32);
         c.focus_distance = Some(focus as f32);
         Ok(c)
@@ -1219,7 +1221,7 @@ fn orthographic_desc(m: &DMat4, resolution: [u32; 2], clip: [f64; 2]) -> Result<
     )
     .context("orthographic: to_world must be a look-at frame times a positive scale")?;
     c.fov = 40.0;
-    c.kind = Some("orthographic".into());
+    c.kind = Some(crate::scene::schema::CameraType::Orthographic);
     c.scale = Some([s[0] as f32, s[1] as f32]);
     Ok(c)
 }

@@ -12,32 +12,29 @@
 //!   from a hash of (seed, x, y, channel): unbiased, no banding, and the same PNG for the same
 //!   render seed.
 
-use anyhow::{Result, bail};
-
 use crate::film::Film;
 use crate::geometry::{Rgb, luminance};
 use crate::output::RgbImage;
 use crate::sampling::rng::hash;
 
 /// The tone curve of the preview.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum Tonemap {
     #[default]
     Clamp,
     Reinhard,
     Aces,
-}
-
-impl std::str::FromStr for Tonemap {
-    type Err = anyhow::Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "clamp" => Ok(Tonemap::Clamp),
-            "reinhard" => Ok(Tonemap::Reinhard),
-            "aces" => Ok(Tonemap::Aces),
-            _ => bail!("tone curve `{s}` is not one of clamp, reinhard, aces"),
-        }
-    }
 }
 
 /// How a preview PNG is made.

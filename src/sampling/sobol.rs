@@ -33,7 +33,18 @@ use glam::Vec2;
 use super::rng::{SampleStream, hash, mix64};
 
 /// Which numbers a render's samples use (`render.sampler`, `--sampler`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum SamplerKind {
     /// Independent uniform numbers from a counter-based hash.
     #[default]
@@ -43,14 +54,6 @@ pub enum SamplerKind {
 }
 
 impl SamplerKind {
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "independent" => Some(SamplerKind::Independent),
-            "sobol" => Some(SamplerKind::Sobol),
-            _ => None,
-        }
-    }
-
     pub fn name(self) -> &'static str {
         match self {
             SamplerKind::Independent => "independent",

@@ -14,10 +14,11 @@ use std::cell::{OnceCell, RefCell};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use glam::Mat4;
 
 use crate::image::{ImageF32, Texture, TextureSystem, Wrap};
+use crate::lights::LightSampling;
 use crate::lights::envmap::{bad_texel_warning, clamp_texels, texel_warning};
 
 /// What a scene texture's texels may be (see [`LoadCtx::scene_texture`]).
@@ -43,7 +44,7 @@ pub struct LoadCtx<'a> {
     /// The directory relative paths in the scene are resolved against.
     pub base: PathBuf,
     /// `--light-sampling SELECTOR=STRATEGY` overrides, by light name or type.
-    pub light_sampling: &'a [String],
+    pub light_sampling: &'a [LightSampling],
     /// Whether the integrator combines light and BSDF samples by MIS (`render.strategy =
     /// "mis"`): lights whose best sampler depends on it (the env map's compensated warp) read it.
     pub bsdf_mis: bool,
@@ -52,7 +53,7 @@ pub struct LoadCtx<'a> {
 }
 
 impl<'a> LoadCtx<'a> {
-    pub fn new(world: Mat4, base: &Path, light_sampling: &'a [String]) -> Self {
+    pub fn new(world: Mat4, base: &Path, light_sampling: &'a [LightSampling]) -> Self {
         LoadCtx {
             world,
             base: base.to_path_buf(),
@@ -143,19 +144,24 @@ impl<'a> LoadCtx<'a> {
     }
 
     /// The sampling strategy of one light: `--light-sampling` by name beats by type, which
-    /// beats the scene file's `sampling`.
-    pub fn sampling(&self, name: &str, type_name: &str, scene: &Option<String>) -> Option<String> {
-        let mut choice = scene.clone();
+    /// beats the scene file's `sampling`. A `--light-sampling` strategy that this light type
+    /// does not have is an error naming the entry and the strategies it has.
+    pub fn sampling<T: clap::ValueEnum>(
+        &self,
+        name: &str,
+        type_name: &str,
+        scene: Option<T>,
+    ) -> Result<Option<T>> {
+        let mut choice = scene;
         for want in [type_name, name] {
-            for entry in self.light_sampling {
-                if let Some((sel, strategy)) = entry.split_once('=')
-                    && sel == want
-                {
-                    choice = Some(strategy.to_string());
-                }
+            for entry in self.light_sampling.iter().filter(|e| e.selector == want) {
+                let s = crate::settings::narrow(&entry.strategy).with_context(|| {
+                    format!("--light-sampling `{entry}`: the strategy of a {type_name} light")
+                })?;
+                choice = Some(s);
             }
         }
-        choice
+        Ok(choice)
     }
 }
 

@@ -18,10 +18,10 @@ use super::{
 };
 use crate::accel::embree::{self, BuildOptions};
 use crate::geometry::{RayOffset, Rgb};
-use crate::integrator::Strategy;
 use crate::lights::selection::LightSelector;
-use crate::lights::{Light, SceneSphere};
+use crate::lights::{Light, LightSampling, SceneSphere};
 use crate::materials::{Diffuse, Material, Texture};
+use crate::settings::Strategy;
 
 /// Decides what the scene needs before building anything heavy.
 pub(super) fn plan(file: &SceneFile, cx: &LoadCtx) -> Plan {
@@ -232,7 +232,7 @@ pub(super) fn build(
     }
     let mut plan = plan(&file, &cx);
     let (materials, material_ids) = materials(&file, &cx)?;
-    let build_opts = settings::build_options(&file.render, opts.build)?;
+    let build_opts = settings::build_options(&file.render, opts.build);
     let device = embree::Device::for_threads(opts.threads)?;
     let mut b = Builder {
         file: &file,
@@ -283,7 +283,7 @@ pub(super) fn build(
             1.0
         };
     }
-    let selection = settings::light_selection(&file.render)?;
+    let selection = settings::light_selection(&file.render);
     let powers: Vec<f32> = lights.iter().map(|l| l.phi(&sphere).max(0.0)).collect();
     check_powers(&powers, &light_names)?;
     let selection = selection.unwrap_or_else(|| crate::lights::selection::default_for(&lights));
@@ -377,11 +377,9 @@ fn log_lights(
 }
 
 /// Every `--light-sampling` selector must name a light or a light type of the scene.
-fn check_light_selectors(cli: &[String], lights: &[Light], names: &[String]) -> Result<()> {
+fn check_light_selectors(cli: &[LightSampling], lights: &[Light], names: &[String]) -> Result<()> {
     for entry in cli {
-        let Some((sel, _)) = entry.split_once('=') else {
-            bail!("--light-sampling `{entry}` is not of the form SELECTOR=STRATEGY");
-        };
+        let sel = &entry.selector;
         if !names.iter().any(|n| n == sel) && !lights.iter().any(|l| l.type_name() == sel) {
             bail!("--light-sampling `{entry}`: no light is named or typed `{sel}` in this scene");
         }

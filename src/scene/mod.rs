@@ -13,6 +13,7 @@ pub mod ctx;
 pub mod load;
 pub mod obj;
 pub mod overrides;
+pub mod patch;
 pub mod ply;
 pub mod schema;
 pub mod settings;
@@ -28,15 +29,16 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 use crate::accel::embree::{self, BuildOptions, SphereGeom, TriangleBuffers};
 use crate::camera::Camera;
 use crate::geometry::Ray;
-use crate::integrator::{IntegratorKind, PathSettings};
 use crate::lights::selection::LightSelector;
-use crate::lights::{Light, SceneSphere};
+use crate::lights::{Light, LightSampling, SceneSphere};
 use crate::materials::Material;
+use crate::settings::{IntegratorKind, PathSettings};
 
 pub use ctx::{LoadCtx, SceneImage, TexelRange};
 pub use obj::{ObjObject, alpha_from_phong};
 pub use overrides::parse;
-pub use settings::{build_options, parse_quality};
+pub use patch::ScenePatch;
+pub use settings::build_options;
 pub use shapes::instance::load_mesh_file;
 pub use shapes::ply::load_ply;
 
@@ -171,8 +173,10 @@ pub struct SurfaceHit {
 pub struct LoadOptions {
     /// `path.to.field=value` overrides applied to the TOML before it is interpreted.
     pub overrides: Vec<String>,
+    /// The flags that set scene fields, applied after `overrides`.
+    pub patch: ScenePatch,
     /// `SELECTOR=STRATEGY`: a light's name or a light type, and its sampling strategy.
-    pub light_sampling: Vec<String>,
+    pub light_sampling: Vec<LightSampling>,
     pub build: BuildOptions,
     /// Render threads (0: one per core): Embree's device is configured for as many.
     pub threads: usize,
@@ -193,8 +197,9 @@ impl Scene {
         }
         let text = crate::limits::read_text(path)
             .with_context(|| format!("cannot read scene file {}", path.display()))?;
-        let file = parse(&text, &opts.overrides)
+        let mut file = parse(&text, &opts.overrides)
             .with_context(|| format!("in scene file {}", path.display()))?;
+        opts.patch.apply(&mut file);
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
         load::build(path, &base, file, &[], opts)
             .with_context(|| format!("in scene file {}", path.display()))

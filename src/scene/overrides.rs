@@ -18,12 +18,61 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<SceneFile> {
     check_finite(doc.get_ref(), "")?;
     SceneFile::deserialize(toml::de::Deserializer::from(doc)).map_err(|mut e| {
         // Override values carry spans into their own text, not the file's: locate errors in
-        // the file only when nothing was overridden.
+        // the file only when nothing was overridden (else toml names the field's keys).
         if overrides.is_empty() {
+            let field = e.span().and_then(|s| field_at(text, s));
             e.set_input(Some(text));
+            if let Some(f) = field {
+                return anyhow!("{e}in field `{f}`");
+            }
         }
         anyhow!("{e}")
     })
+}
+
+/// The dotted path of the value whose span is `span` (what a typed value's error points at,
+/// e.g. `render.sampler`), for the message besides its line.
+fn field_at(text: &str, span: std::ops::Range<usize>) -> Option<String> {
+    let doc = DeTable::parse(text).ok()?;
+    let mut found = None;
+    find_span(doc.get_ref(), &span, "", &mut found);
+    found
+}
+
+fn find_span(
+    t: &DeTable<'_>,
+    span: &std::ops::Range<usize>,
+    path: &str,
+    found: &mut Option<String>,
+) {
+    for (k, v) in t.iter() {
+        let p = if path.is_empty() {
+            k.get_ref().to_string()
+        } else {
+            format!("{path}.{}", k.get_ref())
+        };
+        find_in_value(v, span, p, found);
+    }
+}
+
+fn find_in_value(
+    v: &Spanned<DeValue<'_>>,
+    span: &std::ops::Range<usize>,
+    path: String,
+    found: &mut Option<String>,
+) {
+    if v.span() == *span {
+        *found = Some(path.clone());
+    }
+    match v.get_ref() {
+        DeValue::Table(t) => find_span(t, span, &path, found),
+        DeValue::Array(a) => {
+            for (i, e) in a.iter().enumerate() {
+                find_in_value(e, span, format!("{path}[{i}]"), found);
+            }
+        }
+        _ => {}
+    }
 }
 
 /// Each override's value as the TOML line `v = VALUE`, parsed later in place.

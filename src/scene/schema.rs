@@ -6,6 +6,11 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+use crate::accel::embree::BuildQuality;
+use crate::lights::selection::Selection;
+use crate::sampling::SamplerKind;
+use crate::settings::{Heuristic, IntegratorKind, Strategy};
+
 pub use super::shapes::ShapeDesc;
 pub use super::shapes::instance::MeshDesc;
 pub use crate::lights::{EmitterDesc, LightDesc};
@@ -35,6 +40,16 @@ pub struct SceneFile {
     pub world: Vec<TransformOp>,
 }
 
+/// `camera.type`: Mitsuba's sensors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CameraType {
+    #[default]
+    Perspective,
+    Thinlens,
+    Orthographic,
+}
+
 #[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
@@ -55,7 +70,7 @@ pub struct CameraDesc {
     pub clip: Option<[f32; 2]>,
     /// `perspective` (default), `thinlens` or `orthographic` (Mitsuba's sensors).
     #[serde(rename = "type", skip_serializing_if = "Option::is_none")]
-    pub kind: Option<String>,
+    pub kind: Option<CameraType>,
     /// `thinlens`: the aperture's radius (≥ 0; 0 is the pinhole), in scene units.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub aperture_radius: Option<f32>,
@@ -116,25 +131,26 @@ pub struct RenderDesc {
     pub seed: Option<u64>,
     /// `path` (default) or `direct`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub integrator: Option<String>,
+    pub integrator: Option<IntegratorKind>,
     /// `light`, `bsdf` or `mis` (default).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub strategy: Option<String>,
+    pub strategy: Option<Strategy>,
     /// `power` (default) or `balance`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub heuristic: Option<String>,
+    pub heuristic: Option<Heuristic>,
     /// Maximum bounces (default 8 for `path`, 1 for `direct`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_depth: Option<u32>,
     /// Bounces before Russian roulette (default 3).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rr_depth: Option<u32>,
-    /// Light selection for next-event estimation: `power` (default) or `uniform`.
+    /// Light selection for next-event estimation: `power` (default), `uniform`, `bvh` or
+    /// `oracle`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub light_selection: Option<String>,
+    pub light_selection: Option<Selection>,
     /// The samples' uniform numbers: `independent` (default) or `sobol`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub sampler: Option<String>,
+    pub sampler: Option<SamplerKind>,
     /// How rays leave surfaces: `"scaled"` (default, ulp-scaled offsets) or a fixed distance
     /// (only to show why it fails far from the origin).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -145,7 +161,7 @@ pub struct RenderDesc {
     pub rebase: bool,
     /// Embree BVH build quality: `low`, `medium` (default) or `high`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub bvh_quality: Option<String>,
+    pub bvh_quality: Option<BuildQuality>,
     /// Embree compact BVH (`RTC_SCENE_FLAG_COMPACT`): less memory, somewhat slower rays.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bvh_compact: Option<bool>,

@@ -4,14 +4,13 @@
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{Mat4, Vec3};
 
-use super::schema::{self, SceneFile};
+use super::schema::{self, CameraType, SceneFile};
 use super::transform;
-use crate::accel::embree::{BuildOptions, BuildQuality};
+use crate::accel::embree::BuildOptions;
 use crate::camera::{Camera, Projection};
 use crate::geometry::RayOffset;
-use crate::integrator::{Heuristic, IntegratorKind, PathSettings, Strategy};
 use crate::lights::selection::Selection;
-use crate::sampling::SamplerKind;
+use crate::settings::{IntegratorKind, PathSettings};
 
 /// The camera, in world space, and the whole-scene transform: `world`, then (with `rebase`)
 /// the shift that puts the camera at the origin, where f32 coordinates are finest. The frame
@@ -80,22 +79,27 @@ pub fn camera(file: &SceneFile) -> Result<(Camera, Mat4, Option<String>)> {
 /// The camera's projection (lengths times the world's `scale`) and principal-point shift,
 /// each field checked and refused on the types it does not apply to.
 fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::Vec2)> {
-    let kind = c.kind.as_deref().unwrap_or("perspective");
+    let kind = c.kind.unwrap_or_default();
     let only = |field: &str, set: bool, types: &str| -> Result<()> {
         if set {
-            bail!("field `camera.{field}` applies to `type = {types}` only, not `{kind}`");
+            let k = match toml::Value::try_from(kind) {
+                Ok(toml::Value::String(s)) => s,
+                _ => format!("{kind:?}"),
+            };
+            bail!("field `camera.{field}` applies to `type = {types}` only, not `{k}`");
         }
         Ok(())
     };
-    let ortho = kind == "orthographic";
+    let ortho = kind == CameraType::Orthographic;
+    let lens = kind == CameraType::Thinlens;
     only(
         "aperture_radius",
-        c.aperture_radius.is_some() && kind != "thinlens",
+        c.aperture_radius.is_some() && !lens,
         "\"thinlens\"",
     )?;
     only(
         "focus_distance",
-        c.focus_distance.is_some() && kind != "thinlens",
+        c.focus_distance.is_some() && !lens,
         "\"thinlens\"",
     )?;
     only("scale", c.scale.is_some() && !ortho, "\"orthographic\"")?;
@@ -111,9 +115,9 @@ fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::V
         );
     }
     let p = match kind {
-        "perspective" => Projection::Perspective,
-        "thinlens" => thin_lens(c, scale)?,
-        "orthographic" => {
+        CameraType::Perspective => Projection::Perspective,
+        CameraType::Thinlens => thin_lens(c, scale)?,
+        CameraType::Orthographic => {
             let [sx, sy] = c.scale.unwrap_or([1.0, 1.0]);
             if !(sx > 0.0 && sy > 0.0) {
                 bail!("field `camera.scale` is [{sx}, {sy}]: both must be > 0 (the view's size)");
@@ -129,7 +133,6 @@ fn projection(c: &schema::CameraDesc, scale: f32) -> Result<(Projection, glam::V
                 half: glam::Vec2::new(sx, sy / aspect) * scale,
             }
         }
-        k => bail!("field `camera.type`: `{k}` is not one of perspective, thinlens, orthographic"),
     };
     Ok((p, shift))
 }
@@ -162,60 +165,27 @@ fn thin_lens(c: &schema::CameraDesc, scale: f32) -> Result<Projection> {
 
 /// Effective BVH build options: the scene's `[render] bvh_quality` / `bvh_compact` (which
 /// `--bvh-quality` / `--bvh-compact` set through overrides) over the caller's defaults.
-pub fn build_options(r: &schema::RenderDesc, defaults: BuildOptions) -> Result<BuildOptions> {
+pub fn build_options(r: &schema::RenderDesc, defaults: BuildOptions) -> BuildOptions {
     let mut b = defaults;
-    if let Some(q) = &r.bvh_quality {
-        b.quality = parse_quality(q).ok_or_else(|| {
-            anyhow!("field `render.bvh_quality`: `{q}` is not one of low, medium, high")
-        })?;
+    if let Some(q) = r.bvh_quality {
+        b.quality = q;
     }
     if let Some(c) = r.bvh_compact {
         b.compact = c;
     }
-    Ok(b)
+    b
 }
 
-/// `low`, `medium` or `high`.
-pub fn parse_quality(q: &str) -> Option<BuildQuality> {
-    match q {
-        "low" => Some(BuildQuality::Low),
-        "medium" => Some(BuildQuality::Medium),
-        "high" => Some(BuildQuality::High),
-        _ => None,
-    }
-}
-
-/// `render.light_selection`: `power`, `uniform`, `bvh` or `oracle`; `None` when the scene
-/// leaves it to the default ([`crate::lights::selection::default_for`]).
-pub fn light_selection(r: &schema::RenderDesc) -> Result<Option<Selection>> {
-    match &r.light_selection {
-        None => Ok(None),
-        Some(n) => Selection::parse(n).map(Some).ok_or_else(|| {
-            anyhow!(
-                "field `render.light_selection`: `{n}` is not one of power, uniform, bvh, oracle"
-            )
-        }),
-    }
+/// `render.light_selection`; `None` when the scene leaves it to the default
+/// ([`crate::lights::selection::default_for`]).
+pub fn light_selection(r: &schema::RenderDesc) -> Option<Selection> {
+    r.light_selection
 }
 
 pub fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, PathSettings)> {
-    let kind = match &r.integrator {
-        None => IntegratorKind::Path,
-        Some(n) => IntegratorKind::parse(n).ok_or_else(|| {
-            anyhow!("field `render.integrator`: `{n}` is not one of path, direct")
-        })?,
-    };
-    let strategy = match &r.strategy {
-        None => Strategy::Mis,
-        Some(n) => Strategy::parse(n).ok_or_else(|| {
-            anyhow!("field `render.strategy`: `{n}` is not one of light, bsdf, mis")
-        })?,
-    };
-    let heuristic = match r.heuristic.as_deref() {
-        None | Some("power") => Heuristic::Power,
-        Some("balance") => Heuristic::Balance,
-        Some(n) => bail!("field `render.heuristic`: `{n}` is not one of power, balance"),
-    };
+    let kind = r.integrator.unwrap_or_default();
+    let strategy = r.strategy.unwrap_or_default();
+    let heuristic = r.heuristic.unwrap_or_default();
     let max_depth = match kind {
         IntegratorKind::Direct => 1,
         IntegratorKind::Path => r.max_depth.unwrap_or(8),
@@ -237,12 +207,7 @@ pub fn integrator_settings(r: &schema::RenderDesc) -> Result<(IntegratorKind, Pa
         Some(schema::OffsetDesc::Fixed(e)) if *e >= 0.0 => RayOffset::Fixed(*e),
         Some(schema::OffsetDesc::Fixed(e)) => bail!("field `render.ray_offset`: {e} is negative"),
     };
-    let sampler = match &r.sampler {
-        None => SamplerKind::default(),
-        Some(n) => SamplerKind::parse(n).ok_or_else(|| {
-            anyhow!("field `render.sampler`: `{n}` is not one of independent, sobol")
-        })?,
-    };
+    let sampler = r.sampler.unwrap_or_default();
     Ok((
         kind,
         PathSettings {

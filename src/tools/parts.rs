@@ -66,11 +66,13 @@ use crate::scene::{LoadOptions, Scene};
 pub const FORMAT: &str = "luz-part-1";
 
 /// The version of the scene hash: raised whenever what the hash covers changes. Version 1 (no
-/// `luz:hash_version` attribute) hashed the scene TOML and only some referenced files.
-pub const HASH_VERSION: u32 = 2;
+/// `luz:hash_version` attribute) hashed the scene TOML and only some referenced files; version
+/// 2 printed the resolved scene's choices as strings (`Some("mis")`), version 3 as the typed
+/// values they are now (`Some(Mis)`).
+pub const HASH_VERSION: u32 = 3;
 
 /// How the work of one render is divided among parts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Split {
     /// Disjoint ranges of sample indices, every pixel.
     #[default]
@@ -82,20 +84,18 @@ pub enum Split {
 impl FromStr for Split {
     type Err = anyhow::Error;
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "samples" => Ok(Split::Samples),
-            "tiles" => Ok(Split::Tiles),
-            _ => bail!("split mode `{s}` is neither `samples` nor `tiles`"),
-        }
+        <Split as clap::ValueEnum>::from_str(s, false).map_err(|_| {
+            anyhow!(
+                "split mode `{s}` is not one of {}",
+                crate::settings::names::<Split>()
+            )
+        })
     }
 }
 
 impl fmt::Display for Split {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Split::Samples => "samples",
-            Split::Tiles => "tiles",
-        })
+        f.write_str(&crate::settings::name(self))
     }
 }
 
@@ -791,7 +791,7 @@ pub fn scene_hash(scene: &Scene, opts: &LoadOptions) -> u64 {
     h.field(format!("luz scene hash {HASH_VERSION}").as_bytes());
     h.field(scene.resolved.as_bytes());
     for ls in &opts.light_sampling {
-        h.field(ls.as_bytes());
+        h.field(ls.to_string().as_bytes());
     }
     for f in &scene.files {
         match std::fs::read(f) {

@@ -6,7 +6,7 @@
 //! centre and radius after every transform must lie within the coordinate range
 //! (`crate::limits`).
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -91,12 +91,12 @@ fn sphere_light(
         bail!("{what}: textured emission needs a mesh (quad or obj), not a sphere");
     };
     let name = e.name.clone().unwrap_or_else(|| what.to_string());
-    let sampling = match cx.sampling(&name, "sphere", &e.sampling).as_deref() {
-        None => SphereSampling::SolidAngle,
-        Some(n) => SphereSampling::from_name(n).ok_or_else(|| {
-            anyhow!("{what}: sphere light sampling `{n}` is not one of solid_angle, area")
-        })?,
-    };
+    let scene = e.sampling.as_ref().map(crate::settings::narrow).transpose();
+    let scene = scene.with_context(|| format!("{what}: field `emitter.sampling` of a sphere"))?;
+    let sampling = cx
+        .sampling(&name, "sphere", scene)
+        .context(what.to_string())?;
+    let sampling = sampling.unwrap_or(SphereSampling::SolidAngle);
     if e.two_sided {
         bail!("{what}: a sphere light emits outwards only (`two_sided` is for meshes)");
     }
