@@ -603,7 +603,8 @@ fn check_outputs<P: AsRef<Path>>(args: &RenderArgs, inputs: &[PathBuf], files: &
 
 fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<i32> {
     // Before the load, so that a SIGTERM during a long load still ends in a saved pass.
-    signals::install()?;
+    let cancel = luz::render::Cancel::default();
+    signals::install(&cancel)?;
     let t0 = std::time::Instant::now();
     if reference {
         cli_tools::force_mis(&mut args);
@@ -644,6 +645,7 @@ fn render_cmd(mut args: RenderArgs, reference: bool) -> Result<i32> {
         );
     }
     let mut settings = render_settings(&args, &scene);
+    settings.cancel = cancel;
     if reference {
         settings = luz::tools::reference::reference_settings(settings);
     }

@@ -7,6 +7,7 @@
 
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
@@ -25,8 +26,40 @@ pub mod target;
 
 pub const TILE: u32 = 16;
 
-/// Set by Ctrl-C: the render stops after the current pass.
-pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// Stops a render at the end of the current pass: set by the first SIGINT or SIGTERM (the
+/// CLI's signal handler holds a clone), or by any caller. Clones share one flag, so every
+/// render made from cloned settings (converge, target segments, parts) sees it.
+#[derive(Clone, Debug, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    /// Asks every render holding this token to stop; returns whether it was already asked
+    /// (atomic, and async-signal-safe: no allocation or lock).
+    pub fn cancel(&self) -> bool {
+        self.0.swap(true, Ordering::SeqCst)
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// The render pool of `threads` workers (0: one per core), built on first use and shared by
+/// every later render of the process with that count (`converge` runs many).
+fn render_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Ok(p.clone());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .start_handler(|_| enable_flush_to_zero())
+        .build()?;
+    let pool = Arc::new(pool);
+    pools.push((threads, pool.clone()));
+    Ok(pool)
+}
 
 #[derive(Clone, Debug)]
 pub struct RenderSettings {
@@ -47,6 +80,8 @@ pub struct RenderSettings {
     /// Samples per pixel in one pass (time, Ctrl-C and checkpoints act between passes); 0
     /// chooses it by [`next_pass_spp`]'s rule.
     pub pass_spp: u32,
+    /// Stops the render after the current pass when set.
+    pub cancel: Cancel,
 }
 
 impl Default for RenderSettings {
@@ -61,6 +96,7 @@ impl Default for RenderSettings {
             crop: None,
             time_limit: None,
             pass_spp: 0,
+            cancel: Cancel::default(),
         }
     }
 }
@@ -148,15 +184,8 @@ pub fn render_with(
         }
     }
     let size = (cx1 - cx0, cy1 - cy0);
-    // Workers beyond the tile count would only idle (results do not depend on the count).
-    let threads = match settings.threads {
-        0 => 0,
-        n => n.min(tiles.len()),
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .start_handler(|_| enable_flush_to_zero())
-        .build()?;
+    // Results do not depend on the worker count (workers beyond the tile count idle).
+    let pool = render_pool(settings.threads)?;
     enable_flush_to_zero();
     if let Some(init) = initial {
         if (init.width, init.height) != size {
@@ -199,7 +228,7 @@ pub fn render_with(
             pass_start.elapsed().as_secs_f64(),
             left,
         );
-        if INTERRUPTED.load(Ordering::Relaxed) {
+        if settings.cancel.is_cancelled() {
             interrupted = true;
             break;
         }

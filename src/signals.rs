@@ -3,13 +3,18 @@
 //! (130 for SIGINT, 143 for SIGTERM). Batch schedulers (Slurm, Kubernetes, HTCondor) send
 //! SIGTERM on preemption, so SIGTERM must save exactly like the first Ctrl-C.
 
-use std::sync::atomic::Ordering;
+use std::sync::OnceLock;
 
-use luz::render::INTERRUPTED;
+use luz::render::Cancel;
+
+/// The token the handler sets: the one the render's settings hold.
+static TOKEN: OnceLock<Cancel> = OnceLock::new();
 
 extern "C" fn on_signal(sig: libc::c_int) {
-    // Only async-signal-safe calls here: atomics, write(2) and _exit(2).
-    if INTERRUPTED.swap(true, Ordering::SeqCst) {
+    // Only async-signal-safe calls here: atomics, write(2) and _exit(2). The token is set
+    // before the handler is installed, so `get` is one atomic load.
+    let already = TOKEN.get().is_none_or(Cancel::cancel);
+    if already {
         // SAFETY: _exit is async-signal-safe and takes any status.
         unsafe { libc::_exit(128 + sig) };
     }
@@ -22,8 +27,10 @@ extern "C" fn on_signal(sig: libc::c_int) {
     unsafe { libc::write(2, msg.as_ptr().cast(), msg.len()) };
 }
 
-/// Installs the handler for SIGINT and SIGTERM.
-pub fn install() -> std::io::Result<()> {
+/// Installs the handler for SIGINT and SIGTERM, which sets `token` (the first call's token
+/// stays the one set).
+pub fn install(token: &Cancel) -> std::io::Result<()> {
+    let _ = TOKEN.set(token.clone());
     for sig in [libc::SIGINT, libc::SIGTERM] {
         // SAFETY: a zeroed sigaction is a valid starting value; the handler is an
         // `extern "C" fn(c_int)` that only makes async-signal-safe calls; the mask is
