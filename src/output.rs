@@ -9,7 +9,10 @@ use anyhow::{Context, Result, bail};
 
 use crate::film::aov::Channel;
 
+pub mod meta;
 pub mod preview;
+
+pub use meta::ImageMeta;
 
 /// An RGB float image, row-major from the top row.
 #[derive(Clone, Debug, PartialEq)]

@@ -58,7 +58,7 @@ use glam::DVec3;
 
 use crate::film::Film;
 use crate::film::aov::{AovSums, Aovs};
-use crate::output::{self, Metadata, RgbImage};
+use crate::output::{self, ImageMeta, Metadata, RgbImage};
 use crate::render::target::{Target, render_to_target};
 use crate::render::{Control, Progress, RenderResult, RenderSettings, render_with};
 use crate::scene::{LoadOptions, Scene};
@@ -317,6 +317,12 @@ const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
 /// Writes a part file atomically (temporary file, then rename).
 pub fn write_part(path: &Path, part: &Part) -> Result<()> {
+    write_part_with(path, part, &Metadata::new())
+}
+
+/// [`write_part`], with `extra` attributes besides the part's own (which win on a shared name:
+/// a part's `spp` is the whole render's, its samples done are `spp_done`).
+pub fn write_part_with(path: &Path, part: &Part, extra: &Metadata) -> Result<()> {
     use exr::meta::attribute::{AttributeValue, Text};
     use exr::prelude::*;
     let f = &part.film;
@@ -353,7 +359,9 @@ pub fn write_part(path: &Path, part: &Part) -> Result<()> {
     attrs.software_name = Some(Text::from(
         format!("luz {}", env!("CARGO_PKG_VERSION")).as_str(),
     ));
-    for (k, v) in part.meta.to_metadata() {
+    let mut meta = extra.clone();
+    meta.extend(part.meta.to_metadata());
+    for (k, v) in meta {
         attrs.other.insert(
             Text::from(format!("luz:{k}").as_str()),
             AttributeValue::Text(Text::from(v.as_str())),
@@ -629,6 +637,9 @@ pub struct PartJob<'a> {
     /// Stop at a target error (a whole render only: `meta` is part 0/1 and `spp` the
     /// target's ceiling).
     pub target: Option<Target>,
+    /// The final image's attributes, which every checkpoint carries too (with its own samples
+    /// done, seconds and non-finite count).
+    pub image: ImageMeta,
 }
 
 /// Renders (the rest of) a part; returns its accumulation and the render's statistics (of
@@ -641,7 +652,17 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
         checkpoint,
         resume,
         target,
+        image,
     } = job;
+    let extra = |spp: u32, seconds: f64, nonfinite: u64| {
+        ImageMeta {
+            spp,
+            seconds: Some(seconds),
+            nonfinite,
+            ..image.clone()
+        }
+        .metadata()
+    };
     if target.is_some() && meta.parts != 1 {
         bail!(
             "a target-error stop cannot be split into parts: an exact merge needs fixed sample ranges"
@@ -689,13 +710,11 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
     if done0 >= range {
         meta.spp_done = range;
         if let Some((_, path)) = &checkpoint {
-            write_part(
-                path,
-                &Part {
-                    meta: meta.clone(),
-                    film: start_film.clone(),
-                },
-            )?;
+            let part = Part {
+                meta: meta.clone(),
+                film: start_film.clone(),
+            };
+            write_part_with(path, &part, &extra(range, 0.0, meta.nonfinite))?;
         }
         return Ok((
             Part {
@@ -726,7 +745,8 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
             },
             film,
         };
-        if let Err(e) = write_part(path, &snapshot) {
+        let m = &snapshot.meta;
+        if let Err(e) = write_part_with(path, &snapshot, &extra(total, p.seconds, m.nonfinite)) {
             error = Some(e);
             return Control::Stop;
         }
@@ -759,7 +779,8 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
     meta.nonfinite = film.nonfinite;
     let part = Part { meta, film };
     if let Some((_, path)) = &checkpoint {
-        write_part(path, &part)?;
+        let m = &part.meta;
+        write_part_with(path, &part, &extra(m.spp_done, result.seconds, m.nonfinite))?;
     }
     Ok((part, Some(result)))
 }

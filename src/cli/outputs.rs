@@ -1,6 +1,6 @@
-//! CLI glue of the production outputs: `--aov`, `--target-relmse` (with `--min-spp`,
-//! `--max-spp`), and the preview flags `--exposure`, `--tonemap`, `--error-map`. The logic
-//! lives in `luz::film::aov`, `luz::render::target` and `luz::output::preview`.
+//! The one image writer of `render`, `reference` and `merge`: the EXR with its AOV layers and
+//! attributes, the PNG preview beside it (or only the PNG), and the error map. The logic lives
+//! in `luz::film::aov`, `luz::render::target` and `luz::output::preview`.
 
 use std::path::{Path, PathBuf};
 
@@ -8,66 +8,12 @@ use anyhow::{Result, bail};
 
 use luz::film::Film;
 use luz::film::aov::{self, Aovs};
-use luz::output::preview::{self, Preview, Tonemap};
+use luz::output::preview::{self, Preview};
 use luz::output::{self, Metadata, RgbImage};
 use luz::render::target::{self, Target};
 use luz::tools::diff::DEFAULT_EPSILON;
 
-#[derive(clap::Args, Clone, Debug, Default)]
-pub struct OutputArgs {
-    /// AOV layers written as EXR channels beside the beauty pass: albedo, normal, depth,
-    /// variance, samples (comma-separated; scene field `film.aovs`).
-    #[arg(long = "aov", value_delimiter = ',', value_name = "LAYERS")]
-    pub aov: Vec<String>,
-    /// Stop at the first scheduled spp (16, then ×1.25 rounded up) where the estimated relMSE
-    /// (mean of Var(pixel mean)/(mean² + 0.01)) is at most this.
-    #[arg(long, value_name = "X", conflicts_with = "spp")]
-    pub target_relmse: Option<f64>,
-    /// With --target-relmse: no check before this many spp.
-    #[arg(long, default_value_t = target::FIRST_CHECK, requires = "target_relmse")]
-    pub min_spp: u32,
-    /// With --target-relmse: stop here even if the target is not reached.
-    #[arg(long, default_value_t = 16384, requires = "target_relmse")]
-    pub max_spp: u32,
-    /// Exposure of the PNG preview in stops (the EXR stays linear).
-    #[arg(
-        long,
-        default_value_t = 0.0,
-        value_name = "EV",
-        allow_negative_numbers = true
-    )]
-    pub exposure: f32,
-    /// Tone curve of the PNG preview.
-    #[arg(long, value_enum, default_value_t = Tonemap::Clamp)]
-    pub tonemap: Tonemap,
-    /// Also write OUTPUT.error.png: each pixel's estimated relative error in false colour.
-    #[arg(long)]
-    pub error_map: bool,
-}
-
-impl OutputArgs {
-    pub fn target(&self) -> Result<Option<Target>> {
-        self.target_relmse
-            .map(|x| Target::new(x, self.min_spp, self.max_spp))
-            .transpose()
-    }
-
-    pub fn preview(&self, seed: u64) -> Result<Preview> {
-        if !self.exposure.is_finite() {
-            bail!(
-                "--exposure takes a finite number of stops, got {}",
-                self.exposure
-            );
-        }
-        Ok(Preview {
-            exposure: self.exposure,
-            tonemap: self.tonemap,
-            dither_seed: Some(seed),
-        })
-    }
-}
-
-fn is_png(out: &Path) -> bool {
+pub fn is_png(out: &Path) -> bool {
     out.extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"))
 }
