@@ -3,6 +3,7 @@
 //! spectra; the parser's `<default>`/`$name`/`-D`, `<include>`, `<path>`, `<ref>`, value
 //! forms and transform order; and the errors and warnings, which name file and line.
 
+use luz::scene::schema::CameraType;
 use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3};
@@ -490,7 +491,7 @@ fn thinlens_orthographic_and_principal_points_follow_mitsuba() {
         ),
     )
     .unwrap();
-    assert_eq!(c.kind.as_deref(), Some("orthographic"));
+    assert_eq!(c.kind, Some(CameraType::Orthographic));
     assert_eq!(c.scale, Some([2.0, 3.0]));
     // The z scale moves the near plane (0.5 · 0.4); rays run far − near = 8.6.
     let [n, f] = c.clip.unwrap();
@@ -506,8 +507,8 @@ fn thinlens_orthographic_and_principal_points_follow_mitsuba() {
     let lens = r#"<float name="aperture_radius" value="0.25"/><float name="focus_distance" value="3"/><float name="fov" value="50"/>"#;
     let c = camera_of("thinlens", lens).unwrap();
     assert_eq!(
-        (c.kind.as_deref(), c.aperture_radius, c.focus_distance),
-        (Some("thinlens"), Some(0.25), Some(3.0))
+        (c.kind, c.aperture_radius, c.focus_distance),
+        (Some(CameraType::Thinlens), Some(0.25), Some(3.0))
     );
     // fov_x 50° on a 2:1 film is luz's vertical fov 2·atan(tan 25° / 2).
     let v = 2.0 * (25f64.to_radians().tan() / 2.0).atan().to_degrees();
@@ -575,8 +576,8 @@ fn ptracer_is_rendered_by_the_path_tracer_with_a_warning() {
     let r = &mi.file.render;
     // As for `path`: 4 segments are 3 bounces, roulette from segment 3 is bounce 2.
     assert_eq!(
-        (r.integrator.as_deref(), r.max_depth, r.rr_depth),
-        (Some("path"), Some(3), Some(2))
+        (r.integrator, r.max_depth, r.rr_depth),
+        (Some(luz::settings::IntegratorKind::Path), Some(3), Some(2))
     );
     let hide =
         r#"<integrator type="ptracer"><boolean name="hide_emitters" value="true"/></integrator>"#;

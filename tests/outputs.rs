@@ -798,3 +798,52 @@ fn converge_reports_the_time_of_target_stopped_runs() {
     assert!(text.contains("with --target-relmse"), "{text}");
     assert!(text.contains("2/2 reached"), "{text}");
 }
+
+/// A checkpoint carries the final image's attributes (one metadata builder serves both):
+/// the scene, the seconds, the seed, the sampler, the version, the non-finite count. Its
+/// `spp` keeps the part format's meaning (the whole render's samples; `spp_done` says how
+/// many are done).
+#[test]
+fn checkpoints_carry_the_final_images_metadata() {
+    let dir = temp_dir("checkpoint-meta");
+    let out = dir.join("c.exr");
+    let scene = repo().join("scenes/cornell.toml");
+    let args = [
+        "render",
+        scene.to_str().unwrap(),
+        "--spp",
+        "2",
+        "--checkpoint",
+        "0",
+        "--sampler",
+        "sobol",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    ok(&args);
+    let (_, image) = luz::output::read_exr(&out).unwrap();
+    let (_, checkpoint) = luz::output::read_exr(&dir.join("c.checkpoint.exr")).unwrap();
+    for key in [
+        "scene",
+        "seconds",
+        "seed",
+        "sampler",
+        "version",
+        "nonfinite_samples",
+    ] {
+        assert!(
+            image.contains_key(key),
+            "the image lacks `{key}`: {image:?}"
+        );
+    }
+    for (k, v) in &image {
+        let c = checkpoint.get(k);
+        assert!(c.is_some(), "the checkpoint lacks `{k}`: {checkpoint:?}");
+        if !["spp", "seconds"].contains(&k.as_str()) {
+            assert_eq!(c, Some(v), "`{k}`");
+        }
+    }
+    assert_eq!(image["sampler"], "sobol");
+    assert_eq!(checkpoint["spp_done"], image["spp"]);
+    assert_eq!(image["scene"], scene.display().to_string());
+}

@@ -279,11 +279,7 @@ pub struct RenderArgs {
     /// Sample numbers (default `independent`; `sobol` is Owen-scrambled, padded per pair).
     #[arg(long)]
     pub sampler: Option<SamplerKind>,
-    /// A light's sampling strategy: `NAME=STRATEGY` or `TYPE=STRATEGY` (all lights of a type),
-    /// e.g. `sphere=area`, `envmap=uniform` (repeatable). STRATEGY is one of solid_angle, area
-    /// (sphere); area, spherical (area); angle, uniform (line); uniform, cosine (constant);
-    /// importance, warp, compensated, table, cosine, uniform (envmap).
-    #[arg(long = "light-sampling", value_name = "SELECTOR=STRATEGY")]
+    #[arg(long = "light-sampling", value_name = "SELECTOR=STRATEGY", help = light_sampling_help())]
     pub light_sampling: Vec<LightSampling>,
     /// Render for this many seconds (stopping at the end of a whole pass); `--spp` is then an
     /// upper bound.
@@ -470,3 +466,19 @@ pub struct OutputArgs {
     pub error_map: bool,
 }
 
+/// `--light-sampling`'s help, with each light type's strategies from its own enum.
+fn light_sampling_help() -> String {
+    use luz::lights::{AreaSampling, LineSampling, SphereSampling};
+    use luz::lights::{constant::ConstantSampling, envmap::EnvmapSampling};
+    use luz::settings::names;
+    format!(
+        "A light's sampling strategy: `NAME=STRATEGY` or `TYPE=STRATEGY` (all lights of a type), \
+         e.g. `sphere=area`, `envmap=uniform` (repeatable). Strategies: sphere {}; area {}; \
+         line {}; constant {}; envmap {}",
+        names::<SphereSampling>(),
+        names::<AreaSampling>(),
+        names::<LineSampling>(),
+        names::<ConstantSampling>(),
+        names::<EnvmapSampling>()
+    )
+}

@@ -114,8 +114,8 @@ impl HiArgs {
         }
         let mut inputs = scene.files.clone();
         inputs.push(a.scene.clone());
-        let parts = (a.part.is_some() || a.checkpoint.is_some() || a.resume.is_some()).then(|| {
-            PartPlan {
+        let parts =
+            (a.part.is_some() || a.checkpoint.is_some() || a.resume.is_some()).then(|| PartPlan {
                 index: a.part.unwrap_or(PartIndex { index: 0, count: 1 }),
                 split: if a.part.is_some() {
                     a.split
@@ -131,8 +131,7 @@ impl HiArgs {
                     out.with_file_name(name)
                 },
                 checkpoint: a.checkpoint,
-            }
-        });
+            });
         Ok(OutputPlan {
             preview: a.outputs.preview(seed)?,
             out,

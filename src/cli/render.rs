@@ -61,7 +61,14 @@ pub fn render_cmd(hi: HiArgs) -> Result<i32> {
     }
     let error_map = hi.low.outputs.error_map;
     let m = meta.metadata();
-    outputs::write_render(&plan.out, &result.film, scene.aovs, &m, &plan.preview, error_map)?;
+    outputs::write_render(
+        &plan.out,
+        &result.film,
+        scene.aovs,
+        &m,
+        &plan.preview,
+        error_map,
+    )?;
     if result.film.nonfinite > 0 {
         eprintln!(
             "luz: warning: {} non-finite sample contributions were dropped as zero",
@@ -191,7 +198,9 @@ fn part_cmd(
         m.sample_end - m.sample_start,
         p.state.display()
     );
-    let target_met = hi.target.is_some_and(|t| t.stops_at(m.spp_done, &part.film));
+    let target_met = hi
+        .target
+        .is_some_and(|t| t.stops_at(m.spp_done, &part.film));
     if !p.is_part && (m.complete() || target_met) {
         if let Some(t) = &hi.target {
             let e = luz::render::target::estimate(&part.film);
@@ -202,7 +211,14 @@ fn part_cmd(
         image.nonfinite = m.nonfinite;
         let error_map = a.outputs.error_map;
         let meta = image.metadata();
-        outputs::write_render(&plan.out, &part.film, m.aovs, &meta, &plan.preview, error_map)?;
+        outputs::write_render(
+            &plan.out,
+            &part.film,
+            m.aovs,
+            &meta,
+            &plan.preview,
+            error_map,
+        )?;
     }
     // A part (or checkpointed render) short of its samples, stopped by a signal or `--time`,
     // exits 3 so that a dependent merge (Slurm `afterok`) does not start. A whole render that

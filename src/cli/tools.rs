@@ -116,7 +116,9 @@ pub fn run_tool(command: Command) -> Result<()> {
                 meshes.push(a.meshes.join("dragon_13.9m.ply"));
             }
             let build = luz::accel::embree::BuildOptions {
-                quality: a.bvh_quality.unwrap_or(luz::accel::embree::BuildQuality::Medium),
+                quality: a
+                    .bvh_quality
+                    .unwrap_or(luz::accel::embree::BuildQuality::Medium),
                 compact: a.bvh_compact,
                 ..Default::default()
             };
@@ -242,7 +244,6 @@ fn shared_data() -> PathBuf {
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("../shared/data"))
 }
-
 
 pub fn diff_cmd(a: DiffArgs) -> Result<()> {
     if !(a.epsilon.is_finite() && a.epsilon >= 0.0) {

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::{Rgb, luminance};
 use crate::scene::LoadCtx;
-pub use area::{AreaLight, AreaSampling, EmissionTexture, EmitterDesc};
+pub use area::{AreaLight, AreaSampling, EmissionTexture, EmitterDesc, EmitterSampling};
 pub use bvh::{LightBounds, LightBvh};
 pub use constant::ConstantEnv;
 pub use directional::DirectionalLight;
