@@ -3,7 +3,7 @@
 //! The pipeline, in the order a render runs through it:
 //! scene loading ([`scene`]) → acceleration ([`accel`]: Embree, and obvhs for checks) →
 //! lights ([`lights`]) → integrator ([`integrator`]) → film and output ([`film`]) → CLI
-//! (`src/main.rs`). [`mitsuba`] reads Mitsuba 3 XML scenes into the same scene.
+//! (`src/cli`). [`mitsuba`] reads Mitsuba 3 XML scenes into the same scene.
 
 pub mod accel;
 pub mod camera;

@@ -23,127 +23,133 @@ pub fn run_tool(command: Command) -> Result<()> {
         Command::Render(_) | Command::Reference(_) => unreachable!("handled by run"),
         Command::Diff(a) => diff_cmd(a),
         Command::Converge(a) => converge_cmd(a),
-        Command::Merge(args) => merge_cmd(args),
-        Command::MitsubaTest(a) => {
-            let ok = luz::tools::mitsuba_test::run_suite(
-                &a.dir,
-                a.threads,
-                &a.out,
-                &a.filter,
-                !a.no_planted,
-            )?;
-            if !ok {
-                std::process::exit(1);
-            }
-            Ok(())
-        }
+        Command::Merge(a) => merge_cmd(a),
+        Command::MitsubaTest(a) => mitsuba_test_cmd(a),
         Command::Convert(a) => convert_cmd(a),
-        Command::Check(a) => {
-            let ctx = luz::check::CheckContext::new(&a.repo);
-            let rows = luz::check::run_all(&ctx, &a.filter)?;
-            print!("{}", luz::check::table(&rows));
-            if rows.iter().any(|r| !r.pass) {
-                std::process::exit(1);
-            }
-            Ok(())
-        }
-        Command::Sky(a) => {
-            if !(2..=1 << 20).contains(&a.width) {
-                bail!("--width must be in 2..=1048576 texels, got {}", a.width);
-            }
-            luz::limits::check_claim(
-                &format!("a {}×{} sky", a.width, a.width / 2),
-                a.width as u128 * (a.width / 2) as u128 * 24,
-            )?;
-            output::check_output(&a.output, &[])?;
-            for (name, v) in [
-                ("--sun-elevation", a.sun_elevation),
-                ("--sun-azimuth", a.sun_azimuth),
-                ("--sun-radiance", a.sun_radiance),
-            ] {
-                if !v.is_finite() || (name == "--sun-radiance" && v < 0.0) {
-                    bail!(
-                        "{name} must be finite{}, got {v}",
-                        if name == "--sun-radiance" {
-                            " and ≥ 0"
-                        } else {
-                            ""
-                        }
-                    );
-                }
-            }
-            let params = luz::sky::SkyParams {
-                width: a.width,
-                sun_elevation: a.sun_elevation,
-                sun_azimuth: a.sun_azimuth,
-                sun_radiance: a.sun_radiance,
-                ..Default::default()
-            };
-            let mut meta = Metadata::new();
-            meta.insert("generator".into(), format!("luz sky {params:?}"));
-            output::write_exr(&a.output, &luz::sky::sky(&params), &meta)
-        }
-        Command::BvhCheck(a) => {
-            let (pos, idx, camera) = luz::tools::bvh_check::load_input(&a.input)?;
-            if idx.is_empty() {
-                bail!("{}: no triangles to check", a.input.display());
-            }
-            let opts = luz::tools::bvh_check::CheckOptions {
-                rays: a.rays,
-                seed: a.seed,
-                build: luz::accel::embree::BuildOptions {
-                    robust: !a.no_robust,
-                    ..Default::default()
-                },
-            };
-            let report =
-                luz::tools::bvh_check::check(&pos, &idx, &camera, &opts, &Default::default())?;
-            print!("{}", report.text());
-            if report.real() > 0 {
-                eprintln!("luz: bvh-check: {} real disagreements", report.real());
-                std::process::exit(1);
-            }
-            Ok(())
-        }
-        Command::Bench(a) => {
-            if let Some(scene) = &a.replay {
-                print!("{}", luz::tools::replay::run(scene, a.reps.max(1))?);
-                return Ok(());
-            }
-            let dragon = shared_data().join("meshes/dragon_vrip.ply.gz");
-            let mut meshes = vec![a.meshes.join("dragon_3.5m.ply")];
-            if !a.small {
-                meshes.push(a.meshes.join("dragon_13.9m.ply"));
-            }
-            let build = luz::accel::embree::BuildOptions {
-                quality: a
-                    .bvh_quality
-                    .unwrap_or(luz::accel::embree::BuildQuality::Medium),
-                compact: a.bvh_compact,
-                ..Default::default()
-            };
-            let scene = a.scene.exists().then_some(a.scene.as_path());
-            print!(
-                "{}",
-                luz::tools::bench::run(&dragon, &meshes, scene, a.rays, build)?
-            );
-            Ok(())
-        }
+        Command::Check(a) => check_cmd(a),
+        Command::Sky(a) => sky_cmd(a),
+        Command::BvhCheck(a) => bvh_check_cmd(a),
+        Command::Bench(a) => bench_cmd(a),
         Command::Fuzz(a) => fuzz_cmd(a),
-        Command::GenMesh(a) => {
-            let src = a
-                .source
-                .unwrap_or_else(|| shared_data().join("meshes/dragon_vrip.ply.gz"));
-            for (p, n) in luz::tools::gen_mesh::generate(&src, &a.output, a.force)? {
-                if n > 0 {
-                    eprintln!("luz: wrote {} ({n} triangles)", p.display());
+        Command::GenMesh(a) => gen_mesh_cmd(a),
+    }
+}
+
+fn mitsuba_test_cmd(a: MitsubaTestArgs) -> Result<()> {
+    let ok =
+        luz::tools::mitsuba_test::run_suite(&a.dir, a.threads, &a.out, &a.filter, !a.no_planted)?;
+    if !ok {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+fn check_cmd(a: CheckArgs) -> Result<()> {
+    let ctx = luz::check::CheckContext::new(&a.repo);
+    let rows = luz::check::run_all(&ctx, &a.filter)?;
+    print!("{}", luz::check::table(&rows));
+    if rows.iter().any(|r| !r.pass) {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+fn sky_cmd(a: SkyArgs) -> Result<()> {
+    if !(2..=1 << 20).contains(&a.width) {
+        bail!("--width must be in 2..=1048576 texels, got {}", a.width);
+    }
+    luz::limits::check_claim(
+        &format!("a {}×{} sky", a.width, a.width / 2),
+        a.width as u128 * (a.width / 2) as u128 * 24,
+    )?;
+    output::check_output(&a.output, &[])?;
+    for (name, v) in [
+        ("--sun-elevation", a.sun_elevation),
+        ("--sun-azimuth", a.sun_azimuth),
+        ("--sun-radiance", a.sun_radiance),
+    ] {
+        if !v.is_finite() || (name == "--sun-radiance" && v < 0.0) {
+            bail!(
+                "{name} must be finite{}, got {v}",
+                if name == "--sun-radiance" {
+                    " and ≥ 0"
                 } else {
-                    eprintln!("luz: {} exists (--force rewrites)", p.display());
+                    ""
                 }
-            }
-            Ok(())
+            );
         }
     }
+    let params = luz::sky::SkyParams {
+        width: a.width,
+        sun_elevation: a.sun_elevation,
+        sun_azimuth: a.sun_azimuth,
+        sun_radiance: a.sun_radiance,
+        ..Default::default()
+    };
+    let mut meta = Metadata::new();
+    meta.insert("generator".into(), format!("luz sky {params:?}"));
+    output::write_exr(&a.output, &luz::sky::sky(&params), &meta)
+}
+
+fn bvh_check_cmd(a: BvhCheckArgs) -> Result<()> {
+    let (pos, idx, camera) = luz::tools::bvh_check::load_input(&a.input)?;
+    if idx.is_empty() {
+        bail!("{}: no triangles to check", a.input.display());
+    }
+    let opts = luz::tools::bvh_check::CheckOptions {
+        rays: a.rays,
+        seed: a.seed,
+        build: luz::accel::embree::BuildOptions {
+            robust: !a.no_robust,
+            ..Default::default()
+        },
+    };
+    let report = luz::tools::bvh_check::check(&pos, &idx, &camera, &opts, &Default::default())?;
+    print!("{}", report.text());
+    if report.real() > 0 {
+        eprintln!("luz: bvh-check: {} real disagreements", report.real());
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+fn bench_cmd(a: BenchArgs) -> Result<()> {
+    if let Some(scene) = &a.replay {
+        print!("{}", luz::tools::replay::run(scene, a.reps.max(1))?);
+        return Ok(());
+    }
+    let dragon = shared_data().join("meshes/dragon_vrip.ply.gz");
+    let mut meshes = vec![a.meshes.join("dragon_3.5m.ply")];
+    if !a.small {
+        meshes.push(a.meshes.join("dragon_13.9m.ply"));
+    }
+    let build = luz::accel::embree::BuildOptions {
+        quality: a
+            .bvh_quality
+            .unwrap_or(luz::accel::embree::BuildQuality::Medium),
+        compact: a.bvh_compact,
+        ..Default::default()
+    };
+    let scene = a.scene.exists().then_some(a.scene.as_path());
+    print!(
+        "{}",
+        luz::tools::bench::run(&dragon, &meshes, scene, a.rays, build)?
+    );
+    Ok(())
+}
+
+fn gen_mesh_cmd(a: GenMeshArgs) -> Result<()> {
+    let src = a
+        .source
+        .unwrap_or_else(|| shared_data().join("meshes/dragon_vrip.ply.gz"));
+    for (p, n) in luz::tools::gen_mesh::generate(&src, &a.output, a.force)? {
+        if n > 0 {
+            eprintln!("luz: wrote {} ({n} triangles)", p.display());
+        } else {
+            eprintln!("luz: {} exists (--force rewrites)", p.display());
+        }
+    }
+    Ok(())
 }
 
 fn convert_cmd(a: ConvertArgs) -> Result<()> {

@@ -102,7 +102,7 @@ pub struct Desc {
     pub table: [u32; 2],
     /// `luz` (default) or `mitsuba` (see [`RowPlacement`]).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub texel_placement: Option<String>,
+    pub texel_placement: Option<TexelPlacement>,
 }
 
 fn default_scale() -> f32 {
@@ -132,10 +132,9 @@ impl BuildLight for Desc {
         }
         let system = cx.image_system()?;
         let path = cx.open(&self.file);
-        let rows = match self.texel_placement.as_deref() {
-            None | Some("luz") => RowPlacement::Centres,
-            Some("mitsuba") => RowPlacement::Poles,
-            Some(p) => bail!("field `texel_placement`: `{p}` is not luz or mitsuba"),
+        let rows = match self.texel_placement.unwrap_or_default() {
+            TexelPlacement::Luz => RowPlacement::Centres,
+            TexelPlacement::Mitsuba => RowPlacement::Poles,
         };
         let table = EnvTable {
             width: self.table[0] as usize,
@@ -235,6 +234,17 @@ pub enum TableBound {
     /// filtering (a hot texel's neighbours get density 0). Only for the test suite's power
     /// checks.
     RawTexels,
+}
+
+/// An environment map's `texel_placement`, as the scene names its [`RowPlacement`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TexelPlacement {
+    /// [`RowPlacement::Centres`].
+    #[default]
+    Luz,
+    /// [`RowPlacement::Poles`].
+    Mitsuba,
 }
 
 /// Where the image's rows sit in v.

@@ -24,7 +24,7 @@
 //! (default identity). `filter` is `bilinear` (default) or `nearest`, `wrap` `repeat`
 //! (default), `mirror` or `clamp`; `raw` skips the sRGB decoding of 8-bit images.
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use glam::{Affine2, Mat2, Vec2};
 use serde::{Deserialize, Serialize};
 
@@ -41,10 +41,10 @@ pub struct BitmapDesc {
     pub bitmap: String,
     /// `bilinear` (default) or `nearest`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub filter: Option<String>,
+    pub filter: Option<TextureFilter>,
     /// `repeat` (default), `mirror` or `clamp`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub wrap: Option<String>,
+    pub wrap: Option<WrapMode>,
     /// Use 8-bit values as they are (no sRGB decoding).
     #[serde(default)]
     pub raw: bool,
@@ -80,16 +80,8 @@ impl BitmapDesc {
     /// Reads the image (recorded through `cx`) into memory, linear, with non-finite texels
     /// replaced by 0.
     pub fn texture(&self, cx: &LoadCtx) -> Result<Texture> {
-        let nearest = match self.filter.as_deref() {
-            None | Some("bilinear") => false,
-            Some("nearest") => true,
-            Some(f) => bail!("field `filter`: `{f}` is not bilinear or nearest"),
-        };
-        let wrap = match self.wrap.as_deref() {
-            None => WrapMode::Repeat,
-            Some(w) => WrapMode::from_name(w)
-                .ok_or_else(|| anyhow!("field `wrap`: `{w}` is not repeat, mirror or clamp"))?,
-        };
+        let nearest = self.filter == Some(TextureFilter::Nearest);
+        let wrap = self.wrap.unwrap_or(WrapMode::Repeat);
         let to_uv = affine_of(&self.to_uv)?;
         let path = cx.open(&self.bitmap);
         let mut image = crate::image::read_image_rgb(&path)
@@ -125,7 +117,18 @@ pub fn mi_luminance(c: Rgb) -> f32 {
     0.212671 * c.x + 0.715160 * c.y + 0.072169 * c.z
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A bitmap's `filter`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum TextureFilter {
+    #[default]
+    Bilinear,
+    Nearest,
+}
+
+/// A bitmap's `wrap`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
 pub enum WrapMode {
     Repeat,
     Mirror,
@@ -133,15 +136,6 @@ pub enum WrapMode {
 }
 
 impl WrapMode {
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "repeat" => Some(WrapMode::Repeat),
-            "mirror" => Some(WrapMode::Mirror),
-            "clamp" => Some(WrapMode::Clamp),
-            _ => None,
-        }
-    }
-
     fn index(self, i: i64, n: usize) -> usize {
         let n = n as i64;
         (match self {

@@ -31,7 +31,9 @@ use crate::lights::area::EmitterDesc;
 use crate::lights::{self, LightDesc};
 use crate::materials::mi_microfacet::MicrofacetKind;
 use crate::materials::roughconductor::RoughnessDesc;
-use crate::materials::textures::{BitmapDesc, CheckerboardDesc, WrapMode, identity_uv};
+use crate::materials::textures::{
+    BitmapDesc, CheckerboardDesc, TextureFilter, WrapMode, identity_uv,
+};
 use crate::materials::{self, ColorDesc, MaterialDesc};
 use crate::scene::schema::{CameraDesc, FilmDesc, RenderDesc, SceneFile, ShapeDesc, TransformOp};
 use crate::scene::shapes;
@@ -386,23 +388,14 @@ impl Cx<'_> {
             .ok_or_else(|| anyhow!("{}: bitmap needs `filename`", t.loc))?;
         let file = self.resolve(t, &t.loc, &name)?;
         let raw = t.bool_or("raw", false)?;
-        let filter = t.string("filter_type")?;
-        if let Some(f) = filter
-            .as_deref()
-            .filter(|f| !matches!(*f, "bilinear" | "nearest"))
-        {
-            bail!(
-                "{}: bitmap: `filter_type` = `{f}` is not bilinear or nearest",
-                t.loc
-            );
-        }
-        let wrap = t.string("wrap_mode")?;
-        if let Some(w) = wrap.as_deref().filter(|w| WrapMode::from_name(w).is_none()) {
-            bail!(
-                "{}: bitmap: `wrap_mode` = `{w}` is not repeat, mirror or clamp",
-                t.loc
-            );
-        }
+        let filter = t
+            .string("filter_type")?
+            .map(|f| parse_choice::<TextureFilter>(&f, "filter_type", &t.loc))
+            .transpose()?;
+        let wrap = t
+            .string("wrap_mode")?
+            .map(|w| parse_choice::<WrapMode>(&w, "wrap_mode", &t.loc))
+            .transpose()?;
         Ok(ColorDesc::Bitmap(BitmapDesc {
             bitmap: file,
             filter,
@@ -1140,7 +1133,7 @@ impl Cx<'_> {
             transform: matrix_op(&to_world),
             sampling: None,
             table: [0, 0],
-            texel_placement: Some("mitsuba".into()),
+            texel_placement: Some(crate::lights::envmap::TexelPlacement::Mitsuba),
         }))
     }
 }
@@ -1352,4 +1345,19 @@ pub const IOR_TABLE: &[(&str, f64)] = &[
 pub fn ior_by_name(name: &str) -> Option<f64> {
     let n = name.to_ascii_lowercase();
     IOR_TABLE.iter().find(|e| e.0 == n).map(|e| e.1)
+}
+
+/// A bitmap's choice named in the XML: the luz enum of the same name, or an error listing the
+/// names.
+fn parse_choice<T: clap::ValueEnum>(
+    v: &str,
+    field: &str,
+    loc: &impl std::fmt::Display,
+) -> Result<T> {
+    T::from_str(v, false).map_err(|_| {
+        anyhow!(
+            "{loc}: bitmap: `{field}` = `{v}` is not one of {}",
+            crate::settings::names::<T>()
+        )
+    })
 }
