@@ -245,7 +245,7 @@ fn merge_names_what_is_wrong() {
     );
     fails_with(
         &["render", "--part", "0/2", "--split", "rows", &cornell()],
-        "neither `samples` nor `tiles`",
+        "[possible values: samples, tiles]",
     );
 }
 
