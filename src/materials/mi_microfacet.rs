@@ -15,19 +15,29 @@ use statrs::function::erf::{erf, erf_inv};
 
 use crate::sampling::warp::concentric_disk;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A rough material's `distribution`.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum MicrofacetKind {
+    #[default]
     Beckmann,
     Ggx,
 }
 
 impl MicrofacetKind {
+    /// The distribution a Mitsuba XML scene names (in any case).
     pub fn from_name(s: &str) -> Option<Self> {
-        match s.to_ascii_lowercase().as_str() {
-            "beckmann" => Some(MicrofacetKind::Beckmann),
-            "ggx" => Some(MicrofacetKind::Ggx),
-            _ => None,
-        }
+        <Self as clap::ValueEnum>::from_str(s, true).ok()
     }
 }
 

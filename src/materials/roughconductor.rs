@@ -61,7 +61,7 @@ fn one3() -> [f32; 3] {
 #[serde(deny_unknown_fields)]
 pub struct RoughnessDesc {
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub distribution: Option<String>,
+    pub distribution: Option<MicrofacetKind>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub alpha: Option<ColorDesc>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -80,12 +80,7 @@ impl RoughnessDesc {
     }
 
     pub fn build(&self, cx: &LoadCtx) -> Result<Roughness> {
-        let kind = match self.distribution.as_deref() {
-            None => MicrofacetKind::Beckmann,
-            Some(d) => MicrofacetKind::from_name(d).ok_or_else(|| {
-                anyhow::anyhow!("field `distribution`: `{d}` is not beckmann or ggx")
-            })?,
-        };
+        let kind = self.distribution.unwrap_or_default();
         let alpha = |c: &ColorDesc, name: &str| -> Result<Texture> {
             if let ColorDesc::Rgb(a) = c {
                 for v in a {

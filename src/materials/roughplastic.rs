@@ -27,7 +27,7 @@
 //! alpha = 0.2
 //! ```
 
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Result, bail};
 use glam::{DVec2, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -54,7 +54,7 @@ pub struct Desc {
     #[serde(default)]
     pub nonlinear: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub distribution: Option<String>,
+    pub distribution: Option<MicrofacetKind>,
     #[serde(default = "default_alpha")]
     pub alpha: f32,
 }
@@ -71,11 +71,7 @@ impl BuildMaterial for Desc {
     }
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
-        let kind = match self.distribution.as_deref() {
-            None => MicrofacetKind::Beckmann,
-            Some(d) => MicrofacetKind::from_name(d)
-                .ok_or_else(|| anyhow!("field `distribution`: `{d}` is not beckmann or ggx"))?,
-        };
+        let kind = self.distribution.unwrap_or_default();
         let eta = check_ior(self.ior)?;
         if eta == 1.0 {
             bail!("field `ior` must differ from 1 (no interface)");

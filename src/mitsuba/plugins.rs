@@ -466,9 +466,10 @@ impl Cx<'_> {
             None => MicrofacetKind::Beckmann,
             Some(d) => MicrofacetKind::from_name(&d).ok_or_else(|| {
                 anyhow!(
-                    "{}: {}: `distribution` = `{d}` is not beckmann or ggx",
+                    "{}: {}: `distribution` = `{d}` is not one of {}",
                     obj.loc,
-                    obj.what()
+                    obj.what(),
+                    crate::settings::names::<MicrofacetKind>()
                 )
             })?,
         };
@@ -516,7 +517,7 @@ impl Cx<'_> {
                 ),
             };
         Ok(RoughnessDesc {
-            distribution: Some(kind_name(kind).into()),
+            distribution: Some(kind),
             alpha,
             alpha_u,
             alpha_v,
@@ -1217,13 +1218,6 @@ fn orthographic_desc(m: &DMat4, resolution: [u32; 2], clip: [f64; 2]) -> Result<
     c.kind = Some(crate::scene::schema::CameraType::Orthographic);
     c.scale = Some([s[0] as f32, s[1] as f32]);
     Ok(c)
-}
-
-fn kind_name(k: MicrofacetKind) -> &'static str {
-    match k {
-        MicrofacetKind::Beckmann => "beckmann",
-        MicrofacetKind::Ggx => "ggx",
-    }
 }
 
 /// Mitsuba ships its IOR tables as `data/ior/*.spd`; here they are looked for in `ior/` (or
