@@ -11,6 +11,8 @@ use luz::lights::constant::ConstantSampling;
 use luz::lights::envmap::EnvmapSampling;
 use luz::lights::selection::Selection;
 use luz::lights::{AreaSampling, EmitterSampling, LightStrategy, LineSampling, SphereSampling};
+use luz::materials::mi_microfacet::MicrofacetKind;
+use luz::materials::textures::{TextureFilter, WrapMode};
 use luz::output::preview::Tonemap;
 use luz::sampling::SamplerKind;
 use luz::settings::{Heuristic, IntegratorKind, Strategy, name};
@@ -61,6 +63,9 @@ fn scene_and_command_line_spell_choices_alike() {
     same_names::<EnvmapSampling>();
     same_names::<EmitterSampling>();
     same_names::<LightStrategy>();
+    same_names::<MicrofacetKind>();
+    same_names::<TextureFilter>();
+    same_names::<WrapMode>();
 }
 
 #[test]
