@@ -1,7 +1,8 @@
 //! The `luz` command line, on ripgrep's low/high arguments model: [`args`] holds the clap
 //! structs as parsed; [`hiargs`] resolves a render's once into the library's `LoadOptions`,
 //! `RenderSettings` and an output plan; [`render`] and [`tools`] are the handlers; [`outputs`]
-//! is the one image writer. Imports run one way: args ← hiargs ← {render, tools} ← this.
+//! is the one image writer. Imports run one way: args ← hiargs ← {render, tools} ← this;
+//! outputs ← {render, tools}.
 
 pub mod args;
 pub mod hiargs;
@@ -12,14 +13,8 @@ pub mod tools;
 use anyhow::Result;
 use clap::Parser;
 
-use crate::signals;
 use args::{Cli, Command};
 use hiargs::HiArgs;
-
-/// Exit codes (README, "Exit codes"): 0 complete; 2 bad input (also a refusal with a memory
-/// estimate); 3 stopped early with the work saved; 130/143 a second SIGINT/SIGTERM. `check`,
-/// `bvh-check` and `diff --max-relmse` exit 1 when what they test fails.
-pub const EXIT_STOPPED: i32 = 3;
 
 /// Parses the command line and runs it; returns the exit code of a run without error.
 pub fn run() -> Result<i32> {

@@ -13,7 +13,12 @@ use luz::tools::reference::{noise_floor, reference_seed};
 
 use super::hiargs::{HiArgs, OutputPlan, PartPlan};
 use super::outputs;
-use super::{EXIT_STOPPED, signals};
+use crate::signals;
+
+/// Exit codes (README, "Exit codes"): 0 complete; 2 bad input (also a refusal with a memory
+/// estimate); 3 stopped early with the work saved; 130/143 a second SIGINT/SIGTERM. `check`,
+/// `bvh-check` and `diff --max-relmse` exit 1 when what they test fails.
+pub const EXIT_STOPPED: i32 = 3;
 
 pub fn render_cmd(hi: HiArgs) -> Result<i32> {
     // Before the load, so that a SIGTERM during a long load still ends in a saved pass.
