@@ -315,3 +315,44 @@ fn light_sampling_overrides_by_type_and_by_name() {
         "{err:#}"
     );
 }
+
+/// A cancelled token stops its render after the first pass; the token belongs to the settings
+/// (not to the process), so a render with a fresh one runs all its samples — bit-identically
+/// to an uncancelled render of the same samples, on the shared pool.
+#[test]
+fn a_cancel_token_stops_only_its_own_render() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = Scene::load(&root.join("scenes/cornell.toml"), &LoadOptions::default()).unwrap();
+    let settings = RenderSettings {
+        spp: 8,
+        pass_spp: 1,
+        threads: 2,
+        ..Default::default()
+    };
+    let cancelled = settings.clone();
+    assert!(!cancelled.cancel.cancel(), "a fresh token is not cancelled");
+    let stopped = render(&scene, &cancelled).unwrap();
+    assert!(stopped.interrupted);
+    assert_eq!(stopped.spp, 1, "stopped after the first pass");
+    let fresh = RenderSettings {
+        cancel: Default::default(),
+        ..settings.clone()
+    };
+    let full = render(&scene, &fresh).unwrap();
+    assert!(!full.interrupted);
+    assert_eq!(full.spp, 8);
+    let again = render(
+        &scene,
+        &RenderSettings {
+            spp: 1,
+            cancel: Default::default(),
+            ..settings
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        again.film.image(),
+        stopped.film.image(),
+        "one pass, same samples"
+    );
+}
