@@ -40,7 +40,14 @@ impl OutputArgs {
 
 /// A render's arguments, resolved.
 pub struct HiArgs {
-    pub low: RenderArgs,
+    /// The flags as parsed: read only here, by the resolving methods.
+    low: RenderArgs,
+    /// The scene file.
+    pub scene: PathBuf,
+    /// `--seed`, over the scene's.
+    pub seed: Option<u64>,
+    /// `-v`: log the load.
+    pub verbose: bool,
     /// `luz reference`: MIS forced, a disjoint seed stream, the noise floor recorded.
     pub reference: bool,
     pub load: LoadOptions,
@@ -55,6 +62,8 @@ pub struct OutputPlan {
     pub preview: Preview,
     /// Every file the scene read, which no output may replace.
     pub inputs: Vec<PathBuf>,
+    /// `--error-map`: also `OUTPUT.error.png`.
+    pub error_map: bool,
     /// The part machinery (`--part`, `--checkpoint`, `--resume`), when used.
     pub parts: Option<PartPlan>,
 }
@@ -68,6 +77,8 @@ pub struct PartPlan {
     pub state: PathBuf,
     /// Write the state every so many seconds (and at the end).
     pub checkpoint: Option<f64>,
+    /// `--resume`: the checkpoint (or incomplete part file) to continue.
+    pub resume: Option<PathBuf>,
 }
 
 impl HiArgs {
@@ -83,6 +94,9 @@ impl HiArgs {
         }
         Ok(HiArgs {
             load: load_options(&low),
+            scene: low.scene.clone(),
+            seed: low.seed,
+            verbose: low.verbose,
             low,
             reference,
             target,
@@ -114,29 +128,49 @@ impl HiArgs {
         }
         let mut inputs = scene.files.clone();
         inputs.push(a.scene.clone());
-        let parts =
-            (a.part.is_some() || a.checkpoint.is_some() || a.resume.is_some()).then(|| PartPlan {
-                index: a.part.unwrap_or(PartIndex { index: 0, count: 1 }),
-                split: if a.part.is_some() {
-                    a.split
-                } else {
-                    Split::Samples
-                },
-                is_part: a.part.is_some(),
-                state: if a.part.is_some() {
-                    out.clone()
-                } else {
-                    let mut name = out.file_stem().unwrap_or_default().to_os_string();
-                    name.push(".checkpoint.exr");
-                    out.with_file_name(name)
-                },
-                checkpoint: a.checkpoint,
-            });
+        let parts = if a.part.is_some() || a.checkpoint.is_some() || a.resume.is_some() {
+            Some(self.part_plan(scene, &out)?)
+        } else {
+            None
+        };
         Ok(OutputPlan {
             preview: a.outputs.preview(seed)?,
             out,
             inputs,
+            error_map: a.outputs.error_map,
             parts,
+        })
+    }
+
+    /// The part machinery's plan, its flags checked: `--part`, `--checkpoint`, `--resume`.
+    fn part_plan(&self, scene: &Scene, out: &Path) -> Result<PartPlan> {
+        let a = &self.low;
+        let is_part = a.part.is_some();
+        if is_part && a.spp.or(scene.spp).is_none() && a.time.is_some() {
+            bail!("--part needs a sample count (--spp or the scene's film.spp), not only --time");
+        }
+        if a.crop.is_some() {
+            bail!("--crop cannot be combined with --part, --checkpoint or --resume");
+        }
+        if let Some(s) = a.checkpoint
+            && (s.is_nan() || s < 0.0)
+        {
+            bail!("--checkpoint takes a number of seconds ≥ 0, got {s}");
+        }
+        let state = if is_part {
+            out.to_path_buf()
+        } else {
+            let mut name = out.file_stem().unwrap_or_default().to_os_string();
+            name.push(".checkpoint.exr");
+            out.with_file_name(name)
+        };
+        Ok(PartPlan {
+            index: a.part.unwrap_or(PartIndex { index: 0, count: 1 }),
+            split: if is_part { a.split } else { Split::Samples },
+            is_part,
+            state,
+            checkpoint: a.checkpoint,
+            resume: a.resume.clone(),
         })
     }
 
@@ -146,7 +180,7 @@ impl HiArgs {
         ImageMeta {
             seed: settings.seed,
             sampler: Some(settings.integrator.sampler),
-            scene: Some(self.low.scene.clone()),
+            scene: Some(self.scene.clone()),
             ..Default::default()
         }
     }

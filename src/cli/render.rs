@@ -1,7 +1,7 @@
 //! `luz render` and `luz reference`: load, render (whole, to a target error, or through the
 //! part machinery: parts, checkpoints, resume) and write through the one image writer.
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 
 use luz::film::Film;
 use luz::output::ImageMeta;
@@ -24,8 +24,8 @@ pub fn render_cmd(hi: HiArgs) -> Result<i32> {
     // Before the load, so that a SIGTERM during a long load still ends in a saved pass.
     signals::install(&hi.cancel)?;
     let t0 = std::time::Instant::now();
-    let scene = Scene::load(&hi.low.scene, &hi.load)?;
-    if hi.low.verbose {
+    let scene = Scene::load(&hi.scene, &hi.load)?;
+    if hi.verbose {
         log_load(&hi, &scene, t0.elapsed().as_secs_f64());
     }
     let settings = hi.settings(&scene);
@@ -35,7 +35,7 @@ pub fn render_cmd(hi: HiArgs) -> Result<i32> {
         return part_cmd(&hi, &scene, settings, &plan, p);
     }
     let mut targets = vec![plan.out.clone()];
-    if hi.low.outputs.error_map {
+    if plan.error_map {
         targets.push(outputs::error_map_path(&plan.out));
     }
     hi.check_outputs(&plan.inputs, &targets)?;
@@ -62,9 +62,9 @@ pub fn render_cmd(hi: HiArgs) -> Result<i32> {
     meta.seconds = Some(result.seconds);
     meta.nonfinite = result.film.nonfinite;
     if hi.reference {
-        reference_metadata(&mut meta, hi.low.seed.or(scene.seed), &scene, &result.film);
+        reference_metadata(&mut meta, hi.seed.or(scene.seed), &scene, &result.film);
     }
-    let error_map = hi.low.outputs.error_map;
+    let error_map = plan.error_map;
     let m = meta.metadata();
     outputs::write_render(
         &plan.out,
@@ -107,7 +107,7 @@ fn log_load(hi: &HiArgs, scene: &Scene, load_s: f64) {
     let st = &scene.stats;
     eprintln!(
         "luz: loaded {} in {load_s:.3} s (parse {:.3} s, BVH build {:.3} s): {} meshes, {} instances ({} triangles, {} stored), {} spheres, lights {:?}, images {:?}",
-        hi.low.scene.display(),
+        hi.scene.display(),
         st.parse_s,
         st.build_s,
         p.meshes,
@@ -143,18 +143,6 @@ fn part_cmd(
     plan: &OutputPlan,
     p: &PartPlan,
 ) -> Result<i32> {
-    let a = &hi.low;
-    if p.is_part && a.spp.or(scene.spp).is_none() && a.time.is_some() {
-        bail!("--part needs a sample count (--spp or the scene's film.spp), not only --time");
-    }
-    if a.crop.is_some() {
-        bail!("--crop cannot be combined with --part, --checkpoint or --resume");
-    }
-    if let Some(s) = p.checkpoint
-        && (s.is_nan() || s < 0.0)
-    {
-        bail!("--checkpoint takes a number of seconds ≥ 0, got {s}");
-    }
     let hash = parts::scene_hash(scene, &hi.load);
     let (w, h) = (scene.camera.width, scene.camera.height);
     let meta = PartMeta::plan(p.index, p.split, hash, settings.seed, settings.spp, w, h)?;
@@ -168,7 +156,7 @@ fn part_cmd(
         (true, None) => Some((f64::INFINITY, p.state.clone())),
         (false, None) => None,
     };
-    let resume = match &a.resume {
+    let resume = match &p.resume {
         Some(f) => Some(parts::read_part(f)?),
         None => None,
     };
@@ -214,7 +202,7 @@ fn part_cmd(
         image.spp = m.spp_done;
         image.seconds = Some(secs);
         image.nonfinite = m.nonfinite;
-        let error_map = a.outputs.error_map;
+        let error_map = plan.error_map;
         let meta = image.metadata();
         outputs::write_render(
             &plan.out,
