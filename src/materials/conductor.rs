@@ -89,7 +89,10 @@ impl Desc {
         Ok(match (&self.metal, self.eta, self.k, self.specular) {
             (Some(m), None, None, None) => {
                 ConductorFresnel::metal(Metal::from_name(m).ok_or_else(|| {
-                    anyhow!("unknown metal `{m}` (known: gold, silver, copper, aluminium)")
+                    anyhow!(
+                        "unknown metal `{m}` (known: {})",
+                        crate::settings::names::<Metal>()
+                    )
                 })?)
             }
             (None, Some(e), Some(k), None) => {
@@ -123,23 +126,22 @@ impl BuildMaterial for Desc {
 }
 
 /// Named metals with RGB complex IOR (η, k).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Metal {
+    #[value(alias = "au")]
     Gold,
+    #[value(alias = "ag")]
     Silver,
+    #[value(alias = "cu")]
     Copper,
+    #[value(aliases = ["aluminum", "al"])]
     Aluminium,
 }
 
 impl Metal {
+    /// The metal `name` (or its symbol) names, in any case.
     pub fn from_name(name: &str) -> Option<Metal> {
-        Some(match name.to_ascii_lowercase().as_str() {
-            "gold" | "au" => Metal::Gold,
-            "silver" | "ag" => Metal::Silver,
-            "copper" | "cu" => Metal::Copper,
-            "aluminium" | "aluminum" | "al" => Metal::Aluminium,
-            _ => return None,
-        })
+        <Metal as clap::ValueEnum>::from_str(name, true).ok()
     }
 
     /// (η, k) per RGB channel.
@@ -277,5 +279,28 @@ impl Conductor {
         // f and pdf from the same code as eval/pdf, so sample and pdf agree exactly.
         let wi = mirror(wi.normalize());
         BsdfSample::new(wi, self.eval(wo, wi), self.pdf(wo, wi))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Metal;
+
+    /// Names and symbols, in any case (the scene file and Mitsuba's XML alike).
+    #[test]
+    fn metals_by_name_and_symbol() {
+        for (n, m) in [
+            ("gold", Metal::Gold),
+            ("AU", Metal::Gold),
+            ("Silver", Metal::Silver),
+            ("ag", Metal::Silver),
+            ("cu", Metal::Copper),
+            ("aluminium", Metal::Aluminium),
+            ("Aluminum", Metal::Aluminium),
+            ("al", Metal::Aluminium),
+        ] {
+            assert_eq!(Metal::from_name(n), Some(m), "{n}");
+        }
+        assert_eq!(Metal::from_name("brass"), None);
     }
 }
