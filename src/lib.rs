@@ -3,7 +3,7 @@
 //! The pipeline, in the order a render runs through it:
 //! scene loading ([`scene`]) → acceleration ([`accel`]: Embree, and obvhs for checks) →
 //! lights ([`lights`]) → integrator ([`integrator`]) → film and output ([`film`]) → CLI
-//! (`src/main.rs`). [`mitsuba`] reads Mitsuba 3 XML scenes into the same scene.
+//! (`src/cli`). [`mitsuba`] reads Mitsuba 3 XML scenes into the same scene.
 
 // `unsafe` is allowed only in the modules that need it (FFI, libc, memory mapping), each of
 // which opts in with `#[allow(unsafe_code)]`.
@@ -25,6 +25,7 @@ pub mod output;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod settings;
 pub mod sky;
 #[allow(unsafe_code)] // libc
 pub mod sys;

@@ -76,7 +76,7 @@ use crate::image::{
 };
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
 use crate::sampling::{Bilinear2D, Distribution2D};
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use glam::Mat4;
 use serde::{Deserialize, Serialize};
 
@@ -96,15 +96,15 @@ pub struct Desc {
     /// Rotation from the map's frame to the world (only rotations are meaningful).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
-    /// `importance` (default), `cosine` or `uniform`.
+    /// `importance` (default), `warp`, `compensated`, `table`, `cosine` or `uniform`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub sampling: Option<String>,
+    pub sampling: Option<EnvmapSampling>,
     /// Importance-table resolution (0: min(w, 512) × min(h, 256)).
     #[serde(default)]
     pub table: [u32; 2],
     /// `luz` (default) or `mitsuba` (see [`RowPlacement`]).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub texel_placement: Option<String>,
+    pub texel_placement: Option<TexelPlacement>,
 }
 
 fn default_scale() -> f32 {
@@ -121,13 +121,8 @@ impl BuildLight for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, name: &str) -> Result<Light> {
-        let n = cx.sampling(name, "envmap", &self.sampling);
-        let n = n.as_deref().unwrap_or("importance");
-        let sampling = EnvSampling::from_name(n, cx.bsdf_mis).ok_or_else(|| {
-            anyhow!(
-                "envmap sampling `{n}` is not one of importance, warp, compensated, table, cosine, uniform"
-            )
-        })?;
+        let choice = cx.sampling(name, "envmap", self.sampling)?;
+        let sampling = choice.unwrap_or_default().resolve(cx.bsdf_mis);
         checks::non_negative("scale", self.scale)?;
         transform::check(&self.transform, "transform")?;
         self.check_table()?;
@@ -139,10 +134,9 @@ impl BuildLight for Desc {
         }
         let system = cx.image_system()?;
         let path = cx.open(&self.file);
-        let rows = match self.texel_placement.as_deref() {
-            None | Some("luz") => RowPlacement::Centres,
-            Some("mitsuba") => RowPlacement::Poles,
-            Some(p) => bail!("field `texel_placement`: `{p}` is not luz or mitsuba"),
+        let rows = match self.texel_placement.unwrap_or_default() {
+            TexelPlacement::Luz => RowPlacement::Centres,
+            TexelPlacement::Mitsuba => RowPlacement::Poles,
         };
         let table = EnvTable {
             width: self.table[0] as usize,
@@ -170,6 +164,36 @@ impl Desc {
     }
 }
 
+/// An environment light's `sampling`, as the scene names it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum EnvmapSampling {
+    /// `warp`, or `compensated` when BSDF samples are combined by MIS.
+    #[default]
+    Importance,
+    Warp,
+    Compensated,
+    Table,
+    Cosine,
+    Uniform,
+}
+
+impl EnvmapSampling {
+    /// The strategy this name selects; `importance` resolves by whether BSDF samples are
+    /// combined with light samples by MIS.
+    pub fn resolve(self, bsdf_mis: bool) -> EnvSampling {
+        match self {
+            EnvmapSampling::Uniform => EnvSampling::Uniform,
+            EnvmapSampling::Cosine => EnvSampling::Cosine,
+            EnvmapSampling::Table => EnvSampling::Table,
+            EnvmapSampling::Warp => EnvSampling::Importance,
+            EnvmapSampling::Compensated => EnvSampling::Compensated,
+            EnvmapSampling::Importance if bsdf_mis => EnvSampling::Compensated,
+            EnvmapSampling::Importance => EnvSampling::Importance,
+        }
+    }
+}
+
 /// Sampling strategy of an environment light (scene names above).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum EnvSampling {
@@ -185,20 +209,6 @@ pub enum EnvSampling {
 }
 
 impl EnvSampling {
-    /// The strategy a scene name selects; `importance` resolves by whether BSDF samples are
-    /// combined with light samples by MIS.
-    pub fn from_name(name: &str, bsdf_mis: bool) -> Option<Self> {
-        match name {
-            "uniform" => Some(EnvSampling::Uniform),
-            "cosine" => Some(EnvSampling::Cosine),
-            "table" => Some(EnvSampling::Table),
-            "warp" => Some(EnvSampling::Importance),
-            "compensated" => Some(EnvSampling::Compensated),
-            "importance" if bsdf_mis => Some(EnvSampling::Compensated),
-            "importance" => Some(EnvSampling::Importance),
-            _ => None,
-        }
-    }
     pub fn name(self) -> &'static str {
         match self {
             EnvSampling::Uniform => "uniform",
@@ -226,6 +236,17 @@ pub enum TableBound {
     /// filtering (a hot texel's neighbours get density 0). Only for the test suite's power
     /// checks.
     RawTexels,
+}
+
+/// An environment map's `texel_placement`, as the scene names its [`RowPlacement`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TexelPlacement {
+    /// [`RowPlacement::Centres`].
+    #[default]
+    Luz,
+    /// [`RowPlacement::Poles`].
+    Mitsuba,
 }
 
 /// Where the image's rows sit in v.

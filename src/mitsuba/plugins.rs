@@ -16,6 +16,7 @@
 //! (continue with probability min(max β, 0.95)); both rules are unbiased, so the expected
 //! image is unchanged.
 
+use crate::settings::IntegratorKind;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Debug;
 use std::path::{Path, PathBuf};
@@ -30,7 +31,9 @@ use crate::lights::area::EmitterDesc;
 use crate::lights::{self, LightDesc};
 use crate::materials::mi_microfacet::MicrofacetKind;
 use crate::materials::roughconductor::RoughnessDesc;
-use crate::materials::textures::{BitmapDesc, CheckerboardDesc, WrapMode, identity_uv};
+use crate::materials::textures::{
+    BitmapDesc, CheckerboardDesc, TextureFilter, WrapMode, identity_uv,
+};
 use crate::materials::{self, ColorDesc, MaterialDesc};
 use crate::scene::schema::{
     CameraDesc, FilmDesc, FilterDesc, RenderDesc, SceneFile, ShapeDesc, TransformOp,
@@ -175,15 +178,16 @@ fn plant_camera(c: &mut CameraDesc, plant: Plant) {
 fn render_desc(kind: MiIntegrator, max_depth: i64, rr_depth: i64, sampler: &str) -> RenderDesc {
     let (integrator, max_depth) = match kind {
         // luz's `direct` is one bounce whatever `max_depth` says.
-        MiIntegrator::Direct => ("direct", None),
-        MiIntegrator::Path if max_depth < 0 => ("path", Some(u32::MAX)),
-        MiIntegrator::Path => ("path", Some((max_depth.max(1) - 1) as u32)),
+        MiIntegrator::Direct => (IntegratorKind::Direct, None),
+        MiIntegrator::Path if max_depth < 0 => (IntegratorKind::Path, Some(u32::MAX)),
+        MiIntegrator::Path => (IntegratorKind::Path, Some((max_depth.max(1) - 1) as u32)),
     };
     RenderDesc {
-        integrator: Some(integrator.into()),
+        integrator: Some(integrator),
         max_depth,
         rr_depth: Some((rr_depth.max(1) - 1) as u32),
-        sampler: Some(sampler.into()),
+        // luz's own sampler names (`independent`, `sobol`), from `sensor`.
+        sampler: <crate::sampling::SamplerKind as clap::ValueEnum>::from_str(sampler, false).ok(),
         ..Default::default()
     }
 }
@@ -395,23 +399,14 @@ impl Cx<'_> {
             .ok_or_else(|| anyhow!("{}: bitmap needs `filename`", t.loc))?;
         let file = self.resolve(t, &t.loc, &name)?;
         let raw = t.bool_or("raw", false)?;
-        let filter = t.string("filter_type")?;
-        if let Some(f) = filter
-            .as_deref()
-            .filter(|f| !matches!(*f, "bilinear" | "nearest"))
-        {
-            bail!(
-                "{}: bitmap: `filter_type` = `{f}` is not bilinear or nearest",
-                t.loc
-            );
-        }
-        let wrap = t.string("wrap_mode")?;
-        if let Some(w) = wrap.as_deref().filter(|w| WrapMode::from_name(w).is_none()) {
-            bail!(
-                "{}: bitmap: `wrap_mode` = `{w}` is not repeat, mirror or clamp",
-                t.loc
-            );
-        }
+        let filter = t
+            .string("filter_type")?
+            .map(|f| parse_choice::<TextureFilter>(&f, "filter_type", &t.loc))
+            .transpose()?;
+        let wrap = t
+            .string("wrap_mode")?
+            .map(|w| parse_choice::<WrapMode>(&w, "wrap_mode", &t.loc))
+            .transpose()?;
         Ok(ColorDesc::Bitmap(BitmapDesc {
             bitmap: file,
             filter,
@@ -482,9 +477,10 @@ impl Cx<'_> {
             None => MicrofacetKind::Beckmann,
             Some(d) => MicrofacetKind::from_name(&d).ok_or_else(|| {
                 anyhow!(
-                    "{}: {}: `distribution` = `{d}` is not beckmann or ggx",
+                    "{}: {}: `distribution` = `{d}` is not one of {}",
                     obj.loc,
-                    obj.what()
+                    obj.what(),
+                    crate::settings::names::<MicrofacetKind>()
                 )
             })?,
         };
@@ -532,7 +528,7 @@ impl Cx<'_> {
                 ),
             };
         Ok(RoughnessDesc {
-            distribution: Some(kind_name(kind).into()),
+            distribution: Some(kind),
             alpha,
             alpha_u,
             alpha_v,
@@ -813,7 +809,7 @@ impl Cx<'_> {
         } else {
             radius
         };
-        c.kind = Some("thinlens".into());
+        c.kind = Some(crate::scene::schema::CameraType::Thinlens);
         c.aperture_radius = Some(radius as f32);
         c.focus_distance = Some(focus as f32);
         Ok(c)
@@ -1230,7 +1226,7 @@ impl Cx<'_> {
             transform: matrix_op(&to_world),
             sampling: None,
             table: [0, 0],
-            texel_placement: Some("mitsuba".into()),
+            texel_placement: Some(crate::lights::envmap::TexelPlacement::Mitsuba),
         }))
     }
 }
@@ -1311,16 +1307,9 @@ fn orthographic_desc(m: &DMat4, resolution: [u32; 2], clip: [f64; 2]) -> Result<
     )
     .context("orthographic: to_world must be a look-at frame times a positive scale")?;
     c.fov = 40.0;
-    c.kind = Some("orthographic".into());
+    c.kind = Some(crate::scene::schema::CameraType::Orthographic);
     c.scale = Some([s[0] as f32, s[1] as f32]);
     Ok(c)
-}
-
-fn kind_name(k: MicrofacetKind) -> &'static str {
-    match k {
-        MicrofacetKind::Beckmann => "beckmann",
-        MicrofacetKind::Ggx => "ggx",
-    }
 }
 
 /// Mitsuba ships its IOR tables as `data/ior/*.spd`; here they are looked for in `ior/` (or
@@ -1482,4 +1471,19 @@ fn rfilter(rf: &Obj) -> Result<FilterDesc> {
         .radius();
     // Mitsuba takes any filter of radius ½ for its box (`is_box_filter`) and splats it as one.
     Ok(if radius == 0.5 { FilterDesc::Box } else { f })
+}
+
+/// A bitmap's choice named in the XML: the luz enum of the same name, or an error listing the
+/// names.
+fn parse_choice<T: clap::ValueEnum>(
+    v: &str,
+    field: &str,
+    loc: &impl std::fmt::Display,
+) -> Result<T> {
+    T::from_str(v, false).map_err(|_| {
+        anyhow!(
+            "{loc}: bitmap: `{field}` = `{v}` is not one of {}",
+            crate::settings::names::<T>()
+        )
+    })
 }

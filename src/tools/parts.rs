@@ -58,7 +58,7 @@ use glam::DVec3;
 
 use crate::film::Film;
 use crate::film::aov::{AovSums, Aovs};
-use crate::output::{self, Metadata, RgbImage};
+use crate::output::{self, ImageMeta, Metadata, RgbImage};
 use crate::render::target::{Target, render_to_target};
 use crate::render::{Control, Progress, RenderResult, RenderSettings, render_with};
 use crate::scene::{LoadOptions, Scene};
@@ -66,11 +66,13 @@ use crate::scene::{LoadOptions, Scene};
 pub const FORMAT: &str = "luz-part-1";
 
 /// The version of the scene hash: raised whenever what the hash covers changes. Version 1 (no
-/// `luz:hash_version` attribute) hashed the scene TOML and only some referenced files.
-pub const HASH_VERSION: u32 = 2;
+/// `luz:hash_version` attribute) hashed the scene TOML and only some referenced files; version
+/// 2 printed the resolved scene's choices as strings (`Some("mis")`), version 3 as the typed
+/// values they are now (`Some(Mis)`).
+pub const HASH_VERSION: u32 = 3;
 
 /// How the work of one render is divided among parts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Split {
     /// Disjoint ranges of sample indices, every pixel.
     #[default]
@@ -82,20 +84,18 @@ pub enum Split {
 impl FromStr for Split {
     type Err = anyhow::Error;
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "samples" => Ok(Split::Samples),
-            "tiles" => Ok(Split::Tiles),
-            _ => bail!("split mode `{s}` is neither `samples` nor `tiles`"),
-        }
+        <Split as clap::ValueEnum>::from_str(s, false).map_err(|_| {
+            anyhow!(
+                "split mode `{s}` is not one of {}",
+                crate::settings::names::<Split>()
+            )
+        })
     }
 }
 
 impl fmt::Display for Split {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Split::Samples => "samples",
-            Split::Tiles => "tiles",
-        })
+        f.write_str(&crate::settings::name(self))
     }
 }
 
@@ -317,6 +317,12 @@ const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
 /// Writes a part file atomically (temporary file, then rename).
 pub fn write_part(path: &Path, part: &Part) -> Result<()> {
+    write_part_with(path, part, &Metadata::new())
+}
+
+/// [`write_part`], with `extra` attributes besides the part's own (which win on a shared name:
+/// a part's `spp` is the whole render's, its samples done are `spp_done`).
+pub fn write_part_with(path: &Path, part: &Part, extra: &Metadata) -> Result<()> {
     use exr::meta::attribute::{AttributeValue, Text};
     use exr::prelude::*;
     let f = &part.film;
@@ -353,7 +359,9 @@ pub fn write_part(path: &Path, part: &Part) -> Result<()> {
     attrs.software_name = Some(Text::from(
         format!("luz {}", env!("CARGO_PKG_VERSION")).as_str(),
     ));
-    for (k, v) in part.meta.to_metadata() {
+    let mut meta = extra.clone();
+    meta.extend(part.meta.to_metadata());
+    for (k, v) in meta {
         attrs.other.insert(
             Text::from(format!("luz:{k}").as_str()),
             AttributeValue::Text(Text::from(v.as_str())),
@@ -622,6 +630,9 @@ pub struct PartJob<'a> {
     /// Stop at a target error (a whole render only: `meta` is part 0/1 and `spp` the
     /// target's ceiling).
     pub target: Option<Target>,
+    /// The final image's attributes, which every checkpoint carries too (with its own samples
+    /// done, seconds and non-finite count).
+    pub image: ImageMeta,
 }
 
 /// Renders (the rest of) a part; returns its accumulation and the render's statistics (of
@@ -634,7 +645,17 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
         checkpoint,
         resume,
         target,
+        image,
     } = job;
+    let extra = |spp: u32, seconds: f64, nonfinite: u64| {
+        ImageMeta {
+            spp,
+            seconds: Some(seconds),
+            nonfinite,
+            ..image.clone()
+        }
+        .metadata()
+    };
     if target.is_some() && meta.parts != 1 {
         bail!(
             "a target-error stop cannot be split into parts: an exact merge needs fixed sample ranges"
@@ -682,13 +703,11 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
     if done0 >= range {
         meta.spp_done = range;
         if let Some((_, path)) = &checkpoint {
-            write_part(
-                path,
-                &Part {
-                    meta: meta.clone(),
-                    film: start_film.clone(),
-                },
-            )?;
+            let part = Part {
+                meta: meta.clone(),
+                film: start_film.clone(),
+            };
+            write_part_with(path, &part, &extra(range, 0.0, meta.nonfinite))?;
         }
         return Ok((
             Part {
@@ -719,7 +738,8 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
             },
             film,
         };
-        if let Err(e) = write_part(path, &snapshot) {
+        let m = &snapshot.meta;
+        if let Err(e) = write_part_with(path, &snapshot, &extra(total, p.seconds, m.nonfinite)) {
             error = Some(e);
             return Control::Stop;
         }
@@ -752,7 +772,8 @@ pub fn render_part(job: PartJob) -> Result<(Part, Option<RenderResult>)> {
     meta.nonfinite = film.nonfinite;
     let part = Part { meta, film };
     if let Some((_, path)) = &checkpoint {
-        write_part(path, &part)?;
+        let m = &part.meta;
+        write_part_with(path, &part, &extra(m.spp_done, result.seconds, m.nonfinite))?;
     }
     Ok((part, Some(result)))
 }
@@ -784,7 +805,7 @@ pub fn scene_hash(scene: &Scene, opts: &LoadOptions) -> u64 {
     h.field(format!("luz scene hash {HASH_VERSION}").as_bytes());
     h.field(scene.resolved.as_bytes());
     for ls in &opts.light_sampling {
-        h.field(ls.as_bytes());
+        h.field(ls.to_string().as_bytes());
     }
     for f in &scene.files {
         match std::fs::read(f) {
