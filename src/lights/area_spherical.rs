@@ -13,7 +13,9 @@
 //! square through the inverse maps, so it returns exactly the density `sample_li` draws from
 //! (pmf of the triangle × bilinear density × 1/Ω).
 
+use clap::ValueEnum;
 use glam::{DVec2, DVec3, Vec2, Vec3};
+use serde::{Deserialize, Serialize};
 
 use super::{AreaLight, EmitterHit, LightSample, LightSampleContext, PointDensity};
 use crate::geometry::TriangleBuffers;
@@ -23,17 +25,7 @@ use crate::sampling::spherical::{
 };
 
 /// How an area light picks its points (`sampling` in the scene, `--light-sampling`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum AreaSampling {
     /// Uniform in area (p(ω) = d²/(A |cos θo|)).

@@ -33,6 +33,7 @@
 //! falls back to `uniform` (as does [`LineLight::pdf_t`]). A point on the segment itself gets
 //! no sample. Power: Φ = I·length·4π.
 
+use clap::ValueEnum;
 use glam::{DVec3, Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -88,17 +89,7 @@ impl BuildLight for Desc {
 
 /// How [`LineLight::sample_li`] picks points on the segment.
 /// Deserialises from its scene name (`serde(rename_all = "snake_case")`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum LineSampling {
     /// Uniform in length (scene name `"uniform"`).

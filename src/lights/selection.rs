@@ -5,24 +5,16 @@
 //! at every shading point). The probability of the choice is part of every pdf the
 //! integrator uses, for sampling and for MIS weights alike.
 
+use clap::ValueEnum;
 use glam::Vec2;
+use serde::{Deserialize, Serialize};
 
 use super::bvh::LightBvh;
 use super::{Light, LightSampleContext};
 use crate::sampling::AliasTable;
 
 /// `render.light_selection`, `--light-selection`.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Selection {
     /// Every light equally.

@@ -33,7 +33,9 @@
 //!
 //! Power: Φ = π·L·A = 4π²r²·L (one-sided diffuse emission).
 
+use clap::ValueEnum;
 use glam::{DVec3, Vec2, Vec3};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI as PI64;
 
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
@@ -48,17 +50,7 @@ pub const INSIDE_MARGIN: f64 = 1e-4;
 
 /// How [`SphereLight::sample_li`] picks points.
 /// Deserialises from its scene name (`serde(rename_all = "snake_case")`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "snake_case")]
 #[value(rename_all = "snake_case")]
 pub enum SphereSampling {

@@ -8,6 +8,8 @@
 //!
 //! All directions are in the local shading frame (normal +z).
 
+use clap::ValueEnum;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI as PI64;
 
 use glam::{Vec2, Vec3};
@@ -16,17 +18,7 @@ use pxfm::{f_erf as erf, f_erfinv as erf_inv};
 use crate::sampling::warp::concentric_disk;
 
 /// A rough material's `distribution`.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum MicrofacetKind {
     #[default]

@@ -16,19 +16,11 @@ use crate::film::Film;
 use crate::geometry::{Rgb, luminance};
 use crate::output::RgbImage;
 use crate::sampling::rng::hash;
+use clap::ValueEnum;
+use serde::{Deserialize, Serialize};
 
 /// The tone curve of the preview.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Tonemap {
     #[default]

@@ -28,22 +28,14 @@
 //! The independent sampler draws exactly today's stream in today's order (it ignores
 //! [`Sampler::start_bounce`]), so its images are unchanged bit for bit.
 
+use clap::ValueEnum;
 use glam::Vec2;
+use serde::{Deserialize, Serialize};
 
 use super::rng::{SampleStream, hash, mix64};
 
 /// Which numbers a render's samples use (`render.sampler`, `--sampler`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum SamplerKind {
     /// Independent uniform numbers from a counter-based hash.
