@@ -16,61 +16,11 @@ fn sampler_override(sampler: &str) -> String {
 }
 
 /// Floor, a plastic sphere and a diffuse box-ish sphere; the light is appended per case.
-const STAGE: &str = r#"
-[camera]
-from = [0.0, 1.5, 4.0]
-to = [0.0, 0.5, 0.0]
-fov = 45
-resolution = [24, 18]
+const STAGE: &str = include_str!("scenes/integrators_stage.toml");
 
-[materials.floor]
-type = "diffuse"
-reflectance = [0.6, 0.6, 0.6]
+const AREA: &str = include_str!("scenes/integrators_area.toml");
 
-[materials.glossy]
-type = "plastic"
-reflectance = [0.6, 0.3, 0.2]
-roughness = 0.3
-
-[materials.metal]
-type = "conductor"
-specular = [0.9, 0.9, 0.9]
-roughness = 0.4
-
-[[shapes]]
-type = "quad"
-vertices = [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]]
-material = "floor"
-
-[[shapes]]
-type = "sphere"
-center = [-0.6, 0.5, 0.0]
-radius = 0.5
-material = "glossy"
-
-[[shapes]]
-type = "sphere"
-center = [0.7, 0.4, 0.3]
-radius = 0.4
-material = "metal"
-"#;
-
-const AREA: &str = r#"
-[[shapes]]
-type = "quad"
-vertices = [[-0.5, 2.0, -0.5], [0.5, 2.0, -0.5], [0.5, 2.0, 0.5], [-0.5, 2.0, 0.5]]
-[shapes.emitter]
-emission = [6.0, 6.0, 6.0]
-"#;
-
-const SPHERE: &str = r#"
-[[shapes]]
-type = "sphere"
-center = [0.5, 2.0, 1.0]
-radius = 0.3
-[shapes.emitter]
-emission = [8.0, 8.0, 8.0]
-"#;
+const SPHERE: &str = include_str!("scenes/integrators_sphere.toml");
 
 fn env_light(sampling: &str) -> String {
     let sky = repo().join("scenes/textures/sky.exr");

@@ -74,44 +74,7 @@ fn cornell() -> String {
 
 /// A diffuse floor seen from above, and a mirror (Schlick F = 1) at 45° reflecting a
 /// coloured wall.
-const AOV_SCENE: &str = r#"
-[camera]
-from = [0.0, 0.0, 0.0]
-to = [0.0, 0.0, -1.0]
-fov = 30
-resolution = [9, 9]
-
-[film]
-jitter = false
-aovs = ["albedo", "normal", "depth"]
-
-[materials.mirror]
-type = "conductor"
-specular = [1.0, 1.0, 1.0]
-roughness = 0.0
-
-[materials.wall]
-type = "diffuse"
-reflectance = [0.2, 0.7, 0.3]
-
-# The mirror: the plane through (0, 0, -1) with normal (1, 0, 1)/√2, so the camera's axis
-# reflects to −x.
-[[shapes]]
-type = "quad"
-vertices = [[-1, -1, -2], [-1, 1, -2], [1, 1, 0], [1, -1, 0]]
-material = "mirror"
-
-# The wall at x = −3, facing +x.
-[[shapes]]
-type = "quad"
-vertices = [[-3, -10, -10], [-3, -10, 10], [-3, 10, 10], [-3, 10, -10]]
-material = "wall"
-
-[[lights]]
-type = "point"
-position = [-1.0, 0.0, -1.0]
-intensity = [1.0, 1.0, 1.0]
-"#;
+const AOV_SCENE: &str = include_str!("scenes/outputs_aov_scene.toml");
 
 #[test]
 fn albedo_normal_and_depth_follow_specular_chains() {
@@ -211,26 +174,15 @@ fn aovs_keep_the_beauty_bit_identical_and_are_deterministic() {
     assert_eq!(a.sum, b.sum, "the beauty pass does not depend on the AOVs");
     assert_eq!(a.sum_sq, b.sum_sq);
     // Threads and pass size.
-    let c = render(
-        &with,
-        &RenderSettings {
-            threads: 1,
-            pass_spp: 1,
+    let run = |threads: usize, pass_spp: u32| {
+        let s = RenderSettings {
+            threads,
+            pass_spp,
             ..settings(&with, 5, 3)
-        },
-    )
-    .unwrap()
-    .film;
-    let d = render(
-        &with,
-        &RenderSettings {
-            threads: 2,
-            pass_spp: 3,
-            ..settings(&with, 5, 3)
-        },
-    )
-    .unwrap()
-    .film;
+        };
+        render(&with, &s).unwrap().film
+    };
+    let (c, d) = (run(1, 1), run(2, 3));
     assert_eq!(c.aov, d.aov);
     assert_eq!(b.aov, c.aov);
     // A crop holds exactly the whole render's pixels.
@@ -396,42 +348,7 @@ fn part_files_carry_the_layers_and_merge_them() {
 
 /// A diffuse plane under a sphere light, direct lighting, pixel centres only: every pixel's
 /// exact value is known (E = πL sin²α cosθ on the plane; L on the sphere).
-const SPHERE_OVER_PLANE: &str = r#"
-[camera]
-from = [0.0, 2.5, 2.5]
-to = [0.0, 0.0, 0.0]
-fov = 50
-resolution = [32, 32]
-
-[film]
-jitter = false
-
-[render]
-integrator = "direct"
-strategy = "light"
-
-[materials.floor]
-type = "diffuse"
-reflectance = [0.8, 0.8, 0.8]
-
-[materials.black]
-type = "diffuse"
-reflectance = [0.0, 0.0, 0.0]
-
-[[shapes]]
-type = "quad"
-vertices = [[-20, 0, -20], [-20, 0, 20], [20, 0, 20], [20, 0, -20]]
-material = "floor"
-
-[[shapes]]
-type = "sphere"
-center = [0.0, 0.6, 0.0]
-radius = 0.5
-material = "black"
-[shapes.emitter]
-emission = [4.0, 4.0, 4.0]
-sampling = "solid_angle"
-"#;
+const SPHERE_OVER_PLANE: &str = include_str!("scenes/outputs_sphere_over_plane.toml");
 
 const L: f64 = 4.0;
 const RHO: f64 = 0.8;
@@ -667,30 +584,17 @@ fn cli_target_stop_records_the_estimate_and_resumes_to_the_same_stop() {
     assert_eq!(channel(&a, "depth.Z"), channel(&b, "depth.Z"));
     assert_eq!(channel(&b, "samples")[0], spp as f32);
     // Refused with --part, and with a bad value.
-    fails_with(
-        &[
-            "render",
-            &sc,
-            "-o",
-            &s(&dir.join("p.exr")),
-            "--target-relmse",
-            "1e-3",
-            "--part",
-            "0/2",
-        ],
+    let p = s(&dir.join("p.exr"));
+    let target = |extra: &[&str], needle: &str| {
+        let mut args = vec!["render", &sc, "-o", &p, "--target-relmse"];
+        args.extend_from_slice(extra);
+        fails_with(&args, needle);
+    };
+    target(
+        &["1e-3", "--part", "0/2"],
         "--target-relmse cannot be combined with --part",
     );
-    fails_with(
-        &[
-            "render",
-            &sc,
-            "-o",
-            &s(&dir.join("p.exr")),
-            "--target-relmse",
-            "0",
-        ],
-        "positive",
-    );
+    target(&["0"], "positive");
 }
 
 #[test]

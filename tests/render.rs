@@ -20,30 +20,7 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-const PLANE: &str = r#"
-[camera]
-from = [0.3, 4.0, 2.5]
-to = [0.0, 0.0, 0.0]
-fov = 60
-resolution = [48, 32]
-
-[film]
-jitter = false
-
-[materials.grey]
-type = "diffuse"
-reflectance = [0.5, 0.25, 0.8]
-
-[[shapes]]
-type = "quad"
-material = "grey"
-transform = [{ rotate = { axis = [1, 0, 0], angle = -90 } }, { scale = 20 }]
-
-[[lights]]
-type = "point"
-position = [0.5, 1.5, -0.25]
-intensity = [10.0, 20.0, 30.0]
-"#;
+const PLANE: &str = include_str!("scenes/render_plane.toml");
 
 #[test]
 fn point_light_on_a_diffuse_plane_matches_the_analytic_radiance() {

@@ -11,36 +11,7 @@ use luz::render::{Control, RenderSettings, render_with};
 /// Camera straight down at a diffuse plane (ρ = 0.5) under a sphere light (radius 0.5, centre
 /// 2 above the origin, L = 4): pixel centres only, so each pixel's exact value is
 /// ρ L sin²θmax cos α at its point.
-const PLANE: &str = r#"
-[camera]
-from = [0.0, 6.0, 0.0]
-to = [0.0, 0.0, 0.0]
-up = [0.0, 0.0, -1.0]
-fov = 30
-resolution = [16, 16]
-
-[film]
-jitter = false
-
-[render]
-integrator = "direct"
-
-[materials.plane]
-type = "diffuse"
-reflectance = [0.5, 0.5, 0.5]
-
-[[shapes]]
-type = "quad"
-vertices = [[-10, 0, -10], [-10, 0, 10], [10, 0, 10], [10, 0, -10]]
-material = "plane"
-
-[[shapes]]
-type = "sphere"
-center = [0.4, 2.0, 0.3]
-radius = 0.5
-[shapes.emitter]
-emission = [4.0, 4.0, 4.0]
-"#;
+const PLANE: &str = include_str!("scenes/sobol_plane.toml");
 
 const CENTER: DVec3 = DVec3::new(0.4, 2.0, 0.3);
 

@@ -6,38 +6,7 @@ mod common;
 use common::scenes::load_toml;
 use luz::render::{RenderSettings, next_pass_spp, render};
 
-const POINT_LIT: &str = r#"
-[camera]
-from = [0, 1, 3]
-to = [0, 0.3, 0]
-fov = 40
-resolution = [24, 16]
-
-[materials.white]
-type = "diffuse"
-reflectance = [0.7, 0.7, 0.7]
-
-[materials.shiny]
-type = "conductor"
-metal = "gold"
-roughness = 0.3
-
-[[shapes]]
-type = "quad"
-vertices = [[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]
-material = "white"
-
-[[shapes]]
-type = "sphere"
-center = [0.3, 0.4, 0]
-radius = 0.4
-material = "shiny"
-
-[[lights]]
-type = "point"
-position = [1, 3, 2]
-intensity = [8, 8, 8]
-"#;
+const POINT_LIT: &str = include_str!("scenes/speed_point_lit.toml");
 
 fn settings(spp: u32, pass_spp: u32, integrator: luz::integrator::PathSettings) -> RenderSettings {
     RenderSettings {
