@@ -64,16 +64,7 @@ pub fn render_cmd(hi: HiArgs) -> Result<i32> {
     if hi.reference {
         reference_metadata(&mut meta, hi.seed.or(scene.seed), &scene, &result.film);
     }
-    let error_map = plan.error_map;
-    let m = meta.metadata();
-    outputs::write_render(
-        &plan.out,
-        &result.film,
-        scene.aovs,
-        &m,
-        &plan.preview,
-        error_map,
-    )?;
+    write_planned(&plan, &result.film, scene.aovs, &meta)?;
     if result.film.nonfinite > 0 {
         eprintln!(
             "luz: warning: {} non-finite sample contributions were dropped as zero",
@@ -202,22 +193,24 @@ fn part_cmd(
         image.spp = m.spp_done;
         image.seconds = Some(secs);
         image.nonfinite = m.nonfinite;
-        let error_map = plan.error_map;
-        let meta = image.metadata();
-        outputs::write_render(
-            &plan.out,
-            &part.film,
-            m.aovs,
-            &meta,
-            &plan.preview,
-            error_map,
-        )?;
+        write_planned(plan, &part.film, m.aovs, &image)?;
     }
     // A part (or checkpointed render) short of its samples, stopped by a signal or `--time`,
     // exits 3 so that a dependent merge (Slurm `afterok`) does not start. A whole render that
     // met its `--target-relmse` is complete: its image is written.
     let done = m.complete() || (!p.is_part && target_met);
     Ok(if done { 0 } else { EXIT_STOPPED })
+}
+
+/// Writes the image `plan` names (with its preview and error map) from `film`.
+fn write_planned(
+    plan: &OutputPlan,
+    film: &Film,
+    aovs: luz::film::aov::Aovs,
+    meta: &ImageMeta,
+) -> Result<()> {
+    let m = meta.metadata();
+    outputs::write_render(&plan.out, film, aovs, &m, &plan.preview, plan.error_map)
 }
 
 /// Records how a reference was made and its noise floor.

@@ -1033,143 +1033,40 @@ pub fn mutants() -> Vec<Mutant> {
 }
 
 /// Broken samplers and densities that the χ² fit must reject.
+#[rustfmt::skip] // one mutant per row
 fn chi2_mutants() -> Vec<Mutant> {
     use Check::Chi2;
     vec![
-        mutant(
-            "sphere pdf × 1.05",
-            "sphere solid_angle, d = 3 r",
-            Chi2,
-            Mutation::PdfScale(1.05),
-        ),
-        mutant(
-            "naive f32 1 − cos θmax",
-            "sphere solid_angle, d = 10000 r",
-            Chi2,
-            naive_cone(),
-        ),
-        mutant(
-            "line angle pdf without h/r²",
-            "line angle, foot inside",
-            Chi2,
-            line_without_jacobian(),
-        ),
-        mutant(
-            "area pdf × 1.05",
-            "area quad, normal incidence",
-            Chi2,
-            Mutation::PdfScale(1.05),
-        ),
-        mutant(
-            "area uniform triangle choice",
-            "area unequal mesh, oblique",
-            Chi2,
-            uniform_triangle_choice(),
-        ),
-        mutant(
-            "rectangle pdf × 1.05",
-            "spherical rectangle, near, warped",
-            Chi2,
-            Mutation::PdfScale(1.05),
-        ),
-        mutant(
-            "rectangle pdf without the bilinear warp",
-            "spherical rectangle, tilted receiver",
-            Chi2,
-            pdf_without_warp(),
-        ),
-        mutant(
-            "triangle warp with swapped corners",
-            "spherical triangle, tilted receiver",
-            Chi2,
-            swapped_corners(),
-        ),
-        mutant(
-            "env pdf without sin θ",
-            "env warp, gradient, directions",
-            Chi2,
-            without_sin_theta(),
-        ),
-        mutant(
-            "warp without the half-texel shift",
-            "env warp, hot texel (chart 8×4)",
-            Chi2,
-            without_half_texel(),
-        ),
-        mutant(
-            "compensated samples, plain density",
-            "env compensated, gradient (chart 32×16)",
-            Chi2,
-            env_density(EnvSampling::Importance),
-        ),
-        mutant(
-            "plain samples, compensated density",
-            "env warp, gradient (chart 32×16)",
-            Chi2,
-            env_density(EnvSampling::Compensated),
-        ),
+        mutant("sphere pdf × 1.05", "sphere solid_angle, d = 3 r", Chi2, Mutation::PdfScale(1.05)),
+        mutant("naive f32 1 − cos θmax", "sphere solid_angle, d = 10000 r", Chi2, naive_cone()),
+        mutant("line angle pdf without h/r²", "line angle, foot inside", Chi2, line_without_jacobian()),
+        mutant("area pdf × 1.05", "area quad, normal incidence", Chi2, Mutation::PdfScale(1.05)),
+        mutant("area uniform triangle choice", "area unequal mesh, oblique", Chi2, uniform_triangle_choice()),
+        mutant("rectangle pdf × 1.05", "spherical rectangle, near, warped", Chi2, Mutation::PdfScale(1.05)),
+        mutant("rectangle pdf without the bilinear warp", "spherical rectangle, tilted receiver", Chi2, pdf_without_warp()),
+        mutant("triangle warp with swapped corners", "spherical triangle, tilted receiver", Chi2, swapped_corners()),
+        mutant("env pdf without sin θ", "env warp, gradient, directions", Chi2, without_sin_theta()),
+        mutant("warp without the half-texel shift", "env warp, hot texel (chart 8×4)", Chi2, without_half_texel()),
+        mutant("compensated samples, plain density", "env compensated, gradient (chart 32×16)", Chi2, env_density(EnvSampling::Importance)),
+        mutant("plain samples, compensated density", "env warp, gradient (chart 32×16)", Chi2, env_density(EnvSampling::Compensated)),
     ]
 }
 
 /// Densities that do not integrate to one, samples whose pdf or radiance is not the light's,
 /// and powers that are not the flux.
+#[rustfmt::skip] // one mutant per row
 fn normalisation_consistency_and_phi_mutants() -> Vec<Mutant> {
     use Check::*;
     vec![
-        mutant(
-            "area pdf × 1.05",
-            "area triangle, grazing",
-            Normalisation,
-            Mutation::PdfScale(1.05),
-        ),
-        mutant(
-            "table pdf × 1.001",
-            "env table, gradient (chart 32×16)",
-            Normalisation,
-            Mutation::PdfScale(1.001),
-        ),
-        mutant(
-            "line pdf × 1.001",
-            "line uniform, foot inside",
-            Normalisation,
-            Mutation::PdfScale(1.001),
-        ),
-        mutant(
-            "sphere pdf × 1.001",
-            "sphere solid_angle, d = 1.5 r",
-            Consistency,
-            Mutation::PdfScale(1.001),
-        ),
-        mutant(
-            "textured radiance × 1.01",
-            "area textured quad",
-            Consistency,
-            Mutation::RadianceScale(1.01),
-        ),
-        mutant(
-            "env radiance × 1.01",
-            "env compensated, gradient, directions",
-            Consistency,
-            Mutation::RadianceScale(1.01),
-        ),
-        mutant(
-            "spot Φ × 1.05",
-            "spot 30°, start 25°",
-            Phi,
-            Mutation::PhiScale(1.05),
-        ),
-        mutant(
-            "env Φ × 1.05",
-            "env warp, gradient (chart 32×16)",
-            Phi,
-            Mutation::PhiScale(1.05),
-        ),
-        mutant(
-            "area Φ × 1.02",
-            "area unequal mesh, oblique",
-            Phi,
-            Mutation::PhiScale(1.02),
-        ),
+        mutant("area pdf × 1.05", "area triangle, grazing", Normalisation, Mutation::PdfScale(1.05)),
+        mutant("table pdf × 1.001", "env table, gradient (chart 32×16)", Normalisation, Mutation::PdfScale(1.001)),
+        mutant("line pdf × 1.001", "line uniform, foot inside", Normalisation, Mutation::PdfScale(1.001)),
+        mutant("sphere pdf × 1.001", "sphere solid_angle, d = 1.5 r", Consistency, Mutation::PdfScale(1.001)),
+        mutant("textured radiance × 1.01", "area textured quad", Consistency, Mutation::RadianceScale(1.01)),
+        mutant("env radiance × 1.01", "env compensated, gradient, directions", Consistency, Mutation::RadianceScale(1.01)),
+        mutant("spot Φ × 1.05", "spot 30°, start 25°", Phi, Mutation::PhiScale(1.05)),
+        mutant("env Φ × 1.05", "env warp, gradient (chart 32×16)", Phi, Mutation::PhiScale(1.05)),
+        mutant("area Φ × 1.02", "area unequal mesh, oblique", Phi, Mutation::PhiScale(1.02)),
     ]
 }
 
