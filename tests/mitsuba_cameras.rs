@@ -1,6 +1,7 @@
 //! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
 //! perspective with a principal point; ply, rectangle and sphere shapes; every parameter off
-//! its default; the pixel-filter scenes `*_splat.xml` are judged in `tests/filters.rs`):
+//! its default; the pixel-filter scenes `*_splat.xml` and the sphere light `*_blocks.xml` are
+//! judged in `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1
 //! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
 //! skipped when absent), with a planted defect per camera that must fail; thread-count
@@ -12,7 +13,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 10] = [
+const SCENES: [&str; 11] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -23,6 +24,7 @@ const SCENES: [&str; 10] = [
     "test_shape_ply_path",
     "test_shape_rectangle_path",
     "test_shape_sphere_path",
+    "test_shape_sphere_emitter_blocks",
 ];
 
 fn here() -> PathBuf {

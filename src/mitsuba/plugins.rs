@@ -1012,14 +1012,6 @@ impl Cx<'_> {
         };
         let mut face_normals = kind != "sphere" && obj.bool_or("face_normals", false)?;
         let emitter = self.shape_emitter(obj)?;
-        if kind == "sphere" && emitter.is_some() {
-            // Measured: a small sphere light lit its surroundings about 7 % differently from
-            // Mitsuba 3.9.1 (the sphere itself and its UVs match); refused until that is found.
-            bail!(
-                "{}: an area emitter on a sphere is not supported yet",
-                obj.loc
-            );
-        }
         let material = match self.shape_bsdf(obj)? {
             // Mitsuba gives an emitting shape without a BSDF a black diffuse one (`shape.cpp`):
             // it emits and reflects nothing.
