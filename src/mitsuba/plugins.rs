@@ -63,6 +63,8 @@ pub enum Plant {
     RectangleFlip,
     /// Spheres parameterised as luz's (world axes, y up) instead of Mitsuba's.
     SphereLuzUv,
+    /// Every cube face's texture turned by 90°.
+    CubeUvTurn,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -246,6 +248,7 @@ impl Cx<'_> {
                     }
                     top.integrator = Some(self.integrator(obj)?);
                 }
+                "shape" if obj.plugin == "cube" => top.shapes.extend(self.cube(obj)?),
                 "shape" => top.shapes.push(self.shape(obj)?),
                 "emitter" => {
                     let name = obj
@@ -1065,6 +1068,7 @@ impl Cx<'_> {
             // which is luz's default quad.
             _ => ShapeDesc::Quad(shapes::quad::Desc {
                 vertices: None,
+                uvs: None,
                 material,
                 transform,
                 emitter,
@@ -1082,6 +1086,44 @@ impl Cx<'_> {
             })
         });
         name
+    }
+
+    /// Mitsuba's `cube` ([−1, 1]³, `cube.cpp`) as six luz quads: face s has the corners
+    /// `CUBE_CORNERS[s]`, uv (0, 1), (1, 1), (1, 0), (0, 0), and the triangles {0, 1, 2},
+    /// {0, 2, 3}, which are Mitsuba's with its diagonal (corner c sits at ±1 on each axis, bit k
+    /// of c choosing the sign of axis k).
+    fn cube(&mut self, obj: &Rc<Obj>) -> Result<Vec<ShapeDesc>> {
+        let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        let m = to_world.as_mat4();
+        if !m.is_finite() || m.determinant() == 0.0 {
+            bail!("{}: cube: `to_world` is singular or not finite", obj.loc);
+        }
+        if obj.bool_or("flip_normals", false)? {
+            bail!("{}: cube: `flip_normals` = true is not supported", obj.loc);
+        }
+        let emitter = self.shape_emitter(obj)?;
+        let material = match self.shape_bsdf(obj)? {
+            None if emitter.is_some() => Some(self.black_bsdf()),
+            m => m,
+        };
+        obj.finish()?;
+        let corner = |c: u32| [1, 2, 4].map(|bit| if c & bit != 0 { 1.0f32 } else { -1.0 });
+        Ok(CUBE_CORNERS
+            .iter()
+            .map(|face| {
+                ShapeDesc::Quad(shapes::quad::Desc {
+                    vertices: Some(face.map(corner)),
+                    uvs: Some(if self.plant == Plant::CubeUvTurn {
+                        [[1.0, 1.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]]
+                    } else {
+                        [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]
+                    }),
+                    material: material.clone(),
+                    transform: matrix_op(&to_world),
+                    emitter: emitter.clone(),
+                })
+            })
+            .collect())
     }
 
     /// A shape's BSDF (none: Mitsuba's default, diffuse 0.5, which is luz's default grey).
@@ -1479,3 +1521,13 @@ fn parse_choice<T: clap::ValueEnum>(
         )
     })
 }
+
+/// The corners of each face of Mitsuba's cube, in its vertex order (`cube.cpp`).
+const CUBE_CORNERS: [[u32; 4]; 6] = [
+    [1, 5, 4, 0],
+    [3, 2, 6, 7],
+    [1, 3, 7, 5],
+    [5, 7, 6, 4],
+    [4, 6, 2, 0],
+    [3, 1, 0, 2],
+];

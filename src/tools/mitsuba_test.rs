@@ -228,6 +228,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::PlyFlags => "PLY face_normals and flip_tex_coords negated".into(),
         Plant::RectangleFlip => "rectangle turned over".into(),
         Plant::SphereLuzUv => "sphere uv in luz's frame".into(),
+        Plant::CubeUvTurn => "cube faces' uv turned by 90°".into(),
     }
 }
 
@@ -248,6 +249,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_shape_ply_path", Plant::PlyFlags),
         ("test_shape_rectangle_path", Plant::RectangleFlip),
         ("test_shape_sphere_path", Plant::SphereLuzUv),
+        ("test_shape_cube_path", Plant::CubeUvTurn),
     ]
 }
 

@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
 
 use super::{BuildShape, Built, plan_mesh};
@@ -19,6 +19,9 @@ shape_desc! {
     {
         #[serde(skip_serializing_if = "Option::is_none")]
         pub vertices: Option<[[f32; 3]; 4]>,
+        /// Texture coordinates of the four vertices (default (0,0), (1,0), (1,1), (0,1)).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        pub uvs: Option<[[f32; 2]; 4]>,
     }
 }
 
@@ -40,12 +43,13 @@ impl BuildShape for Desc {
             .map(|p| m.transform_point3(Vec3::from(*p)).to_array())
             .collect();
         checks::positions(&format!("{what}: the quad (after the transforms)"), &pos)?;
-        let uvs: Arc<[Vec2]> = Arc::new([
-            Vec2::new(0.0, 0.0),
-            Vec2::new(1.0, 0.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(0.0, 1.0),
-        ]);
+        let t = self
+            .uvs
+            .unwrap_or([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        if t.iter().flatten().any(|c| !c.is_finite()) {
+            bail!("{what}: field `uvs` must be finite, got {t:?}");
+        }
+        let uvs: Arc<[Vec2]> = t.iter().map(|&c| Vec2::from(c)).collect();
         let tris = Arc::new(TriangleBuffers::new(pos, vec![[0, 1, 2], [0, 2, 3]])?);
         let mesh = Mesh {
             tris,
