@@ -65,6 +65,8 @@ pub enum Plant {
     SphereLuzUv,
     /// Every cube face's texture turned by 90°.
     CubeUvTurn,
+    /// `flip_normals` ignored.
+    FlipIgnored,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -993,9 +995,10 @@ impl Cx<'_> {
         if !m.is_finite() || m.determinant() == 0.0 {
             bail!("{}: {kind}: `to_world` is singular or not finite", obj.loc);
         }
-        if obj.bool_or("flip_normals", false)? {
+        let flip_normals = obj.bool_or("flip_normals", false)? && self.plant != Plant::FlipIgnored;
+        if flip_normals && kind == "sphere" {
             bail!(
-                "{}: {kind}: `flip_normals` = true is not supported",
+                "{}: sphere: `flip_normals` = true is not supported",
                 obj.loc
             );
         }
@@ -1043,6 +1046,7 @@ impl Cx<'_> {
                 mtl: false,
                 flip_tex_coords,
                 face_normals,
+                flip_normals,
             }),
             (_, Some(file)) => ShapeDesc::Ply(shapes::ply::Desc {
                 file,
@@ -1051,6 +1055,7 @@ impl Cx<'_> {
                 material,
                 transform,
                 emitter,
+                flip_normals,
             }),
             ("sphere", None) => ShapeDesc::Sphere(shapes::sphere::Desc {
                 center: [0.0; 3],
@@ -1063,6 +1068,7 @@ impl Cx<'_> {
                 material,
                 transform,
                 emitter,
+                flip_normals,
             }),
             // Mitsuba's rectangle: [−1, 1]² in z = 0, normal +z, uv = ((x + 1)/2, (y + 1)/2),
             // which is luz's default quad.
@@ -1072,6 +1078,7 @@ impl Cx<'_> {
                 material,
                 transform,
                 emitter,
+                flip_normals,
             }),
         })
     }
@@ -1098,9 +1105,7 @@ impl Cx<'_> {
         if !m.is_finite() || m.determinant() == 0.0 {
             bail!("{}: cube: `to_world` is singular or not finite", obj.loc);
         }
-        if obj.bool_or("flip_normals", false)? {
-            bail!("{}: cube: `flip_normals` = true is not supported", obj.loc);
-        }
+        let flip_normals = obj.bool_or("flip_normals", false)? && self.plant != Plant::FlipIgnored;
         let emitter = self.shape_emitter(obj)?;
         let material = match self.shape_bsdf(obj)? {
             None if emitter.is_some() => Some(self.black_bsdf()),
@@ -1121,6 +1126,7 @@ impl Cx<'_> {
                     material: material.clone(),
                     transform: matrix_op(&to_world),
                     emitter: emitter.clone(),
+                    flip_normals,
                 })
             })
             .collect())

@@ -229,6 +229,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::RectangleFlip => "rectangle turned over".into(),
         Plant::SphereLuzUv => "sphere uv in luz's frame".into(),
         Plant::CubeUvTurn => "cube faces' uv turned by 90°".into(),
+        Plant::FlipIgnored => "flip_normals ignored".into(),
     }
 }
 
@@ -250,6 +251,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_shape_rectangle_path", Plant::RectangleFlip),
         ("test_shape_sphere_path", Plant::SphereLuzUv),
         ("test_shape_cube_path", Plant::CubeUvTurn),
+        ("test_shape_flip_normals_path", Plant::FlipIgnored),
     ]
 }
 

@@ -30,6 +30,10 @@ macro_rules! shape_desc {
             /// an OBJ every object, instead of its MTL emission.
             #[serde(skip_serializing_if = "Option::is_none")]
             pub emitter: Option<$crate::lights::area::EmitterDesc>,
+            /// Turns the surface inside out: the triangles' winding (and so the side an area
+            /// light emits from) and the shading normals reversed. Meshes only.
+            #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+            pub flip_normals: bool,
         }
     };
 }
@@ -125,6 +129,26 @@ fn placement(cx: &LoadCtx, ops: &[crate::scene::schema::TransformOp], what: &str
     use anyhow::Context;
     super::transform::check(ops, "transform").context(what.to_string())?;
     Ok(cx.world * super::transform::compose(ops))
+}
+
+/// `mesh` turned inside out when `flip`: every triangle's winding and every shading normal
+/// reversed (the positions and UVs stay).
+fn flipped(mesh: Mesh, flip: bool) -> Result<Mesh> {
+    if !flip {
+        return Ok(mesh);
+    }
+    let idx = mesh
+        .tris
+        .indices()
+        .iter()
+        .map(|&[a, b, c]| [a, c, b])
+        .collect();
+    let tris = crate::geometry::TriangleBuffers::new(mesh.tris.positions().to_vec(), idx)?;
+    Ok(Mesh {
+        tris: std::sync::Arc::new(tris),
+        normals: mesh.normals.map(|n| n.into_iter().map(|v| -v).collect()),
+        uvs: mesh.uvs,
+    })
 }
 
 /// What a shape of one mesh makes: one part, with its area light when it has an emitter.

@@ -68,6 +68,7 @@ impl BuildShape for Desc {
             if self.face_normals {
                 mesh.normals = None;
             }
+            let mesh = super::flipped(mesh, self.flip_normals)?;
             let emission = emission.filter(|_| self.mtl);
             // An explicit emitter wins; otherwise the MTL's emission (Ke, or Ka).
             let mtl_emitter = emission.map(|c| EmitterDesc {

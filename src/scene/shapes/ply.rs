@@ -51,6 +51,7 @@ impl BuildShape for Desc {
                 .map(|uv| uv.iter().map(|t| Vec2::new(t.x, 1.0 - t.y)).collect());
             mesh.uvs = flipped;
         }
+        let mesh = super::flipped(mesh, self.flip_normals)?;
         super::one_mesh(mesh, self.emitter.as_ref(), &self.material, what, cx)
     }
 }

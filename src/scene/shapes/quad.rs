@@ -56,6 +56,7 @@ impl BuildShape for Desc {
             normals: None,
             uvs: Some(uvs),
         };
+        let mesh = super::flipped(mesh, self.flip_normals)?;
         super::one_mesh(mesh, self.emitter.as_ref(), &self.material, what, cx)
     }
 }

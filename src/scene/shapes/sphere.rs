@@ -61,6 +61,9 @@ impl BuildShape for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
+        if self.flip_normals {
+            bail!("{what}: `flip_normals` is for meshes (a sphere cannot be turned inside out)");
+        }
         let m = super::placement(cx, &self.transform, what)?;
         let center = m.transform_point3(Vec3::from(self.center));
         // A sphere stays a sphere under similarity transforms only.
