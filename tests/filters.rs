@@ -118,3 +118,49 @@ fn filtered_renders_are_deterministic_across_threads_and_crops() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A film crop outside the image is exit 2 naming the field; a good one writes only its window,
+/// whose pixels are the whole render's.
+#[test]
+fn a_film_crop_is_checked_and_renders_its_window() {
+    let dir = scratch("crop");
+    let s = scene(&dir, FILTERS[1]);
+    let whole = render(&s, &dir.join("w.exr"), &["--spp", "4"]);
+    let text = std::fs::read_to_string(&s).unwrap();
+    let bad = text.replace("[film]\n", "[film]\ncrop = [2, 1, 20, 5]\n");
+    std::fs::write(&s, bad).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_luz"))
+        .args([
+            "render",
+            s.to_str().unwrap(),
+            "-o",
+            dir.join("b.exr").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("film.crop"), "{err}");
+    // The gaussian stops at the crop's edges, so only pixels ≥ r = 2.8 inside it equal the
+    // whole render's; the box filter's crop equals it everywhere.
+    let boxed = text.replace(FILTERS[1], r#"{ type = "box" }"#);
+    std::fs::write(&s, &boxed).unwrap();
+    let whole_box = render(&s, &dir.join("wb.exr"), &["--spp", "4"]);
+    std::fs::write(
+        &s,
+        boxed.replace("[film]\n", "[film]\ncrop = [2, 1, 9, 6]\n"),
+    )
+    .unwrap();
+    let crop = render(&s, &dir.join("c.exr"), &["--spp", "4"]);
+    assert_eq!(crop.len(), 7 * 5);
+    for (k, v) in crop.iter().enumerate() {
+        let (x, y) = (2 + k % 7, 1 + k / 7);
+        assert_eq!(
+            v.to_bits(),
+            whole_box[y * 12 + x].to_bits(),
+            "pixel ({x}, {y})"
+        );
+    }
+    assert_eq!(whole.len(), 12 * 8);
+    let _ = std::fs::remove_dir_all(&dir);
+}

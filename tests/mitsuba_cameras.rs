@@ -1,5 +1,5 @@
 //! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
-//! perspective with a principal point; ply, rectangle, sphere and cube shapes, flip_normals; every parameter off
+//! perspective with a principal point; ply, rectangle, sphere and cube shapes, flip_normals, an hdrfilm crop; every parameter off
 //! its default; the pixel-filter scenes `*_splat.xml` and the sphere light `*_blocks.xml` are
 //! judged in `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1
@@ -13,7 +13,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 13] = [
+const SCENES: [&str; 14] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -27,6 +27,7 @@ const SCENES: [&str; 13] = [
     "test_shape_sphere_emitter_blocks",
     "test_shape_cube_path",
     "test_shape_flip_normals_path",
+    "test_film_crop_path",
 ];
 
 fn here() -> PathBuf {

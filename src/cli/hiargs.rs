@@ -117,6 +117,9 @@ impl HiArgs {
     /// Where the render of `scene` writes.
     pub fn plan(&self, scene: &Scene, seed: u64) -> Result<OutputPlan> {
         let a = &self.low;
+        if let (Some(c), Some(s)) = (a.crop, scene.crop) {
+            bail!("--crop {c:?}: the scene's film is already cropped to {s:?}; give one of them");
+        }
         let mut out = a
             .output
             .clone()
@@ -149,8 +152,10 @@ impl HiArgs {
         if is_part && a.spp.or(scene.spp).is_none() && a.time.is_some() {
             bail!("--part needs a sample count (--spp or the scene's film.spp), not only --time");
         }
-        if a.crop.is_some() {
-            bail!("--crop cannot be combined with --part, --checkpoint or --resume");
+        if a.crop.is_some() || scene.crop.is_some() {
+            bail!(
+                "--crop (or the scene's film crop) cannot be combined with --part, --checkpoint or --resume"
+            );
         }
         if let Some(s) = a.checkpoint
             && (s.is_nan() || s < 0.0)
@@ -231,7 +236,7 @@ pub fn render_settings(args: &RenderArgs, scene: &Scene) -> RenderSettings {
         threads: args.threads,
         progress: true,
         integrator: scene.integrator,
-        crop: args.crop,
+        crop: args.crop.or(scene.crop),
         time_limit: args.time,
         ..Default::default()
     }

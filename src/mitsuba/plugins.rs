@@ -67,6 +67,8 @@ pub enum Plant {
     CubeUvTurn,
     /// `flip_normals` ignored.
     FlipIgnored,
+    /// The film's crop window moved one pixel to the right.
+    CropShift,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -121,6 +123,7 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         bsdf_names: HashMap::new(),
         files: doc.files.clone(),
         filter: FilterDesc::Gaussian { stddev: 0.5 },
+        crop: None,
     };
     let top = cx.top_level(&doc.objects)?;
     let (mut camera, spp, sampler) = top
@@ -133,6 +136,7 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         jitter: true,
         aovs: Vec::new(),
         filter: cx.filter,
+        crop: cx.crop,
     };
     let (shapes, lights) = (top.shapes, top.lights);
     let (kind, mut max_depth, rr_depth) = top.integrator.unwrap_or((MiIntegrator::Path, -1, 5));
@@ -220,6 +224,8 @@ struct Cx<'a> {
     files: Vec<PathBuf>,
     /// The sensor film's `<rfilter>` (Mitsuba's default: gaussian).
     filter: FilterDesc,
+    /// The sensor film's crop window `[x0, y0, x1, y1)`, if it has one.
+    crop: Option<[u32; 4]>,
 }
 
 /// Which bound a colour parameter has in luz, and how a spectrum converts for it.
@@ -844,18 +850,9 @@ impl Cx<'_> {
                 ));
             }
         }
-        for p in [
-            "crop_offset_x",
-            "crop_offset_y",
-            "crop_width",
-            "crop_height",
-        ] {
-            if film.has(p) {
-                bail!(
-                    "{}: hdrfilm: `{p}` is not supported (use luz's --crop)",
-                    film.loc
-                );
-            }
+        self.crop = film_crop(film, w, h)?;
+        if self.plant == Plant::CropShift {
+            self.crop = self.crop.map(|[x0, y0, x1, y1]| [x0 + 1, y0, x1 + 1, y1]);
         }
         if let Some(rf) = film.children_tagged("rfilter").next().cloned() {
             self.filter = rfilter(&rf)?;
@@ -1537,3 +1534,20 @@ const CUBE_CORNERS: [[u32; 4]; 6] = [
     [4, 6, 2, 0],
     [3, 1, 0, 2],
 ];
+
+/// An `hdrfilm`'s crop (`crop_offset_x`/`_y` 0, `crop_width`/`_height` the film's), as a
+/// window `[x0, y0, x1, y1)`; `None` when it is the whole film.
+fn film_crop(film: &Obj, w: i64, h: i64) -> Result<Option<[u32; 4]>> {
+    let ox = film.int("crop_offset_x")?.unwrap_or(0);
+    let oy = film.int("crop_offset_y")?.unwrap_or(0);
+    let cw = film.int("crop_width")?.unwrap_or(w - ox);
+    let ch = film.int("crop_height")?.unwrap_or(h - oy);
+    if ox < 0 || oy < 0 || cw < 1 || ch < 1 || ox + cw > w || oy + ch > h {
+        bail!(
+            "{}: hdrfilm: the crop ({ox}, {oy}) + {cw}×{ch} is not a non-empty window of the {w}×{h} film",
+            film.loc
+        );
+    }
+    let c = [ox, oy, ox + cw, oy + ch].map(|v| v as u32);
+    Ok((c != [0, 0, w as u32, h as u32]).then_some(c))
+}

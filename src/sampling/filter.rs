@@ -226,12 +226,18 @@ pub struct FilterSampler {
     /// `interior` for the rest.
     near_edge: Vec<(f64, f64)>,
     interior: Window,
-    width: u32,
-    height: u32,
+    /// The sampled region `[x0, y0, x1, y1)`: the film, or its crop window (Mitsuba samples
+    /// only inside the crop of an `hdrfilm`).
+    region: [u32; 4],
 }
 
 impl FilterSampler {
     pub fn new(filter: PixelFilter, width: u32, height: u32) -> Self {
+        Self::with_region(filter, [0, 0, width, height])
+    }
+
+    /// Samples that stay inside `region` = `[x0, y0, x1, y1)`.
+    pub fn with_region(filter: PixelFilter, region: [u32; 4]) -> Self {
         let table = AxisTable::new(filter);
         let r = table.r;
         let interior = Window {
@@ -251,15 +257,15 @@ impl FilterSampler {
             table,
             near_edge,
             interior,
-            width,
-            height,
+            region,
         }
     }
 
-    /// The window of pixel `p` on an axis of `size` pixels.
-    fn window(&self, p: u32, size: u32) -> Window {
-        let low = p as usize;
-        let high = size.saturating_sub(p + 1) as usize;
+    /// The window of pixel `p` on an axis whose sampled pixels are `[lo, hi)`.
+    fn window(&self, p: u32, (lo, hi): (u32, u32)) -> Window {
+        debug_assert!(lo <= p && p < hi, "pixel {p} outside [{lo}, {hi})");
+        let low = p.saturating_sub(lo) as usize;
+        let high = hi.saturating_sub(p + 1) as usize;
         let r = self.table.r;
         let clip = |k: usize| self.near_edge.get(k).map(|&(lo, _)| lo).unwrap_or(-r);
         let (lo, hi) = (clip(low), -clip(high));
@@ -275,8 +281,8 @@ impl FilterSampler {
     }
 
     /// One axis: the offset drawn with `u` and its weight f(x) / (pdf(x) ∫ f).
-    fn axis(&self, p: u32, size: u32, u: f32) -> (f64, f64) {
-        let w = self.window(p, size);
+    fn axis(&self, p: u32, span: (u32, u32), u: f32) -> (f64, f64) {
+        let w = self.window(p, span);
         let (x, pdf) = self.table.sample(w.lo, w.hi, u as f64);
         let weight = if pdf > 0.0 && w.integral != 0.0 {
             self.table.filter.eval(x) / (pdf * w.integral)
@@ -290,8 +296,9 @@ impl FilterSampler {
     /// 2-D sample `u`. The weight's expectation over `u` is 1 for any radiance that is constant
     /// over the filter's support.
     pub fn sample(&self, x: u32, y: u32, u: Vec2) -> (Vec2, f32) {
-        let (ox, wx) = self.axis(x, self.width, u.x);
-        let (oy, wy) = self.axis(y, self.height, u.y);
+        let [x0, y0, x1, y1] = self.region;
+        let (ox, wx) = self.axis(x, (x0, x1), u.x);
+        let (oy, wy) = self.axis(y, (y0, y1), u.y);
         let weight = (wx * wy) as f32;
         debug_assert!(weight.is_finite(), "filter weight {weight}");
         (Vec2::new(ox as f32, oy as f32), weight)
@@ -300,13 +307,13 @@ impl FilterSampler {
     /// The density with which [`FilterSampler::sample`] draws `offset` for pixel (`x`, `y`)
     /// (for tests: the χ² of the offsets and the weights' mean).
     pub fn pdf(&self, x: u32, y: u32, offset: Vec2) -> f64 {
-        self.axis_pdf(x, self.width, offset.x as f64)
-            * self.axis_pdf(y, self.height, offset.y as f64)
+        let [x0, y0, x1, y1] = self.region;
+        self.axis_pdf(x, (x0, x1), offset.x as f64) * self.axis_pdf(y, (y0, y1), offset.y as f64)
     }
 
     /// The density of one axis' offset `o` for pixel `p` of `size`.
-    fn axis_pdf(&self, p: u32, size: u32, o: f64) -> f64 {
-        let w = self.window(p, size);
+    fn axis_pdf(&self, p: u32, span: (u32, u32), o: f64) -> f64 {
+        let w = self.window(p, span);
         if o < w.lo || o > w.hi {
             return 0.0;
         }
@@ -436,7 +443,7 @@ mod tests {
         for f in ALL {
             let s = FilterSampler::new(f, 16, 9);
             for (x, y) in [(8, 4), (0, 4), (15, 8)] {
-                let (wx, wy) = (s.window(x, 16), s.window(y, 9));
+                let (wx, wy) = (s.window(x, (0, 16)), s.window(y, (0, 9)));
                 let ramp = |o: Vec2| 1.0 + 0.3 * o.x as f64 - 0.2 * o.y as f64;
                 let want_ramp = 1.0 + 0.3 * moment(f, wx, 1) - 0.2 * moment(f, wy, 1);
                 for (name, g, want) in [
@@ -494,7 +501,7 @@ mod tests {
             // Expected count: the density integrated over the bin (midpoint rule, 256 points).
             let (a, w) = (-r + 2.0 * r * b as f64 / bins as f64, 2.0 * r / bins as f64);
             let p: f64 = (0..256)
-                .map(|k| s.axis_pdf(px, s.width, a + w * (k as f64 + 0.5) / 256.0))
+                .map(|k| s.axis_pdf(px, (0, 16), a + w * (k as f64 + 0.5) / 256.0))
                 .sum::<f64>()
                 * w
                 / 256.0;
@@ -515,9 +522,30 @@ mod tests {
     fn the_weighted_second_moment_is_the_filters() {
         for f in ALL {
             let s = FilterSampler::new(f, 64, 64);
-            let want = moment(f, s.window(32, 64), 2);
+            let want = moment(f, s.window(32, (0, 64)), 2);
             let (m, se) = weighted_mean(&s, 32, 32, 400_000, |o| (o.x as f64).powi(2));
             assert!((m - want).abs() <= 4.0 * se, "{f:?}: {m} vs {want} ± {se}");
         }
+    }
+
+    /// A region's windows are the whole film's, moved: pixel x of a crop starting at x0 has the
+    /// window of pixel x − x0 of a film as wide as the crop.
+    #[test]
+    fn a_region_is_a_film_of_its_own() {
+        let f = PixelFilter::Gaussian { stddev: 0.7 };
+        let (crop, film) = (
+            FilterSampler::with_region(f, [4, 2, 12, 8]),
+            FilterSampler::new(f, 8, 6),
+        );
+        for x in 4..12 {
+            let (a, b) = (crop.window(x, (4, 12)), film.window(x - 4, (0, 8)));
+            assert_eq!(
+                (a.lo, a.hi, a.integral),
+                (b.lo, b.hi, b.integral),
+                "x = {x}"
+            );
+        }
+        let u = Vec2::new(0.3, 0.8);
+        assert_eq!(crop.sample(4, 7, u), film.sample(0, 5, u));
     }
 }

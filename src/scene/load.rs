@@ -299,7 +299,8 @@ pub(super) fn build(
             path.display()
         );
     }
-    let filter = pixel_filter(&file.film, &camera)?;
+    let crop = film_crop(&file.film, &camera)?;
+    let filter = pixel_filter(&file.film, &camera, crop)?;
     let mut log: Vec<String> = camera_note.into_iter().collect();
     if !file.film.filter.is_box() {
         log.push(format!(
@@ -332,6 +333,7 @@ pub(super) fn build(
         output: file.film.output.as_deref().map(|o| cx.resolve(o)),
         jitter: file.film.jitter,
         filter,
+        crop,
         aovs: crate::film::aov::Aovs::parse(&file.film.aovs).context("film.aovs")?,
         seed: file.render.seed,
         shapes: b.shapes,
@@ -399,6 +401,7 @@ fn check_light_selectors(cli: &[LightSampling], lights: &[Light], names: &[Strin
 fn pixel_filter(
     film: &super::schema::FilmDesc,
     camera: &crate::camera::Camera,
+    crop: Option<[u32; 4]>,
 ) -> Result<Option<Arc<crate::sampling::filter::FilterSampler>>> {
     let f = film.filter.filter("film.filter")?;
     if f == crate::sampling::filter::PixelFilter::Box {
@@ -407,9 +410,26 @@ fn pixel_filter(
     if !film.jitter {
         bail!("field `film.filter`: a {f:?} filter needs `film.jitter = true`");
     }
-    Ok(Some(Arc::new(crate::sampling::filter::FilterSampler::new(
-        f,
-        camera.width,
-        camera.height,
-    ))))
+    let region = crop.unwrap_or([0, 0, camera.width, camera.height]);
+    Ok(Some(Arc::new(
+        crate::sampling::filter::FilterSampler::with_region(f, region),
+    )))
+}
+
+/// `film.crop`, checked: a non-empty window inside `camera.resolution`.
+fn film_crop(
+    film: &super::schema::FilmDesc,
+    camera: &crate::camera::Camera,
+) -> Result<Option<[u32; 4]>> {
+    let Some(c @ [x0, y0, x1, y1]) = film.crop else {
+        return Ok(None);
+    };
+    if !(x0 < x1 && y0 < y1 && x1 <= camera.width && y1 <= camera.height) {
+        bail!(
+            "field `film.crop`: {c:?} is not a non-empty window [x0, y0, x1, y1) of the {}×{} image",
+            camera.width,
+            camera.height
+        );
+    }
+    Ok(Some(c))
 }

@@ -156,6 +156,8 @@ pub struct Scene {
     /// Filter importance sampling of the pixel filter; `None` for the box filter, whose
     /// samples are the jittered points themselves (weight 1).
     pub filter: Option<Arc<crate::sampling::filter::FilterSampler>>,
+    /// `film.crop`: the window of the image that is rendered and written.
+    pub crop: Option<[u32; 4]>,
     /// AOV layers to write (`film.aovs`).
     pub aovs: crate::film::aov::Aovs,
     pub seed: Option<u64>,

@@ -113,6 +113,10 @@ pub struct FilmDesc {
     /// `sampling::filter`.
     #[serde(default, skip_serializing_if = "FilterDesc::is_box")]
     pub filter: FilterDesc,
+    /// The film's window `[x0, y0, x1, y1)` of `camera.resolution` (Mitsuba's `hdrfilm`
+    /// crop): only it is sampled and written, and filters stop at its edges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crop: Option<[u32; 4]>,
 }
 
 /// `[film] filter = { type = "gaussian", stddev = 0.5 }`: Mitsuba 3's filters and defaults.
@@ -185,6 +189,7 @@ impl Default for FilmDesc {
             jitter: default_true(),
             aovs: Vec::new(),
             filter: FilterDesc::Box,
+            crop: None,
         }
     }
 }

@@ -136,14 +136,15 @@ pub fn run_case(case: &Case, plant: Plant, threads: usize, out_dir: &Path) -> Re
     };
     let t = Instant::now();
     let scene = mitsuba::load(&case.xml, &opts, plant)?;
-    if (scene.camera.width as usize, scene.camera.height as usize)
-        != (reference.width, reference.height)
-    {
+    // The film's crop window, as Mitsuba writes it, or the whole film.
+    let [x0, y0, x1, y1] = scene
+        .crop
+        .unwrap_or([0, 0, scene.camera.width, scene.camera.height]);
+    let (w, h) = ((x1 - x0) as usize, (y1 - y0) as usize);
+    if (w, h) != (reference.width, reference.height) {
         bail!(
-            "{}: the scene renders {}×{}, the reference is {}×{}",
+            "{}: the scene renders {w}×{h}, the reference is {}×{}",
             case.name,
-            scene.camera.width,
-            scene.camera.height,
             reference.width,
             reference.height
         );
@@ -154,6 +155,7 @@ pub fn run_case(case: &Case, plant: Plant, threads: usize, out_dir: &Path) -> Re
         threads,
         integrator: scene.integrator,
         pass_spp: spp,
+        crop: scene.crop,
         ..Default::default()
     };
     let result = render(&scene, &settings)?;
@@ -230,6 +232,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::SphereLuzUv => "sphere uv in luz's frame".into(),
         Plant::CubeUvTurn => "cube faces' uv turned by 90°".into(),
         Plant::FlipIgnored => "flip_normals ignored".into(),
+        Plant::CropShift => "crop window one pixel to the right".into(),
     }
 }
 
@@ -252,6 +255,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_shape_sphere_path", Plant::SphereLuzUv),
         ("test_shape_cube_path", Plant::CubeUvTurn),
         ("test_shape_flip_normals_path", Plant::FlipIgnored),
+        ("test_film_crop_path", Plant::CropShift),
     ]
 }
 
