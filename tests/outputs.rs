@@ -543,38 +543,27 @@ fn cli_target_stop_records_the_estimate_and_resumes_to_the_same_stop() {
     // Killed early (a time budget of 0 s ends after the first pass), then resumed. A
     // `--checkpoint` render stopped by `--time` before its spp exits 3 (work saved).
     let out = dir.join("resumed.exr");
-    stopped(&[
+    let o = s(&out);
+    let base = [
         "render",
-        &sc,
+        sc.as_str(),
         "-o",
-        &s(&out),
+        o.as_str(),
         "--target-relmse",
         "3e-3",
-        "--threads",
-        "1",
-        "--checkpoint",
-        "0",
-        "--time",
-        "0",
-        "--aov",
-        "depth,samples",
-    ]);
+    ];
+    let stop = ["--threads", "1", "--checkpoint", "0", "--time", "0"];
+    stopped(&[&base[..], &stop, &["--aov", "depth,samples"]].concat());
     assert!(!out.exists(), "an unfinished render writes no image");
     let ck = dir.join("resumed.checkpoint.exr");
     let part = luz::tools::parts::read_part(&ck).unwrap();
     assert!(part.meta.spp_done < spp);
+    let ck_s = s(&ck);
     ok(&[
-        "render",
-        &sc,
-        "-o",
-        &s(&out),
-        "--target-relmse",
-        "3e-3",
-        "--resume",
-        &s(&ck),
-        "--aov",
-        "depth,samples",
-    ]);
+        &base[..],
+        &["--resume", ck_s.as_str(), "--aov", "depth,samples"],
+    ]
+    .concat());
     let (img2, meta2) = luz::output::read_exr(&out).unwrap();
     assert_eq!(meta2["spp"], spp.to_string());
     assert_eq!(meta2["relmse_estimate"], meta["relmse_estimate"]);
