@@ -13,7 +13,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 14] = [
+const SCENES: [&str; 15] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -28,6 +28,7 @@ const SCENES: [&str; 14] = [
     "test_shape_cube_path",
     "test_shape_flip_normals_path",
     "test_film_crop_path",
+    "test_bsdf_thindielectric_path",
 ];
 
 fn here() -> PathBuf {

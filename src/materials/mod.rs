@@ -39,6 +39,7 @@ pub mod roughdielectric;
 pub mod roughplastic;
 pub mod smoothplastic;
 pub mod textures;
+pub mod thindielectric;
 pub mod twosided;
 
 use std::path::Path;
@@ -62,6 +63,7 @@ pub use roughdielectric::RoughDielectric;
 pub use roughplastic::RoughPlastic;
 pub use smoothplastic::SmoothPlastic;
 pub use textures::{Bitmap, Checkerboard};
+pub use thindielectric::ThinDielectric;
 pub use twosided::TwoSided;
 
 /// A colour that may vary over the surface.
@@ -267,6 +269,7 @@ material_descs! {
     "diffuse" => Diffuse(diffuse),
     "conductor" => Conductor(conductor),
     "dielectric" => Dielectric(dielectric),
+    "thindielectric" => ThinDielectric(thindielectric),
     "plastic" => Plastic(plastic),
     "mitsuba_conductor" => MitsubaConductor(roughconductor),
     "mitsuba_roughdielectric" => MitsubaRoughDielectric(roughdielectric),
@@ -329,6 +332,7 @@ pub enum Material {
     Diffuse(Diffuse),
     Conductor(Conductor),
     Dielectric(Dielectric),
+    ThinDielectric(ThinDielectric),
     Plastic(Plastic),
     RoughConductor(RoughConductor),
     RoughDielectric(RoughDielectric),
@@ -344,7 +348,7 @@ impl Material {
         match self {
             Material::Diffuse(m) => m.eval(wo, wi, uv),
             Material::Conductor(m) => m.eval(wo, wi),
-            Material::Dielectric(_) => Rgb::ZERO,
+            Material::Dielectric(_) | Material::ThinDielectric(_) => Rgb::ZERO,
             Material::Plastic(m) => m.eval(wo, wi, uv),
             Material::RoughConductor(m) => m.eval(wo, wi, uv),
             Material::RoughDielectric(m) => m.eval(wo, wi, uv),
@@ -360,7 +364,7 @@ impl Material {
         match self {
             Material::Diffuse(m) => m.pdf(wo, wi),
             Material::Conductor(m) => m.pdf(wo, wi),
-            Material::Dielectric(_) => 0.0,
+            Material::Dielectric(_) | Material::ThinDielectric(_) => 0.0,
             Material::Plastic(m) => m.pdf(wo, wi, uv),
             Material::RoughConductor(m) => m.pdf(wo, wi, uv),
             Material::RoughDielectric(m) => m.pdf(wo, wi, uv),
@@ -377,6 +381,7 @@ impl Material {
             Material::Diffuse(m) => m.sample(wo, uv, u),
             Material::Conductor(m) => m.sample(wo, u),
             Material::Dielectric(m) => m.sample(wo, u_lobe),
+            Material::ThinDielectric(m) => m.sample(wo, uv, u_lobe),
             Material::Plastic(m) => m.sample(wo, uv, u_lobe, u),
             Material::RoughConductor(m) => m.sample(wo, uv, u),
             Material::RoughDielectric(m) => m.sample(wo, uv, u_lobe, u),
@@ -406,7 +411,7 @@ impl Material {
         match self {
             Material::Diffuse(_) | Material::Plastic(_) => false,
             Material::Conductor(m) => m.distrib.effectively_smooth(),
-            Material::Dielectric(_) => true,
+            Material::Dielectric(_) | Material::ThinDielectric(_) => true,
             Material::RoughConductor(m) => m.is_delta(),
             Material::RoughDielectric(_)
             | Material::SmoothPlastic(_)
@@ -422,6 +427,7 @@ impl Material {
             Material::Diffuse(m) => m.reflectance.eval(uv),
             Material::Conductor(m) => m.fresnel.eval(1.0),
             Material::Dielectric(_) => Rgb::ONE,
+            Material::ThinDielectric(m) => m.specular_transmittance.eval(uv),
             Material::Plastic(m) => m.reflectance.eval(uv),
             Material::RoughConductor(m) => m.eta.map(|_| 1.0),
             Material::RoughDielectric(_) => Rgb::ONE,

@@ -69,6 +69,8 @@ pub enum Plant {
     FlipIgnored,
     /// The film's crop window moved one pixel to the right.
     CropShift,
+    /// Every `thindielectric`'s `specular_transmittance` dropped.
+    ThinUntinted,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -593,6 +595,13 @@ impl Cx<'_> {
                 }
                 MaterialDesc::Dielectric(materials::dielectric::Desc { ior })
             }
+            "thindielectric" => MaterialDesc::ThinDielectric(materials::thindielectric::Desc {
+                ior: self.eta(obj, "bk7", false)?,
+                specular_reflectance: self.texture_opt(obj, "specular_reflectance", Range::Unit)?,
+                specular_transmittance: self
+                    .texture_opt(obj, "specular_transmittance", Range::Unit)?
+                    .filter(|_| self.plant != Plant::ThinUntinted),
+            }),
             "roughdielectric" => {
                 MaterialDesc::MitsubaRoughDielectric(materials::roughdielectric::Desc {
                     ior: self.eta(obj, "bk7", true)?,

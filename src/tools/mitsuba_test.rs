@@ -233,6 +233,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::CubeUvTurn => "cube faces' uv turned by 90°".into(),
         Plant::FlipIgnored => "flip_normals ignored".into(),
         Plant::CropShift => "crop window one pixel to the right".into(),
+        Plant::ThinUntinted => "thindielectric transmittance untinted".into(),
     }
 }
 
@@ -256,6 +257,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_shape_cube_path", Plant::CubeUvTurn),
         ("test_shape_flip_normals_path", Plant::FlipIgnored),
         ("test_film_crop_path", Plant::CropShift),
+        ("test_bsdf_thindielectric_path", Plant::ThinUntinted),
     ]
 }
 
