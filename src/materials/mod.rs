@@ -279,6 +279,36 @@ material_descs! {
     "mask" => Mask(mask),
 }
 
+/// The image files of a dielectric's optional `specular_reflectance` and
+/// `specular_transmittance` tints.
+fn tint_images<'a>(r: &'a Option<ColorDesc>, t: &'a Option<ColorDesc>) -> Vec<&'a str> {
+    [r, t]
+        .into_iter()
+        .flatten()
+        .flat_map(ColorDesc::images)
+        .collect()
+}
+
+/// A dielectric's optional `specular_reflectance` and `specular_transmittance` tints, built.
+fn specular_tints(
+    r: &Option<ColorDesc>,
+    t: &Option<ColorDesc>,
+    cx: &LoadCtx,
+) -> Result<(Option<Texture>, Option<Texture>)> {
+    let tint = |c: &Option<ColorDesc>, field: &str| {
+        c.as_ref().map(|c| c.reflectance(field, cx)).transpose()
+    };
+    Ok((
+        tint(r, "specular_reflectance")?,
+        tint(t, "specular_transmittance")?,
+    ))
+}
+
+/// An optional tint at `uv` (1 when absent).
+fn eval_tint(t: &Option<Texture>, uv: Vec2) -> Rgb {
+    t.as_ref().map_or(Rgb::ONE, |t| t.eval(uv))
+}
+
 /// One sampled direction.
 #[derive(Clone, Copy, Debug)]
 pub struct BsdfSample {
@@ -427,7 +457,7 @@ impl Material {
             Material::Diffuse(m) => m.reflectance.eval(uv),
             Material::Conductor(m) => m.fresnel.eval(1.0),
             Material::Dielectric(_) => Rgb::ONE,
-            Material::ThinDielectric(m) => m.specular_transmittance.eval(uv),
+            Material::ThinDielectric(m) => eval_tint(&m.specular_transmittance, uv),
             Material::Plastic(m) => m.reflectance.eval(uv),
             Material::RoughConductor(m) => m.eta.map(|_| 1.0),
             Material::RoughDielectric(_) => Rgb::ONE,

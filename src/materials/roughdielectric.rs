@@ -52,12 +52,10 @@ pub struct Desc {
 impl BuildMaterial for Desc {
     fn images(&self) -> Vec<&str> {
         let mut v = self.roughness.images();
-        for c in [&self.specular_reflectance, &self.specular_transmittance]
-            .into_iter()
-            .flatten()
-        {
-            v.extend(c.images());
-        }
+        v.extend(super::tint_images(
+            &self.specular_reflectance,
+            &self.specular_transmittance,
+        ));
         v
     }
 
@@ -66,14 +64,13 @@ impl BuildMaterial for Desc {
         if eta == 1.0 {
             bail!("field `ior` must differ from 1 (no interface)");
         }
-        let tint = |t: &Option<ColorDesc>, field: &str| {
-            t.as_ref().map(|c| c.reflectance(field, cx)).transpose()
-        };
+        let (specular_reflectance, specular_transmittance) =
+            super::specular_tints(&self.specular_reflectance, &self.specular_transmittance, cx)?;
         Ok(Material::RoughDielectric(RoughDielectric {
             rough: self.roughness.build(cx)?,
             eta,
-            specular_reflectance: tint(&self.specular_reflectance, "specular_reflectance")?,
-            specular_transmittance: tint(&self.specular_transmittance, "specular_transmittance")?,
+            specular_reflectance,
+            specular_transmittance,
         }))
     }
 }
@@ -86,9 +83,7 @@ pub struct RoughDielectric {
     pub specular_transmittance: Option<Texture>,
 }
 
-fn tint(t: &Option<Texture>, uv: Vec2) -> Rgb {
-    t.as_ref().map_or(Rgb::ONE, |t| t.eval(uv))
-}
+use super::eval_tint as tint;
 
 impl RoughDielectric {
     /// The half vector of `wo`, `wi` on the +z side, whether they reflect, and η seen from `wo`.

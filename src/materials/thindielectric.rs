@@ -24,7 +24,6 @@ use serde::{Deserialize, Serialize};
 
 use super::fresnel::fr_dielectric;
 use super::{BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_ior, default_ior};
-use crate::geometry::Rgb;
 use crate::scene::LoadCtx;
 
 /// A `[materials.NAME]` table of `type = "thindielectric"` (parameters above).
@@ -41,24 +40,16 @@ pub struct Desc {
 
 impl BuildMaterial for Desc {
     fn images(&self) -> Vec<&str> {
-        [&self.specular_reflectance, &self.specular_transmittance]
-            .into_iter()
-            .flatten()
-            .flat_map(ColorDesc::images)
-            .collect()
+        super::tint_images(&self.specular_reflectance, &self.specular_transmittance)
     }
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
-        let tint = |c: &Option<ColorDesc>, field: &str| -> Result<Texture> {
-            match c {
-                Some(c) => c.reflectance(field, cx),
-                None => Ok(Texture::Constant(Rgb::ONE)),
-            }
-        };
+        let (specular_reflectance, specular_transmittance) =
+            super::specular_tints(&self.specular_reflectance, &self.specular_transmittance, cx)?;
         Ok(Material::ThinDielectric(ThinDielectric {
             eta: check_ior(self.ior)?,
-            specular_reflectance: tint(&self.specular_reflectance, "specular_reflectance")?,
-            specular_transmittance: tint(&self.specular_transmittance, "specular_transmittance")?,
+            specular_reflectance,
+            specular_transmittance,
         }))
     }
 }
@@ -66,8 +57,8 @@ impl BuildMaterial for Desc {
 #[derive(Clone, Debug)]
 pub struct ThinDielectric {
     pub eta: f32,
-    pub specular_reflectance: Texture,
-    pub specular_transmittance: Texture,
+    pub specular_reflectance: Option<Texture>,
+    pub specular_transmittance: Option<Texture>,
 }
 
 impl ThinDielectric {
@@ -88,19 +79,20 @@ impl ThinDielectric {
             (-wo, 1.0 - r, &self.specular_transmittance)
         };
         // f |cos θi| / pdf = the tint: the lobe's probability is its share of the energy.
-        BsdfSample::delta(wi, tint.eval(uv) * (prob / wi.z.abs()), prob)
+        BsdfSample::delta(wi, super::eval_tint(tint, uv) * (prob / wi.z.abs()), prob)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::Rgb;
 
     fn pane(eta: f32) -> ThinDielectric {
         ThinDielectric {
             eta,
-            specular_reflectance: Texture::Constant(Rgb::new(0.9, 0.8, 0.7)),
-            specular_transmittance: Texture::Constant(Rgb::new(0.6, 0.5, 0.4)),
+            specular_reflectance: Some(Texture::Constant(Rgb::new(0.9, 0.8, 0.7))),
+            specular_transmittance: Some(Texture::Constant(Rgb::new(0.6, 0.5, 0.4))),
         }
     }
 
