@@ -188,9 +188,20 @@ impl AxisTable {
         s * h / 3.0
     }
 
-    /// Draws an offset in [lo, hi] ∝ the table with `u` ∈ [0, 1); returns it and its density.
-    fn sample(&self, lo: f64, hi: f64, u: f64) -> (f64, f64) {
-        let (c0, c1) = (self.cdf_at(lo), self.cdf_at(hi));
+    /// The window of offsets [lo, hi], with ∫ f over it and the CDF at its ends.
+    fn window(&self, lo: f64, hi: f64) -> Window {
+        Window {
+            lo,
+            hi,
+            integral: self.integral(lo, hi),
+            c0: self.cdf_at(lo),
+            c1: self.cdf_at(hi),
+        }
+    }
+
+    /// Draws an offset in the window ∝ the table with `u` ∈ [0, 1); returns it and its density.
+    fn sample(&self, w: &Window, u: f64) -> (f64, f64) {
+        let (lo, hi, c0, c1) = (w.lo, w.hi, w.c0, w.c1);
         let target = c0 + u * (c1 - c0);
         let i = self
             .cdf
@@ -216,19 +227,40 @@ struct Window {
     lo: f64,
     hi: f64,
     integral: f64,
+    /// The table's CDF at `lo` and `hi`.
+    c0: f64,
+    c1: f64,
+}
+
+/// The windows of the `n` pixels of one axis of the region: pixel i may move down to −(i + ½)
+/// and up to n − i − ½, each clipped to the support.
+fn axis_windows(table: &AxisTable, n: u32) -> Vec<Window> {
+    let r = table.r;
+    let interior = table.window(-r, r);
+    (0..n)
+        .map(|i| {
+            let lo = (-(i as f64 + 0.5)).max(-r);
+            let hi = ((n - 1 - i) as f64 + 0.5).min(r);
+            if lo == -r && hi == r {
+                interior
+            } else {
+                table.window(lo, hi)
+            }
+        })
+        .collect()
 }
 
 /// Filter importance sampling of a separable filter over a film of `width` × `height`.
 #[derive(Clone, Debug)]
 pub struct FilterSampler {
     table: AxisTable,
-    /// Windows of the pixels within r of an edge, by distance from it (0 = the edge pixel);
-    /// `interior` for the rest.
-    near_edge: Vec<(f64, f64)>,
-    interior: Window,
     /// The sampled region `[x0, y0, x1, y1)`: the film, or its crop window (Mitsuba samples
     /// only inside the crop of an `hdrfilm`).
     region: [u32; 4],
+    /// Each column's and each row's window, computed once (the pixels within r of the
+    /// region's edges have their own; the rest share the interior's).
+    columns: Vec<Window>,
+    rows: Vec<Window>,
 }
 
 impl FilterSampler {
@@ -239,51 +271,30 @@ impl FilterSampler {
     /// Samples that stay inside `region` = `[x0, y0, x1, y1)`.
     pub fn with_region(filter: PixelFilter, region: [u32; 4]) -> Self {
         let table = AxisTable::new(filter);
-        let r = table.r;
-        let interior = Window {
-            lo: -r,
-            hi: r,
-            integral: table.integral(-r, r),
-        };
-        // A pixel k pixels from the low edge may go down to −(k + ½); its integral over
-        // [−(k + ½), r] (the high edge mirrors it, f being even).
-        let near_edge = (0..r.ceil() as usize + 1)
-            .map(|k| {
-                let lo = (-(k as f64 + 0.5)).max(-r);
-                (lo, table.integral(lo, r))
-            })
-            .collect();
+        let [x0, y0, x1, y1] = region;
+        let columns = axis_windows(&table, x1 - x0);
+        let rows = axis_windows(&table, y1 - y0);
         FilterSampler {
             table,
-            near_edge,
-            interior,
             region,
+            columns,
+            rows,
         }
     }
 
-    /// The window of pixel `p` on an axis whose sampled pixels are `[lo, hi)`.
-    fn window(&self, p: u32, (lo, hi): (u32, u32)) -> Window {
-        debug_assert!(lo <= p && p < hi, "pixel {p} outside [{lo}, {hi})");
-        let low = p.saturating_sub(lo) as usize;
-        let high = hi.saturating_sub(p + 1) as usize;
-        let r = self.table.r;
-        let clip = |k: usize| self.near_edge.get(k).map(|&(lo, _)| lo).unwrap_or(-r);
-        let (lo, hi) = (clip(low), -clip(high));
-        if lo == -r && hi == r {
-            return self.interior;
-        }
-        let integral = match (lo == -r, hi == r) {
-            (true, false) => self.near_edge[high].1,
-            (false, true) => self.near_edge[low].1,
-            _ => self.table.integral(lo, hi),
-        };
-        Window { lo, hi, integral }
+    /// The window of column `x` (an image coordinate inside the region).
+    fn column(&self, x: u32) -> &Window {
+        &self.columns[(x - self.region[0]) as usize]
+    }
+
+    /// The window of row `y` (an image coordinate inside the region).
+    fn row(&self, y: u32) -> &Window {
+        &self.rows[(y - self.region[1]) as usize]
     }
 
     /// One axis: the offset drawn with `u` and its weight f(x) / (pdf(x) ∫ f).
-    fn axis(&self, p: u32, span: (u32, u32), u: f32) -> (f64, f64) {
-        let w = self.window(p, span);
-        let (x, pdf) = self.table.sample(w.lo, w.hi, u as f64);
+    fn axis(&self, w: &Window, u: f32) -> (f64, f64) {
+        let (x, pdf) = self.table.sample(w, u as f64);
         let weight = if pdf > 0.0 && w.integral != 0.0 {
             self.table.filter.eval(x) / (pdf * w.integral)
         } else {
@@ -296,9 +307,8 @@ impl FilterSampler {
     /// 2-D sample `u`. The weight's expectation over `u` is 1 for any radiance that is constant
     /// over the filter's support.
     pub fn sample(&self, x: u32, y: u32, u: Vec2) -> (Vec2, f32) {
-        let [x0, y0, x1, y1] = self.region;
-        let (ox, wx) = self.axis(x, (x0, x1), u.x);
-        let (oy, wy) = self.axis(y, (y0, y1), u.y);
+        let (ox, wx) = self.axis(self.column(x), u.x);
+        let (oy, wy) = self.axis(self.row(y), u.y);
         let weight = (wx * wy) as f32;
         debug_assert!(weight.is_finite(), "filter weight {weight}");
         (Vec2::new(ox as f32, oy as f32), weight)
@@ -307,19 +317,16 @@ impl FilterSampler {
     /// The density with which [`FilterSampler::sample`] draws `offset` for pixel (`x`, `y`)
     /// (for tests: the χ² of the offsets and the weights' mean).
     pub fn pdf(&self, x: u32, y: u32, offset: Vec2) -> f64 {
-        let [x0, y0, x1, y1] = self.region;
-        self.axis_pdf(x, (x0, x1), offset.x as f64) * self.axis_pdf(y, (y0, y1), offset.y as f64)
+        self.axis_pdf(self.column(x), offset.x as f64) * self.axis_pdf(self.row(y), offset.y as f64)
     }
 
-    /// The density of one axis' offset `o` for pixel `p` of `size`.
-    fn axis_pdf(&self, p: u32, span: (u32, u32), o: f64) -> f64 {
-        let w = self.window(p, span);
+    /// The density of one axis' offset `o` in window `w`.
+    fn axis_pdf(&self, w: &Window, o: f64) -> f64 {
         if o < w.lo || o > w.hi {
             return 0.0;
         }
-        let (c0, c1) = (self.table.cdf_at(w.lo), self.table.cdf_at(w.hi));
         let t = ((o + self.table.r) / self.table.cell) as usize;
-        self.table.weight[t.min(self.table.weight.len() - 1)] / (c1 - c0)
+        self.table.weight[t.min(self.table.weight.len() - 1)] / (w.c1 - w.c0)
     }
 
     pub fn filter(&self) -> PixelFilter {
@@ -443,7 +450,7 @@ mod tests {
         for f in ALL {
             let s = FilterSampler::new(f, 16, 9);
             for (x, y) in [(8, 4), (0, 4), (15, 8)] {
-                let (wx, wy) = (s.window(x, (0, 16)), s.window(y, (0, 9)));
+                let (wx, wy) = (*s.column(x), *s.row(y));
                 let ramp = |o: Vec2| 1.0 + 0.3 * o.x as f64 - 0.2 * o.y as f64;
                 let want_ramp = 1.0 + 0.3 * moment(f, wx, 1) - 0.2 * moment(f, wy, 1);
                 for (name, g, want) in [
@@ -501,7 +508,7 @@ mod tests {
             // Expected count: the density integrated over the bin (midpoint rule, 256 points).
             let (a, w) = (-r + 2.0 * r * b as f64 / bins as f64, 2.0 * r / bins as f64);
             let p: f64 = (0..256)
-                .map(|k| s.axis_pdf(px, (0, 16), a + w * (k as f64 + 0.5) / 256.0))
+                .map(|k| s.axis_pdf(s.column(px), a + w * (k as f64 + 0.5) / 256.0))
                 .sum::<f64>()
                 * w
                 / 256.0;
@@ -522,7 +529,7 @@ mod tests {
     fn the_weighted_second_moment_is_the_filters() {
         for f in ALL {
             let s = FilterSampler::new(f, 64, 64);
-            let want = moment(f, s.window(32, (0, 64)), 2);
+            let want = moment(f, *s.column(32), 2);
             let (m, se) = weighted_mean(&s, 32, 32, 400_000, |o| (o.x as f64).powi(2));
             assert!((m - want).abs() <= 4.0 * se, "{f:?}: {m} vs {want} ± {se}");
         }
@@ -538,7 +545,7 @@ mod tests {
             FilterSampler::new(f, 8, 6),
         );
         for x in 4..12 {
-            let (a, b) = (crop.window(x, (4, 12)), film.window(x - 4, (0, 8)));
+            let (a, b) = (crop.column(x), film.column(x - 4));
             assert_eq!(
                 (a.lo, a.hi, a.integral),
                 (b.lo, b.hi, b.integral),
