@@ -997,11 +997,8 @@ impl Cx<'_> {
             }
             to_world = to_world * DMat4::from_translation(c) * DMat4::from_scale(DVec3::splat(r));
         }
-        let m = to_world.as_mat4();
-        if !m.is_finite() || m.determinant() == 0.0 {
-            bail!("{}: {kind}: `to_world` is singular or not finite", obj.loc);
-        }
-        let flip_normals = obj.bool_or("flip_normals", false)? && self.plant != Plant::FlipIgnored;
+        check_to_world(obj, kind, &to_world)?;
+        let flip_normals = self.flip_normals(obj)?;
         if flip_normals && kind == "sphere" {
             bail!(
                 "{}: sphere: `flip_normals` = true is not supported",
@@ -1023,13 +1020,7 @@ impl Cx<'_> {
             _ => obj.bool_or("flip_tex_coords", kind == "obj")?,
         };
         let mut face_normals = kind != "sphere" && obj.bool_or("face_normals", false)?;
-        let emitter = self.shape_emitter(obj)?;
-        let material = match self.shape_bsdf(obj)? {
-            // Mitsuba gives an emitting shape without a BSDF a black diffuse one (`shape.cpp`):
-            // it emits and reflects nothing.
-            None if emitter.is_some() => Some(self.black_bsdf()),
-            m => m,
-        };
+        let (material, emitter) = self.shape_surface(obj)?;
         obj.finish()?;
         let (mut flip_tex_coords, mut to_world) = (flip_tex_coords, to_world);
         match (self.plant, kind) {
@@ -1089,6 +1080,22 @@ impl Cx<'_> {
         })
     }
 
+    /// A shape's `flip_normals` (default false).
+    fn flip_normals(&self, obj: &Obj) -> Result<bool> {
+        Ok(obj.bool_or("flip_normals", false)? && self.plant != Plant::FlipIgnored)
+    }
+
+    /// A shape's material and area emitter. Mitsuba gives an emitting shape without a BSDF a
+    /// black diffuse one (`shape.cpp`): it emits and reflects nothing.
+    fn shape_surface(&mut self, obj: &Rc<Obj>) -> Result<(Option<String>, Option<EmitterDesc>)> {
+        let emitter = self.shape_emitter(obj)?;
+        let material = match self.shape_bsdf(obj)? {
+            None if emitter.is_some() => Some(self.black_bsdf()),
+            m => m,
+        };
+        Ok((material, emitter))
+    }
+
     /// The black diffuse BSDF Mitsuba gives emitters without one, registered once.
     fn black_bsdf(&mut self) -> String {
         let name = "black (Mitsuba's default for emitting shapes)".to_string();
@@ -1107,16 +1114,9 @@ impl Cx<'_> {
     /// of c choosing the sign of axis k).
     fn cube(&mut self, obj: &Rc<Obj>) -> Result<Vec<ShapeDesc>> {
         let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
-        let m = to_world.as_mat4();
-        if !m.is_finite() || m.determinant() == 0.0 {
-            bail!("{}: cube: `to_world` is singular or not finite", obj.loc);
-        }
-        let flip_normals = obj.bool_or("flip_normals", false)? && self.plant != Plant::FlipIgnored;
-        let emitter = self.shape_emitter(obj)?;
-        let material = match self.shape_bsdf(obj)? {
-            None if emitter.is_some() => Some(self.black_bsdf()),
-            m => m,
-        };
+        check_to_world(obj, "cube", &to_world)?;
+        let flip_normals = self.flip_normals(obj)?;
+        let (material, emitter) = self.shape_surface(obj)?;
         obj.finish()?;
         let corner = |c: u32| [1, 2, 4].map(|bit| if c & bit != 0 { 1.0f32 } else { -1.0 });
         Ok(CUBE_CORNERS
@@ -1559,4 +1559,13 @@ fn film_crop(film: &Obj, w: i64, h: i64) -> Result<Option<[u32; 4]>> {
     }
     let c = [ox, oy, ox + cw, oy + ch].map(|v| v as u32);
     Ok((c != [0, 0, w as u32, h as u32]).then_some(c))
+}
+
+/// A shape's `to_world` must be finite and invertible.
+fn check_to_world(obj: &Obj, kind: &str, to_world: &DMat4) -> Result<()> {
+    let m = to_world.as_mat4();
+    if !m.is_finite() || m.determinant() == 0.0 {
+        bail!("{}: {kind}: `to_world` is singular or not finite", obj.loc);
+    }
+    Ok(())
 }
