@@ -1,6 +1,7 @@
 //! Mitsuba plugins → luz's scene description: each plugin reads and checks its own
 //! parameters, with Mitsuba 3.9.1's defaults, and [`Obj::finish`] refuses any parameter it did
-//! not read.
+//! not read. The `<shape>` plugins live in `shapes.rs`, as another `impl` of the same
+//! context.
 //!
 //! The result is a [`MiScene`]: the [`SceneFile`] a TOML scene deserialises into (camera,
 //! film, render settings, materials, shapes, lights), which the one loader then builds, with
@@ -27,7 +28,6 @@ use glam::{DMat3, DMat4, DVec3, Mat3};
 
 use super::spectrum::{self, SpectrumUse};
 use super::xml::{Document, Loc, Obj, Spectrum, Value};
-use crate::lights::area::EmitterDesc;
 use crate::lights::{self, LightDesc};
 use crate::materials::mi_microfacet::MicrofacetKind;
 use crate::materials::roughconductor::RoughnessDesc;
@@ -38,7 +38,6 @@ use crate::materials::{self, ColorDesc, MaterialDesc};
 use crate::scene::schema::{
     CameraDesc, FilmDesc, FilterDesc, RenderDesc, SceneFile, ShapeDesc, TransformOp,
 };
-use crate::scene::shapes;
 
 /// A deliberate defect, for the render-test harness to show that its test can fail.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -213,14 +212,14 @@ struct TopLevel {
     lights: Vec<LightDesc>,
 }
 
-struct Cx<'a> {
+pub(super) struct Cx<'a> {
     doc: &'a Document,
     base: PathBuf,
-    plant: Plant,
+    pub(super) plant: Plant,
     log: Vec<String>,
     warnings: Vec<String>,
     /// The scene's named materials: every BSDF a shape uses.
-    materials: BTreeMap<String, MaterialDesc>,
+    pub(super) materials: BTreeMap<String, MaterialDesc>,
     /// The name each BSDF object (shared through `id`/`<ref>`, by address) got.
     bsdf_names: HashMap<*const Obj, String>,
     files: Vec<PathBuf>,
@@ -232,7 +231,7 @@ struct Cx<'a> {
 
 /// Which bound a colour parameter has in luz, and how a spectrum converts for it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Range {
+pub(super) enum Range {
     /// [0, 1]: out-of-range constants are clamped with a warning.
     Unit,
     /// ≥ 0 (roughness, IOR parts).
@@ -281,7 +280,7 @@ impl Cx<'_> {
 
     /// A file the scene names, found as Mitsuba finds it, as a path relative to `base` (the
     /// build opens and records it).
-    fn resolve(&mut self, obj: &Obj, loc: &Loc, name: &str) -> Result<String> {
+    pub(super) fn resolve(&mut self, obj: &Obj, loc: &Loc, name: &str) -> Result<String> {
         let p = self.doc.resolve(name).ok_or_else(|| {
             anyhow!(
                 "{loc}: {}: file `{name}` not found (searched {:?})",
@@ -375,7 +374,13 @@ impl Cx<'_> {
     }
 
     /// A colour parameter that must be a constant (no texture), as RGB.
-    fn constant(&mut self, obj: &Obj, name: &str, range: Range, default: f64) -> Result<[f32; 3]> {
+    pub(super) fn constant(
+        &mut self,
+        obj: &Obj,
+        name: &str,
+        range: Range,
+        default: f64,
+    ) -> Result<[f32; 3]> {
         match self.texture(obj, name, range, default)? {
             ColorDesc::Rgb(c) => Ok(c),
             _ => bail!(
@@ -550,7 +555,7 @@ impl Cx<'_> {
 
     /// Converts (once per object) the BSDF of a shape into a named material; returns its
     /// name: the BSDF's `id`, else its plugin and place.
-    fn bsdf(&mut self, obj: &Rc<Obj>) -> Result<String> {
+    pub(super) fn bsdf(&mut self, obj: &Rc<Obj>) -> Result<String> {
         let key = Rc::as_ptr(obj);
         if let Some(n) = self.bsdf_names.get(&key) {
             return Ok(n.clone());
@@ -977,203 +982,6 @@ impl Cx<'_> {
         Ok((MiIntegrator::Path, max_depth, rr_depth))
     }
 
-    /// A `<shape>`: `obj`, `ply` (meshes from files), `rectangle` or `sphere`, with its BSDF,
-    /// area emitter and `to_world`.
-    fn shape(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
-        let kind = obj.plugin.as_str();
-        if !matches!(kind, "obj" | "ply" | "rectangle" | "sphere") {
-            bail!(
-                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, rectangle, sphere)",
-                obj.loc
-            );
-        }
-        let mut to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
-        if kind == "sphere" {
-            // Mitsuba's sphere is to_world · translate(center) · scale(radius) of the unit one.
-            let c = obj.vector("center")?.unwrap_or(DVec3::ZERO);
-            let r = obj.float_or("radius", 1.0)?;
-            if !(r.is_finite() && r > 0.0) {
-                bail!("{}: sphere: `radius` must be positive, got {r}", obj.loc);
-            }
-            to_world = to_world * DMat4::from_translation(c) * DMat4::from_scale(DVec3::splat(r));
-        }
-        check_to_world(obj, kind, &to_world)?;
-        let flip_normals = self.flip_normals(obj)?;
-        if flip_normals && kind == "sphere" {
-            bail!(
-                "{}: sphere: `flip_normals` = true is not supported",
-                obj.loc
-            );
-        }
-        let file = match kind {
-            "rectangle" | "sphere" => None,
-            _ => {
-                let name = obj
-                    .string("filename")?
-                    .ok_or_else(|| anyhow!("{}: {kind} needs `filename`", obj.loc))?;
-                Some(self.resolve(obj, &obj.loc, &name)?)
-            }
-        };
-        // Mitsuba's defaults: an OBJ's v is flipped, a PLY's is not.
-        let flip_tex_coords = match kind {
-            "rectangle" | "sphere" => false,
-            _ => obj.bool_or("flip_tex_coords", kind == "obj")?,
-        };
-        let mut face_normals = kind != "sphere" && obj.bool_or("face_normals", false)?;
-        let (material, emitter) = self.shape_surface(obj)?;
-        obj.finish()?;
-        let (mut flip_tex_coords, mut to_world) = (flip_tex_coords, to_world);
-        match (self.plant, kind) {
-            (Plant::PlyFlags, "ply") => {
-                (face_normals, flip_tex_coords) = (!face_normals, !flip_tex_coords);
-            }
-            (Plant::RectangleFlip, "rectangle") => {
-                to_world *= DMat4::from_rotation_x(std::f64::consts::PI);
-            }
-            _ => {}
-        }
-        let transform = matrix_op(&to_world);
-        Ok(match (kind, file) {
-            ("obj", Some(file)) => ShapeDesc::Obj(shapes::obj::Desc {
-                file,
-                material,
-                emission_from_ka: false,
-                transform,
-                emitter,
-                mtl: false,
-                flip_tex_coords,
-                face_normals,
-                flip_normals,
-            }),
-            (_, Some(file)) => ShapeDesc::Ply(shapes::ply::Desc {
-                file,
-                flip_tex_coords,
-                face_normals,
-                material,
-                transform,
-                emitter,
-                flip_normals,
-            }),
-            ("sphere", None) => ShapeDesc::Sphere(shapes::sphere::Desc {
-                center: [0.0; 3],
-                radius: 1.0,
-                uv: if self.plant == Plant::SphereLuzUv {
-                    shapes::sphere::UvParam::Luz
-                } else {
-                    shapes::sphere::UvParam::Mitsuba
-                },
-                material,
-                transform,
-                emitter,
-                flip_normals,
-            }),
-            // Mitsuba's rectangle: [−1, 1]² in z = 0, normal +z, uv = ((x + 1)/2, (y + 1)/2),
-            // which is luz's default quad.
-            _ => ShapeDesc::Quad(shapes::quad::Desc {
-                vertices: None,
-                uvs: None,
-                material,
-                transform,
-                emitter,
-                flip_normals,
-            }),
-        })
-    }
-
-    /// A shape's `flip_normals` (default false).
-    fn flip_normals(&self, obj: &Obj) -> Result<bool> {
-        Ok(obj.bool_or("flip_normals", false)? && self.plant != Plant::FlipIgnored)
-    }
-
-    /// A shape's material and area emitter. Mitsuba gives an emitting shape without a BSDF a
-    /// black diffuse one (`shape.cpp`): it emits and reflects nothing.
-    fn shape_surface(&mut self, obj: &Rc<Obj>) -> Result<(Option<String>, Option<EmitterDesc>)> {
-        let emitter = self.shape_emitter(obj)?;
-        let material = match self.shape_bsdf(obj)? {
-            None if emitter.is_some() => Some(self.black_bsdf()),
-            m => m,
-        };
-        Ok((material, emitter))
-    }
-
-    /// The black diffuse BSDF Mitsuba gives emitters without one, registered once.
-    fn black_bsdf(&mut self) -> String {
-        let name = "black (Mitsuba's default for emitting shapes)".to_string();
-        self.materials.entry(name.clone()).or_insert_with(|| {
-            MaterialDesc::Diffuse(materials::diffuse::Desc {
-                reflectance: ColorDesc::Rgb([0.0; 3]),
-                two_sided: false,
-            })
-        });
-        name
-    }
-
-    /// Mitsuba's `cube` ([−1, 1]³, `cube.cpp`) as six luz quads: face s has the corners
-    /// `CUBE_CORNERS[s]`, uv (0, 1), (1, 1), (1, 0), (0, 0), and the triangles {0, 1, 2},
-    /// {0, 2, 3}, which are Mitsuba's with its diagonal (corner c sits at ±1 on each axis, bit k
-    /// of c choosing the sign of axis k).
-    fn cube(&mut self, obj: &Rc<Obj>) -> Result<Vec<ShapeDesc>> {
-        let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
-        check_to_world(obj, "cube", &to_world)?;
-        let flip_normals = self.flip_normals(obj)?;
-        let (material, emitter) = self.shape_surface(obj)?;
-        obj.finish()?;
-        let corner = |c: u32| [1, 2, 4].map(|bit| if c & bit != 0 { 1.0f32 } else { -1.0 });
-        Ok(CUBE_CORNERS
-            .iter()
-            .map(|face| {
-                ShapeDesc::Quad(shapes::quad::Desc {
-                    vertices: Some(face.map(corner)),
-                    uvs: Some(if self.plant == Plant::CubeUvTurn {
-                        [[1.0, 1.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]]
-                    } else {
-                        [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]
-                    }),
-                    material: material.clone(),
-                    transform: matrix_op(&to_world),
-                    emitter: emitter.clone(),
-                    flip_normals,
-                })
-            })
-            .collect())
-    }
-
-    /// A shape's BSDF (none: Mitsuba's default, diffuse 0.5, which is luz's default grey).
-    fn shape_bsdf(&mut self, obj: &Rc<Obj>) -> Result<Option<String>> {
-        let bsdfs: Vec<Rc<Obj>> = obj.children_tagged("bsdf").cloned().collect();
-        match bsdfs.as_slice() {
-            [] => Ok(None),
-            [b] => Ok(Some(self.bsdf(b)?)),
-            _ => bail!("{}: a shape takes one BSDF", obj.loc),
-        }
-    }
-
-    /// A shape's `area` emitter, if it has one.
-    fn shape_emitter(&mut self, obj: &Rc<Obj>) -> Result<Option<EmitterDesc>> {
-        let emitters: Vec<Rc<Obj>> = obj.children_tagged("emitter").cloned().collect();
-        let e = match emitters.as_slice() {
-            [] => return Ok(None),
-            [e] => e,
-            _ => bail!("{}: a shape takes one emitter", obj.loc),
-        };
-        if e.plugin != "area" {
-            bail!(
-                "{}: a shape's emitter must be \"area\", got \"{}\"",
-                e.loc,
-                e.plugin
-            );
-        }
-        let radiance = self.constant(e, "radiance", Range::Emitter, 1.0)?;
-        e.finish()?;
-        Ok(Some(EmitterDesc {
-            emission: ColorDesc::Rgb(radiance),
-            emission_scale: 1.0,
-            two_sided: false,
-            name: None,
-            sampling: None,
-        }))
-    }
-
     fn emitter(&mut self, obj: &Rc<Obj>, name: String) -> Result<LightDesc> {
         let name = Some(name);
         let light = match obj.plugin.as_str() {
@@ -1278,7 +1086,7 @@ impl Cx<'_> {
 }
 
 /// A 4 × 4 transform as one `matrix` step (none for the identity).
-fn matrix_op(m: &DMat4) -> Vec<TransformOp> {
+pub(super) fn matrix_op(m: &DMat4) -> Vec<TransformOp> {
     if *m == DMat4::IDENTITY {
         return Vec::new();
     }
@@ -1534,16 +1342,6 @@ fn parse_choice<T: clap::ValueEnum>(
     })
 }
 
-/// The corners of each face of Mitsuba's cube, in its vertex order (`cube.cpp`).
-const CUBE_CORNERS: [[u32; 4]; 6] = [
-    [1, 5, 4, 0],
-    [3, 2, 6, 7],
-    [1, 3, 7, 5],
-    [5, 7, 6, 4],
-    [4, 6, 2, 0],
-    [3, 1, 0, 2],
-];
-
 /// An `hdrfilm`'s crop (`crop_offset_x`/`_y` 0, `crop_width`/`_height` the film's), as a
 /// window `[x0, y0, x1, y1)`; `None` when it is the whole film.
 fn film_crop(film: &Obj, w: i64, h: i64) -> Result<Option<[u32; 4]>> {
@@ -1559,13 +1357,4 @@ fn film_crop(film: &Obj, w: i64, h: i64) -> Result<Option<[u32; 4]>> {
     }
     let c = [ox, oy, ox + cw, oy + ch].map(|v| v as u32);
     Ok((c != [0, 0, w as u32, h as u32]).then_some(c))
-}
-
-/// A shape's `to_world` must be finite and invertible.
-fn check_to_world(obj: &Obj, kind: &str, to_world: &DMat4) -> Result<()> {
-    let m = to_world.as_mat4();
-    if !m.is_finite() || m.determinant() == 0.0 {
-        bail!("{}: {kind}: `to_world` is singular or not finite", obj.loc);
-    }
-    Ok(())
 }
