@@ -32,6 +32,8 @@ use clap::ValueEnum;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
+use sobol_burley::parts::{hash as hash32, owen_scramble_rev, u32_to_f32_norm};
+
 use super::rng::{SampleStream, hash, mix64};
 
 /// Which numbers a render's samples use (`render.sampler`, `--sampler`).
@@ -127,7 +129,7 @@ impl Sampler {
     #[inline]
     pub fn next_f32(&mut self) -> f32 {
         match self.sobol_seed(1) {
-            Some((index, seed)) => sobol_burley::sample(index, 0, seed),
+            Some((index, seed)) => sobol_1d(index, seed),
             None => self.stream.next_f32(),
         }
     }
@@ -135,12 +137,7 @@ impl Sampler {
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
         match self.sobol_seed(2) {
-            // One SIMD evaluation of dimensions 0–3 (the crate guarantees the same values as
-            // `sample(index, 0 and 1, seed)`); dimensions 2 and 3 are not used.
-            Some((index, seed)) => {
-                let [x, y, _, _] = sobol_burley::sample_4d(index, 0, seed);
-                Vec2::new(x, y)
-            }
+            Some((index, seed)) => sobol_2d(index, seed),
             None => self.stream.next_2d(),
         }
     }
@@ -151,9 +148,7 @@ impl Sampler {
     #[inline]
     pub fn lens_2d(&self) -> Vec2 {
         if let Some(s) = &self.sobol {
-            let [x, y, _, _] =
-                sobol_burley::sample_4d(s.index, 0, entry_seed(s.key, LENS_DIMENSION));
-            return Vec2::new(x, y);
+            return sobol_2d(s.index, entry_seed(s.key, LENS_DIMENSION));
         }
         let mut lens = self.stream;
         lens.set_dimension(LENS_DIMENSION);
@@ -174,6 +169,88 @@ impl Sampler {
             None
         }
     }
+}
+
+/// `sobol_burley::sample(index, 0, seed)`, bit for bit, without the crate's loop over the
+/// index bits: in its bit-reversed form Sobol's dimension 0 is the (shuffled) index itself.
+/// The loop's trip count is random, so its exit mispredicts on most calls; on the Veach scene
+/// the two sampler calls were 15 % of the render thread.
+#[inline]
+fn sobol_1d(index: u32, seed: u32) -> f32 {
+    let rev = shuffled_rev_index(index, seed);
+    let x = owen_scramble_rev(dimension0_rev(rev), hash32(scramble_seed(seed, 0)));
+    u32_to_f32_norm(x.reverse_bits())
+}
+
+/// `sobol_burley::sample(index, 0 and 1, seed)`, bit for bit: dimension 0 as in
+/// [`sobol_1d`], dimension 1 from two byte tables (Sobol's map is linear over GF(2) in the
+/// index bits, so the XOR of the bytes' images is the image of the index).
+#[inline]
+fn sobol_2d(index: u32, seed: u32) -> Vec2 {
+    let rev = shuffled_rev_index(index, seed);
+    let d1 =
+        DIMENSION1_REV[0][(rev >> 24) as usize] ^ DIMENSION1_REV[1][(rev >> 16) as usize & 0xff];
+    let x = owen_scramble_rev(dimension0_rev(rev), hash32(scramble_seed(seed, 0)));
+    let y = owen_scramble_rev(d1, hash32(scramble_seed(seed, 1)));
+    Vec2::new(
+        u32_to_f32_norm(x.reverse_bits()),
+        u32_to_f32_norm(y.reverse_bits()),
+    )
+}
+
+/// The crate's index shuffle (a nested uniform scramble of the index), bit-reversed.
+#[inline]
+fn shuffled_rev_index(index: u32, seed: u32) -> u32 {
+    debug_assert!(index < SOBOL_MAX_SAMPLES);
+    owen_scramble_rev(index.reverse_bits(), hash32(seed ^ 0x79c6_8e4a))
+}
+
+/// Sobol dimension 0 of a bit-reversed index, bit-reversed (the crate reads its top 16 bits).
+#[inline]
+fn dimension0_rev(rev: u32) -> u32 {
+    (rev & 0xffff_0000).reverse_bits()
+}
+
+/// The crate's per-dimension scramble key (dimensions 0–3 share `dimension >> 2` = 0).
+#[inline]
+fn scramble_seed(seed: u32, dimension: usize) -> u32 {
+    const KEYS: [u32; 2] = [0x912f_69ba, 0x174f_18ab];
+    seed.wrapping_mul(0x9c8f_2d3b) ^ KEYS[dimension]
+}
+
+/// Sobol dimension 1 in the crate's bit-reversed form, for the top byte (index bits 0–7) and
+/// the next (bits 8–15) of a bit-reversed index. Its direction numbers are the rows of
+/// Pascal's triangle mod 2: v₀ = 1, vₖ = vₖ₋₁ ⊕ (vₖ₋₁ ≪ 1).
+static DIMENSION1_REV: [[u32; 256]; 2] = dimension1_tables();
+
+const fn dimension1_tables() -> [[u32; 256]; 2] {
+    let mut v = [0u32; 16];
+    v[0] = 1;
+    let mut k = 1;
+    while k < 16 {
+        v[k] = v[k - 1] ^ (v[k - 1] << 1);
+        k += 1;
+    }
+    let mut t = [[0u32; 256]; 2];
+    let mut half = 0;
+    while half < 2 {
+        let mut b = 0;
+        while b < 256 {
+            // Bit 7 of the byte is the first of its eight index bits.
+            let mut acc = 0;
+            let mut j = 0;
+            while j < 8 {
+                if b & (0x80 >> j) != 0 {
+                    acc ^= v[half * 8 + j];
+                }
+                j += 1;
+            }
+            t[half][b] = acc;
+            b += 1;
+        }
+        half += 1;
+    }
+    t
 }
 
 /// The Owen-scramble seed of the table entry at dimension `d` of the pixel keyed `key`.
@@ -258,6 +335,20 @@ mod tests {
             s.lens_2d(),
             Sampler::new(SamplerKind::Sobol, 8, 1, 1, 5).next_2d()
         );
+    }
+
+    #[test]
+    fn the_branch_free_evaluation_is_the_crates_bit_for_bit() {
+        for seed in [0, 1, 0x9e37_79b9, u32::MAX, 0x1234_5678] {
+            for index in 0..SOBOL_MAX_SAMPLES {
+                let want = Vec2::new(
+                    sobol_burley::sample(index, 0, seed),
+                    sobol_burley::sample(index, 1, seed),
+                );
+                assert_eq!(sobol_2d(index, seed), want, "index {index}, seed {seed}");
+                assert_eq!(sobol_1d(index, seed), want.x, "index {index}, seed {seed}");
+            }
+        }
     }
 
     #[test]
