@@ -148,9 +148,9 @@ pub fn li_aov<A: AovSink>(
                 }
             }
         } else {
-            // Keep the dimension layout the same whatever the strategy.
-            stream.next_f32();
-            stream.next_2d();
+            // Keep the dimension layout the same whatever the strategy: skip the light choice
+            // and the light's pair without computing them.
+            stream.skip(3);
         }
 
         // Continue the path by BSDF sampling.

@@ -126,6 +126,19 @@ impl Sampler {
         }
     }
 
+    /// Moves past `n` dimensions without computing them: the values drawn after are those
+    /// that drawing `n` would have left (both samplers are pure functions of the dimension).
+    #[inline]
+    pub fn skip(&mut self, n: u32) {
+        match &mut self.sobol {
+            Some(s) => s.dimension = s.dimension.saturating_add(n),
+            None => {
+                let d = self.stream.dimension().wrapping_add(n);
+                self.stream.set_dimension(d);
+            }
+        }
+    }
+
     #[inline]
     pub fn next_f32(&mut self) -> f32 {
         match self.sobol_seed(1) {
@@ -395,6 +408,29 @@ mod tests {
         ind.start_bounce(5);
         st.next_2d();
         assert_eq!(ind.next_f32(), st.next_f32());
+    }
+
+    #[test]
+    fn skipping_is_drawing_without_the_values() {
+        for kind in [SamplerKind::Sobol, SamplerKind::Independent] {
+            for index in [3, SOBOL_MAX_SAMPLES] {
+                for first in [1, SOBOL_DIMENSIONS - 2] {
+                    let (mut a, mut b) = (
+                        Sampler::new(kind, 6, 2, 3, index),
+                        Sampler::new(kind, 6, 2, 3, index),
+                    );
+                    a.skip(first);
+                    for _ in 0..first {
+                        b.next_f32();
+                    }
+                    a.skip(3);
+                    b.next_f32();
+                    b.next_2d();
+                    assert_eq!(a.dimension(), b.dimension());
+                    assert_eq!((a.next_2d(), a.next_f32()), (b.next_2d(), b.next_f32()));
+                }
+            }
+        }
     }
 
     #[test]
