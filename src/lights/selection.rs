@@ -61,10 +61,18 @@ pub struct LightSelector {
 pub const BVH_DEFAULT_MIN_LIGHTS: usize = 2;
 
 /// The default selection for a scene's lights: `bvh` from [`BVH_DEFAULT_MIN_LIGHTS`] bounded
-/// lights, else `power` (with one bounded light the BVH would only add its traversal).
+/// lights, or from one beside an unbounded light; else `power` (with one bounded light alone
+/// the BVH would only add its traversal).
+///
+/// Beside an environment, `power` judges the environment by its flux through the scene's
+/// whole bounding sphere and starves the bounded light: a spot under a dim sky
+/// (tests/mitsuba_cameras/test_emitter_spot_path.xml) got p = 0.041 and 21× the relMSE of
+/// `bvh` (1024 spp, K = 8, `luz converge`), which gives the tree and each unbounded light
+/// equal shares, as pbrt-v4's does.
 pub fn default_for(lights: &[Light]) -> Selection {
     let bounded = lights.iter().filter(|l| l.bounds().is_some()).count();
-    if bounded >= BVH_DEFAULT_MIN_LIGHTS {
+    let unbounded = lights.len() - bounded;
+    if bounded >= BVH_DEFAULT_MIN_LIGHTS || (bounded >= 1 && unbounded >= 1) {
         Selection::Bvh
     } else {
         Selection::Power
