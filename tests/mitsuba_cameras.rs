@@ -13,7 +13,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 15] = [
+const SCENES: [&str; 16] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -29,6 +29,7 @@ const SCENES: [&str; 15] = [
     "test_shape_flip_normals_path",
     "test_film_crop_path",
     "test_bsdf_thindielectric_path",
+    "test_emitter_spot_path",
 ];
 
 fn here() -> PathBuf {

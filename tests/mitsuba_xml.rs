@@ -202,8 +202,24 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
             ["scene.xml:6", "bsdf \"hair\"", "not supported"],
         ),
         (
-            r#"<emitter type="spot"/>"#,
-            ["scene.xml:6", "emitter \"spot\"", "not supported"],
+            r#"<emitter type="projector"/>"#,
+            ["scene.xml:6", "emitter \"projector\"", "not supported"],
+        ),
+        (
+            r#"<emitter type="spot"><float name="beam_width" value="30"/></emitter>"#,
+            ["scene.xml:6", "`beam_width` is 30", "cutoff_angle = 20"],
+        ),
+        (
+            r#"<emitter type="spot"><transform name="to_world"><scale value="2"/></transform></emitter>"#,
+            [
+                "scene.xml:6",
+                "spot",
+                "`to_world` may only rotate and translate",
+            ],
+        ),
+        (
+            r#"<emitter type="spot"><rgb name="texture" value="0.5"/></emitter>"#,
+            ["scene.xml:6", "spot", "`texture` must vary"],
         ),
         (
             r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="dielectric"><string name="int_ior" value="unobtainium"/></bsdf></shape>"#,
@@ -225,6 +241,30 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+#[test]
+fn spot_follows_mitsubas_defaults_and_linear_falloff() {
+    use luz::lights::Light;
+    let body = r#"<emitter type="spot"><rgb name="intensity" value="4, 2, 1"/>
+        <transform name="to_world"><lookat origin="0, 3, 0" target="0, 0, 0" up="0, 0, 1"/></transform>
+      </emitter>"#;
+    let dir = scratch("spot", &[("scene.xml", &scene_with(body))]);
+    let scene = load(&dir).unwrap();
+    let Some(Light::Spot(s)) = scene.lights.iter().find(|l| matches!(l, Light::Spot(_))) else {
+        panic!("no spot light: {:?}", scene.lights)
+    };
+    assert!((s.position - glam::Vec3::new(0.0, 3.0, 0.0)).length() < 1e-6);
+    assert!((s.direction + glam::Vec3::Y).length() < 1e-6);
+    // cutoff 20°, beam 15° (3/4 of it): full inside 15°, half way at 17.5°, none past 20°.
+    let at = |deg: f32| {
+        let t = deg.to_radians();
+        s.i(glam::Vec3::new(t.sin(), -t.cos(), 0.0))
+    };
+    assert_eq!(at(14.0), glam::Vec3::new(4.0, 2.0, 1.0));
+    assert!((at(17.5).x - 2.0).abs() < 1e-3, "{}", at(17.5));
+    assert_eq!(at(20.5), glam::Vec3::ZERO);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

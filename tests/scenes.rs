@@ -119,3 +119,57 @@ emission_from_ka = {ka}
     let dark = common::scenes::load_toml("cornell-no-ka", &text(false), &[]);
     assert!(dark.lights.is_empty(), "Ka must not emit unless asked");
 }
+
+/// A TOML spot light with Mitsuba's ramp and a projected checkerboard loads, and its fields
+/// are checked: `up` only with a texture, a texture must vary, and a textured cone must be
+/// narrower than 90°.
+#[test]
+fn textured_linear_spot_lights_load_and_bad_ones_are_refused() {
+    let base = r#"
+[camera]
+from = [0, 3, 3]
+to = [0, 0, 0]
+fov = 40
+resolution = [8, 8]
+[[shapes]]
+type = "quad"
+vertices = [[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]
+[[lights]]
+type = "spot"
+position = [0, 2, 0]
+to = [0, 0, 0]
+intensity = [5, 5, 5]
+"#;
+    let ok = format!(
+        "{base}cone_angle = 40\nfalloff = \"linear\"\nup = [0, 0, 1]\n\
+         texture = {{ checkerboard = [[1, 0, 0], [0, 0, 1]], to_uv = [3, 0, 0, 0, 3, 0] }}\n"
+    );
+    let scene = common::scenes::load_toml("spot-textured", &ok, &[]);
+    let film = common::scenes::render_film(&scene, 4, 1);
+    common::scenes::assert_finite(&film, "textured spot");
+    for (extra, want) in [
+        ("up = [0, 0, 1]\n", "`up` orients a `texture`"),
+        (
+            "texture = [1, 1, 1]\n",
+            "`texture` must be an image or a checkerboard",
+        ),
+        (
+            "cone_angle = 95\ntexture = { checkerboard = [[1, 0, 0], [0, 0, 1]] }\n",
+            "cone_angle` < 90",
+        ),
+        (
+            "up = [0, 1, 0]\ntexture = { checkerboard = [[1, 0, 0], [0, 0, 1]] }\n",
+            "parallel",
+        ),
+        ("falloff = \"cubic\"\n", "unknown variant `cubic`"),
+    ] {
+        let dir = common::scenes::temp_dir("spot-bad");
+        let path = dir.join("s.toml");
+        std::fs::write(&path, format!("{base}{extra}")).unwrap();
+        let err = luz::scene::Scene::load(&path, &Default::default())
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {extra}"));
+        let msg = format!("{err:#}");
+        assert!(msg.contains(want), "`{want}` not in: {msg}");
+    }
+}

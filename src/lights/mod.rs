@@ -30,7 +30,7 @@ pub use goniometric::GoniometricLight;
 pub use line::{LineLight, LineSampling};
 pub use point::PointLight;
 pub use sphere::{SphereLight, SphereSampling};
-pub use spot::SpotLight;
+pub use spot::{SpotFalloff, SpotLight};
 pub use strategy::{LightSampling, LightStrategy};
 
 /// Where light arrives: the shading point and its normal (zero for a point in free space).

@@ -6,9 +6,18 @@
 //! - `intensity = [r, g, b]`: intensity I (W/sr) on the axis, ≥ 0
 //! - `cone_angle` (degrees in (0, 180], default 30): half-angle from the axis where the falloff
 //!   ends (0 beyond)
-//! - `falloff_start` (degrees in [0, cone_angle], else refused; pbrt's default is
-//!   `max(cone_angle − 5, 0)`):
-//!   full intensity inside it
+//! - `falloff_start` (degrees in [0, cone_angle], else refused; default `max(cone_angle − 5,
+//!   0)` (pbrt-v4's) for `smoothstep`, `cone_angle · 3/4` (Mitsuba's `beam_width`) for
+//!   `linear`): full intensity inside it
+//! - `falloff = "smoothstep" | "linear"` (default `smoothstep`): the ramp between the two
+//!   angles (below)
+//! - `texture` (a colour value, e.g. `{ bitmap = "slide.png" }`): projected over the cone as
+//!   Mitsuba 3's `spot` projects its `texture`: the direction with local coordinates (x, y, z)
+//!   reads uv = (½ + ½ x/(z tan cone_angle), ½ + ½ y/(z tan cone_angle)), so the image spans the
+//!   square circumscribing the cone's cross-section, its top-left corner (uv (0, 0)) towards
+//!   local −x, −y
+//! - `up = [x, y, z]` (default `[0, 1, 0]`; not parallel to the axis): orients that frame as a
+//!   look-at does: z along the axis, x = normalise(up × z), y = z × x
 //!
 //! ```toml
 //! [[lights]]
@@ -20,10 +29,19 @@
 //! falloff_start = 25.0
 //! ```
 //!
-//! Falloff as in pbrt-v4's `SpotLight::I`: `I(θ) = I · smoothstep(cos θ; cos cone_angle,
+//! `smoothstep`, as pbrt-v4's `SpotLight::I`: `I(θ) = I · smoothstep(cos θ; cos cone_angle,
 //! cos falloff_start)`, with smoothstep(x; a, b) = 3t² − 2t³, t = clamp((x − a)/(b − a), 0, 1).
-//! A delta light (pdf 1, `pdf_li` 0). Power, pbrt-v4's closed form for this falloff:
-//! Φ = I · 2π · ((1 − cos start) + (cos start − cos end)/2).
+//! Power, pbrt-v4's closed form: Φ = I · 2π · ((1 − cos start) + (cos start − cos end)/2).
+//!
+//! `linear`, as Mitsuba 3's `spot` (`falloff_curve`): 1 for cos θ ≥ cos start, (end − θ)/(end −
+//! start) between, 0 for cos θ ≤ cos end. Power: Φ = I · 2π · ((1 − cos s) + (w cos s + sin s −
+//! sin e)/w) with s = start, e = end, w = e − s (∫ (e − θ) sin θ dθ over [s, e] = w cos s + sin s
+//! − sin e); w = 0 is a hard edge.
+//!
+//! With a texture, I(ω) is multiplied by its value at ω's uv, and Φ is integrated over the cone
+//! by a midpoint rule in (cos θ, φ) when the light is built.
+//!
+//! A delta light (pdf 1, `pdf_li` 0).
 
 use glam::{Vec2, Vec3};
 use std::f32::consts::TAU;
@@ -35,7 +53,19 @@ use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 
 use super::{BuildLight, Light};
+use crate::materials::{ColorDesc, Texture};
 use crate::scene::{LoadCtx, checks};
+
+/// The ramp between `falloff_start` and `cone_angle` (`falloff`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum SpotFalloff {
+    /// pbrt-v4's: smoothstep in cos θ.
+    #[default]
+    Smoothstep,
+    /// Mitsuba 3's: linear in the angle θ.
+    Linear,
+}
 
 /// A `[[lights]]` entry of `type = "spot"` (parameters above).
 #[derive(Debug, PartialEq, Serialize, Deserialize)]
@@ -53,6 +83,12 @@ pub struct Desc {
     pub cone_angle: f32,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub falloff_start: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub falloff: Option<SpotFalloff>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub texture: Option<ColorDesc>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub up: Option<[f32; 3]>,
 }
 
 fn default_cone() -> f32 {
@@ -86,21 +122,30 @@ impl BuildLight for Desc {
         {
             bail!("field `falloff_start` is {s}: it must be in [0, cone_angle = {cone}]");
         }
-        let start = self
-            .falloff_start
-            .unwrap_or((self.cone_angle - 5.0).max(0.0));
+        let falloff = self.falloff.unwrap_or_default();
+        let start = self.falloff_start.unwrap_or(match falloff {
+            SpotFalloff::Smoothstep => (cone - 5.0).max(0.0),
+            SpotFalloff::Linear => cone * 0.75,
+        });
         let intensity = Vec3::from(self.intensity);
-        Ok(Light::Spot(SpotLight::new(
-            position,
-            axis,
-            intensity,
-            self.cone_angle,
-            start,
-        )))
+        let mut light =
+            SpotLight::new(position, axis, intensity, cone, start).with_falloff(falloff);
+        if let Some(t) = &self.texture {
+            if let ColorDesc::Rgb(_) = t {
+                bail!(
+                    "field `texture` must be an image or a checkerboard (a constant belongs in `intensity`)"
+                );
+            }
+            let up = world.transform_vector3(Vec3::from(self.up.unwrap_or([0.0, 1.0, 0.0])));
+            light = light.with_texture(t.texture(cx)?, up)?;
+        } else if self.up.is_some() {
+            bail!("field `up` orients a `texture`: this spot light has none");
+        }
+        Ok(Light::Spot(light))
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct SpotLight {
     pub position: Vec3,
     /// Unit axis.
@@ -108,6 +153,37 @@ pub struct SpotLight {
     pub intensity: Rgb,
     pub cos_falloff_end: f32,
     pub cos_falloff_start: f32,
+    falloff: SpotFalloff,
+    /// The falloff's end and start angles (radians), for the linear ramp.
+    end: f32,
+    start: f32,
+    projection: Option<Projection>,
+    /// Φ integrated with the texture, and the largest I(ω) the integration met (none without
+    /// a texture: the closed forms hold).
+    textured_phi: Option<(Rgb, Rgb)>,
+}
+
+/// A texture projected over the cone (Mitsuba's `direction_to_uv`).
+#[derive(Clone, Debug)]
+struct Projection {
+    texture: Texture,
+    /// The local frame's x and y (z is the axis).
+    x: Vec3,
+    y: Vec3,
+    /// tan of the cone angle: the image's half-width at unit distance along the axis.
+    tan_end: f32,
+}
+
+/// Mitsuba's `falloff_curve`: 1 inside `start`, linear in θ down to 0 at `end`.
+fn linear_ramp(cos_theta: f32, cos_end: f32, cos_start: f32, end: f32, start: f32) -> f32 {
+    // NaN fails this too: no emission.
+    if cos_theta.partial_cmp(&cos_end) != Some(std::cmp::Ordering::Greater) {
+        return 0.0;
+    }
+    if cos_theta >= cos_start || end <= start {
+        return 1.0;
+    }
+    ((end - cos_theta.clamp(-1.0, 1.0).acos()) / (end - start)).clamp(0.0, 1.0)
 }
 
 fn smoothstep(x: f32, a: f32, b: f32) -> f32 {
@@ -141,7 +217,85 @@ impl SpotLight {
             intensity,
             cos_falloff_end: end.to_radians().cos(),
             cos_falloff_start: start.to_radians().cos(),
+            falloff: SpotFalloff::Smoothstep,
+            end: end.to_radians(),
+            start: start.to_radians(),
+            projection: None,
+            textured_phi: None,
         }
+    }
+
+    /// The same light with another ramp between the two angles.
+    pub fn with_falloff(mut self, falloff: SpotFalloff) -> Self {
+        self.falloff = falloff;
+        self
+    }
+
+    /// The same light with `texture` projected over its cone, oriented by `up` (see the
+    /// module's parameters). Refused for a cone of 90° or more, which has no projection.
+    pub fn with_texture(mut self, texture: Texture, up: Vec3) -> Result<Self> {
+        if self.end >= std::f32::consts::FRAC_PI_2 {
+            bail!(
+                "a textured spot light needs `cone_angle` < 90, got {}",
+                self.end.to_degrees()
+            );
+        }
+        let z = self.direction;
+        let x = up.cross(z).normalize_or_zero();
+        if x == Vec3::ZERO || !x.is_finite() {
+            bail!(
+                "field `up` = {:?} is parallel to the spot light's axis",
+                up.to_array()
+            );
+        }
+        self.projection = Some(Projection {
+            texture,
+            x,
+            y: z.cross(x),
+            tan_end: self.end.tan(),
+        });
+        self.textured_phi = Some(self.integrate_phi(256, 512));
+        Ok(self)
+    }
+
+    /// The falloff factor in [0, 1] at cos θ from the axis.
+    fn ramp(&self, cos_theta: f32) -> f32 {
+        match self.falloff {
+            SpotFalloff::Smoothstep => {
+                smoothstep(cos_theta, self.cos_falloff_end, self.cos_falloff_start)
+            }
+            SpotFalloff::Linear => linear_ramp(
+                cos_theta,
+                self.cos_falloff_end,
+                self.cos_falloff_start,
+                self.end,
+                self.start,
+            ),
+        }
+    }
+
+    /// Φ = ∫ I(ω) dω over the cone by the midpoint rule, `nc` steps in cos θ and `nphi` in φ,
+    /// and the largest I(ω) at the nodes.
+    pub fn integrate_phi(&self, nc: usize, nphi: usize) -> (Rgb, Rgb) {
+        let frame = self.frame();
+        let (c0, dc) = (
+            self.cos_falloff_end,
+            (1.0 - self.cos_falloff_end) / nc as f32,
+        );
+        let dphi = TAU / nphi as f32;
+        let (mut sum, mut peak) = (glam::DVec3::ZERO, Rgb::ZERO);
+        for i in 0..nc {
+            let cos_t = c0 + (i as f32 + 0.5) * dc;
+            let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+            for j in 0..nphi {
+                let phi = (j as f32 + 0.5) * dphi;
+                let local = Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), cos_t);
+                let i = self.i(frame.to_world(local));
+                sum += i.as_dvec3();
+                peak = peak.max(i);
+            }
+        }
+        ((sum * (dc * dphi) as f64).as_vec3(), peak)
     }
 
     /// Aimed from `position` at `to`.
@@ -152,7 +306,15 @@ impl SpotLight {
     /// Intensity (W/sr) emitted along the unit direction `w` (from the light outwards).
     pub fn i(&self, w: Vec3) -> Rgb {
         let cos_theta = w.dot(self.direction);
-        self.intensity * smoothstep(cos_theta, self.cos_falloff_end, self.cos_falloff_start)
+        let f = self.ramp(cos_theta);
+        match &self.projection {
+            Some(p) if f > 0.0 => {
+                let scale = 0.5 / (cos_theta * p.tan_end);
+                let uv = Vec2::new(0.5 + w.dot(p.x) * scale, 0.5 + w.dot(p.y) * scale);
+                self.intensity * f * p.texture.eval(uv).max(Rgb::ZERO)
+            }
+            _ => self.intensity * f,
+        }
     }
 
     /// The light's frame (z along the axis), for tests and emission sampling.
@@ -170,14 +332,32 @@ impl LightSource for SpotLight {
     }
 
     fn phi(&self, _sphere: &SceneSphere) -> Rgb {
+        if let Some((phi, _)) = self.textured_phi {
+            return phi;
+        }
         let (cs, ce) = (self.cos_falloff_start, self.cos_falloff_end);
-        self.intensity * TAU * ((1.0 - cs) + (cs - ce) / 2.0)
+        let ramp = match self.falloff {
+            SpotFalloff::Smoothstep => (cs - ce) / 2.0,
+            SpotFalloff::Linear => {
+                let w = self.end - self.start;
+                if w > 0.0 {
+                    (w * cs + self.start.sin() - self.end.sin()) / w
+                } else {
+                    0.0
+                }
+            }
+        };
+        self.intensity * TAU * ((1.0 - cs) + ramp)
     }
 
     /// pbrt-v4's spot bounds: the power of an isotropic light of the peak intensity, the
     /// axis cone out to the falloff start, emission up to the falloff end beyond it.
     fn bounds(&self) -> Option<super::LightBounds> {
-        let phi = crate::geometry::luminance(2.0 * TAU * self.intensity);
+        let peak = match self.textured_phi {
+            Some((_, peak)) => peak,
+            None => self.intensity,
+        };
+        let phi = crate::geometry::luminance(2.0 * TAU * peak);
         let (cs, ce) = (self.cos_falloff_start, self.cos_falloff_end);
         let theta_e = ce.clamp(-1.0, 1.0).acos() - cs.clamp(-1.0, 1.0).acos();
         Some(super::LightBounds {
@@ -221,5 +401,129 @@ mod tests {
             )
             .is_none()
         );
+    }
+
+    fn dir(deg: f32) -> Vec3 {
+        Vec3::new(deg.to_radians().sin(), -deg.to_radians().cos(), 0.0)
+    }
+
+    #[test]
+    fn the_linear_ramp_is_mitsubas_falloff_curve() {
+        let s = SpotLight::new(Vec3::ZERO, -Vec3::Y, Rgb::ONE, 40.0, 20.0)
+            .with_falloff(SpotFalloff::Linear);
+        assert_eq!(s.i(dir(0.0)), Rgb::ONE);
+        assert_eq!(s.i(dir(19.9)), Rgb::ONE);
+        for (deg, want) in [(25.0, 0.75), (30.0, 0.5), (35.0, 0.25)] {
+            assert!(
+                (s.i(dir(deg)).x - want).abs() < 1e-5,
+                "{deg}°: {}",
+                s.i(dir(deg)).x
+            );
+        }
+        assert_eq!(s.i(dir(40.1)), Rgb::ZERO);
+        assert_eq!(s.i(-dir(10.0)), Rgb::ZERO);
+        // A hard edge when the two angles meet.
+        let hard = SpotLight::new(Vec3::ZERO, -Vec3::Y, Rgb::ONE, 30.0, 30.0)
+            .with_falloff(SpotFalloff::Linear);
+        assert_eq!((hard.i(dir(29.9)).x, hard.i(dir(30.1)).x), (1.0, 0.0));
+    }
+
+    #[test]
+    fn closed_form_power_matches_the_integral_of_the_intensity() {
+        for falloff in [SpotFalloff::Smoothstep, SpotFalloff::Linear] {
+            for (cone, start) in [(40.0, 20.0), (30.0, 30.0), (120.0, 10.0), (5.0, 0.0)] {
+                let s = SpotLight::new(Vec3::ZERO, Vec3::Z, Rgb::new(2.0, 1.0, 0.5), cone, start)
+                    .with_falloff(falloff);
+                let closed = s.phi(&SceneSphere {
+                    center: Vec3::ZERO,
+                    radius: 1.0,
+                });
+                let (numeric, _) = s.integrate_phi(2048, 8);
+                let rel = ((closed - numeric) / closed).abs().max_element();
+                assert!(
+                    rel < 2e-3,
+                    "{falloff:?} {cone}/{start}: {closed} vs {numeric}"
+                );
+            }
+        }
+    }
+
+    fn quadrants() -> Texture {
+        // Top-left red, top-right green, bottom-left blue, bottom-right white (uv (0, 0) is the
+        // image's top-left).
+        let image = crate::image::ImageF32 {
+            width: 2,
+            height: 2,
+            rgb: vec![
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+            ],
+        };
+        let b = crate::materials::textures::Bitmap::new(
+            image,
+            crate::materials::textures::WrapMode::Clamp,
+            true,
+            glam::Affine2::IDENTITY,
+        );
+        Texture::Bitmap(std::sync::Arc::new(b))
+    }
+
+    #[test]
+    fn the_texture_is_projected_in_the_look_at_frame() {
+        // Axis −y, up +z: local x = up × z = z × (−y) = +x, local y = z × x = +z... (−y) × x.
+        let s = SpotLight::new(Vec3::ZERO, -Vec3::Y, Rgb::ONE, 30.0, 30.0)
+            .with_falloff(SpotFalloff::Linear)
+            .with_texture(quadrants(), Vec3::Z)
+            .unwrap();
+        let (x, y) = (
+            Vec3::Z.cross(-Vec3::Y),
+            (-Vec3::Y).cross(Vec3::Z.cross(-Vec3::Y)),
+        );
+        let at = |a: f32, b: f32| s.i((-Vec3::Y + 0.3 * (a * x + b * y)).normalize());
+        assert_eq!(
+            at(-1.0, -1.0),
+            Rgb::new(1.0, 0.0, 0.0),
+            "local −x −y: top-left"
+        );
+        assert_eq!(
+            at(1.0, -1.0),
+            Rgb::new(0.0, 1.0, 0.0),
+            "local +x −y: top-right"
+        );
+        assert_eq!(
+            at(-1.0, 1.0),
+            Rgb::new(0.0, 0.0, 1.0),
+            "local −x +y: bottom-left"
+        );
+        assert_eq!(at(1.0, 1.0), Rgb::ONE);
+        // The image spans tan(cone) at unit distance: just inside the cone along +x is still
+        // the right half, and the cone still cuts it off.
+        assert!(s.i(dir(29.0).normalize()).max_element() > 0.0);
+        assert_eq!(s.i(dir(31.0)), Rgb::ZERO);
+        // Φ: the four quadrants' mean over the cone (by symmetry, each quadrant a quarter).
+        let (phi, peak) = s.textured_phi.unwrap();
+        let plain = SpotLight::new(Vec3::ZERO, -Vec3::Y, Rgb::ONE, 30.0, 30.0)
+            .with_falloff(SpotFalloff::Linear)
+            .phi(&SceneSphere {
+                center: Vec3::ZERO,
+                radius: 1.0,
+            });
+        let want = plain * Rgb::new(0.5, 0.5, 0.5);
+        assert!(
+            ((phi - want) / want).abs().max_element() < 1e-2,
+            "{phi} vs {want}"
+        );
+        assert_eq!(peak, Rgb::ONE);
+    }
+
+    #[test]
+    fn bad_texture_frames_are_refused() {
+        let s = SpotLight::new(Vec3::ZERO, -Vec3::Y, Rgb::ONE, 30.0, 20.0);
+        let e = s.clone().with_texture(quadrants(), Vec3::Y).unwrap_err();
+        assert!(e.to_string().contains("parallel"), "{e}");
+        let wide = SpotLight::new(Vec3::ZERO, -Vec3::Y, Rgb::ONE, 90.0, 20.0);
+        assert!(wide.with_texture(quadrants(), Vec3::Z).is_err());
     }
 }

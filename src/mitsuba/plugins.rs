@@ -70,6 +70,10 @@ pub enum Plant {
     CropShift,
     /// Every `thindielectric`'s `specular_transmittance` dropped.
     ThinUntinted,
+    /// Every spot light with pbrt-v4's smoothstep ramp instead of Mitsuba's linear one.
+    SpotSmoothstep,
+    /// Every textured spot light's `up` negated (its texture turned by 180°).
+    SpotUpFlip,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -315,7 +319,12 @@ impl Cx<'_> {
             .unwrap_or(ColorDesc::Rgb([default as f32; 3])))
     }
 
-    fn texture_opt(&mut self, obj: &Obj, name: &str, range: Range) -> Result<Option<ColorDesc>> {
+    pub(super) fn texture_opt(
+        &mut self,
+        obj: &Obj,
+        name: &str,
+        range: Range,
+    ) -> Result<Option<ColorDesc>> {
         if let Some(t) = obj.child_named(name).cloned() {
             if t.tag != "texture" {
                 bail!(
@@ -987,6 +996,7 @@ impl Cx<'_> {
         let light = match obj.plugin.as_str() {
             "point" => self.point(obj, name)?,
             "directional" => self.directional(obj, name)?,
+            "spot" => self.spot(obj, name)?,
             "constant" => LightDesc::Constant(lights::constant::Desc {
                 name,
                 radiance: self.constant(obj, "radiance", Range::Emitter, 1.0)?,
@@ -994,7 +1004,7 @@ impl Cx<'_> {
             }),
             "envmap" => self.envmap(obj, name)?,
             p => bail!(
-                "{}: emitter \"{p}\" is not supported (luz has point, directional, constant, envmap, and area on shapes)",
+                "{}: emitter \"{p}\" is not supported (luz has point, spot, directional, constant, envmap, and area on shapes)",
                 obj.loc
             ),
         };
@@ -1095,7 +1105,7 @@ pub(super) fn matrix_op(m: &DMat4) -> Vec<TransformOp> {
 }
 
 /// Whether a to_world's linear part is a rotation (orthonormal, no mirror).
-fn is_rotation(m: &DMat3) -> bool {
+pub(super) fn is_rotation(m: &DMat3) -> bool {
     let r = m.as_mat3();
     (r.transpose() * r - Mat3::IDENTITY).abs_diff_eq(Mat3::ZERO, 1e-4) && r.determinant() > 0.0
 }

@@ -234,6 +234,8 @@ pub fn plant_name(p: Plant) -> String {
         Plant::FlipIgnored => "flip_normals ignored".into(),
         Plant::CropShift => "crop window one pixel to the right".into(),
         Plant::ThinUntinted => "thindielectric transmittance untinted".into(),
+        Plant::SpotSmoothstep => "spot with pbrt's smoothstep ramp".into(),
+        Plant::SpotUpFlip => "spot texture turned by 180°".into(),
     }
 }
 
@@ -258,6 +260,8 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_shape_flip_normals_path", Plant::FlipIgnored),
         ("test_film_crop_path", Plant::CropShift),
         ("test_bsdf_thindielectric_path", Plant::ThinUntinted),
+        ("test_emitter_spot_path", Plant::SpotSmoothstep),
+        ("test_emitter_spot_path", Plant::SpotUpFlip),
     ]
 }
 

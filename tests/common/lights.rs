@@ -954,6 +954,16 @@ fn real_map_cases() -> Vec<LightCase> {
     v
 }
 
+/// Mitsuba's `checkerboard` of two colours with `to_uv` = scale(su, sv).
+fn checkerboard_texture(c0: [f32; 3], c1: [f32; 3], su: f32, sv: f32) -> luz::materials::Texture {
+    use luz::materials::textures::Checkerboard;
+    luz::materials::Texture::Checkerboard(Arc::new(Checkerboard {
+        color0: luz::materials::Texture::Constant(Vec3::from(c0)),
+        color1: luz::materials::Texture::Constant(Vec3::from(c1)),
+        to_uv: glam::Affine2::from_scale(glam::Vec2::new(su, sv)),
+    }))
+}
+
 fn delta_cases() -> Vec<LightCase> {
     let below = ctx(Vec3::new(1.2, -1.0, 1.1), Vec3::Y);
     let mut v = Vec::new();
@@ -969,6 +979,34 @@ fn delta_cases() -> Vec<LightCase> {
             LightCase::new(format!("spot {end}°, start {start}°"), spot, below)
                 .seed(600 + end as u64)
                 .phi(Vec3::ONE, 2.0, 1e-6),
+        );
+    }
+    // Mitsuba's linear ramp (closed-form Φ), and with a projected checkerboard (Φ by the
+    // light's own quadrature: its bias bound covers the midpoint rule at the checks' edges).
+    for (k, (end, start)) in [(40.0f32, 14.0f32), (25.0, 25.0)].into_iter().enumerate() {
+        let spot = SpotLight::new(
+            Vec3::ONE,
+            Vec3::new(0.2, -1.0, 0.1),
+            Vec3::splat(3.0),
+            end,
+            start,
+        )
+        .with_falloff(SpotFalloff::Linear);
+        v.push(
+            LightCase::new(
+                format!("spot linear {end}°, start {start}°"),
+                spot.clone(),
+                below,
+            )
+            .seed(671 + 2 * k as u64)
+            .phi(Vec3::ONE, 2.0, 1e-6),
+        );
+        let checks = checkerboard_texture([1.0, 0.8, 0.2], [0.1, 0.3, 0.9], 2.3, 1.7);
+        let textured = spot.with_texture(checks, Vec3::Z).unwrap();
+        v.push(
+            LightCase::new(format!("spot linear {end}°, checkerboard"), textured, below)
+                .seed(672 + 2 * k as u64)
+                .phi(Vec3::ONE, 2.0, 5e-3),
         );
     }
     let dl = DirectionalLight::new(Vec3::new(0.3, -1.0, 0.2), Vec3::splat(2.0));

@@ -1,0 +1,74 @@
+//! The XML `spot` emitter (Mitsuba 3.9.1's `spot.cpp`) as a luz spot light with Mitsuba's
+//! linear falloff and projected texture.
+//!
+//! | parameter | Mitsuba default | luz |
+//! |---|---|---|
+//! | `intensity` | 1 (constant only) | `intensity` |
+//! | `cutoff_angle` | 20° | `cone_angle` |
+//! | `beam_width` | `cutoff_angle` · 3/4 | `falloff_start` |
+//! | `texture` | none (must vary: bitmap, checkerboard) | `texture` |
+//! | `to_world` | identity (the light at the origin, along +z) | `position`, `direction`, `up` |
+
+use anyhow::{Result, bail};
+use glam::{DMat3, DVec3};
+
+use super::plugins::{Cx, Plant, Range, is_rotation};
+use super::xml::Obj;
+use crate::lights::{self, LightDesc};
+use crate::materials::ColorDesc;
+
+impl Cx<'_> {
+    pub(super) fn spot(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
+        let to_world = obj.transform("to_world")?.unwrap_or_default();
+        if !is_rotation(&DMat3::from_mat4(to_world)) {
+            bail!(
+                "{}: spot: `to_world` may only rotate and translate (the falloff and the \
+                 texture's frame would be distorted)",
+                obj.loc
+            );
+        }
+        let cutoff = obj.float_or("cutoff_angle", 20.0)?;
+        let beam = obj.float_or("beam_width", cutoff * 0.75)?;
+        if !(cutoff > 0.0 && cutoff <= 180.0) {
+            bail!(
+                "{}: spot: `cutoff_angle` is {cutoff}: it must be in (0, 180] degrees",
+                obj.loc
+            );
+        }
+        if !(beam >= 0.0 && beam <= cutoff) {
+            bail!(
+                "{}: spot: `beam_width` is {beam}: it must be in [0, cutoff_angle = {cutoff}]",
+                obj.loc
+            );
+        }
+        let texture = self.texture_opt(obj, "texture", Range::Positive)?;
+        if let Some(ColorDesc::Rgb(_)) = texture {
+            bail!(
+                "{}: spot: `texture` must vary over the cone (a bitmap or a checkerboard), as \
+                 Mitsuba requires",
+                obj.loc
+            );
+        }
+        let at = |v: DVec3| to_world.transform_vector3(v).as_vec3().to_array();
+        let up = match self.plant {
+            Plant::SpotUpFlip => -DVec3::Y,
+            _ => DVec3::Y,
+        };
+        let falloff = match self.plant {
+            Plant::SpotSmoothstep => lights::spot::SpotFalloff::Smoothstep,
+            _ => lights::spot::SpotFalloff::Linear,
+        };
+        Ok(LightDesc::Spot(lights::spot::Desc {
+            name,
+            position: to_world.transform_point3(DVec3::ZERO).as_vec3().to_array(),
+            direction: Some(at(DVec3::Z)),
+            to: None,
+            intensity: self.constant(obj, "intensity", Range::Emitter, 1.0)?,
+            cone_angle: cutoff as f32,
+            falloff_start: Some(beam as f32),
+            falloff: Some(falloff),
+            up: texture.is_some().then(|| at(up)),
+            texture,
+        }))
+    }
+}
