@@ -100,6 +100,7 @@ fn table_covers_every_light_and_strategy() {
         "goniometric",
         "line",
         "point",
+        "projector",
         "sphere",
         "spot",
     ];

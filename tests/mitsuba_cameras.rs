@@ -13,7 +13,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 16] = [
+const SCENES: [&str; 17] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -30,6 +30,7 @@ const SCENES: [&str; 16] = [
     "test_film_crop_path",
     "test_bsdf_thindielectric_path",
     "test_emitter_spot_path",
+    "test_emitter_projector_path",
 ];
 
 fn here() -> PathBuf {

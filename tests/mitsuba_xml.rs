@@ -202,8 +202,8 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
             ["scene.xml:6", "bsdf \"hair\"", "not supported"],
         ),
         (
-            r#"<emitter type="projector"/>"#,
-            ["scene.xml:6", "emitter \"projector\"", "not supported"],
+            r#"<emitter type="sunsky"/>"#,
+            ["scene.xml:6", "emitter \"sunsky\"", "not supported"],
         ),
         (
             r#"<emitter type="spot"><float name="beam_width" value="30"/></emitter>"#,

@@ -173,3 +173,52 @@ intensity = [5, 5, 5]
         assert!(msg.contains(want), "`{want}` not in: {msg}");
     }
 }
+
+/// A TOML projector loads and renders; its fields are checked.
+#[test]
+fn projectors_load_and_bad_ones_are_refused() {
+    let base = r#"
+[camera]
+from = [0, 3, 3]
+to = [0, 0, 0]
+fov = 40
+resolution = [8, 8]
+[[shapes]]
+type = "quad"
+vertices = [[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]
+[[lights]]
+type = "projector"
+position = [0, 2, 0]
+to = [0, 0, 0]
+"#;
+    let ok = format!(
+        "{base}up = [0, 0, 1]\nfov = 40\nfov_axis = \"y\"\n\
+         irradiance = {{ checkerboard = [[1, 0, 0], [0, 0, 1]] }}\n"
+    );
+    let scene = common::scenes::load_toml("projector", &ok, &[]);
+    let film = common::scenes::render_film(&scene, 4, 1);
+    common::scenes::assert_finite(&film, "projector");
+    for (extra, want) in [
+        ("up = [0, 0, 1]\n", "missing field `fov`"),
+        ("up = [0, 0, 1]\nfov = 180\n", "`fov` is 180"),
+        ("fov = 40\n", "parallel"),
+        ("up = [0, 0, 1]\nfov = 40\nscale = -1\n", "`scale`"),
+        (
+            "up = [0, 0, 1]\nfov = 40\nirradiance = { texture = \"x.png\" }\n",
+            "use `{ bitmap = \"file\" }`",
+        ),
+        (
+            "up = [0, 0, 1]\nfov = 40\nfov_axis = \"z\"\n",
+            "unknown variant `z`",
+        ),
+    ] {
+        let dir = common::scenes::temp_dir("projector-bad");
+        let path = dir.join("s.toml");
+        std::fs::write(&path, format!("{base}{extra}")).unwrap();
+        let err = luz::scene::Scene::load(&path, &Default::default())
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {extra}"));
+        let msg = format!("{err:#}");
+        assert!(msg.contains(want), "`{want}` not in: {msg}");
+    }
+}

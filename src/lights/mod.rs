@@ -10,6 +10,7 @@ pub mod envmap;
 pub mod goniometric;
 pub mod line;
 pub mod point;
+pub mod projector;
 pub mod selection;
 pub mod sphere;
 pub mod spot;
@@ -29,6 +30,7 @@ pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
 pub use goniometric::GoniometricLight;
 pub use line::{LineLight, LineSampling};
 pub use point::PointLight;
+pub use projector::ProjectorLight;
 pub use sphere::{SphereLight, SphereSampling};
 pub use spot::{SpotFalloff, SpotLight};
 pub use strategy::{LightSampling, LightStrategy};
@@ -172,6 +174,7 @@ light_descs! {
     "constant" => Constant(constant),
     "line" => Line(line),
     "goniometric" => Goniometric(goniometric),
+    "projector" => Projector(projector),
 }
 
 /// What kind of source a light is (pbrt-v4's `LightType`): it decides which estimators can
@@ -179,7 +182,7 @@ light_descs! {
 /// 0, no MIS weight); area lights are hit by rays; infinite lights by rays that escape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LightKind {
-    /// Emits from one point (point, spot, goniometric).
+    /// Emits from one point (point, spot, goniometric, projector).
     DeltaPosition,
     /// Emits along one direction from infinity (directional).
     DeltaDirection,
@@ -344,6 +347,7 @@ lights! {
     EnvMap(EnvMap),
     Constant(ConstantEnv),
     Goniometric(GoniometricLight),
+    Projector(ProjectorLight),
 }
 
 impl Light {

@@ -11,7 +11,8 @@
 //!   `linear`): full intensity inside it
 //! - `falloff = "smoothstep" | "linear"` (default `smoothstep`): the ramp between the two
 //!   angles (below)
-//! - `texture` (a colour value, e.g. `{ bitmap = "slide.png" }`): projected over the cone as
+//! - `texture` (a `bitmap` or `checkerboard` colour value, e.g. `{ bitmap = "slide.png" }`;
+//!   on Mitsuba's uv, so luz's v-up `{ texture = … }` is refused): projected over the cone as
 //!   Mitsuba 3's `spot` projects its `texture`: the direction with local coordinates (x, y, z)
 //!   reads uv = (½ + ½ x/(z tan cone_angle), ½ + ½ y/(z tan cone_angle)), so the image spans the
 //!   square circumscribing the cone's cross-section, its top-left corner (uv (0, 0)) towards
@@ -131,10 +132,16 @@ impl BuildLight for Desc {
         let mut light =
             SpotLight::new(position, axis, intensity, cone, start).with_falloff(falloff);
         if let Some(t) = &self.texture {
-            if let ColorDesc::Rgb(_) = t {
-                bail!(
-                    "field `texture` must be an image or a checkerboard (a constant belongs in `intensity`)"
-                );
+            match t {
+                ColorDesc::Rgb(_) => bail!(
+                    "field `texture` must be an image or a checkerboard (a constant belongs in \
+                     `intensity`)"
+                ),
+                ColorDesc::Texture { .. } => bail!(
+                    "field `texture`: use `{{ bitmap = \"file\" }}` (Mitsuba's uv, upright), not \
+                     `{{ texture = … }}` (luz's v-up uv would show it upside down)"
+                ),
+                _ => {}
             }
             let up = world.transform_vector3(Vec3::from(self.up.unwrap_or([0.0, 1.0, 0.0])));
             light = light.with_texture(t.texture(cx)?, up)?;

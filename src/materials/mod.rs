@@ -126,6 +126,17 @@ impl Texture {
         }
     }
 
+    /// The texture's resolution in texels (Mitsuba's `resolution()`: 1 × 1 for constants
+    /// and procedural textures).
+    pub fn resolution(&self) -> (usize, usize) {
+        match self {
+            Texture::Image { image, .. } => (image.width(), image.height()),
+            Texture::Bitmap(b) => (b.image.width, b.image.height),
+            Texture::InMemory { image, .. } => (image.width, image.height),
+            Texture::Constant(_) | Texture::Checkerboard(_) => (1, 1),
+        }
+    }
+
     /// Whether two textures are the same object (or equal constants).
     pub fn same_as(&self, other: &Texture) -> bool {
         match (self, other) {

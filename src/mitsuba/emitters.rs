@@ -1,5 +1,7 @@
-//! The XML `spot` emitter (Mitsuba 3.9.1's `spot.cpp`) as a luz spot light with Mitsuba's
-//! linear falloff and projected texture.
+//! The XML `spot` and `projector` emitters (Mitsuba 3.9.1's `spot.cpp`, `projector.cpp`): a
+//! luz spot light with Mitsuba's linear falloff and projected texture, and luz's projector.
+//!
+//! `spot`:
 //!
 //! | parameter | Mitsuba default | luz |
 //! |---|---|---|
@@ -8,11 +10,20 @@
 //! | `beam_width` | `cutoff_angle` · 3/4 | `falloff_start` |
 //! | `texture` | none (must vary: bitmap, checkerboard) | `texture` |
 //! | `to_world` | identity (the light at the origin, along +z) | `position`, `direction`, `up` |
+//!
+//! `projector`:
+//!
+//! | parameter | Mitsuba default | luz |
+//! |---|---|---|
+//! | `irradiance` | 1 (a constant or a texture) | `irradiance` |
+//! | `scale` | 1 | `scale` |
+//! | `fov` + `fov_axis`, or `focal_length` | `focal_length` 50 mm (diagonal) | `fov`, `fov_axis` |
+//! | `to_world` | identity (along +z, image up +y) | `position`, `direction`, `up` |
 
 use anyhow::{Result, bail};
 use glam::{DMat3, DVec3};
 
-use super::plugins::{Cx, Plant, Range, is_rotation};
+use super::plugins::{Cx, Plant, Range, fov_and_axis, is_rotation};
 use super::xml::Obj;
 use crate::lights::{self, LightDesc};
 use crate::materials::ColorDesc;
@@ -69,6 +80,43 @@ impl Cx<'_> {
             falloff: Some(falloff),
             up: texture.is_some().then(|| at(up)),
             texture,
+        }))
+    }
+
+    pub(super) fn projector(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
+        let to_world = obj.transform("to_world")?.unwrap_or_default();
+        if !is_rotation(&DMat3::from_mat4(to_world)) {
+            bail!(
+                "{}: projector: `to_world` may only rotate and translate",
+                obj.loc
+            );
+        }
+        let irradiance = self.texture(obj, "irradiance", Range::Emitter, 1.0)?;
+        let mut scale = obj.float_or("scale", 1.0)?;
+        if !scale.is_finite() {
+            bail!("{}: projector: `scale` = {scale} is not finite", obj.loc);
+        }
+        if scale < 0.0 {
+            let loc = obj.value("scale").map_or(obj.loc.clone(), |v| v.1.clone());
+            self.warn_clamp(&loc, obj, "scale", &scale, &0.0);
+            scale = 0.0;
+        }
+        let (fov, fov_axis) = fov_and_axis(obj)?;
+        let at = |v: DVec3| to_world.transform_vector3(v).as_vec3().to_array();
+        Ok(LightDesc::Projector(lights::projector::Desc {
+            name,
+            position: to_world.transform_point3(DVec3::ZERO).as_vec3().to_array(),
+            direction: Some(at(DVec3::Z)),
+            to: None,
+            up: Some(at(if self.plant == Plant::ProjectorUpFlip {
+                -DVec3::Y
+            } else {
+                DVec3::Y
+            })),
+            irradiance: Some(irradiance),
+            scale: scale as f32,
+            fov,
+            fov_axis,
         }))
     }
 }

@@ -28,6 +28,7 @@ use glam::{DMat3, DMat4, DVec3, Mat3};
 
 use super::spectrum::{self, SpectrumUse};
 use super::xml::{Document, Loc, Obj, Spectrum, Value};
+use crate::lights::projector::{FovAxis, fov_x};
 use crate::lights::{self, LightDesc};
 use crate::materials::mi_microfacet::MicrofacetKind;
 use crate::materials::roughconductor::RoughnessDesc;
@@ -74,6 +75,8 @@ pub enum Plant {
     SpotSmoothstep,
     /// Every textured spot light's `up` negated (its texture turned by 180°).
     SpotUpFlip,
+    /// Every projector's `up` negated (its image turned by 180°).
+    ProjectorUpFlip,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -298,7 +301,14 @@ impl Cx<'_> {
             .ok_or_else(|| anyhow!("{loc}: {}: file `{name}`: path is not UTF-8", obj.what()))
     }
 
-    fn warn_clamp(&mut self, loc: &Loc, obj: &Obj, name: &str, from: &dyn Debug, to: &dyn Debug) {
+    pub(super) fn warn_clamp(
+        &mut self,
+        loc: &Loc,
+        obj: &Obj,
+        name: &str,
+        from: &dyn Debug,
+        to: &dyn Debug,
+    ) {
         let w = format!(
             "warning: {loc}: {}: `{name}` = {from:?} is outside luz's range; clamped to {to:?}",
             obj.what(),
@@ -313,7 +323,13 @@ impl Cx<'_> {
     }
 
     /// A colour or scalar parameter: a nested texture, `rgb`, `float`, or `spectrum`.
-    fn texture(&mut self, obj: &Obj, name: &str, range: Range, default: f64) -> Result<ColorDesc> {
+    pub(super) fn texture(
+        &mut self,
+        obj: &Obj,
+        name: &str,
+        range: Range,
+        default: f64,
+    ) -> Result<ColorDesc> {
         Ok(self
             .texture_opt(obj, name, range)?
             .unwrap_or(ColorDesc::Rgb([default as f32; 3])))
@@ -997,6 +1013,7 @@ impl Cx<'_> {
             "point" => self.point(obj, name)?,
             "directional" => self.directional(obj, name)?,
             "spot" => self.spot(obj, name)?,
+            "projector" => self.projector(obj, name)?,
             "constant" => LightDesc::Constant(lights::constant::Desc {
                 name,
                 radiance: self.constant(obj, "radiance", Range::Emitter, 1.0)?,
@@ -1004,7 +1021,7 @@ impl Cx<'_> {
             }),
             "envmap" => self.envmap(obj, name)?,
             p => bail!(
-                "{}: emitter \"{p}\" is not supported (luz has point, spot, directional, constant, envmap, and area on shapes)",
+                "{}: emitter \"{p}\" is not supported (luz has point, spot, projector, directional, constant, envmap, and area on shapes)",
                 obj.loc
             ),
         };
@@ -1196,10 +1213,24 @@ pub fn find_ior(doc: &Document, file: &str) -> Option<PathBuf> {
 /// Mitsuba's `parse_fov`: `fov` along `fov_axis` (x, y, diagonal, smaller, larger; default
 /// x), or `focal_length` (default 50 mm, on a 36 × 24 mm film's diagonal); returns fov_x.
 fn parse_fov(obj: &Obj, aspect: f64) -> Result<f64> {
+    let (fov, axis) = fov_and_axis(obj)?;
+    let x = fov_x(fov, axis, aspect);
+    if !(x > 0.0 && x < 180.0) {
+        bail!(
+            "{}: {}: the field of view must be in (0°, 180°), got {x}°",
+            obj.loc,
+            obj.plugin
+        );
+    }
+    Ok(x)
+}
+
+/// `fov` and its `fov_axis`, or `focal_length` (default 50 mm) as a diagonal field of view.
+pub(super) fn fov_and_axis(obj: &Obj) -> Result<(f64, FovAxis)> {
     let p = &obj.plugin;
     let fov = obj.float("fov")?;
     let focal = obj.string("focal_length")?;
-    let (fov, axis) = match (fov, focal) {
+    match (fov, focal) {
         (Some(_), Some(_)) => bail!("{}: {p}: give `fov` or `focal_length`, not both", obj.loc),
         (Some(f), None) => {
             let axis = obj
@@ -1207,11 +1238,17 @@ fn parse_fov(obj: &Obj, aspect: f64) -> Result<f64> {
                 .unwrap_or_else(|| "x".into())
                 .to_ascii_lowercase();
             let axis = match axis.as_str() {
-                "smaller" => if aspect > 1.0 { "y" } else { "x" }.to_string(),
-                "larger" => if aspect > 1.0 { "x" } else { "y" }.to_string(),
-                _ => axis,
+                "x" => FovAxis::X,
+                "y" => FovAxis::Y,
+                "diagonal" => FovAxis::Diagonal,
+                "smaller" => FovAxis::Smaller,
+                "larger" => FovAxis::Larger,
+                a => bail!(
+                    "{}: {p}: `fov_axis` = `{a}` is not x, y, diagonal, smaller or larger",
+                    obj.loc
+                ),
             };
-            (f, axis)
+            Ok((f, axis))
         }
         (None, f) => {
             let f = f.unwrap_or_else(|| "50mm".into());
@@ -1225,32 +1262,12 @@ fn parse_fov(obj: &Obj, aspect: f64) -> Result<f64> {
                 bail!("{}: {p}: `focal_length` must be positive", obj.loc);
             }
             let diag = (36.0f64 * 36.0 + 24.0 * 24.0).sqrt();
-            (
+            Ok((
                 2.0 * (diag / (2.0 * v)).atan().to_degrees(),
-                "diagonal".to_string(),
-            )
+                FovAxis::Diagonal,
+            ))
         }
-    };
-    let x = match axis.as_str() {
-        "x" => fov,
-        "y" => (2.0 * ((0.5 * fov.to_radians()).tan() * aspect).atan()).to_degrees(),
-        "diagonal" => {
-            let d = 2.0 * (0.5 * fov.to_radians()).tan();
-            let w = d / (1.0 + 1.0 / (aspect * aspect)).sqrt();
-            (2.0 * (w * 0.5).atan()).to_degrees()
-        }
-        a => bail!(
-            "{}: {p}: `fov_axis` = `{a}` is not x, y, diagonal, smaller or larger",
-            obj.loc
-        ),
-    };
-    if !(x > 0.0 && x < 180.0) {
-        bail!(
-            "{}: {p}: the field of view must be in (0°, 180°), got {x}°",
-            obj.loc
-        );
     }
-    Ok(x)
 }
 
 /// A texture's `to_uv` (a 4×4 transform whose x/y rows and columns apply to (u, v)), as

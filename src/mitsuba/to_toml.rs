@@ -207,6 +207,23 @@ name = "g"
 position = [0, 2, 0]
 file = "g.ies"
 scale = 2
+[[lights]]
+type = "projector"
+position = [0, 2, 0]
+to = [0, 0, 0]
+up = [0, 0, 1]
+irradiance = { bitmap = "slide.exr", filter = "nearest" }
+scale = 0.5
+fov = 30
+fov_axis = "diagonal"
+[[lights]]
+type = "spot"
+position = [0, 2, 0]
+direction = [0, -1, 0]
+intensity = [1, 1, 1]
+falloff = "linear"
+texture = { checkerboard = [[1, 0, 0], [0, 1, 0]] }
+up = [0, 0, 1]
 "#;
         let f = crate::scene::parse(text, &[]).unwrap();
         assert_eq!(round_trip(&f), f);

@@ -236,6 +236,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::ThinUntinted => "thindielectric transmittance untinted".into(),
         Plant::SpotSmoothstep => "spot with pbrt's smoothstep ramp".into(),
         Plant::SpotUpFlip => "spot texture turned by 180°".into(),
+        Plant::ProjectorUpFlip => "projector image turned by 180°".into(),
     }
 }
 
@@ -262,6 +263,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_bsdf_thindielectric_path", Plant::ThinUntinted),
         ("test_emitter_spot_path", Plant::SpotSmoothstep),
         ("test_emitter_spot_path", Plant::SpotUpFlip),
+        ("test_emitter_projector_path", Plant::ProjectorUpFlip),
     ]
 }
 

@@ -1009,6 +1009,39 @@ fn delta_cases() -> Vec<LightCase> {
                 .phi(Vec3::ONE, 2.0, 5e-3),
         );
     }
+    // Projectors: a constant image (Φ exact) and a checkerboard (Φ by the light's midpoint rule).
+    for (k, (tex, bias)) in [
+        (
+            luz::materials::Texture::Constant(Vec3::new(1.0, 0.5, 0.25)),
+            1e-5,
+        ),
+        (
+            checkerboard_texture([1.0, 0.8, 0.2], [0.1, 0.3, 0.9], 2.3, 1.7),
+            5e-3,
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let pj = ProjectorLight::new(
+            Vec3::ONE,
+            Vec3::new(0.2, -1.0, 0.1),
+            Vec3::Z,
+            tex,
+            1.5,
+            50.0,
+        )
+        .unwrap();
+        v.push(
+            LightCase::new(
+                format!("projector {}", ["constant", "checkerboard"][k]),
+                pj,
+                below,
+            )
+            .seed(681 + k as u64)
+            .phi(Vec3::ONE, 2.0, bias),
+        );
+    }
     let dl = DirectionalLight::new(Vec3::new(0.3, -1.0, 0.2), Vec3::splat(2.0));
     let p = ctx(Vec3::new(0.5, 0.2, 0.1), Vec3::Y);
     v.push(

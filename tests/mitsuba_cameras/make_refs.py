@@ -61,7 +61,7 @@ def xyz_to_rgb_bmp(arr):
 
 def copy_scenes(dest):
     os.makedirs(dest, exist_ok=True)
-    for sub in ("fragments", "meshes"):
+    for sub in ("fragments", "meshes", "textures"):
         shutil.copytree(os.path.join(HERE, sub), os.path.join(dest, sub), dirs_exist_ok=True)
     names = sorted(f for f in os.listdir(HERE) if f.startswith("test_") and f.endswith(".xml"))
     for f in names:
