@@ -13,7 +13,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 17] = [
+const SCENES: [&str; 18] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -31,6 +31,7 @@ const SCENES: [&str; 17] = [
     "test_bsdf_thindielectric_path",
     "test_emitter_spot_path",
     "test_emitter_projector_path",
+    "test_bsdf_blendbsdf_path",
 ];
 
 fn here() -> PathBuf {

@@ -1,5 +1,5 @@
 //! Statistical tests of Mitsuba 3's BSDF models (`roughconductor`, `roughdielectric`,
-//! `plastic`, `roughplastic`, `twosided`, `mask`): χ² fits of each sampler against its own
+//! `plastic`, `roughplastic`, `twosided`, `mask`, `blendbsdf`): χ² fits of each sampler against its own
 //! `pdf` over equal-solid-angle cells (Šidák-corrected), planted mutations that must fail,
 //! sample/pdf/eval consistency, and directional albedo (quadrature vs. Monte Carlo, ≤ 1).
 
@@ -14,7 +14,7 @@ use luz::materials::*;
 
 const N: usize = 1_000_000;
 /// χ² tests a correct sampler must pass (see the tests below).
-const N_PASS_TESTS: usize = 20;
+const N_PASS_TESTS: usize = 22;
 const UV: Vec2 = Vec2::new(0.3, 0.6);
 
 fn alpha() -> f64 {
@@ -87,6 +87,23 @@ fn mask(opacity: f32, nested: Material) -> Material {
         opacity: k(opacity),
         nested,
     }))
+}
+
+fn blend(w: f32, first: Material, second: Material) -> Material {
+    Material::Blend(Box::new(Blend {
+        weight: k(w),
+        first,
+        second,
+    }))
+}
+
+fn smooth_conductor() -> Material {
+    Material::RoughConductor(RoughConductor {
+        rough: None,
+        eta: Rgb::new(1.5, 1.1, 0.9),
+        k: Rgb::new(3.0, 2.8, 2.6),
+        specular: None,
+    })
 }
 
 fn twosided(m: Material) -> Material {
@@ -211,7 +228,43 @@ fn twosided_and_mask_pass_chi2() {
     r.assert_passes("mask 0.7 over GGX conductor", alpha());
 }
 
+#[test]
+fn blends_pass_chi2() {
+    // 2 tests: a diffuse and a GGX conductor at w = 0.35 (both sampled, one-sample MIS); a
+    // smooth conductor (delta, mass off the grid) and a diffuse at w = 0.6.
+    let m = blend(0.35, diffuse(), conductor(MicrofacetKind::Ggx, 0.25, 0.25));
+    let r = chi2(
+        &m,
+        wo_at(35.0),
+        &SphericalGrid::hemisphere(Vec3::Z, 48, 64),
+        62,
+    );
+    r.assert_passes("blend 0.35 of diffuse and GGX conductor", alpha());
+    let m = blend(0.6, smooth_conductor(), diffuse());
+    let r = chi2(
+        &m,
+        wo_at(50.0),
+        &SphericalGrid::hemisphere(Vec3::Z, 16, 32),
+        63,
+    );
+    r.assert_passes("blend 0.6 of smooth conductor and diffuse", alpha());
+}
+
 // ------------------------------------------------------------ planted mutations fail
+
+#[test]
+fn blend_pdf_with_the_weights_swapped_is_rejected() {
+    let m = blend(0.35, diffuse(), conductor(MicrofacetKind::Ggx, 0.25, 0.25));
+    let wrong = blend(0.65, diffuse(), conductor(MicrofacetKind::Ggx, 0.25, 0.25));
+    let r = chi2_with(
+        &m,
+        &wrong,
+        wo_at(35.0),
+        &SphericalGrid::hemisphere(Vec3::Z, 48, 64),
+        73,
+    );
+    r.assert_fails("mutant: blend pdf with 1 − w", alpha());
+}
 
 #[test]
 fn beckmann_pdf_with_roughness_five_percent_off_is_rejected() {
@@ -298,6 +351,16 @@ fn all_cases() -> Vec<(String, Material, Vec3)> {
         v.push((
             format!("mask θ={t}"),
             mask(0.6, conductor(Ggx, 0.3, 0.3)),
+            wo_at(t),
+        ));
+        v.push((
+            format!("blend diffuse + beckmann θ={t}"),
+            blend(0.4, diffuse(), conductor(Beckmann, 0.2, 0.3)),
+            wo_at(t),
+        ));
+        v.push((
+            format!("blend smooth conductor + diffuse θ={t}"),
+            blend(0.7, smooth_conductor(), diffuse()),
             wo_at(t),
         ));
     }
@@ -424,6 +487,10 @@ fn directional_albedo_is_at_most_one_and_matches_monte_carlo() {
             roughplastic(Ggx, 0.3, 1.0),
         ),
         ("plastic white (diffuse part)".into(), smoothplastic(1.0)),
+        (
+            "furnace blend 0.4 of ggx and beckmann (F=1)".into(),
+            blend(0.4, white(Ggx), white(Beckmann)),
+        ),
     ];
     let mut seed = 90;
     for (name, m) in &cases {

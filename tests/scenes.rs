@@ -222,3 +222,59 @@ to = [0, 0, 0]
         assert!(msg.contains(want), "`{want}` not in: {msg}");
     }
 }
+
+/// A TOML blend loads and renders; a blend of three materials, without a weight, or holding a
+/// mask is refused.
+#[test]
+fn blends_load_and_bad_ones_are_refused() {
+    let base = r#"
+[camera]
+from = [0, 3, 3]
+to = [0, 0, 0]
+fov = 40
+resolution = [8, 8]
+[[shapes]]
+type = "quad"
+vertices = [[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]]
+material = "m"
+[[lights]]
+type = "point"
+position = [0, 2, 0]
+intensity = [5, 5, 5]
+[materials.m]
+type = "blend"
+"#;
+    let d = r#"{ type = "diffuse" }"#;
+    let c = r#"{ type = "conductor", metal = "gold" }"#;
+    let ok = format!("{base}weight = [0.3, 0.3, 0.3]\nmaterials = [{d}, {c}]\n");
+    let scene = common::scenes::load_toml("blend", &ok, &[]);
+    common::scenes::assert_finite(&common::scenes::render_film(&scene, 4, 1), "blend");
+    let mask = r#"{ type = "mask", material = { type = "diffuse" } }"#;
+    for (extra, want) in [
+        (
+            format!("weight = [0.3, 0.3, 0.3]\nmaterials = [{d}, {c}, {d}]\n"),
+            "invalid length 3",
+        ),
+        (
+            format!("materials = [{d}, {c}]\n"),
+            "missing field `weight`",
+        ),
+        (
+            format!("weight = [0.3, 0.3, 0.3]\nmaterials = [{d}, {mask}]\n"),
+            "`materials[1]`",
+        ),
+        (
+            format!("weight = [1.5, 1.5, 1.5]\nmaterials = [{d}, {c}]\n"),
+            "`weight`",
+        ),
+    ] {
+        let dir = common::scenes::temp_dir("blend-bad");
+        let path = dir.join("s.toml");
+        std::fs::write(&path, format!("{base}{extra}")).unwrap();
+        let err = luz::scene::Scene::load(&path, &Default::default())
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {extra}"));
+        let msg = format!("{err:#}");
+        assert!(msg.contains(want), "`{want}` not in: {msg}");
+    }
+}

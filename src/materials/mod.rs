@@ -26,6 +26,7 @@
 //! | `mask` | [`mask`] |
 //! | textures `bitmap`, `checkerboard` | [`textures`] |
 
+pub mod blend;
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
@@ -52,6 +53,7 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap, oiio::srgb_to_linear};
 use crate::scene::{LoadCtx, SceneImage, TexelRange};
+pub use blend::Blend;
 pub use conductor::{Conductor, ConductorFresnel, Metal};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
@@ -288,6 +290,7 @@ material_descs! {
     "mitsuba_roughplastic" => MitsubaRoughPlastic(roughplastic),
     "twosided" => TwoSided(twosided),
     "mask" => Mask(mask),
+    "blend" => Blend(blend),
 }
 
 /// The image files of a dielectric's optional `specular_reflectance` and
@@ -381,6 +384,7 @@ pub enum Material {
     RoughPlastic(Box<RoughPlastic>),
     TwoSided(Box<TwoSided>),
     Mask(Box<Mask>),
+    Blend(Box<Blend>),
 }
 
 impl Material {
@@ -397,6 +401,7 @@ impl Material {
             Material::RoughPlastic(m) => m.eval(wo, wi, uv),
             Material::TwoSided(m) => m.eval(wo, wi, uv),
             Material::Mask(m) => m.eval(wo, wi, uv),
+            Material::Blend(m) => m.eval(wo, wi, uv),
         }
     }
 
@@ -413,6 +418,7 @@ impl Material {
             Material::RoughPlastic(m) => m.pdf(wo, wi),
             Material::TwoSided(m) => m.pdf(wo, wi, uv),
             Material::Mask(m) => m.pdf(wo, wi, uv),
+            Material::Blend(m) => m.pdf(wo, wi, uv),
         }
     }
 
@@ -430,6 +436,7 @@ impl Material {
             Material::RoughPlastic(m) => m.sample(wo, uv, u_lobe, u),
             Material::TwoSided(m) => m.sample(wo, uv, u_lobe, u),
             Material::Mask(m) => m.sample(wo, uv, u_lobe, u),
+            Material::Blend(m) => m.sample(wo, uv, u_lobe, u),
         }
     }
 
@@ -441,6 +448,7 @@ impl Material {
             Material::RoughDielectric(m) => m.rough.anisotropic(),
             Material::TwoSided(m) => m.front.needs_tangent_frame() || m.back.needs_tangent_frame(),
             Material::Mask(m) => m.nested.needs_tangent_frame(),
+            Material::Blend(m) => m.first.needs_tangent_frame() || m.second.needs_tangent_frame(),
             _ => false,
         }
     }
@@ -459,6 +467,7 @@ impl Material {
             | Material::RoughPlastic(_) => false,
             Material::TwoSided(m) => m.front.is_delta() && m.back.is_delta(),
             Material::Mask(m) => m.nested.is_delta(),
+            Material::Blend(m) => m.first.is_delta() && m.second.is_delta(),
         }
     }
 
@@ -476,6 +485,10 @@ impl Material {
             Material::RoughPlastic(m) => m.diffuse.eval(uv),
             Material::TwoSided(m) => m.front.albedo_hint(uv),
             Material::Mask(m) => m.nested.albedo_hint(uv),
+            Material::Blend(m) => {
+                let w = m.w(uv);
+                m.first.albedo_hint(uv) * (1.0 - w) + m.second.albedo_hint(uv) * w
+            }
         }
     }
 }

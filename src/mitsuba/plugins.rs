@@ -77,6 +77,8 @@ pub enum Plant {
     SpotUpFlip,
     /// Every projector's `up` negated (its image turned by 180°).
     ProjectorUpFlip,
+    /// Every blendbsdf's two BSDFs swapped (weight w on the first).
+    BlendSwap,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -669,8 +671,9 @@ impl Cx<'_> {
             "roughplastic" => self.roughplastic(obj)?,
             "twosided" => self.twosided(obj)?,
             "mask" => self.mask(obj)?,
+            "blendbsdf" => self.blendbsdf(obj)?,
             _ => bail!(
-                "{}: bsdf \"{p}\" is not supported (luz has diffuse, dielectric, roughdielectric, conductor, roughconductor, plastic, roughplastic, twosided, mask)",
+                "{}: bsdf \"{p}\" is not supported (luz has diffuse, dielectric, thindielectric, roughdielectric, conductor, roughconductor, plastic, roughplastic, twosided, mask, blendbsdf)",
                 obj.loc
             ),
         })
@@ -737,6 +740,33 @@ impl Cx<'_> {
             })),
             _ => bail!(
                 "{}: mask takes exactly one nested BSDF, got {}",
+                obj.loc,
+                obj.children_tagged("bsdf").count()
+            ),
+        }
+    }
+
+    /// `blendbsdf`: `weight` (required, as in Mitsuba) and exactly two nested BSDFs, the first
+    /// weighted by 1 − weight.
+    fn blendbsdf(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
+        let Some(weight) = self.texture_opt(obj, "weight", Range::Unit)? else {
+            bail!("{}: blendbsdf needs `weight`", obj.loc);
+        };
+        let mut n = self.nested_bsdfs(obj)?.into_iter().map(Box::new);
+        match (n.next(), n.next(), n.next()) {
+            (Some(a), Some(b), None) => {
+                let materials = if self.plant == Plant::BlendSwap {
+                    [b, a]
+                } else {
+                    [a, b]
+                };
+                Ok(MaterialDesc::Blend(materials::blend::Desc {
+                    weight,
+                    materials,
+                }))
+            }
+            _ => bail!(
+                "{}: blendbsdf takes exactly two nested BSDFs, got {}",
                 obj.loc,
                 obj.children_tagged("bsdf").count()
             ),

@@ -237,6 +237,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::SpotSmoothstep => "spot with pbrt's smoothstep ramp".into(),
         Plant::SpotUpFlip => "spot texture turned by 180°".into(),
         Plant::ProjectorUpFlip => "projector image turned by 180°".into(),
+        Plant::BlendSwap => "blendbsdf's two BSDFs swapped".into(),
     }
 }
 
@@ -264,6 +265,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_emitter_spot_path", Plant::SpotSmoothstep),
         ("test_emitter_spot_path", Plant::SpotUpFlip),
         ("test_emitter_projector_path", Plant::ProjectorUpFlip),
+        ("test_bsdf_blendbsdf_path", Plant::BlendSwap),
     ]
 }
 
