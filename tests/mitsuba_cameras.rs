@@ -13,7 +13,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 18] = [
+const SCENES: [&str; 19] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -32,6 +32,7 @@ const SCENES: [&str; 18] = [
     "test_emitter_spot_path",
     "test_emitter_projector_path",
     "test_bsdf_blendbsdf_path",
+    "test_shape_instance_path",
 ];
 
 fn here() -> PathBuf {

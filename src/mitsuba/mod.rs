@@ -7,6 +7,7 @@
 //! then builds it. The supported plugins and parameters are listed in the README.
 
 mod emitters;
+mod instances;
 pub mod plugins;
 mod shapes;
 pub mod spectrum;

@@ -79,6 +79,8 @@ pub enum Plant {
     ProjectorUpFlip,
     /// Every blendbsdf's two BSDFs swapped (weight w on the first).
     BlendSwap,
+    /// The `to_world` of every shape inside a shapegroup ignored.
+    GroupTransformIgnored,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -130,6 +132,8 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         log: Vec::new(),
         warnings: Vec::new(),
         materials: BTreeMap::new(),
+        meshes: BTreeMap::new(),
+        groups: HashMap::new(),
         bsdf_names: HashMap::new(),
         files: doc.files.clone(),
         filter: FilterDesc::Gaussian { stddev: 0.5 },
@@ -169,7 +173,7 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
         film,
         render: render_desc(kind, max_depth, rr_depth, sampler),
         materials: cx.materials,
-        meshes: BTreeMap::new(),
+        meshes: cx.meshes,
         shapes,
         lights,
         world: Vec::new(),
@@ -229,6 +233,10 @@ pub(super) struct Cx<'a> {
     warnings: Vec<String>,
     /// The scene's named materials: every BSDF a shape uses.
     pub(super) materials: BTreeMap<String, MaterialDesc>,
+    /// The named meshes that shapegroups' shapes became.
+    pub(super) meshes: BTreeMap<String, crate::scene::shapes::instance::MeshDesc>,
+    /// Each shapegroup read (by address): its meshes and their materials.
+    pub(super) groups: HashMap<*const Obj, Vec<super::instances::GroupPart>>,
     /// The name each BSDF object (shared through `id`/`<ref>`, by address) got.
     bsdf_names: HashMap<*const Obj, String>,
     files: Vec<PathBuf>,
@@ -267,6 +275,11 @@ impl Cx<'_> {
                     top.integrator = Some(self.integrator(obj)?);
                 }
                 "shape" if obj.plugin == "cube" => top.shapes.extend(self.cube(obj)?),
+                // Read (and checked) here; rendered only through instances.
+                "shape" if obj.plugin == "shapegroup" => {
+                    self.shapegroup(obj)?;
+                }
+                "shape" if obj.plugin == "instance" => top.shapes.extend(self.instance(obj)?),
                 "shape" => top.shapes.push(self.shape(obj)?),
                 "emitter" => {
                     let name = obj

@@ -238,6 +238,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::SpotUpFlip => "spot texture turned by 180°".into(),
         Plant::ProjectorUpFlip => "projector image turned by 180°".into(),
         Plant::BlendSwap => "blendbsdf's two BSDFs swapped".into(),
+        Plant::GroupTransformIgnored => "shapegroup shapes' to_world ignored".into(),
     }
 }
 
@@ -266,6 +267,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_emitter_spot_path", Plant::SpotUpFlip),
         ("test_emitter_projector_path", Plant::ProjectorUpFlip),
         ("test_bsdf_blendbsdf_path", Plant::BlendSwap),
+        ("test_shape_instance_path", Plant::GroupTransformIgnored),
     ]
 }
 

@@ -3,7 +3,9 @@
 //! are. The loader loads each named mesh on its first use ([`MeshDesc::load`]).
 //!
 //! Parameters: `mesh` (the name), `material`, `transform` (the instance's, object to world).
-//! `[meshes.NAME]`: `file`, `transform` (applied to the mesh's own vertices first).
+//! `[meshes.NAME]`: `file`, `transform` (applied to the mesh's own vertices first), and as on
+//! `obj`/`ply` shapes `flip_tex_coords` (v ← 1 − v), `face_normals` (drop the file's shading
+//! normals) and `flip_normals` (turn the triangles over), all false by default.
 
 use std::path::Path;
 
@@ -61,6 +63,12 @@ pub struct MeshDesc {
     /// Applied to the mesh's own vertices (its object space), before any instance transform.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub transform: Vec<TransformOp>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub flip_tex_coords: bool,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub face_normals: bool,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub flip_normals: bool,
 }
 
 impl MeshDesc {
@@ -68,8 +76,19 @@ impl MeshDesc {
     pub fn load(&self, name: &str, cx: &LoadCtx) -> Result<Vec<Mesh>> {
         transform::check(&self.transform, &format!("meshes.{name}.transform"))?;
         let path = cx.open(&self.file);
-        load_mesh_file(&path, &transform::compose(&self.transform), cx)
-            .with_context(|| format!("mesh `{name}`: file {}", path.display()))
+        let meshes = load_mesh_file(&path, &transform::compose(&self.transform), cx)
+            .with_context(|| format!("mesh `{name}`: file {}", path.display()))?;
+        meshes
+            .into_iter()
+            .map(|m| {
+                super::finished(
+                    m,
+                    self.flip_tex_coords,
+                    self.face_normals,
+                    self.flip_normals,
+                )
+            })
+            .collect()
     }
 }
 

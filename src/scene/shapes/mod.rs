@@ -131,6 +131,18 @@ fn placement(cx: &LoadCtx, ops: &[crate::scene::schema::TransformOp], what: &str
     Ok(cx.world * super::transform::compose(ops))
 }
 
+/// A loaded mesh with a shape's `flip_tex_coords` (v ← 1 − v), `face_normals` (shading
+/// normals dropped) and `flip_normals` ([`flipped`]) applied, in that order.
+fn finished(mut mesh: Mesh, flip_tex_coords: bool, face_normals: bool, flip: bool) -> Result<Mesh> {
+    if flip_tex_coords && let Some(uv) = &mesh.uvs {
+        mesh.uvs = Some(uv.iter().map(|t| glam::Vec2::new(t.x, 1.0 - t.y)).collect());
+    }
+    if face_normals {
+        mesh.normals = None;
+    }
+    flipped(mesh, flip)
+}
+
 /// `mesh` turned inside out when `flip`: every triangle's winding and every shading normal
 /// reversed (the positions and UVs stay).
 fn flipped(mesh: Mesh, flip: bool) -> Result<Mesh> {

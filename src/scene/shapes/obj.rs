@@ -9,7 +9,6 @@
 //! OBJ) and `face_normals` (drop the shading normals).
 
 use anyhow::{Context, Result};
-use glam::Vec2;
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::lights::area::EmitterDesc;
@@ -55,20 +54,17 @@ impl BuildShape for Desc {
         let mut parts = Vec::new();
         for ObjObject {
             name,
-            mut mesh,
+            mesh,
             material,
             emission,
         } in loaded.objects
         {
-            if self.flip_tex_coords
-                && let Some(uv) = &mesh.uvs
-            {
-                mesh.uvs = Some(uv.iter().map(|t| Vec2::new(t.x, 1.0 - t.y)).collect());
-            }
-            if self.face_normals {
-                mesh.normals = None;
-            }
-            let mesh = super::flipped(mesh, self.flip_normals)?;
+            let mesh = super::finished(
+                mesh,
+                self.flip_tex_coords,
+                self.face_normals,
+                self.flip_normals,
+            )?;
             let emission = emission.filter(|_| self.mtl);
             // An explicit emitter wins; otherwise the MTL's emission (Ke, or Ka).
             let mtl_emitter = emission.map(|c| EmitterDesc {

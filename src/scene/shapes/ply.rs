@@ -11,7 +11,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 
 use super::{BuildShape, Built, plan_mesh};
@@ -39,19 +39,14 @@ impl BuildShape for Desc {
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
         let m = super::placement(cx, &self.transform, what)?;
         let path = cx.open(&self.file);
-        let mut mesh =
+        let mesh =
             load_ply(&path, &m).with_context(|| format!("{what}: PLY file {}", path.display()))?;
-        if self.face_normals {
-            mesh.normals = None;
-        }
-        if self.flip_tex_coords {
-            let flipped = mesh
-                .uvs
-                .as_ref()
-                .map(|uv| uv.iter().map(|t| Vec2::new(t.x, 1.0 - t.y)).collect());
-            mesh.uvs = flipped;
-        }
-        let mesh = super::flipped(mesh, self.flip_normals)?;
+        let mesh = super::finished(
+            mesh,
+            self.flip_tex_coords,
+            self.face_normals,
+            self.flip_normals,
+        )?;
         super::one_mesh(mesh, self.emitter.as_ref(), &self.material, what, cx)
     }
 }
