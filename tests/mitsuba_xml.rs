@@ -207,11 +207,19 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
         ),
         (
             r#"<shape type="shapegroup" id="g"><shape type="obj"><string name="filename" value="tri.obj"/><emitter type="area"/></shape></shape>"#,
-            ["scene.xml:6", "shapegroup `g`", "instancing of emitters is not supported"],
+            [
+                "scene.xml:6",
+                "shapegroup `g`",
+                "instancing of emitters is not supported",
+            ],
         ),
         (
             r#"<shape type="shapegroup" id="g"><shape type="sphere"/></shape>"#,
-            ["scene.xml:6", "shapegroup `g`", "luz instances obj and ply shapes only"],
+            [
+                "scene.xml:6",
+                "shapegroup `g`",
+                "luz instances obj and ply shapes only",
+            ],
         ),
         (
             r#"<shape type="instance"><shape type="obj"><string name="filename" value="tri.obj"/></shape></shape>"#,
