@@ -34,6 +34,11 @@ fn chi2_and_normalisation_area_lights() {
 }
 
 #[test]
+fn chi2_and_normalisation_disk_and_cylinder_lights() {
+    fit_cases(|c| is(c, &["shape"]));
+}
+
+#[test]
 fn chi2_and_normalisation_environment_lights() {
     fit_cases(|c| is(c, &["envmap", "constant"]));
 }
@@ -100,6 +105,7 @@ fn table_covers_every_light_and_strategy() {
         "goniometric",
         "line",
         "point",
+        "shape",
         "sphere",
         "spot",
     ];
@@ -113,6 +119,7 @@ fn table_covers_every_light_and_strategy() {
         "area spherical",
         "sphere solid_angle",
         "sphere area",
+        "shape area",
         "line uniform",
         "line angle",
         "envmap warp",

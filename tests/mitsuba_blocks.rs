@@ -1,7 +1,7 @@
 //! Scenes of `tests/mitsuba_cameras/` that Mitsuba's z-test cannot judge, against Mitsuba 3.9.1
 //! by 4 × 4 block means with luz's own error: the pixel filters (FIS, whose variance is not
-//! splatting's) and a sphere light (whose variance, with luz's selection by power, is not
-//! Mitsuba's with its uniform selection). 12 seeds of 256 spp per scene, Student-t with 11
+//! splatting's) and the sphere, disk and cylinder lights (whose variance, with luz's selection
+//! by power, is not Mitsuba's with its uniform selection). 12 seeds of 256 spp per scene, Student-t with 11
 //! degrees of freedom, Šidák α = 1e-3 over the 144 blocks and channels of each scene. Every
 //! planted defect (a text edit of the scene) must fail. References:
 //! `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras` (skipped when absent).
@@ -85,7 +85,7 @@ fn box_filter(text: &str) -> String {
     format!("{}<rfilter type=\"box\"/>{}", &text[..a], &text[b..])
 }
 
-/// The sphere light 10 % brighter.
+/// The scene's light (sphere, disk or cylinder) 10 % brighter.
 fn brighter_light(text: &str) -> String {
     assert!(text.contains("value=\"12, 10, 8\""));
     text.replace("value=\"12, 10, 8\"", "value=\"13.2, 11, 8.8\"")
@@ -94,7 +94,7 @@ fn brighter_light(text: &str) -> String {
 type Edit = fn(&str) -> String;
 
 /// Each scene (file stem, reference name) and its planted defects.
-const CASES: [(&str, &str, Option<Edit>); 5] = [
+const CASES: [(&str, &str, Option<Edit>); 7] = [
     ("test_rfilter_tent_splat", "test_rfilter_tent", None),
     (
         "test_rfilter_gaussian_splat",
@@ -110,6 +110,16 @@ const CASES: [(&str, &str, Option<Edit>); 5] = [
     (
         "test_shape_sphere_emitter_blocks",
         "test_shape_sphere_emitter",
+        Some(brighter_light),
+    ),
+    (
+        "test_shape_disk_emitter_blocks",
+        "test_shape_disk_emitter",
+        Some(brighter_light),
+    ),
+    (
+        "test_shape_cylinder_emitter_blocks",
+        "test_shape_cylinder_emitter",
         Some(brighter_light),
     ),
 ];

@@ -1,7 +1,8 @@
 //! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
-//! perspective with a principal point; ply, rectangle, sphere and cube shapes, flip_normals, an hdrfilm crop; every parameter off
-//! its default; the pixel-filter scenes `*_splat.xml` and the sphere light `*_blocks.xml` are
-//! judged in `tests/mitsuba_blocks.rs`):
+//! perspective with a principal point; ply, rectangle, sphere, cube, disk and cylinder shapes,
+//! flip_normals, an hdrfilm crop; every parameter off its default; the pixel-filter scenes
+//! `*_splat.xml` and the sphere, disk and cylinder lights `*_blocks.xml` are judged in
+//! `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1
 //! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
 //! skipped when absent), with a planted defect per camera that must fail; thread-count
@@ -13,7 +14,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 15] = [
+const SCENES: [&str; 19] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -26,6 +27,10 @@ const SCENES: [&str; 15] = [
     "test_shape_sphere_path",
     "test_shape_sphere_emitter_blocks",
     "test_shape_cube_path",
+    "test_shape_disk_path",
+    "test_shape_cylinder_path",
+    "test_shape_disk_emitter_blocks",
+    "test_shape_cylinder_emitter_blocks",
     "test_shape_flip_normals_path",
     "test_film_crop_path",
     "test_bsdf_thindielectric_path",

@@ -1,5 +1,6 @@
 //! Safe RAII wrappers over Embree 3 (bindgen bindings): device, scene, shared-buffer triangle
-//! meshes, analytic spheres as user geometry, and single-ray `intersect` / `occluded`.
+//! meshes, analytic spheres, disks and cylinders as user geometry, and single-ray `intersect`
+//! / `occluded`.
 //!
 //! Pitfalls of this platform's Embree 3.13 that the wrapper hides from callers:
 //! - Debian's build has ray masks enabled: a ray whose `mask` is 0 hits nothing, so rays are
@@ -19,7 +20,7 @@ use std::sync::atomic::{AtomicI64, Ordering};
 
 use glam::{Mat4, Vec3};
 
-use crate::geometry::{Ray, SphereGeom, TriangleBuffers};
+use crate::geometry::{Analytic, Ray, SphereGeom, TriangleBuffers};
 
 #[allow(
     non_camel_case_types,
@@ -218,7 +219,8 @@ pub struct Hit {
     pub u: f32,
     pub v: f32,
     /// Unnormalised geometric normal as Embree reports it (for triangles, (v1−v0)×(v2−v0)
-    /// orientation; for spheres, outward).
+    /// orientation; for spheres, outward; zero for disks and cylinders, whose normal is found
+    /// when the hit is shaded).
     pub ng: Vec3,
 }
 
@@ -228,6 +230,7 @@ pub struct Hit {
 enum Attached {
     Mesh(Arc<TriangleBuffers>),
     Sphere(Box<SphereGeom>),
+    Analytic(Box<Analytic>),
     Instance(Arc<Scene>),
 }
 
@@ -347,6 +350,30 @@ impl SceneBuilder {
         }
         self.attached.push(Attached::Sphere(boxed));
         self.device.check("sphere geometry")?;
+        Ok(id)
+    }
+
+    /// Attaches an analytic disk or cylinder (user geometry intersected in f64).
+    pub fn add_analytic(&mut self, shape: Analytic) -> Result<u32, EmbreeError> {
+        let id = self.next_id();
+        let boxed = Box::new(shape);
+        let user_ptr = &*boxed as *const Analytic as *mut c_void;
+        let dev = self.device.raw.as_ptr();
+        // SAFETY: the boxed shape has a stable address and lives in `attached` as long as the
+        // scene; the callbacks only read it through the user pointer.
+        unsafe {
+            let geom = ffi::rtcNewGeometry(dev, ffi::RTCGeometryType::RTC_GEOMETRY_TYPE_USER);
+            ffi::rtcSetGeometryUserPrimitiveCount(geom, 1);
+            ffi::rtcSetGeometryUserData(geom, user_ptr);
+            ffi::rtcSetGeometryBoundsFunction(geom, Some(analytic_bounds), std::ptr::null_mut());
+            ffi::rtcSetGeometryIntersectFunction(geom, Some(analytic_intersect));
+            ffi::rtcSetGeometryOccludedFunction(geom, Some(analytic_occluded));
+            ffi::rtcCommitGeometry(geom);
+            ffi::rtcAttachGeometryByID(self.raw.as_ptr(), geom, id);
+            ffi::rtcReleaseGeometry(geom);
+        }
+        self.attached.push(Attached::Analytic(boxed));
+        self.device.check("analytic geometry")?;
         Ok(id)
     }
 
@@ -569,6 +596,62 @@ unsafe extern "C" fn sphere_occluded(args: *const ffi::RTCOccludedFunctionNArgum
             return;
         }
         let s = &*(args.geometryUserPtr as *const SphereGeom);
+        let r = &mut *(args.ray as *mut ffi::RTCRay);
+        let o = Vec3::new(r.org_x, r.org_y, r.org_z);
+        let d = Vec3::new(r.dir_x, r.dir_y, r.dir_z);
+        if s.intersect(o, d, r.tnear, r.tfar).is_some() {
+            r.tfar = f32::NEG_INFINITY;
+        }
+    }
+}
+
+unsafe extern "C" fn analytic_bounds(args: *const ffi::RTCBoundsFunctionArguments) {
+    // SAFETY: Embree passes valid arguments; the user pointer is the boxed Analytic set in
+    // add_analytic, alive for the scene's lifetime.
+    unsafe {
+        let args = &*args;
+        let s = &*(args.geometryUserPtr as *const Analytic);
+        let (lo, hi) = s.bounds();
+        // Pad by an ulp-scale margin so the f32 box never clips the f64-exact surface.
+        let pad = 1e-6 * ((hi - lo).max_element() + lo.abs().max(hi.abs()).max_element());
+        let (lo, hi) = ((lo - pad).as_vec3(), (hi + pad).as_vec3());
+        let out = &mut *args.bounds_o;
+        (out.lower_x, out.lower_y, out.lower_z) = (lo.x, lo.y, lo.z);
+        (out.upper_x, out.upper_y, out.upper_z) = (hi.x, hi.y, hi.z);
+    }
+}
+
+unsafe extern "C" fn analytic_intersect(args: *const ffi::RTCIntersectFunctionNArguments) {
+    // SAFETY: as in sphere_intersect (rtcIntersect1 only: N == 1, one RTCRayHit).
+    unsafe {
+        let args = &*args;
+        if args.N != 1 || *args.valid == 0 {
+            return;
+        }
+        let s = &*(args.geometryUserPtr as *const Analytic);
+        let rh = &mut *(args.rayhit as *mut ffi::RTCRayHit);
+        let o = Vec3::new(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z);
+        let d = Vec3::new(rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z);
+        if let Some(t) = s.intersect(o, d, rh.ray.tnear, rh.ray.tfar) {
+            // The normal is found when the hit is shaded (`Scene::intersect`).
+            rh.ray.tfar = t;
+            (rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z) = (0.0, 0.0, 0.0);
+            (rh.hit.u, rh.hit.v) = (0.0, 0.0);
+            rh.hit.primID = args.primID;
+            rh.hit.geomID = args.geomID;
+            rh.hit.instID[0] = (*args.context).instID[0];
+        }
+    }
+}
+
+unsafe extern "C" fn analytic_occluded(args: *const ffi::RTCOccludedFunctionNArguments) {
+    // SAFETY: as in sphere_occluded, with one RTCRay (rtcOccluded1).
+    unsafe {
+        let args = &*args;
+        if args.N != 1 || *args.valid == 0 {
+            return;
+        }
+        let s = &*(args.geometryUserPtr as *const Analytic);
         let r = &mut *(args.ray as *mut ffi::RTCRay);
         let o = Vec3::new(r.org_x, r.org_y, r.org_z);
         let d = Vec3::new(r.dir_x, r.dir_y, r.dir_z);

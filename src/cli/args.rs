@@ -468,15 +468,16 @@ pub struct OutputArgs {
 
 /// `--light-sampling`'s help, with each light type's strategies from its own enum.
 fn light_sampling_help() -> String {
-    use luz::lights::{AreaSampling, LineSampling, SphereSampling};
+    use luz::lights::{AreaSampling, LineSampling, ShapeSampling, SphereSampling};
     use luz::lights::{constant::ConstantSampling, envmap::EnvmapSampling};
     use luz::settings::names;
     format!(
         "A light's sampling strategy: `NAME=STRATEGY` or `TYPE=STRATEGY` (all lights of a type), \
          e.g. `sphere=area`, `envmap=uniform` (repeatable). Strategies: sphere {}; area {}; \
-         line {}; constant {}; envmap {}",
+         shape (disk, cylinder) {}; line {}; constant {}; envmap {}",
         names::<SphereSampling>(),
         names::<AreaSampling>(),
+        names::<ShapeSampling>(),
         names::<LineSampling>(),
         names::<ConstantSampling>(),
         names::<EnvmapSampling>()

@@ -1,13 +1,86 @@
 //! Rays, orthonormal frames, colour helpers and the shape data (meshes, spheres) shared by
 //! every stage of the pipeline.
 
+mod cylinder;
+mod disk;
 mod mesh;
 mod sphere;
 
+pub use cylinder::{CylinderGeom, unit_tube};
+pub use disk::DiskGeom;
 pub use mesh::{MeshError, TriangleBuffers};
 pub use sphere::SphereGeom;
 
-use glam::Vec3;
+use glam::{DVec3, Vec2, Vec3};
+
+/// Mitsuba's analytic shapes other than the sphere, intersected in f64 by one Embree
+/// user-geometry callback.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Analytic {
+    Disk(DiskGeom),
+    Cylinder(CylinderGeom),
+}
+
+/// The local geometry of an analytic shape at a hit point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalyticSurface {
+    /// The point moved onto the exact surface.
+    pub p: Vec3,
+    /// Unit normal as the shape orients it (`flip_normals` applied).
+    pub n: Vec3,
+    pub uv: Vec2,
+    /// ∂p/∂u (Mitsuba's shading tangent); zero where it vanishes (a disk's centre).
+    pub dpdu: Vec3,
+}
+
+impl Analytic {
+    /// The nearest hit parameter inside (tmin, tmax), either face.
+    pub fn intersect(&self, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> Option<f32> {
+        match self {
+            Analytic::Disk(g) => g.intersect(o, d, tmin, tmax),
+            Analytic::Cylinder(g) => g.intersect(o, d, tmin, tmax),
+        }
+    }
+
+    /// The surface at the hit point `p` (o + t·d in f64).
+    pub fn surface(&self, p: DVec3) -> AnalyticSurface {
+        match self {
+            Analytic::Disk(g) => g.surface(p),
+            Analytic::Cylinder(g) => g.surface(p),
+        }
+    }
+
+    /// A point uniform by area and its oriented unit normal.
+    pub fn sample(&self, u: Vec2) -> (DVec3, DVec3) {
+        match self {
+            Analytic::Disk(g) => g.sample(u),
+            Analytic::Cylinder(g) => g.sample(u),
+        }
+    }
+
+    pub fn area(&self) -> f64 {
+        match self {
+            Analytic::Disk(g) => g.area(),
+            Analytic::Cylinder(g) => g.area(),
+        }
+    }
+
+    /// An axis-aligned box holding the exact surface (Mitsuba's `bbox`).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        match self {
+            Analytic::Disk(g) => g.bounds(),
+            Analytic::Cylinder(g) => g.bounds(),
+        }
+    }
+
+    /// The shape's name in messages.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Analytic::Disk(_) => "disk",
+            Analytic::Cylinder(_) => "cylinder",
+        }
+    }
+}
 
 /// RGB radiometric quantity (linear Rec.709 primaries).
 pub type Rgb = Vec3;

@@ -11,6 +11,7 @@ pub mod goniometric;
 pub mod line;
 pub mod point;
 pub mod selection;
+pub mod shape;
 pub mod sphere;
 pub mod spot;
 pub mod strategy;
@@ -29,6 +30,7 @@ pub use envmap::{EnvMap, EnvSampling, EnvSource, EnvTable};
 pub use goniometric::GoniometricLight;
 pub use line::{LineLight, LineSampling};
 pub use point::PointLight;
+pub use shape::{ShapeLight, ShapeSampling};
 pub use sphere::{SphereLight, SphereSampling};
 pub use spot::SpotLight;
 pub use strategy::{LightSampling, LightStrategy};
@@ -341,6 +343,7 @@ lights! {
     Directional(DirectionalLight),
     Line(LineLight),
     Area(AreaLight),
+    Shape(ShapeLight),
     EnvMap(EnvMap),
     Constant(ConstantEnv),
     Goniometric(GoniometricLight),

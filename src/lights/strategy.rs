@@ -19,7 +19,7 @@ use crate::settings::{name, names};
 pub enum LightStrategy {
     /// Sphere: uniform over the subtended cone.
     SolidAngle,
-    /// Sphere, mesh: uniform over the area.
+    /// Sphere, mesh, disk, cylinder: uniform over the area.
     Area,
     /// Mesh: uniform in solid angle.
     Spherical,

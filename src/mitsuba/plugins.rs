@@ -64,6 +64,11 @@ pub enum Plant {
     SphereLuzUv,
     /// Every cube face's texture turned by 90°.
     CubeUvTurn,
+    /// Every disk turned over (about its x axis: its normal and texture's v reversed).
+    DiskTurned,
+    /// Every cylinder turned by 90° about its axis (its azimuth's origin, and so its
+    /// texture's u, moved by 1/4).
+    CylinderTurned,
     /// `flip_normals` ignored.
     FlipIgnored,
     /// The film's crop window moved one pixel to the right.

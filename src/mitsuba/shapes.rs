@@ -1,9 +1,12 @@
-//! The XML `<shape>` plugins (`obj`, `ply`, `rectangle`, `sphere`, `cube`) with their BSDF,
+//! The XML `<shape>` plugins (`obj`, `ply`, `rectangle`, `sphere`, `cube`, `disk`,
+//! `cylinder`) with their BSDF,
 //! area emitter, `to_world` and `flip_normals`, as luz shape descriptions.
 
 use std::rc::Rc;
 
 use anyhow::{Result, anyhow, bail};
+use std::f64::consts::PI;
+
 use glam::{DMat4, DVec3};
 
 use super::plugins::{Cx, Plant, Range, matrix_op};
@@ -14,13 +17,17 @@ use crate::scene::schema::ShapeDesc;
 use crate::scene::shapes;
 
 impl Cx<'_> {
-    /// A `<shape>`: `obj`, `ply` (meshes from files), `rectangle` or `sphere`, with its BSDF,
-    /// area emitter and `to_world`.
+    /// A `<shape>`: `obj`, `ply` (meshes from files), `rectangle`, `sphere`, `disk` or
+    /// `cylinder`, with its BSDF, area emitter and `to_world`.
     pub(super) fn shape(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
         let kind = obj.plugin.as_str();
+        if matches!(kind, "disk" | "cylinder") {
+            return self.disk_or_cylinder(obj);
+        }
         if !matches!(kind, "obj" | "ply" | "rectangle" | "sphere") {
             bail!(
-                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, rectangle, sphere)",
+                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, rectangle, sphere, \
+                 cube, disk, cylinder)",
                 obj.loc
             );
         }
@@ -114,6 +121,68 @@ impl Cx<'_> {
                 emitter,
                 flip_normals,
             }),
+        })
+    }
+
+    /// Mitsuba's `disk` (`disk.cpp`: the unit disk in z = 0 under `to_world`) or `cylinder`
+    /// (`cylinder.cpp`: `radius` = 1, `p0` = (0, 0, 0), `p1` = (0, 0, 1), under `to_world`),
+    /// with `flip_normals`, BSDF and area emitter.
+    fn disk_or_cylinder(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
+        let kind = obj.plugin.as_str();
+        let mut to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        check_to_world(obj, kind, &to_world)?;
+        let cylinder = if kind == "cylinder" {
+            let r = obj.float_or("radius", 1.0)?;
+            if !(r.is_finite() && r > 0.0) {
+                bail!("{}: cylinder: `radius` must be positive, got {r}", obj.loc);
+            }
+            let p0 = obj.vector("p0")?.unwrap_or(DVec3::ZERO);
+            let p1 = obj.vector("p1")?.unwrap_or(DVec3::Z);
+            if !(p0.is_finite() && p1.is_finite()) || p0.as_vec3() == p1.as_vec3() {
+                bail!(
+                    "{}: cylinder: `p0` {p0} and `p1` {p1} must be finite and differ",
+                    obj.loc
+                );
+            }
+            Some((p0, p1, r))
+        } else {
+            None
+        };
+        let flip_normals = self.flip_normals(obj)?;
+        let (material, emitter) = self.shape_surface(obj)?;
+        obj.finish()?;
+        if (self.plant, kind) == (Plant::DiskTurned, "disk") {
+            to_world *= DMat4::from_rotation_x(PI);
+        }
+        let transform = matrix_op(&to_world);
+        Ok(match cylinder {
+            None => ShapeDesc::Disk(shapes::disk::Desc {
+                center: [0.0; 3],
+                radius: 1.0,
+                material,
+                transform,
+                emitter,
+                flip_normals,
+            }),
+            Some((p0, p1, r)) => {
+                let transform = if self.plant == Plant::CylinderTurned {
+                    let turn = DMat4::from_axis_angle((p1 - p0).normalize(), 0.5 * PI);
+                    let about_p0 =
+                        DMat4::from_translation(p0) * turn * DMat4::from_translation(-p0);
+                    matrix_op(&(to_world * about_p0))
+                } else {
+                    transform
+                };
+                ShapeDesc::Cylinder(shapes::cylinder::Desc {
+                    p0: p0.as_vec3().to_array(),
+                    p1: p1.as_vec3().to_array(),
+                    radius: r as f32,
+                    material,
+                    transform,
+                    emitter,
+                    flip_normals,
+                })
+            }
         })
     }
 

@@ -94,6 +94,10 @@ impl Builder<'_> {
                     self.accel.add_sphere(s)?;
                     ShapeGeom::Sphere(s, uv)
                 }
+                Geom::Analytic(a) => {
+                    self.accel.add_analytic(a)?;
+                    ShapeGeom::Analytic(a)
+                }
                 Geom::Instance { mesh, to_world } => self.instance(&mesh, to_world, what, cx)?,
             };
             let material = match part.material {
@@ -308,8 +312,12 @@ pub(super) fn build(
             file.film.filter
         ));
     }
+    let analytic = match plan.analytic {
+        0 => String::new(),
+        n => format!(", {n} disks and cylinders"),
+    };
     log.push(format!(
-        "geometry: {} meshes ({} triangles), {} spheres; bounding sphere radius {:.4}",
+        "geometry: {} meshes ({} triangles), {} spheres{analytic}; bounding sphere radius {:.4}",
         plan.meshes, plan.triangles, plan.spheres, sphere.radius
     ));
     log.push(if cx.images_loaded() {

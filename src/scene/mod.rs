@@ -29,7 +29,7 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 use crate::accel::embree::{self, BuildOptions};
 use crate::camera::Camera;
 use crate::geometry::Ray;
-use crate::geometry::{SphereGeom, TriangleBuffers};
+use crate::geometry::{Analytic, SphereGeom, TriangleBuffers};
 use crate::lights::selection::LightSelector;
 use crate::lights::{Light, LightSampling, SceneSphere};
 use crate::materials::Material;
@@ -54,6 +54,8 @@ pub struct Mesh {
 pub enum ShapeGeom {
     Mesh(Mesh),
     Sphere(SphereGeom, SphereUv),
+    /// A disk or a cylinder.
+    Analytic(Analytic),
     /// A placement of a named mesh group (stored once, in its own Embree scene); the hit's
     /// `geom_id` indexes `meshes`.
     Instance(Instance),
@@ -131,6 +133,8 @@ pub struct Plan {
     pub instances: usize,
     pub triangles: usize,
     pub spheres: usize,
+    /// Disks and cylinders.
+    pub analytic: usize,
     pub lights_by_type: Vec<(String, usize)>,
     /// Image files referenced (textures, environment maps): OpenImageIO loads only if non-empty.
     pub images: Vec<PathBuf>,
@@ -311,11 +315,25 @@ impl Scene {
                     t: hit.t,
                 }
             }
+            ShapeGeom::Analytic(a) => {
+                let s = a.surface(ray.o.as_dvec3() + ray.d.as_dvec3() * hit.t as f64);
+                SurfaceHit {
+                    p: s.p,
+                    p_err: 0.0,
+                    ng: s.n,
+                    ns: s.n,
+                    uv: s.uv,
+                    shape,
+                    prim: 0,
+                    t: hit.t,
+                }
+            }
         })
     }
 
     /// Every triangle of the scene in world space (instances expanded), as one flat list of
-    /// positions and indices: what `luz bvh-check` gives both BVHs. Spheres are left out.
+    /// positions and indices: what `luz bvh-check` gives both BVHs. Spheres, disks and
+    /// cylinders are left out.
     pub fn world_triangles(&self) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
         let mut pos = Vec::new();
         let mut idx = Vec::new();
@@ -340,7 +358,7 @@ impl Scene {
                         push(m, Some(&inst.to_world));
                     }
                 }
-                ShapeGeom::Sphere(..) => {}
+                ShapeGeom::Sphere(..) | ShapeGeom::Analytic(_) => {}
             }
         }
         (pos, idx)
@@ -355,8 +373,10 @@ impl Scene {
     pub fn tangent_frame(&self, hit: &SurfaceHit) -> crate::geometry::Frame {
         let n = hit.ns;
         let fallback = crate::geometry::Frame::from_normal(n);
-        let ShapeGeom::Mesh(mesh) = &self.shapes[hit.shape].geom else {
-            return fallback;
+        let mesh = match &self.shapes[hit.shape].geom {
+            ShapeGeom::Mesh(mesh) => mesh,
+            ShapeGeom::Analytic(a) => return analytic_frame(a, hit, fallback),
+            _ => return fallback,
         };
         let Some(uvs) = &mesh.uvs else {
             return fallback;
@@ -384,6 +404,26 @@ impl Scene {
 
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {
         &self.materials[self.shapes[hit.shape].material]
+    }
+}
+
+/// Mitsuba's shading frame on a disk or cylinder: the normal with its tangent along ∂p/∂u
+/// (`fallback` where that vanishes, at a disk's centre).
+fn analytic_frame(
+    a: &Analytic,
+    hit: &SurfaceHit,
+    fallback: crate::geometry::Frame,
+) -> crate::geometry::Frame {
+    let n = hit.ns;
+    let dpdu = a.surface(hit.p.as_dvec3()).dpdu;
+    let s = (dpdu - n * n.dot(dpdu)).normalize_or_zero();
+    if s == Vec3::ZERO {
+        return fallback;
+    }
+    crate::geometry::Frame {
+        s,
+        t: n.cross(s),
+        n,
     }
 }
 

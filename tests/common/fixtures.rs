@@ -5,11 +5,12 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use glam::{Mat3, Vec2, Vec3};
-use luz::geometry::TriangleBuffers;
+use glam::{DVec3, Mat3, Vec2, Vec3};
+use luz::geometry::{Analytic, CylinderGeom, DiskGeom, TriangleBuffers};
 use luz::image::ImageF32;
 use luz::lights::{
     AreaLight, EmissionTexture, EmitterHit, EnvMap, EnvSampling, EnvTable, LightSampleContext,
+    ShapeLight,
 };
 use luz::sampling::SampleStream;
 
@@ -202,6 +203,161 @@ pub fn ray_sphere(p: Vec3, w: Vec3, c: Vec3, r: f32) -> Option<EmitterHit> {
         n: n.as_vec3(),
         prim: 0,
     })
+}
+
+// ------------------------------------------------------------------ disk and cylinder lights
+
+/// A disk light: the unit disk placed by the columns `a`, `b` (the images of its x and y
+/// axes, with a × b its normal side) about `c`.
+pub fn disk_light(c: Vec3, a: Vec3, b: Vec3, flip: bool, two_sided: bool) -> ShapeLight {
+    let n = a.cross(b).normalize();
+    let m = glam::DMat4::from_cols(
+        a.as_dvec3().extend(0.0),
+        b.as_dvec3().extend(0.0),
+        n.as_dvec3().extend(0.0),
+        c.as_dvec3().extend(1.0),
+    );
+    let g = DiskGeom::new(m, flip).unwrap();
+    ShapeLight::new(Analytic::Disk(g), Vec3::new(2.0, 1.5, 1.0), two_sided)
+}
+
+/// A cylinder light of `radius` from `p0` to `p1` (Mitsuba's placement).
+pub fn tube_light(p0: Vec3, p1: Vec3, radius: f32, flip: bool) -> ShapeLight {
+    let m = luz::geometry::unit_tube(p0.as_dvec3(), p1.as_dvec3(), radius as f64);
+    let g = CylinderGeom::new(m, flip).unwrap();
+    ShapeLight::new(Analytic::Cylinder(g), Vec3::new(1.0, 1.5, 2.0), false)
+}
+
+/// The test's own view of a disk light: centre, axes and oriented unit normal.
+pub struct TestDisk {
+    pub c: DVec3,
+    pub a: DVec3,
+    pub b: DVec3,
+    pub n: DVec3,
+}
+
+impl TestDisk {
+    pub fn of(g: &DiskGeom) -> Self {
+        let m = g.to_world();
+        let (a, b) = (m.x_axis.truncate(), m.y_axis.truncate());
+        assert!(
+            m.determinant() > 0.0,
+            "the fixtures place disks without mirroring"
+        );
+        let n = a.cross(b).normalize();
+        TestDisk {
+            c: m.w_axis.truncate(),
+            a,
+            b,
+            n: if g.flipped() { -n } else { n },
+        }
+    }
+
+    /// The ray's hit (t > 0) in f64: the plane, then the point's coordinates in (a, b).
+    pub fn hit(&self, o: Vec3, d: Vec3) -> Option<EmitterHit> {
+        let (o, d) = (o.as_dvec3(), d.as_dvec3());
+        let t = (self.c - o).dot(self.n) / d.dot(self.n);
+        if !(t > 0.0 && t.is_finite()) {
+            return None;
+        }
+        let q = o + d * t - self.c;
+        let (aa, ab, bb) = (self.a.dot(self.a), self.a.dot(self.b), self.b.dot(self.b));
+        let det = aa * bb - ab * ab;
+        let (qa, qb) = (q.dot(self.a), q.dot(self.b));
+        let (x, y) = ((bb * qa - ab * qb) / det, (aa * qb - ab * qa) / det);
+        (x * x + y * y <= 1.0).then(|| EmitterHit {
+            p: (self.c + q).as_vec3(),
+            n: self.n.as_vec3(),
+            prim: 0,
+        })
+    }
+
+    /// The rim point at angle φ.
+    pub fn rim(&self, phi: f64) -> DVec3 {
+        self.c + self.a * phi.cos() + self.b * phi.sin()
+    }
+}
+
+/// The test's own view of a cylinder light: base, unit axis, length, radial basis, radius.
+pub struct TestTube {
+    pub p0: DVec3,
+    pub axis: DVec3,
+    pub len: f64,
+    pub e1: DVec3,
+    pub e2: DVec3,
+    pub r: f64,
+    pub flip: bool,
+}
+
+impl TestTube {
+    pub fn of(g: &CylinderGeom) -> Self {
+        let m = g.to_world();
+        let (x, y, z) = (
+            m.x_axis.truncate(),
+            m.y_axis.truncate(),
+            m.z_axis.truncate(),
+        );
+        let r = x.length();
+        TestTube {
+            p0: m.w_axis.truncate(),
+            axis: z.normalize(),
+            len: z.length(),
+            e1: x / r,
+            e2: y / r,
+            r,
+            flip: g.flipped(),
+        }
+    }
+
+    /// The oriented unit normal at the point `q` of the tube.
+    pub fn normal(&self, q: DVec3) -> DVec3 {
+        let v = q - self.p0;
+        let radial = (v - self.axis * v.dot(self.axis)).normalize();
+        if self.flip { -radial } else { radial }
+    }
+
+    /// (u, v) = (azimuth / 2π from e1 towards e2, height / length) of the point `q`, and its
+    /// distance from the axis.
+    pub fn param(&self, q: DVec3) -> (Vec2, f64) {
+        let v = q - self.p0;
+        let h = v.dot(self.axis);
+        let radial = v - self.axis * h;
+        let u = radial.dot(self.e2).atan2(radial.dot(self.e1)) / (2.0 * PI);
+        (
+            Vec2::new(u.rem_euclid(1.0) as f32, (h / self.len) as f32),
+            radial.length(),
+        )
+    }
+
+    /// The point at (u, v).
+    pub fn point(&self, u: f64, v: f64) -> DVec3 {
+        let phi = 2.0 * PI * u;
+        self.p0 + self.axis * (v * self.len) + (self.e1 * phi.cos() + self.e2 * phi.sin()) * self.r
+    }
+
+    /// The first hit (t > 0) of the ray with the open tube, in f64 in the tube's frame.
+    pub fn hit(&self, o: Vec3, d: Vec3) -> Option<EmitterHit> {
+        let (o, d) = (o.as_dvec3() - self.p0, d.as_dvec3().normalize());
+        let (oh, dh) = (o.dot(self.axis), d.dot(self.axis));
+        let (op, dp) = (o - self.axis * oh, d - self.axis * dh);
+        let (a, b, c) = (dp.dot(dp), op.dot(dp), op.dot(op) - self.r * self.r);
+        let disc = b * b - a * c;
+        if a == 0.0 || disc < 0.0 {
+            return None;
+        }
+        let sq = disc.sqrt();
+        [(-b - sq) / a, (-b + sq) / a].into_iter().find_map(|t| {
+            let h = oh + t * dh;
+            (t > 0.0 && (0.0..=self.len).contains(&h)).then(|| {
+                let q = self.p0 + o + d * t;
+                EmitterHit {
+                    p: q.as_vec3(),
+                    n: self.normal(q).as_vec3(),
+                    prim: 0,
+                }
+            })
+        })
+    }
 }
 
 /// 1 − cos θmax of a cone of sin² θmax, without cancellation.

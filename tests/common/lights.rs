@@ -21,7 +21,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
-use luz::geometry::{Frame, luminance};
+use luz::geometry::{Analytic, Frame, luminance};
 use luz::lights::*;
 use luz::sampling::SampleStream;
 use luz::sampling::warp::{uniform_cone_stable, uniform_sphere, uniform_triangle};
@@ -61,6 +61,10 @@ pub enum Domain {
     SpherePoints { grid: SphericalGrid },
     /// A line light's parameter t ∈ [0, 1] (`sample_t` / `pdf_t`) in `bins` equal bins.
     LineParam { bins: usize },
+    /// A cylinder light's sampled points, by their (azimuth, height) on `nu × nv` cells, masses
+    /// by `sub × sub` midpoints: area sampling reaches the far wall too, so its density is
+    /// checked in area measure (pdf_li · |cos θo| / d² · A).
+    TubePoints { nu: usize, nv: usize, sub: usize },
 }
 
 impl Domain {
@@ -73,7 +77,9 @@ impl Domain {
             // Midpoints on cells tiled by texels (tables) or half texels (warps), exact but
             // for sin θ's curvature.
             Domain::EnvDirections { .. } | Domain::Chart { .. } => 1e-4,
-            Domain::SpherePoints { .. } | Domain::LineParam { .. } => 1e-5,
+            Domain::SpherePoints { .. } | Domain::LineParam { .. } | Domain::TubePoints { .. } => {
+                1e-5
+            }
         }
     }
 }
@@ -181,7 +187,21 @@ impl LightCase {
         match &self.light {
             Light::Area(a) => intersect(a, self.ctx.p, d),
             Light::Sphere(s) => ray_sphere(self.ctx.p, d, s.center, s.radius),
+            Light::Shape(l) => match &l.geom {
+                Analytic::Disk(g) => TestDisk::of(g).hit(self.ctx.p, d),
+                Analytic::Cylinder(g) => TestTube::of(g).hit(self.ctx.p, d),
+            },
             _ => None,
+        }
+    }
+
+    fn tube(&self) -> TestTube {
+        match &self.light {
+            Light::Shape(ShapeLight {
+                geom: Analytic::Cylinder(g),
+                ..
+            }) => TestTube::of(g),
+            _ => panic!("{}: the domain needs a cylinder light", self.name),
         }
     }
 }
@@ -297,7 +317,35 @@ fn masses(a: &Adapter) -> Option<Vec<f64>> {
         }
         Domain::SpherePoints { grid } => grid.cell_masses(&|q| sphere_point_pdf(a, q)),
         Domain::LineParam { bins } => line_masses(|t| a.pdf_t(t), 0.0, 1.0, bins),
+        Domain::TubePoints { nu, nv, sub } => tube_point_masses(a, nu, nv, sub),
     })
+}
+
+/// The claimed probability of each (azimuth, height) cell of a cylinder light, by midpoints:
+/// the solid-angle density of each point (given the point) times |cos θo| / d² · A.
+fn tube_point_masses(a: &Adapter, nu: usize, nv: usize, sub: usize) -> Vec<f64> {
+    let tube = a.case.tube();
+    let area = 2.0 * PI * tube.r * tube.len;
+    let (mu, mv) = (nu * sub, nv * sub);
+    let p = a.case.ctx.p.as_dvec3();
+    let mut m = vec![0.0; nu * nv];
+    for j in 0..mv {
+        for i in 0..mu {
+            let q = tube.point((i as f64 + 0.5) / mu as f64, (j as f64 + 0.5) / mv as f64);
+            let n = tube.normal(q);
+            let v = q - p;
+            let d = (v / v.length()).as_vec3();
+            let hit = EmitterHit {
+                p: q.as_vec3(),
+                n: n.as_vec3(),
+                prim: 0,
+            };
+            let cos_o = n.dot(v).abs() / v.length();
+            let dens = a.pdf_at(d, Some(hit)) * cos_o / v.length_squared() * area;
+            m[(j / sub) * nu + i / sub] += dens / (mu * mv) as f64;
+        }
+    }
+    m
 }
 
 /// The `N` samples binned on the cells of the case's domain.
@@ -316,6 +364,14 @@ fn histogram(a: &Adapter) -> Histogram {
             let s = a.sphere();
             let points = (0..N).map(|i| a.sample(i).map(|x| (x.p_light - s.center) / s.radius));
             Histogram::of_directions(&grid, points)
+        }
+        Domain::TubePoints { nu, nv, .. } => {
+            let tube = a.case.tube();
+            let pts = (0..N).map(|i| {
+                a.sample(i)
+                    .map_or(Vec2::NAN, |x| tube.param(x.p_light.as_dvec3()).0)
+            });
+            Histogram::of_chart(pts, nu, nv)
         }
         Domain::LineParam { bins } => {
             let (l, p) = (a.line(), a.case.ctx.p);
@@ -475,6 +531,34 @@ fn sample_hit(case: &LightCase, s: &LightSample) -> Result<Option<EmitterHit>, S
                 prim: 0,
             }))
         }
+        Light::Shape(ShapeLight {
+            geom: Analytic::Disk(_),
+            ..
+        }) => {
+            let h = case.hit(s.wi).ok_or("direction misses the disk")?;
+            let scale = 1e-5 * (1.0 + s.p_light.abs().max_element());
+            ensure((h.p - s.p_light).length() < scale, || {
+                "point off the hit".into()
+            })?;
+            Ok(Some(h))
+        }
+        Light::Shape(_) => {
+            // The far wall is sampled too: the sample's own point, on the tube.
+            let tube = case.tube();
+            let q = s.p_light.as_dvec3();
+            let ((uv, r), tol) = (tube.param(q), 1e-5 * (1.0 + q.abs().max_element()));
+            ensure(
+                (r - tube.r).abs() <= tol && (-1e-5..=1.0 + 1e-5).contains(&uv.y),
+                || format!("point off the tube (r {r}, v {})", uv.y),
+            )?;
+            let n = tube.normal(q).as_vec3();
+            ensure((n - s.n_light).length() < 1e-4, || "normal".into())?;
+            Ok(Some(EmitterHit {
+                p: s.p_light,
+                n,
+                prim: 0,
+            }))
+        }
         _ => Ok(None),
     }
 }
@@ -571,6 +655,7 @@ fn build_table() -> Vec<LightCase> {
     t.extend(sphere_cases());
     t.extend(line_cases());
     t.extend(area_cases());
+    t.extend(shape_cases());
     t.extend(spherical_cases());
     t.extend(env_cases());
     t.extend(real_map_cases());
@@ -735,6 +820,89 @@ fn area_cases() -> Vec<LightCase> {
         // Seen from behind, a two-sided quad emits too (and its Φ is twice a one-sided one's).
         area_case("area two-sided quad, from behind", two_sided, behind, 117)
             .phi(origin, 1.0, 1e-6),
+    ]
+}
+
+/// A direction grid over the cone from `p` that holds the whole disk (its rim, 5 % wider).
+fn disk_grid(l: &ShapeLight, p: Vec3) -> SphericalGrid {
+    let Analytic::Disk(g) = &l.geom else {
+        unreachable!()
+    };
+    let d = TestDisk::of(g);
+    let p = p.as_dvec3();
+    let axis = (d.c - p).normalize();
+    let rim = (0..256).map(|k| d.rim(k as f64 * PI / 128.0));
+    let c = rim
+        .map(|q| (q - p).normalize().dot(axis))
+        .fold(1.0, f64::min);
+    SphericalGrid::cone(axis.as_vec3(), (c.acos() * 1.05).min(PI).cos(), 16, 32)
+}
+
+fn disk_case(name: &str, l: ShapeLight, c: LightSampleContext, seed: u64) -> LightCase {
+    let grid = disk_grid(&l, c.p);
+    LightCase::new(name, l, c)
+        .seed(seed)
+        .domain(Domain::Directions { grid, sub: 4 })
+}
+
+/// Disk and cylinder lights (Mitsuba's analytic shapes): disks round and elliptic, seen
+/// squarely, at grazing incidence and from behind; cylinders from inside (every direction
+/// meets the wall once) and from outside (points, the far wall included).
+fn shape_cases() -> Vec<LightCase> {
+    let round = disk_light(Vec3::ZERO, 0.5 * Vec3::X, 0.5 * Vec3::Y, false, false);
+    let (a, b) = (Vec3::new(0.6, 0.2, 0.0), Vec3::new(-0.1, 0.3, 0.25));
+    let ellipse = disk_light(Vec3::new(0.2, -0.1, 0.3), a, b, false, false);
+    let n = a.cross(b).normalize();
+    let grazing = ctx(
+        Vec3::new(0.2, -0.1, 0.3) + 2.0 * a.normalize() + 0.05 * n,
+        -n,
+    );
+    let two_sided = disk_light(Vec3::ZERO, 0.5 * Vec3::X, 0.5 * Vec3::Y, true, true);
+    let behind = ctx(Vec3::new(0.2, 0.1, 0.7), -Vec3::Z);
+    let (p0, p1) = (Vec3::new(0.1, -0.4, 0.2), Vec3::new(-0.2, 0.8, 0.5));
+    let inside = ctx(
+        0.4 * p0 + 0.6 * p1 + Vec3::new(0.05, 0.0, -0.08),
+        Vec3::ZERO,
+    );
+    let outside = ctx(Vec3::new(1.3, 0.4, -0.6), Vec3::ZERO);
+    let mid = 0.5 * (p0 + p1);
+    vec![
+        disk_case("shape disk, normal incidence", round, normal_ctx(), 121).phi(
+            Vec3::ZERO,
+            1.0,
+            1e-6,
+        ),
+        disk_case("shape elliptic disk, grazing", ellipse, grazing, 122),
+        // Flipped and two-sided, seen from the side its normal now leaves.
+        disk_case(
+            "shape two-sided flipped disk, from behind",
+            two_sided,
+            behind,
+            123,
+        )
+        .phi(Vec3::ZERO, 1.0, 1e-6),
+        LightCase::new(
+            "shape flipped cylinder, from inside",
+            tube_light(p0, p1, 0.3, true),
+            inside,
+        )
+        .seed(124)
+        .domain(Domain::Directions {
+            grid: SphericalGrid::sphere((p1 - p0).normalize(), 16, 32),
+            sub: 4,
+        }),
+        LightCase::new(
+            "shape cylinder, from outside",
+            tube_light(p0, p1, 0.3, false),
+            outside,
+        )
+        .seed(125)
+        .domain(Domain::TubePoints {
+            nu: 16,
+            nv: 8,
+            sub: 4,
+        })
+        .phi(mid, 1.2, 1e-6),
     ]
 }
 
@@ -1042,6 +1210,9 @@ fn chi2_mutants() -> Vec<Mutant> {
         mutant("line angle pdf without h/r²", "line angle, foot inside", Chi2, line_without_jacobian()),
         mutant("area pdf × 1.05", "area quad, normal incidence", Chi2, Mutation::PdfScale(1.05)),
         mutant("area uniform triangle choice", "area unequal mesh, oblique", Chi2, uniform_triangle_choice()),
+        mutant("disk pdf × 1.05", "shape elliptic disk, grazing", Chi2, Mutation::PdfScale(1.05)),
+        mutant("disk sampled in a circle", "shape elliptic disk, grazing", Chi2, disk_as_circle()),
+        mutant("cylinder pdf × 1.05", "shape cylinder, from outside", Chi2, Mutation::PdfScale(1.05)),
         mutant("rectangle pdf × 1.05", "spherical rectangle, near, warped", Chi2, Mutation::PdfScale(1.05)),
         mutant("rectangle pdf without the bilinear warp", "spherical rectangle, tilted receiver", Chi2, pdf_without_warp()),
         mutant("triangle warp with swapped corners", "spherical triangle, tilted receiver", Chi2, swapped_corners()),
@@ -1067,6 +1238,10 @@ fn normalisation_consistency_and_phi_mutants() -> Vec<Mutant> {
         mutant("spot Φ × 1.05", "spot 30°, start 25°", Phi, Mutation::PhiScale(1.05)),
         mutant("env Φ × 1.05", "env warp, gradient (chart 32×16)", Phi, Mutation::PhiScale(1.05)),
         mutant("area Φ × 1.02", "area unequal mesh, oblique", Phi, Mutation::PhiScale(1.02)),
+        mutant("cylinder pdf × 1.001", "shape flipped cylinder, from inside", Normalisation, Mutation::PdfScale(1.001)),
+        mutant("disk pdf × 1.001", "shape disk, normal incidence", Consistency, Mutation::PdfScale(1.001)),
+        mutant("cylinder radiance × 1.01", "shape cylinder, from outside", Consistency, Mutation::RadianceScale(1.01)),
+        mutant("disk Φ × 1.02", "shape two-sided flipped disk, from behind", Phi, Mutation::PhiScale(1.02)),
     ]
 }
 
@@ -1099,6 +1274,25 @@ fn uniform_triangle_choice() -> Mutation {
         let [a, b, cc] = m.mesh().triangle(k as u32);
         let bb = uniform_triangle(Vec2::new(ur, u.y));
         Some((a * bb.0 + b * bb.1 + cc * bb.2 - p).normalize())
+    }))
+}
+
+/// The elliptic disk's points sampled as if it were round (radius |a|, in its plane), while
+/// the ellipse's density is claimed.
+fn disk_as_circle() -> Mutation {
+    let (c, a, b) = (
+        Vec3::new(0.2, -0.1, 0.3),
+        Vec3::new(0.6, 0.2, 0.0),
+        Vec3::new(-0.1, 0.3, 0.25),
+    );
+    let n = a.cross(b).normalize();
+    let b_round = n.cross(a);
+    let a_len = a.length();
+    let p = (c + 2.0 * a.normalize() + 0.05 * n).as_dvec3();
+    Mutation::Sampler(Arc::new(move |u| {
+        let q = luz::sampling::warp::concentric_disk(u);
+        let x = c + a * q.x + b_round.normalize() * a_len * q.y;
+        Some((x.as_dvec3() - p).normalize().as_vec3())
     }))
 }
 

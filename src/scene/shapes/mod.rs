@@ -5,6 +5,8 @@
 //! | `type` | file | geometry |
 //! |---|---|---|
 //! | `sphere` | [`sphere`] | an analytic sphere (f64 user geometry), optionally a sphere light |
+//! | `disk` | [`disk`] | Mitsuba's analytic disk (f64 user geometry), optionally a shape light |
+//! | `cylinder` | [`cylinder`] | Mitsuba's analytic open cylinder (likewise) |
 //! | `quad` | [`quad`] | two triangles, UVs over [0,1]² |
 //! | `ply` | [`ply`] | one triangle mesh from a PLY file |
 //! | `obj` | [`obj`] | one mesh per OBJ object, MTL materials and emission |
@@ -31,13 +33,16 @@ macro_rules! shape_desc {
             #[serde(skip_serializing_if = "Option::is_none")]
             pub emitter: Option<$crate::lights::area::EmitterDesc>,
             /// Turns the surface inside out: the triangles' winding (and so the side an area
-            /// light emits from) and the shading normals reversed. Meshes only.
+            /// light emits from) and the shading normals reversed; a disk's or cylinder's
+            /// normal reversed. Not for spheres.
             #[serde(default, skip_serializing_if = "std::ops::Not::not")]
             pub flip_normals: bool,
         }
     };
 }
 
+pub mod cylinder;
+pub mod disk;
 pub mod instance;
 pub mod obj;
 pub mod ply;
@@ -50,7 +55,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{LoadCtx, Mesh, Plan};
 use crate::geometry::SphereGeom;
-use crate::lights::Light;
+use crate::lights::{Light, LightSource};
 use crate::materials::Material;
 
 /// What one shape entry makes.
@@ -72,6 +77,8 @@ pub struct Part {
 pub enum Geom {
     Mesh(Mesh),
     Sphere(SphereGeom, super::SphereUv),
+    /// A disk or a cylinder.
+    Analytic(crate::geometry::Analytic),
     /// A placement of the named mesh `mesh` (loaded once, by the loader).
     Instance {
         mesh: String,
@@ -121,6 +128,8 @@ shape_descs! {
     "instance" => Instance(instance),
     "sphere" => Sphere(sphere),
     "quad" => Quad(quad),
+    "disk" => Disk(disk),
+    "cylinder" => Cylinder(cylinder),
 }
 
 /// A shape's placement in the world: its `transform` (checked), then the whole-scene
@@ -183,4 +192,88 @@ fn plan_mesh(plan: &mut Plan, cx: &LoadCtx, emitter: Option<&crate::lights::area
         }
         plan.count_light("area");
     }
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+fn is_one(v: &f32) -> bool {
+    *v == 1.0
+}
+
+fn is_origin(p: &[f32; 3]) -> bool {
+    *p == [0.0; 3]
+}
+
+/// A field that must be finite and > 0.
+fn positive(what: &str, field: &str, v: f32) -> Result<()> {
+    if !(v.is_finite() && v > 0.0) {
+        anyhow::bail!("{what}: field `{field}` must be finite and > 0, got {v}");
+    }
+    Ok(())
+}
+
+/// Counts a disk or cylinder and its shape light into the plan.
+fn plan_analytic(plan: &mut Plan, emitter: Option<&crate::lights::area::EmitterDesc>) {
+    plan.analytic += 1;
+    if emitter.is_some() {
+        plan.count_light(crate::lights::ShapeLight::TYPE_NAME);
+    }
+}
+
+/// What a disk or cylinder makes: one part, with its shape light when it has an emitter. The
+/// box holding it (after every transform) must lie within the coordinate range.
+fn analytic(
+    geom: crate::geometry::Analytic,
+    emitter: Option<&crate::lights::area::EmitterDesc>,
+    material: &Option<String>,
+    cx: &LoadCtx,
+    what: &str,
+) -> Result<Built> {
+    use anyhow::Context;
+    let (lo, hi) = geom.bounds();
+    let field = format!("the {}'s bounding box (after the transforms)", geom.name());
+    for corner in [lo, hi] {
+        super::checks::point(&field, corner.as_vec3()).context(what.to_string())?;
+    }
+    let light = match emitter {
+        Some(e) => Some(shape_light(e, geom, cx, what)?),
+        None => None,
+    };
+    Ok(Built {
+        parts: vec![Part {
+            name: what.to_string(),
+            geom: Geom::Analytic(geom),
+            material: MaterialRef::Named(material.clone()),
+            light,
+        }],
+        materials: Vec::new(),
+    })
+}
+
+/// The shape light of a disk or cylinder and its name (the emitter's, else `what`).
+fn shape_light(
+    e: &crate::lights::area::EmitterDesc,
+    geom: crate::geometry::Analytic,
+    cx: &LoadCtx,
+    what: &str,
+) -> Result<(Light, String)> {
+    use crate::lights::{ShapeLight, ShapeSampling};
+    use anyhow::Context;
+    let shape = geom.name();
+    let crate::materials::ColorDesc::Rgb(c) = &e.emission else {
+        anyhow::bail!("{what}: textured emission needs a mesh (quad or obj), not a {shape}");
+    };
+    e.check().context(what.to_string())?;
+    let name = e.name.clone().unwrap_or_else(|| what.to_string());
+    let scene = e.sampling.as_ref().map(crate::settings::narrow).transpose();
+    let scene = scene.with_context(|| format!("{what}: field `emitter.sampling` of a {shape}"))?;
+    let _: ShapeSampling = cx
+        .sampling(&name, ShapeLight::TYPE_NAME, scene)
+        .context(what.to_string())?
+        .unwrap_or_default();
+    let radiance = glam::Vec3::from(*c) * e.emission_scale;
+    let light = ShapeLight::new(geom, radiance, e.two_sided);
+    Ok((Light::Shape(light), name))
 }
