@@ -97,12 +97,17 @@ impl LightSource for ShapeLight {
     const TYPE_NAME: &'static str = "shape";
     const KIND: LightKind = LightKind::Area;
 
+    /// The point is rounded to f32 (as `p_light`) and its density computed from it and its
+    /// f32 normal, exactly as `pdf_li` computes it from a hit carrying them: the two agree
+    /// even where the density is ill-conditioned (grazing points of a cylinder).
     fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
         let (q, n) = self.geom.sample(u);
-        let (pdf, wi, dist) = self.density(ctx.p.as_dvec3(), q, n)?;
-        let (wi, n) = (wi.as_vec3(), n.as_vec3());
+        let (p_light, n_light) = (q.as_vec3(), n.as_vec3());
+        let n = n_light.as_dvec3().normalize();
+        let (pdf, wi, dist) = self.density(ctx.p.as_dvec3(), p_light.as_dvec3(), n)?;
+        let wi = wi.as_vec3();
         Some(LightSample {
-            radiance: if self.emits_towards(n, -wi) {
+            radiance: if self.emits_towards(n_light, -wi) {
                 self.radiance
             } else {
                 Rgb::ZERO
@@ -110,8 +115,8 @@ impl LightSource for ShapeLight {
             wi,
             pdf: pdf as f32,
             dist: dist as f32,
-            p_light: q.as_vec3(),
-            n_light: n,
+            p_light,
+            n_light,
             delta: false,
         })
     }

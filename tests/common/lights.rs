@@ -553,9 +553,10 @@ fn sample_hit(case: &LightCase, s: &LightSample) -> Result<Option<EmitterHit>, S
             )?;
             let n = tube.normal(q).as_vec3();
             ensure((n - s.n_light).length() < 1e-4, || "normal".into())?;
+            // The sample's own f32 normal, as a hit of the renderer's would carry it.
             Ok(Some(EmitterHit {
                 p: s.p_light,
-                n,
+                n: s.n_light,
                 prim: 0,
             }))
         }
@@ -1238,7 +1239,7 @@ fn normalisation_consistency_and_phi_mutants() -> Vec<Mutant> {
         mutant("spot Φ × 1.05", "spot 30°, start 25°", Phi, Mutation::PhiScale(1.05)),
         mutant("env Φ × 1.05", "env warp, gradient (chart 32×16)", Phi, Mutation::PhiScale(1.05)),
         mutant("area Φ × 1.02", "area unequal mesh, oblique", Phi, Mutation::PhiScale(1.02)),
-        mutant("cylinder pdf × 1.001", "shape flipped cylinder, from inside", Normalisation, Mutation::PdfScale(1.001)),
+        mutant("cylinder pdf × 1.001", "shape cylinder, from outside", Normalisation, Mutation::PdfScale(1.001)),
         mutant("disk pdf × 1.001", "shape disk, normal incidence", Consistency, Mutation::PdfScale(1.001)),
         mutant("cylinder radiance × 1.01", "shape cylinder, from outside", Consistency, Mutation::RadianceScale(1.01)),
         mutant("disk Φ × 1.02", "shape two-sided flipped disk, from behind", Phi, Mutation::PhiScale(1.02)),
