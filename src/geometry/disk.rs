@@ -149,7 +149,7 @@ mod tests {
         assert_eq!(t, 5.0);
         let s = d.surface(DVec3::new(2.0, 2.0, 3.0));
         assert_eq!(s.uv, Vec2::new(0.5, 0.0));
-        assert_eq!(s.n, Vec3::Y);
+        assert!((s.n - Vec3::Y).length() < 1e-12);
         assert!((s.dpdu - Vec3::new(2.0, 0.0, 0.0)).length() < 1e-6);
         // Local y = rotation of +y by −90° about x is −z: the point (1, 2, 3 − 1) has φ = π/2.
         let s = d.surface(DVec3::new(1.0, 2.0, 2.0));
@@ -178,13 +178,16 @@ mod tests {
     #[test]
     fn a_grazing_ray_hits_where_the_plane_is_crossed() {
         let d = placed();
-        // Descends 1e-4 per unit run from 1.5e-4 above the plane: crosses it at t = 1.5.
+        // Descends 1e-4 per unit run from ~1.5e-4 above the plane: crosses it near t = 1.5,
+        // exactly where the f32 origin and direction put it (to f32's rounding of t).
         let dir = Vec3::new(1.0, -1e-4, 0.0);
         let o = Vec3::new(0.0, 2.0 + 1e-4 * 1.5, 3.0);
+        let want = (o.y as f64 - 2.0) / -(dir.y as f64);
         let t = d.intersect(o, dir, 0.0, f32::INFINITY).unwrap();
-        assert!((t - 1.5).abs() < 1e-5, "{t}");
+        assert!((t as f64 - want).abs() <= 1e-7 * want, "{t} vs {want}");
+        assert!((want - 1.5).abs() < 5e-3);
         let s = d.surface(o.as_dvec3() + dir.as_dvec3() * t as f64);
-        assert!((s.p - Vec3::new(1.5, 2.0, 3.0)).length() < 1e-5);
+        assert!((s.p.y - 2.0).abs() < 1e-6 && (s.p.x as f64 - want).abs() < 1e-6);
     }
 
     #[test]
