@@ -453,6 +453,50 @@ fn transforms_zero_axis_world_scale_and_no_lights() {
     assert!(e.contains("no lights"), "{e}");
 }
 
+/// Disks and cylinders: bad radii, axes, placements, emitters and far boxes are refused
+/// naming the entry and field (exit 2); a valid pair with a shape light renders.
+#[test]
+fn disk_and_cylinder_parameters_are_checked() {
+    let shape = |body: &str| format!("{CAMERA}[[shapes]]\n{body}\n{LIGHT}");
+    for (name, body, needles) in [
+        ("disk-radius", "type = \"disk\"\nradius = -1", &["shapes[0]", "`radius`", "-1"][..]),
+        ("disk-center", "type = \"disk\"\ncenter = [0, nan, 0]", &["`center`"]),
+        ("disk-far", "type = \"disk\"\ncenter = [0, 0, 1e18]", &["shapes[0]", "±1e15"]),
+        ("disk-flat", "type = \"disk\"\ntransform = [{ scale = [1, 1, 0] }]", &["scale"]),
+        ("disk-field", "type = \"disk\"\nheight = 2", &["unknown field `height`"]),
+        ("cyl-axis", "type = \"cylinder\"\np0 = [1, 2, 3]\np1 = [1, 2, 3]", &["`p0`", "`p1`"]),
+        ("cyl-radius", "type = \"cylinder\"\nradius = 0", &["`radius`", "> 0"]),
+        (
+            "cyl-uneven",
+            "type = \"cylinder\"\ntransform = [{ scale = [1, 2, 1] }]",
+            &["shapes[0]", "unevenly"],
+        ),
+        (
+            "cyl-mirror",
+            "type = \"cylinder\"\ntransform = [{ scale = [-1, 1, 1] }]",
+            &["mirrors"],
+        ),
+        (
+            "cyl-texture",
+            "type = \"cylinder\"\n[shapes.emitter]\nemission = { texture = \"x.exr\" }",
+            &["textured emission", "cylinder"],
+        ),
+        (
+            "disk-sampling",
+            "type = \"disk\"\n[shapes.emitter]\nemission = [1, 1, 1]\nsampling = \"spherical\"",
+            &["emitter.sampling", "area"],
+        ),
+    ] {
+        refused(name, &shape(body), &[], needles);
+    }
+    let ok = format!(
+        "{CAMERA}[[shapes]]\ntype = \"disk\"\nradius = 0.5\nflip_normals = true\n\
+         [[shapes]]\ntype = \"cylinder\"\np0 = [0, -1, 0]\np1 = [0, 1, 0]\nradius = 0.2\n\
+         [shapes.emitter]\nemission = [3, 3, 3]\ntwo_sided = true\n"
+    );
+    renders("disk-cylinder", &ok, &[], &[]);
+}
+
 /// Every documented default holds with or without its table (the `[film]` jitter bug): a
 /// scene without `[film]` renders exactly like one with an empty `[film]` table.
 #[test]

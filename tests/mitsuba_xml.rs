@@ -227,6 +227,46 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
     }
 }
 
+/// Mitsuba's disk and cylinder: parameters it does not have, and values luz cannot render
+/// as Mitsuba does, are errors naming file, line and parameter.
+#[test]
+fn disk_and_cylinder_refusals_name_file_line_and_parameter() {
+    for (body, want) in [
+        (
+            r#"<shape type="disk"><float name="radius" value="2"/></shape>"#,
+            &["scene.xml:6", "`radius`"][..],
+        ),
+        (
+            r#"<shape type="disk"><transform name="to_world"><scale x="1" y="0" z="1"/></transform></shape>"#,
+            &["scene.xml:6", "disk", "singular"],
+        ),
+        (
+            r#"<shape type="cylinder"><float name="radius" value="-0.5"/></shape>"#,
+            &["scene.xml:6", "cylinder", "`radius`"],
+        ),
+        (
+            r#"<shape type="cylinder"><point name="p0" x="1" y="1" z="1"/><point name="p1" x="1" y="1" z="1"/></shape>"#,
+            &["scene.xml:6", "`p0`", "`p1`"],
+        ),
+        (
+            r#"<shape type="cylinder"><transform name="to_world"><scale x="1" y="3" z="1"/></transform></shape>"#,
+            &["unevenly"],
+        ),
+    ] {
+        let dir = scratch("disk-cylinder", &[("scene.xml", &scene_with(body))]);
+        let msg = format!(
+            "{:#}",
+            load(&dir)
+                .err()
+                .unwrap_or_else(|| panic!("accepted: {body}"))
+        );
+        for w in want {
+            assert!(msg.contains(w), "`{w}` not in: {msg}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
 #[test]
 fn film_without_rfilter_is_gaussian_and_no_op_parameters_are_listed() {
     use luz::sampling::filter::PixelFilter;
