@@ -459,13 +459,41 @@ fn transforms_zero_axis_world_scale_and_no_lights() {
 fn disk_and_cylinder_parameters_are_checked() {
     let shape = |body: &str| format!("{CAMERA}[[shapes]]\n{body}\n{LIGHT}");
     for (name, body, needles) in [
-        ("disk-radius", "type = \"disk\"\nradius = -1", &["shapes[0]", "`radius`", "-1"][..]),
-        ("disk-center", "type = \"disk\"\ncenter = [0, nan, 0]", &["`center`"]),
-        ("disk-far", "type = \"disk\"\ncenter = [0, 0, 1e18]", &["shapes[0]", "±1e15"]),
-        ("disk-flat", "type = \"disk\"\ntransform = [{ scale = [1, 1, 0] }]", &["scale"]),
-        ("disk-field", "type = \"disk\"\nheight = 2", &["unknown field `height`"]),
-        ("cyl-axis", "type = \"cylinder\"\np0 = [1, 2, 3]\np1 = [1, 2, 3]", &["`p0`", "`p1`"]),
-        ("cyl-radius", "type = \"cylinder\"\nradius = 0", &["`radius`", "> 0"]),
+        (
+            "disk-radius",
+            "type = \"disk\"\nradius = -1",
+            &["shapes[0]", "`radius`", "-1"][..],
+        ),
+        (
+            "disk-center",
+            "type = \"disk\"\ncenter = [0, nan, 0]",
+            &["shapes[0].center[1]"],
+        ),
+        (
+            "disk-far",
+            "type = \"disk\"\ncenter = [0, 0, 1e18]",
+            &["shapes[0]", "±1e15"],
+        ),
+        (
+            "disk-flat",
+            "type = \"disk\"\ntransform = [{ scale = [1, 1, 0] }]",
+            &["scale"],
+        ),
+        (
+            "disk-field",
+            "type = \"disk\"\nheight = 2",
+            &["unknown field `height`"],
+        ),
+        (
+            "cyl-axis",
+            "type = \"cylinder\"\np0 = [1, 2, 3]\np1 = [1, 2, 3]",
+            &["`p0`", "`p1`"],
+        ),
+        (
+            "cyl-radius",
+            "type = \"cylinder\"\nradius = 0",
+            &["`radius`", "> 0"],
+        ),
         (
             "cyl-uneven",
             "type = \"cylinder\"\ntransform = [{ scale = [1, 2, 1] }]",
