@@ -6,8 +6,8 @@
 //! `flip_normals`, Mitsuba's `to_world · scale(1, 1, −1)`, which changes nothing else); the
 //! intersection is two-sided; uv = (r, φ/2π) with r, φ the polar coordinates of the local hit
 //! point (φ in [0, 2π)); ∂p/∂u = to_world · (cos φ, sin φ, 0); the area is π·|a × b| with
-//! a, b the images of the local x and y axes; points are sampled uniformly by area (the unit
-//! disk's concentric map, carried by the affine map, which scales every area by |a × b|).
+//! a, b the images of the local x and y axes; uniform points of the unit disk map to points
+//! uniform by area (the affine map scales every area by |a × b|).
 
 use glam::{DAffine3, DMat4, DVec2, DVec3, Vec2, Vec3};
 
@@ -101,9 +101,10 @@ impl DiskGeom {
         }
     }
 
-    /// A point uniform by area (the concentric map of `u`) and its oriented normal.
-    pub fn sample(&self, u: Vec2) -> (DVec3, DVec3) {
-        let q = crate::sampling::warp::concentric_disk(u).as_dvec2();
+    /// The point of the unit disk's point `q` (|q| ≤ 1) and its oriented normal: uniform
+    /// points of the unit disk (Mitsuba's concentric map) give points uniform by area.
+    pub fn point_at(&self, q: Vec2) -> (DVec3, DVec3) {
+        let q = q.as_dvec2();
         let p = self.to_world.transform_point3(DVec3::new(q.x, q.y, 0.0));
         (p, self.n)
     }
@@ -204,14 +205,14 @@ mod tests {
     }
 
     #[test]
-    fn an_ellipse_has_area_pi_ab_and_samples_inside_it() {
+    fn an_ellipse_has_area_pi_ab_and_its_points_lie_inside_it() {
         let m = DMat4::from_scale(DVec3::new(3.0, 0.5, 1.0));
         let d = DiskGeom::new(m, false).unwrap();
         assert!((d.area() - std::f64::consts::PI * 1.5).abs() < 1e-12);
         for i in 0..64 {
-            let u = Vec2::new((i % 8) as f32 / 8.0 + 0.06, (i / 8) as f32 / 8.0 + 0.06);
-            let (p, n) = d.sample(u);
-            assert!((p.x / 3.0).powi(2) + (p.y / 0.5).powi(2) <= 1.0 + 1e-9 && p.z == 0.0);
+            let (r, phi) = ((i % 8) as f32 / 7.0, (i / 8) as f32 * 0.8);
+            let (p, n) = d.point_at(r * Vec2::new(phi.cos(), phi.sin()));
+            assert!((p.x / 3.0).powi(2) + (p.y / 0.5).powi(2) <= 1.0 + 1e-6 && p.z == 0.0);
             assert_eq!(n, DVec3::Z);
         }
         let (lo, hi) = d.bounds();

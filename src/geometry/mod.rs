@@ -50,14 +50,6 @@ impl Analytic {
         }
     }
 
-    /// A point uniform by area and its oriented unit normal.
-    pub fn sample(&self, u: Vec2) -> (DVec3, DVec3) {
-        match self {
-            Analytic::Disk(g) => g.sample(u),
-            Analytic::Cylinder(g) => g.sample(u),
-        }
-    }
-
     pub fn area(&self) -> f64 {
         match self {
             Analytic::Disk(g) => g.area(),

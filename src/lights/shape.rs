@@ -18,8 +18,8 @@
 //! emission = [10.0, 10.0, 10.0]
 //! ```
 //!
-//! Sampling: a point uniform by area (the shape's own `sample`, as Mitsuba's
-//! `sample_position`), density 1/A, converted to solid angle `p = d²/(A·|cos θ_o|)` (d the
+//! Sampling: a point uniform by area (as Mitsuba's `sample_position`: a disk's by the
+//! concentric map of the unit disk, a cylinder's at height u₀ and azimuth 2πu₁), density 1/A, converted to solid angle `p = d²/(A·|cos θ_o|)` (d the
 //! distance to the point, θ_o between its normal and `−wi`). A point whose emitting side faces
 //! away is returned with zero radiance and its density (a cylinder's far wall, which its near
 //! wall blocks). `pdf_li` is the density of the point it is given (the first hit along `wi`,
@@ -101,7 +101,10 @@ impl LightSource for ShapeLight {
     /// f32 normal, exactly as `pdf_li` computes it from a hit carrying them: the two agree
     /// even where the density is ill-conditioned (grazing points of a cylinder).
     fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightSample> {
-        let (q, n) = self.geom.sample(u);
+        let (q, n) = match &self.geom {
+            Analytic::Disk(d) => d.point_at(crate::sampling::warp::concentric_disk(u)),
+            Analytic::Cylinder(c) => c.sample(u),
+        };
         let (p_light, n_light) = (q.as_vec3(), n.as_vec3());
         let n = n_light.as_dvec3().normalize();
         let (pdf, wi, dist) = self.density(ctx.p.as_dvec3(), p_light.as_dvec3(), n)?;
