@@ -525,6 +525,47 @@ fn disk_and_cylinder_parameters_are_checked() {
     renders("disk-cylinder", &ok, &[], &[]);
 }
 
+/// A Mitsuba `.serialized` mesh that is truncated, of another format, or indexed beyond its
+/// meshes is refused naming the entry and the defect (exit 2); the whole file renders.
+#[test]
+fn serialized_meshes_are_checked() {
+    use luz::scene::serialized::{SerializedMesh, write};
+    let tri = SerializedMesh {
+        name: "t".into(),
+        positions: vec![[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]],
+        normals: None,
+        texcoords: None,
+        faces: vec![[0, 1, 2]],
+    };
+    let file = write(&[tri]);
+    let scene = |index: u32| {
+        format!(
+            "{CAMERA}[[shapes]]\ntype = \"serialized\"\nfile = \"m.serialized\"\nshape_index = {index}\n{LIGHT}"
+        )
+    };
+    let cut = &file[..file.len() / 2];
+    refused(
+        "ser-cut",
+        &scene(0),
+        &[("m.serialized", cut)],
+        &["shapes[0]", "ends"],
+    );
+    refused(
+        "ser-index",
+        &scene(1),
+        &[("m.serialized", &file)],
+        &["`shape_index` 1"],
+    );
+    let text: &[u8] = b"ply\nformat ascii 1.0\n";
+    refused(
+        "ser-format",
+        &scene(0),
+        &[("m.serialized", text)],
+        &["not a Mitsuba"],
+    );
+    renders("ser-ok", &scene(0), &[("m.serialized", &file)], &[]);
+}
+
 /// Every documented default holds with or without its table (the `[film]` jitter bug): a
 /// scene without `[film]` renders exactly like one with an empty `[film]` table.
 #[test]

@@ -1,5 +1,6 @@
 //! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
-//! perspective with a principal point; ply, rectangle, sphere, cube, disk and cylinder shapes,
+//! perspective with a principal point; ply, serialized, rectangle, sphere, cube, disk and
+//! cylinder shapes,
 //! flip_normals, an hdrfilm crop; every parameter off its default; the pixel-filter scenes
 //! `*_splat.xml` and the sphere, disk and cylinder lights `*_blocks.xml` are judged in
 //! `tests/mitsuba_blocks.rs`):
@@ -14,7 +15,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 19] = [
+const SCENES: [&str; 20] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -29,6 +30,7 @@ const SCENES: [&str; 19] = [
     "test_shape_cube_path",
     "test_shape_disk_path",
     "test_shape_cylinder_path",
+    "test_shape_serialized_path",
     "test_shape_disk_emitter_blocks",
     "test_shape_cylinder_emitter_blocks",
     "test_shape_flip_normals_path",

@@ -69,6 +69,8 @@ pub enum Plant {
     /// Every cylinder turned by 90° about its axis (its azimuth's origin, and so its
     /// texture's u, moved by 1/4).
     CylinderTurned,
+    /// Every serialized mesh's `face_normals` negated (smooth ↔ faceted).
+    SerializedFaceNormals,
     /// `flip_normals` ignored.
     FlipIgnored,
     /// The film's crop window moved one pixel to the right.

@@ -1,5 +1,5 @@
-//! The XML `<shape>` plugins (`obj`, `ply`, `rectangle`, `sphere`, `cube`, `disk`,
-//! `cylinder`) with their BSDF,
+//! The XML `<shape>` plugins (`obj`, `ply`, `serialized`, `rectangle`, `sphere`, `cube`,
+//! `disk`, `cylinder`) with their BSDF,
 //! area emitter, `to_world` and `flip_normals`, as luz shape descriptions.
 
 use std::rc::Rc;
@@ -24,10 +24,13 @@ impl Cx<'_> {
         if matches!(kind, "disk" | "cylinder") {
             return self.disk_or_cylinder(obj);
         }
+        if kind == "serialized" {
+            return self.serialized(obj);
+        }
         if !matches!(kind, "obj" | "ply" | "rectangle" | "sphere") {
             bail!(
-                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, rectangle, sphere, \
-                 cube, disk, cylinder)",
+                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, serialized, rectangle, \
+                 sphere, cube, disk, cylinder)",
                 obj.loc
             );
         }
@@ -184,6 +187,37 @@ impl Cx<'_> {
                 })
             }
         })
+    }
+
+    /// Mitsuba's `serialized` (`serialized.cpp`): `filename`, `shape_index` 0, `face_normals`
+    /// false, `flip_normals`, `to_world`, BSDF and area emitter.
+    fn serialized(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
+        let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        check_to_world(obj, "serialized", &to_world)?;
+        let name = obj
+            .string("filename")?
+            .ok_or_else(|| anyhow!("{}: serialized needs `filename`", obj.loc))?;
+        let file = self.resolve(obj, &obj.loc, &name)?;
+        let index = obj.int("shape_index")?.unwrap_or(0);
+        let Ok(shape_index) = u32::try_from(index) else {
+            bail!(
+                "{}: serialized: `shape_index` must be ≥ 0 (and below 2^32), got {index}",
+                obj.loc
+            );
+        };
+        let face_normals = obj.bool_or("face_normals", false)?;
+        let flip_normals = self.flip_normals(obj)?;
+        let (material, emitter) = self.shape_surface(obj)?;
+        obj.finish()?;
+        Ok(ShapeDesc::Serialized(shapes::serialized::Desc {
+            file,
+            shape_index,
+            face_normals: face_normals != (self.plant == Plant::SerializedFaceNormals),
+            material,
+            transform: matrix_op(&to_world),
+            emitter,
+            flip_normals,
+        }))
     }
 
     /// A shape's `flip_normals` (default false).

@@ -16,6 +16,7 @@ pub mod overrides;
 pub mod patch;
 pub mod ply;
 pub mod schema;
+pub mod serialized;
 pub mod settings;
 pub mod shapes;
 pub mod transform;

@@ -9,6 +9,7 @@
 //! | `cylinder` | [`cylinder`] | Mitsuba's analytic open cylinder (likewise) |
 //! | `quad` | [`quad`] | two triangles, UVs over [0,1]² |
 //! | `ply` | [`ply`] | one triangle mesh from a PLY file |
+//! | `serialized` | [`serialized`] | one mesh of a Mitsuba `.serialized` file |
 //! | `obj` | [`obj`] | one mesh per OBJ object, MTL materials and emission |
 //! | `instance` | [`instance`] | a placement of a named mesh (`[meshes.NAME]`) |
 
@@ -47,6 +48,7 @@ pub mod instance;
 pub mod obj;
 pub mod ply;
 pub mod quad;
+pub mod serialized;
 pub mod sphere;
 
 use anyhow::Result;
@@ -130,6 +132,7 @@ shape_descs! {
     "quad" => Quad(quad),
     "disk" => Disk(disk),
     "cylinder" => Cylinder(cylinder),
+    "serialized" => Serialized(serialized),
 }
 
 /// A shape's placement in the world: its `transform` (checked), then the whole-scene
