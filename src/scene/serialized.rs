@@ -345,7 +345,8 @@ mod tests {
 
     #[test]
     fn recomputed_normals_weight_faces_by_their_angle() {
-        // A vertex shared by a face in z = 0 (angle 90° there) and one in x = 0 (45°).
+        // A vertex shared by a face in z = 0 (normal +z, angle 90° there) and one in x = 0
+        // (normal −x by its winding, angle 45°).
         let p = [
             [0.0, 0.0, 0.0],
             [1.0, 0.0, 0.0],
@@ -355,7 +356,7 @@ mod tests {
         ];
         let f = [[0, 1, 2], [0, 3, 2]];
         let n = vertex_normals(&p, &f);
-        let want = (Vec3::Z * std::f32::consts::FRAC_PI_2 + Vec3::X * std::f32::consts::FRAC_PI_4)
+        let want = (Vec3::Z * std::f32::consts::FRAC_PI_2 - Vec3::X * std::f32::consts::FRAC_PI_4)
             .normalize();
         assert!((n[0] - want).length() < 1e-6, "{:?}", n[0]);
         assert_eq!(
