@@ -227,10 +227,10 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
     }
 }
 
-/// Mitsuba's disk and cylinder: parameters it does not have, and values luz cannot render
-/// as Mitsuba does, are errors naming file, line and parameter.
+/// Mitsuba's disk, cylinder and serialized: parameters they do not have, and values luz
+/// cannot render as Mitsuba does, are errors naming file, line and parameter.
 #[test]
-fn disk_and_cylinder_refusals_name_file_line_and_parameter() {
+fn disk_cylinder_and_serialized_refusals_name_file_line_and_parameter() {
     for (body, want) in [
         (
             r#"<shape type="disk"><float name="radius" value="2"/></shape>"#,
@@ -252,8 +252,23 @@ fn disk_and_cylinder_refusals_name_file_line_and_parameter() {
             r#"<shape type="cylinder"><transform name="to_world"><scale x="1" y="3" z="1"/></transform></shape>"#,
             &["unevenly"],
         ),
+        (
+            r#"<shape type="serialized"><string name="filename" value="m.serialized"/><integer name="shape_index" value="-1"/></shape>"#,
+            &["scene.xml:6", "`shape_index`", "-1"],
+        ),
+        (
+            r#"<shape type="serialized"><string name="filename" value="m.serialized"/><integer name="shape_index" value="2"/></shape>"#,
+            &["`shape_index` 2", "1 meshes"],
+        ),
     ] {
+        let one = luz::scene::serialized::SerializedMesh {
+            positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            faces: vec![[0, 1, 2]],
+            ..Default::default()
+        };
+        let file = luz::scene::serialized::write(&[one]);
         let dir = scratch("disk-cylinder", &[("scene.xml", &scene_with(body))]);
+        std::fs::write(dir.join("m.serialized"), file).unwrap();
         let msg = format!(
             "{:#}",
             load(&dir)

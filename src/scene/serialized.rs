@@ -307,6 +307,45 @@ mod tests {
         );
     }
 
+    /// A version-3 file (no names, `u32` offsets) of `meshes`, double precision.
+    fn version_3(meshes: &[SerializedMesh]) -> Vec<u8> {
+        use std::io::Write;
+        let mut out = Vec::new();
+        let mut offsets = Vec::new();
+        for m in meshes {
+            offsets.push(out.len() as u32);
+            out.extend([0x1c, 0x04, 3, 0]);
+            let mut body = (HAS_NORMALS | HAS_TEXCOORDS | DOUBLE)
+                .to_le_bytes()
+                .to_vec();
+            body.extend((m.positions.len() as u64).to_le_bytes());
+            body.extend((m.faces.len() as u64).to_le_bytes());
+            let n = m.normals.iter().flatten().flatten();
+            let t = m.texcoords.iter().flatten().flatten();
+            for f in m.positions.iter().flatten().chain(n).chain(t) {
+                body.extend((*f as f64).to_le_bytes());
+            }
+            for v in m.faces.iter().flatten() {
+                body.extend(v.to_le_bytes());
+            }
+            let mut z = flate2::write::ZlibEncoder::new(Vec::new(), Default::default());
+            z.write_all(&body).unwrap();
+            out.extend(z.finish().unwrap());
+        }
+        for o in &offsets {
+            out.extend(o.to_le_bytes());
+        }
+        out.extend((meshes.len() as u32).to_le_bytes());
+        out
+    }
+
+    #[test]
+    fn version_3_files_in_double_precision_read_too() {
+        let file = version_3(&[tri("", 0.5), tri("", -1.5)]);
+        assert_eq!(parse(&file, 0).unwrap(), tri("", 0.5));
+        assert_eq!(parse(&file, 1).unwrap(), tri("", -1.5));
+    }
+
     #[test]
     fn hostile_files_are_refused_naming_the_defect() {
         let file = write(&[tri("a", 0.0)]);
