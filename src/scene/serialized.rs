@@ -54,8 +54,41 @@ pub fn parse(bytes: &[u8], shape_index: u32) -> Result<SerializedMesh> {
         }
         start
     };
-    let mut z = flate2::read::ZlibDecoder::new(&bytes[start + 4..]);
+    let mut z = Inflate {
+        d: flate2::Decompress::new(true),
+        input: &bytes[start + 4..],
+        ended: false,
+    };
     read_mesh(&mut z, version).with_context(|| format!("mesh {shape_index}"))
+}
+
+/// A zlib stream over a byte slice that knows whether it reached the stream's end (where
+/// zlib has checked the Adler-32); the input running out before is an error.
+struct Inflate<'a> {
+    d: flate2::Decompress,
+    input: &'a [u8],
+    ended: bool,
+}
+
+impl Read for Inflate<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        use std::io::{Error, ErrorKind};
+        if self.ended || buf.is_empty() {
+            return Ok(0);
+        }
+        let (in0, out0) = (self.d.total_in(), self.d.total_out());
+        let rest = self.input.get(in0 as usize..).unwrap_or_default();
+        let status = self
+            .d
+            .decompress(rest, buf, flate2::FlushDecompress::None)
+            .map_err(|e| Error::new(ErrorKind::InvalidData, e))?;
+        self.ended = status == flate2::Status::StreamEnd;
+        let out = (self.d.total_out() - out0) as usize;
+        if out == 0 && !self.ended && self.d.total_in() == in0 {
+            return Err(Error::new(ErrorKind::UnexpectedEof, "the file ends"));
+        }
+        Ok(out)
+    }
 }
 
 /// The version of the mesh header at `at` (format and version checked).
@@ -100,7 +133,7 @@ fn mesh_offset(bytes: &[u8], version: u16, index: u32) -> Result<usize> {
     Ok(offset as usize)
 }
 
-fn read_mesh(z: &mut impl Read, version: u16) -> Result<SerializedMesh> {
+fn read_mesh(z: &mut Inflate, version: u16) -> Result<SerializedMesh> {
     let flags = u32::from_le_bytes(take(z, "the flags")?);
     let mut name = Vec::new();
     if version == 4 {
@@ -136,6 +169,13 @@ fn read_mesh(z: &mut impl Read, version: u16) -> Result<SerializedMesh> {
         .chunks_exact(12)
         .map(|c| [0, 4, 8].map(|k| u32::from_le_bytes(c[k..k + 4].try_into().unwrap_or([0; 4]))))
         .collect();
+    // Through the stream's end, where zlib checks its Adler-32 (Mitsuba stops at the faces
+    // and would read corrupt data as geometry); data the header does not describe is ignored.
+    std::io::copy(&mut z.take(1 << 20), &mut std::io::sink())
+        .map_err(|e| truncated("the stream's end (its checksum)", e))?;
+    if !z.ended {
+        bail!("the compressed stream does not end (no checksum) after the faces");
+    }
     if let Some((i, f)) = faces
         .iter()
         .enumerate()
@@ -404,6 +444,31 @@ mod tests {
             "an unused vertex gets Mitsuba's bogus normal"
         );
         assert!((unit_angle(Vec3::X, -Vec3::X) - std::f32::consts::PI).abs() < 1e-6);
+    }
+
+    #[test]
+    fn every_truncation_and_every_flipped_header_or_dictionary_byte_is_an_error_not_a_panic() {
+        let file = write(&[tri("a", 0.0), tri("b", 1.0)]);
+        let end = file.len() - 4;
+        let second = u64::from_le_bytes(file[end - 8..end].try_into().unwrap()) as usize;
+        for n in 0..file.len() {
+            for index in [0, 1] {
+                // Mesh 0 reads from its own bytes alone (mesh 1 and the dictionary cut off);
+                // a cut within its stream, even within the checksum, is an error.
+                let ok = index == 0 && n >= second;
+                let got = parse(&file[..n], index).is_ok();
+                assert_eq!(got, ok, "{n} bytes, mesh {index}");
+            }
+        }
+        // The uncompressed bytes mesh 1 is read through: both headers, its offset and the
+        // count (flipping a compressed byte could make the stream claim any count before its
+        // checksum fails; mesh 0's offset is never read).
+        let plain = (0..4).chain(second..second + 4);
+        for i in plain.chain(end - 8..file.len()) {
+            let mut f = file.clone();
+            f[i] ^= 0xff;
+            assert!(parse(&f, 1).is_err(), "byte {i} flipped");
+        }
     }
 
     /// The decompressed body of the first mesh.
