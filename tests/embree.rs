@@ -1,4 +1,4 @@
-//! Embree wrapper: analytic hits, misses, occlusion agreeing with intersection, and the
+//! Embree wrapper: analytic hits (spheres, disks, cylinders), misses, occlusion agreeing with intersection, and the
 //! platform pitfalls (ray masks, tfar start and segment ends, geometry ids).
 
 use std::sync::Arc;
@@ -152,4 +152,58 @@ fn tiny_far_sphere_keeps_its_precision() {
     let hit = s.intersect(&ray).expect("tiny sphere hit");
     assert_eq!(hit.geom_id, 0);
     assert!(rel(hit.t, 1001.0 - 1e-4) < 1e-6);
+}
+
+/// A disk and a cylinder as Embree user geometry: the nearest of them along each ray, at its
+/// analytic distance, through the bounds callback (a far disk too), and occlusion agreeing.
+#[test]
+fn disk_and_cylinder_hits_have_the_analytic_distance() {
+    use glam::{DMat4, DVec3};
+    use luz::geometry::{Analytic, CylinderGeom, DiskGeom, unit_tube};
+    let disk = DiskGeom::new(
+        DMat4::from_translation(DVec3::new(0.0, 0.0, 3.0)) * DMat4::from_scale(DVec3::splat(0.5)),
+        false,
+    )
+    .unwrap();
+    let tube = unit_tube(DVec3::new(2.0, -1.0, 0.0), DVec3::new(2.0, 1.0, 0.0), 0.25);
+    let tube = CylinderGeom::new(tube, false).unwrap();
+    let far = DMat4::from_translation(DVec3::new(1e5, 0.0, 0.0)) * DMat4::from_rotation_y(1.0);
+    let far = DiskGeom::new(far, true).unwrap();
+    let mut b = SceneBuilder::new(Device::new().unwrap(), BuildOptions::default()).unwrap();
+    for g in [
+        Analytic::Disk(disk),
+        Analytic::Cylinder(tube),
+        Analytic::Disk(far),
+    ] {
+        b.add_analytic(g).unwrap();
+    }
+    let s = b.commit().unwrap();
+    let n = DVec3::new(1f64.sin(), 0.0, 1f64.cos());
+    let far_o = (DVec3::new(1e5, 0.0, 0.0) + 10.0 * n).as_vec3();
+    let far_d = -n.as_vec3();
+    let far_t = (far_o.as_dvec3() - DVec3::new(1e5, 0.0, 0.0)).dot(n) / -far_d.as_dvec3().dot(n);
+    let cases = [
+        // Down onto the disk from above, from below (two-sided), and past its rim.
+        (Vec3::new(0.1, 0.2, 5.0), -Vec3::Z, Some((0, 2.0))),
+        (Vec3::new(0.1, 0.2, 0.0), Vec3::Z, Some((0, 3.0))),
+        (Vec3::new(0.6, 0.0, 5.0), -Vec3::Z, None),
+        // Across the tube: its near wall, then from inside its far wall.
+        (Vec3::new(0.0, 0.5, 0.0), Vec3::X, Some((1, 1.75))),
+        (Vec3::new(2.0, 0.5, 0.0), Vec3::X, Some((1, 0.25))),
+        // Along the far disk's normal from about 10 units away: the plane's distance from
+        // the f32 origin (x ≈ 1e5 is rounded by up to 0.004), in f64.
+        (far_o, far_d, Some((2, far_t as f32))),
+    ];
+    for (o, d, want) in cases {
+        let hit = s.intersect(&Ray::new(o, d));
+        assert_eq!(s.occluded(&Ray::new(o, d)), want.is_some(), "{o} {d}");
+        match (hit, want) {
+            (None, None) => {}
+            (Some(h), Some((id, t))) => {
+                assert_eq!(h.geom_id, id);
+                assert!(rel(h.t, t) < 1e-6, "t = {} expected {t}", h.t);
+            }
+            (h, w) => panic!("{o} {d}: hit {h:?}, expected {w:?}"),
+        }
+    }
 }
