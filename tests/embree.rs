@@ -1,5 +1,6 @@
-//! Embree wrapper: analytic hits (spheres, disks, cylinders), misses, occlusion agreeing with intersection, and the
-//! platform pitfalls (ray masks, tfar start and segment ends, geometry ids).
+//! Embree wrapper: analytic hits (spheres, disks, cylinders), misses, occlusion agreeing with
+//! intersection, and the platform pitfalls (ray masks, tfar start and segment ends, geometry
+//! ids).
 
 use std::sync::Arc;
 
