@@ -29,7 +29,8 @@ macro_rules! shape_desc {
             /// Applied in order, before the scene's own (`world`, `rebase`).
             #[serde(default, skip_serializing_if = "Vec::is_empty")]
             pub transform: Vec<$crate::scene::schema::TransformOp>,
-            /// Makes the shape an emitter: an area light, a sphere light for `sphere`; for
+            /// Makes the shape an emitter: an area light, a sphere light for `sphere`, a shape
+            /// light for `disk` and `cylinder`; for
             /// an OBJ every object, instead of its MTL emission.
             #[serde(skip_serializing_if = "Option::is_none")]
             pub emitter: Option<$crate::lights::area::EmitterDesc>,
