@@ -30,8 +30,8 @@ macro_rules! shape_desc {
             #[serde(default, skip_serializing_if = "Vec::is_empty")]
             pub transform: Vec<$crate::scene::schema::TransformOp>,
             /// Makes the shape an emitter: an area light, a sphere light for `sphere`, a shape
-            /// light for `disk` and `cylinder`; for
-            /// an OBJ every object, instead of its MTL emission.
+            /// light for `disk` and `cylinder`; for an OBJ every object, instead of its MTL
+            /// emission.
             #[serde(skip_serializing_if = "Option::is_none")]
             pub emitter: Option<$crate::lights::area::EmitterDesc>,
             /// Turns the surface inside out: the triangles' winding (and so the side an area
