@@ -12,6 +12,7 @@ pub mod line;
 pub mod point;
 pub mod projector;
 pub mod selection;
+pub mod shape;
 pub mod sphere;
 pub mod spot;
 pub mod strategy;
@@ -31,6 +32,7 @@ pub use goniometric::GoniometricLight;
 pub use line::{LineLight, LineSampling};
 pub use point::PointLight;
 pub use projector::ProjectorLight;
+pub use shape::{ShapeLight, ShapeSampling};
 pub use sphere::{SphereLight, SphereSampling};
 pub use spot::{SpotFalloff, SpotLight};
 pub use strategy::{LightSampling, LightStrategy};
@@ -344,6 +346,7 @@ lights! {
     Directional(DirectionalLight),
     Line(LineLight),
     Area(AreaLight),
+    Shape(ShapeLight),
     EnvMap(EnvMap),
     Constant(ConstantEnv),
     Goniometric(GoniometricLight),

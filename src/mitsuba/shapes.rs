@@ -1,9 +1,12 @@
-//! The XML `<shape>` plugins (`obj`, `ply`, `rectangle`, `sphere`, `cube`) with their BSDF,
+//! The XML `<shape>` plugins (`obj`, `ply`, `serialized`, `rectangle`, `sphere`, `cube`,
+//! `disk`, `cylinder`) with their BSDF,
 //! area emitter, `to_world` and `flip_normals`, as luz shape descriptions.
 
 use std::rc::Rc;
 
 use anyhow::{Result, anyhow, bail};
+use std::f64::consts::PI;
+
 use glam::{DMat4, DVec3};
 
 use super::plugins::{Cx, Plant, Range, matrix_op};
@@ -14,13 +17,20 @@ use crate::scene::schema::ShapeDesc;
 use crate::scene::shapes;
 
 impl Cx<'_> {
-    /// A `<shape>`: `obj`, `ply` (meshes from files), `rectangle` or `sphere`, with its BSDF,
-    /// area emitter and `to_world`.
+    /// A `<shape>`: `obj`, `ply` (meshes from files), `rectangle`, `sphere`, `disk` or
+    /// `cylinder`, with its BSDF, area emitter and `to_world`.
     pub(super) fn shape(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
         let kind = obj.plugin.as_str();
+        if matches!(kind, "disk" | "cylinder") {
+            return self.disk_or_cylinder(obj);
+        }
+        if kind == "serialized" {
+            return self.serialized(obj);
+        }
         if !matches!(kind, "obj" | "ply" | "rectangle" | "sphere") {
             bail!(
-                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, rectangle, sphere)",
+                "{}: shape \"{kind}\" is not supported (luz reads obj, ply, serialized, rectangle, \
+                 sphere, cube, disk, cylinder)",
                 obj.loc
             );
         }
@@ -115,6 +125,99 @@ impl Cx<'_> {
                 flip_normals,
             }),
         })
+    }
+
+    /// Mitsuba's `disk` (`disk.cpp`: the unit disk in z = 0 under `to_world`) or `cylinder`
+    /// (`cylinder.cpp`: `radius` = 1, `p0` = (0, 0, 0), `p1` = (0, 0, 1), under `to_world`),
+    /// with `flip_normals`, BSDF and area emitter.
+    fn disk_or_cylinder(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
+        let kind = obj.plugin.as_str();
+        let mut to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        check_to_world(obj, kind, &to_world)?;
+        let cylinder = if kind == "cylinder" {
+            let r = obj.float_or("radius", 1.0)?;
+            if !(r.is_finite() && r > 0.0) {
+                bail!("{}: cylinder: `radius` must be positive, got {r}", obj.loc);
+            }
+            let p0 = obj.vector("p0")?.unwrap_or(DVec3::ZERO);
+            let p1 = obj.vector("p1")?.unwrap_or(DVec3::Z);
+            if !(p0.is_finite() && p1.is_finite()) || p0.as_vec3() == p1.as_vec3() {
+                bail!(
+                    "{}: cylinder: `p0` {p0} and `p1` {p1} must be finite and differ",
+                    obj.loc
+                );
+            }
+            Some((p0, p1, r))
+        } else {
+            None
+        };
+        let flip_normals = self.flip_normals(obj)?;
+        let (material, emitter) = self.shape_surface(obj)?;
+        obj.finish()?;
+        if (self.plant, kind) == (Plant::DiskTurned, "disk") {
+            to_world *= DMat4::from_rotation_x(PI);
+        }
+        let transform = matrix_op(&to_world);
+        Ok(match cylinder {
+            None => ShapeDesc::Disk(shapes::disk::Desc {
+                center: [0.0; 3],
+                radius: 1.0,
+                material,
+                transform,
+                emitter,
+                flip_normals,
+            }),
+            Some((p0, p1, r)) => {
+                let transform = if self.plant == Plant::CylinderTurned {
+                    let turn = DMat4::from_axis_angle((p1 - p0).normalize(), 0.5 * PI);
+                    let about_p0 =
+                        DMat4::from_translation(p0) * turn * DMat4::from_translation(-p0);
+                    matrix_op(&(to_world * about_p0))
+                } else {
+                    transform
+                };
+                ShapeDesc::Cylinder(shapes::cylinder::Desc {
+                    p0: p0.as_vec3().to_array(),
+                    p1: p1.as_vec3().to_array(),
+                    radius: r as f32,
+                    material,
+                    transform,
+                    emitter,
+                    flip_normals,
+                })
+            }
+        })
+    }
+
+    /// Mitsuba's `serialized` (`serialized.cpp`): `filename`, `shape_index` 0, `face_normals`
+    /// false, `flip_normals`, `to_world`, BSDF and area emitter.
+    fn serialized(&mut self, obj: &Rc<Obj>) -> Result<ShapeDesc> {
+        let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        check_to_world(obj, "serialized", &to_world)?;
+        let name = obj
+            .string("filename")?
+            .ok_or_else(|| anyhow!("{}: serialized needs `filename`", obj.loc))?;
+        let file = self.resolve(obj, &obj.loc, &name)?;
+        let index = obj.int("shape_index")?.unwrap_or(0);
+        let Ok(shape_index) = u32::try_from(index) else {
+            bail!(
+                "{}: serialized: `shape_index` must be ≥ 0 (and below 2^32), got {index}",
+                obj.loc
+            );
+        };
+        let face_normals = obj.bool_or("face_normals", false)?;
+        let flip_normals = self.flip_normals(obj)?;
+        let (material, emitter) = self.shape_surface(obj)?;
+        obj.finish()?;
+        Ok(ShapeDesc::Serialized(shapes::serialized::Desc {
+            file,
+            shape_index,
+            face_normals: face_normals != (self.plant == Plant::SerializedFaceNormals),
+            material,
+            transform: matrix_op(&to_world),
+            emitter,
+            flip_normals,
+        }))
     }
 
     /// A shape's `flip_normals` (default false).
