@@ -1,5 +1,7 @@
-//! The XML `spot` and `projector` emitters (Mitsuba 3.9.1's `spot.cpp`, `projector.cpp`): a
-//! luz spot light with Mitsuba's linear falloff and projected texture, and luz's projector.
+//! The XML `<emitter>` plugins (`point`, `spot`, `projector`, `directional`, `constant`,
+//! `envmap`; `area` is read with its shape) as luz light descriptions. `spot` and `projector`
+//! follow Mitsuba 3.9.1's `spot.cpp` and `projector.cpp`: a luz spot light with Mitsuba's
+//! linear falloff and projected texture, and luz's projector.
 //!
 //! `spot`:
 //!
@@ -20,15 +22,121 @@
 //! | `fov` + `fov_axis`, or `focal_length` | `focal_length` 50 mm (diagonal) | `fov`, `fov_axis` |
 //! | `to_world` | identity (along +z, image up +y) | `position`, `direction`, `up` |
 
-use anyhow::{Result, bail};
-use glam::{DMat3, DVec3};
+use std::rc::Rc;
 
-use super::plugins::{Cx, Plant, Range, fov_and_axis, is_rotation};
+use anyhow::{Result, anyhow, bail};
+use glam::{DMat3, DMat4, DVec3};
+
+use super::plugins::{Cx, Plant, Range, fov_and_axis, is_rotation, matrix_op};
 use super::xml::Obj;
 use crate::lights::{self, LightDesc};
 use crate::materials::ColorDesc;
 
 impl Cx<'_> {
+    pub(super) fn emitter(&mut self, obj: &Rc<Obj>, name: String) -> Result<LightDesc> {
+        let name = Some(name);
+        let light = match obj.plugin.as_str() {
+            "point" => self.point(obj, name)?,
+            "directional" => self.directional(obj, name)?,
+            "spot" => self.spot(obj, name)?,
+            "projector" => self.projector(obj, name)?,
+            "constant" => LightDesc::Constant(lights::constant::Desc {
+                name,
+                radiance: self.constant(obj, "radiance", Range::Emitter, 1.0)?,
+                sampling: None,
+            }),
+            "envmap" => self.envmap(obj, name)?,
+            p => bail!(
+                "{}: emitter \"{p}\" is not supported (luz has point, spot, projector, directional, constant, envmap, and area on shapes)",
+                obj.loc
+            ),
+        };
+        obj.finish()?;
+        Ok(light)
+    }
+
+    fn point(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
+        let pos = obj.vector("position")?;
+        let xf = obj.transform("to_world")?;
+        let position = match (pos, xf) {
+            (Some(p), None) => p,
+            (None, Some(m)) => m.transform_point3(DVec3::ZERO),
+            (None, None) => DVec3::ZERO,
+            (Some(_), Some(_)) => bail!(
+                "{}: point: give `position` or `to_world`, not both",
+                obj.loc
+            ),
+        };
+        Ok(LightDesc::Point(lights::point::Desc {
+            name,
+            position: position.as_vec3().to_array(),
+            intensity: Some(self.constant(obj, "intensity", Range::Emitter, 1.0)?),
+            power: None,
+        }))
+    }
+
+    fn directional(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
+        let dir = obj.vector("direction")?;
+        let xf = obj.transform("to_world")?;
+        let direction = match (dir, xf) {
+            (Some(d), None) => d,
+            (None, Some(m)) => m.transform_vector3(DVec3::Z),
+            (None, None) => DVec3::Z,
+            (Some(_), Some(_)) => bail!(
+                "{}: directional: give `direction` or `to_world`, not both",
+                obj.loc
+            ),
+        };
+        if direction.length_squared() == 0.0 {
+            bail!("{}: directional: the direction has zero length", obj.loc);
+        }
+        Ok(LightDesc::Directional(lights::directional::Desc {
+            name,
+            direction: Some(direction.normalize().as_vec3().to_array()),
+            from: None,
+            to: None,
+            irradiance: self.constant(obj, "irradiance", Range::Emitter, 1.0)?,
+        }))
+    }
+
+    fn envmap(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
+        let file = obj.string("filename")?.ok_or_else(|| {
+            anyhow!(
+                "{}: envmap needs `filename` (a `bitmap` object is not supported)",
+                obj.loc
+            )
+        })?;
+        let file = self.resolve(obj, &obj.loc, &file)?;
+        let mut scale = obj.float_or("scale", 1.0)?;
+        if scale.is_nan() {
+            bail!("{}: envmap: `scale` is NaN", obj.loc);
+        }
+        if scale < 0.0 {
+            let loc = obj.value("scale").map_or(obj.loc.clone(), |v| v.1.clone());
+            self.warn_clamp(&loc, obj, "scale", &scale, &0.0);
+            scale = 0.0;
+        }
+        if obj.bool_or("mis_compensation", false)? {
+            bail!(
+                "{}: envmap: `mis_compensation` = true is not supported",
+                obj.loc
+            );
+        }
+        let to_world = obj.transform("to_world")?.unwrap_or(DMat4::IDENTITY);
+        if !is_rotation(&DMat3::from_mat4(to_world)) {
+            bail!("{}: envmap: `to_world` may only rotate", obj.loc);
+        }
+        Ok(LightDesc::Envmap(lights::envmap::Desc {
+            name,
+            file,
+            scale: scale as f32,
+            transform: matrix_op(&to_world),
+            sampling: None,
+            table: [0, 0],
+            texel_placement: Some(crate::lights::envmap::TexelPlacement::Mitsuba),
+        }))
+    }
+
     pub(super) fn spot(&mut self, obj: &Obj, name: Option<String>) -> Result<LightDesc> {
         let to_world = obj.transform("to_world")?.unwrap_or_default();
         if !is_rotation(&DMat3::from_mat4(to_world)) {

@@ -6,6 +6,7 @@
 //! writes the description as a TOML scene (`luz convert`). The one loader
 //! then builds it. The supported plugins and parameters are listed in the README.
 
+mod bsdfs;
 mod emitters;
 mod instances;
 pub mod plugins;
