@@ -27,7 +27,8 @@ use std::rc::Rc;
 use anyhow::{Result, anyhow, bail};
 use glam::{DMat3, DMat4, DVec3};
 
-use super::plugins::{Cx, Plant, Range, fov_and_axis, is_rotation, matrix_op};
+use super::plugins::{Cx, Plant, Range, is_rotation, matrix_op};
+use super::sensors::fov_and_axis;
 use super::xml::Obj;
 use crate::lights::{self, LightDesc};
 use crate::materials::ColorDesc;

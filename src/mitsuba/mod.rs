@@ -10,6 +10,7 @@ mod bsdfs;
 mod emitters;
 mod instances;
 pub mod plugins;
+mod sensors;
 mod shapes;
 pub mod spectrum;
 pub mod to_toml;
