@@ -232,9 +232,13 @@ impl SpotLight {
         }
     }
 
-    /// The same light with another ramp between the two angles.
+    /// The same light with another ramp between the two angles (a projected texture's Φ is
+    /// integrated again, so the order of the `with_` calls does not matter).
     pub fn with_falloff(mut self, falloff: SpotFalloff) -> Self {
         self.falloff = falloff;
+        if self.projection.is_some() {
+            self.textured_phi = Some(self.integrate_phi(256, 512));
+        }
         self
     }
 
@@ -511,6 +515,12 @@ mod tests {
         assert_eq!(s.i(dir(31.0)), Rgb::ZERO);
         // Φ: the four quadrants' mean over the cone (by symmetry, each quadrant a quarter).
         let (phi, peak) = s.textured_phi.unwrap();
+        // The texture first and the ramp after give the same Φ.
+        let other = SpotLight::new(Vec3::ZERO, -Vec3::Y, Rgb::ONE, 30.0, 30.0)
+            .with_texture(quadrants(), Vec3::Z)
+            .unwrap()
+            .with_falloff(SpotFalloff::Linear);
+        assert_eq!(other.textured_phi, s.textured_phi);
         let plain = SpotLight::new(Vec3::ZERO, -Vec3::Y, Rgb::ONE, 30.0, 30.0)
             .with_falloff(SpotFalloff::Linear)
             .phi(&SceneSphere {
