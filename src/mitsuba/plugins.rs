@@ -86,6 +86,8 @@ pub enum Plant {
     BlendSwap,
     /// The `to_world` of every shape inside a shapegroup ignored.
     GroupTransformIgnored,
+    /// No vertex normals computed for meshes without them (luz's flat TOML default).
+    NormalsNotComputed,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

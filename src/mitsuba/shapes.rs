@@ -90,12 +90,16 @@ impl Cx<'_> {
                 mtl: false,
                 flip_tex_coords,
                 face_normals,
+                // Mitsuba 3.9.1 computes vertex normals for a mesh without them
+                // (`mesh.cpp`: `from_packed` → `compute_normals`).
+                compute_normals: !face_normals && self.plant != Plant::NormalsNotComputed,
                 flip_normals,
             }),
             (_, Some(file)) => ShapeDesc::Ply(shapes::ply::Desc {
                 file,
                 flip_tex_coords,
                 face_normals,
+                compute_normals: !face_normals && self.plant != Plant::NormalsNotComputed,
                 material,
                 transform,
                 emitter,

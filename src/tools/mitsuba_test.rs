@@ -242,6 +242,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::ProjectorUpFlip => "projector image turned by 180°".into(),
         Plant::BlendSwap => "blendbsdf's two BSDFs swapped".into(),
         Plant::GroupTransformIgnored => "shapegroup shapes' to_world ignored".into(),
+        Plant::NormalsNotComputed => "vertex normals not computed".into(),
     }
 }
 
@@ -274,6 +275,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_emitter_projector_path", Plant::ProjectorUpFlip),
         ("test_bsdf_blendbsdf_path", Plant::BlendSwap),
         ("test_shape_instance_path", Plant::GroupTransformIgnored),
+        ("test_shape_ply_normals_path", Plant::NormalsNotComputed),
     ]
 }
 

@@ -69,6 +69,9 @@ pub struct MeshDesc {
     pub face_normals: bool,
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub flip_normals: bool,
+    /// As on `obj` and `ply` shapes: Mitsuba's vertex normals where the file has none.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub compute_normals: bool,
 }
 
 impl MeshDesc {
@@ -85,6 +88,7 @@ impl MeshDesc {
                     m,
                     self.flip_tex_coords,
                     self.face_normals,
+                    self.compute_normals,
                     self.flip_normals,
                 )
             })

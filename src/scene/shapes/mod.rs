@@ -145,13 +145,24 @@ fn placement(cx: &LoadCtx, ops: &[crate::scene::schema::TransformOp], what: &str
 }
 
 /// A loaded mesh with a shape's `flip_tex_coords` (v ← 1 − v), `face_normals` (shading
-/// normals dropped) and `flip_normals` ([`flipped`]) applied, in that order.
-fn finished(mut mesh: Mesh, flip_tex_coords: bool, face_normals: bool, flip: bool) -> Result<Mesh> {
+/// normals dropped) or `compute_normals` (Mitsuba's vertex normals where the file has none),
+/// and `flip_normals` ([`flipped`]) applied, in that order.
+fn finished(
+    mut mesh: Mesh,
+    flip_tex_coords: bool,
+    face_normals: bool,
+    compute_normals: bool,
+    flip: bool,
+) -> Result<Mesh> {
     if flip_tex_coords && let Some(uv) = &mesh.uvs {
         mesh.uvs = Some(uv.iter().map(|t| glam::Vec2::new(t.x, 1.0 - t.y)).collect());
     }
     if face_normals {
         mesh.normals = None;
+    } else if compute_normals && mesh.normals.is_none() {
+        let n =
+            crate::scene::serialized::vertex_normals(mesh.tris.positions(), mesh.tris.indices());
+        mesh.normals = Some(n);
     }
     flipped(mesh, flip)
 }

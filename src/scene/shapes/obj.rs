@@ -33,6 +33,11 @@ shape_desc! {
         /// Flat shading: ignore the file's vertex normals.
         #[serde(default)]
         pub face_normals: bool,
+        /// Without normals in the file (and without `face_normals`), compute vertex normals
+        /// as Mitsuba 3 does (Thürmer and Wüthrich's angle weighting, after the transform);
+        /// the XML import sets it, as Mitsuba always smooths such meshes. Default false: flat.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        pub compute_normals: bool,
     }
 }
 
@@ -63,6 +68,7 @@ impl BuildShape for Desc {
                 mesh,
                 self.flip_tex_coords,
                 self.face_normals,
+                self.compute_normals,
                 self.flip_normals,
             )?;
             let emission = emission.filter(|_| self.mtl);
