@@ -294,6 +294,37 @@ pub fn sample_bilinear(u: DVec2, w: &[f64; 4]) -> DVec2 {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn rectangle_constants_match_the_two_triangles_and_the_normals() {
+        let mut st = crate::sampling::SampleStream::new(11, 0, 0, 0);
+        for _ in 0..2000 {
+            let mut u = || st.next_f32() as f64;
+            let (x0, y0) = (4.0 * u() - 2.0, 4.0 * u() - 2.0);
+            let (x1, y1) = (x0 + 0.01 + 3.0 * u(), y0 + 0.01 + 3.0 * u());
+            let z0 = -(1e-3 + 2.0 * u());
+            let (omega, b0, b1, k) = rect_constants(x0, x1, y0, y1, z0);
+            let c = |x, y| DVec3::new(x, y, z0).normalize();
+            let (v00, v10, v11, v01) = (c(x0, y0), c(x1, y0), c(x1, y1), c(x0, y1));
+            let tri =
+                spherical_triangle_area(v00, v10, v11) + spherical_triangle_area(v00, v11, v01);
+            assert!(
+                (omega - tri).abs() <= 1e-9 * tri.max(1e-3),
+                "Ω {omega} vs {tri}"
+            );
+            // b0, b1: the z of the normals of edges (v00, v10) and (v11, v01).
+            let n0 = v00.cross(v10).normalize();
+            let n2 = v11.cross(v01).normalize();
+            assert!((b0 - n0.z).abs() < 1e-12 && (b1 - n2.z).abs() < 1e-12);
+            // k = −(γ2 + γ3), the corner angles at (x0, y1) and (x0, y0) in closed form:
+            // γ = atan2(|z0|·r, the corner's −n·n′ up to the same factor).
+            let r = |x: f64, y: f64| (x * x + y * y + z0 * z0).sqrt();
+            let g2 = (z0.abs() * r(x0, y1)).atan2(x0 * y1);
+            let g3 = (z0.abs() * r(x0, y0)).atan2(-x0 * y0);
+            assert!((k + g2 + g3).abs() < 1e-9, "k {k} vs {}", -(g2 + g3));
+        }
+    }
+
     use super::*;
 
     fn tri() -> [DVec3; 3] {
