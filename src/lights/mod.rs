@@ -73,6 +73,24 @@ pub fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f64, f64)> {
     Some(((d / dist).as_vec3(), dist, d2))
 }
 
+/// A light aimed along an axis (spot, projector): its position after `cx.world`, and its axis
+/// from exactly one of `direction` and `to` (a point on it), also after `cx.world`.
+pub(crate) fn placed_axis(
+    cx: &LoadCtx,
+    position: [f32; 3],
+    direction: Option<[f32; 3]>,
+    to: Option<[f32; 3]>,
+    what: &str,
+) -> Result<(Vec3, Vec3)> {
+    let position = cx.world.transform_point3(Vec3::from(position));
+    let axis = match (direction, to) {
+        (Some(d), None) => cx.world.transform_vector3(Vec3::from(d)),
+        (None, Some(t)) => cx.world.transform_point3(Vec3::from(t)) - position,
+        _ => anyhow::bail!("{what} takes exactly one of `direction` and `to`"),
+    };
+    Ok((position, axis))
+}
+
 impl LightSample {
     /// The sample of a point emitter at `p_light` seen from `p`: radiance I(ω)/d², with the
     /// intensity `intensity(ω)` along ω = the direction from the light to `p`, and d² in f64

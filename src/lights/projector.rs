@@ -116,13 +116,8 @@ impl BuildLight for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, _name: &str) -> Result<Light> {
-        let world = cx.world;
-        let position = world.transform_point3(Vec3::from(self.position));
-        let axis = match (self.direction, self.to) {
-            (Some(d), None) => world.transform_vector3(Vec3::from(d)),
-            (None, Some(t)) => world.transform_point3(Vec3::from(t)) - position,
-            _ => bail!("a projector takes exactly one of `direction` and `to`"),
-        };
+        let (position, axis) =
+            super::placed_axis(cx, self.position, self.direction, self.to, "a projector")?;
         checks::point("position", position)?;
         checks::non_negative("scale", self.scale)?;
         let irradiance = self.irradiance.clone().unwrap_or(ColorDesc::Rgb([1.0; 3]));
@@ -140,7 +135,9 @@ impl BuildLight for Desc {
                 self.fov
             );
         }
-        let up = world.transform_vector3(Vec3::from(self.up.unwrap_or([0.0, 1.0, 0.0])));
+        let up = cx
+            .world
+            .transform_vector3(Vec3::from(self.up.unwrap_or([0.0, 1.0, 0.0])));
         let texture = irradiance.texture(cx)?;
         let (w, h) = texture.resolution();
         let fov_x = fov_x(self.fov, self.fov_axis, w as f64 / h as f64);
@@ -233,21 +230,28 @@ impl ProjectorLight {
         }
     }
 
-    /// Φ = π · scale · (image area at z = 1) · (mean irradiance by an n × n midpoint rule),
-    /// and the largest intensity at those points (at the corners' 1/z³ at most).
+    /// Φ = π · scale · (image area at z = 1) · (mean irradiance by an n × n midpoint rule; a
+    /// constant's exactly), and the largest intensity there (at the corners' 1/z³ at most).
     fn integrate(&self, n: usize) -> (Rgb, Rgb) {
-        let (mut sum, mut peak) = (glam::DVec3::ZERO, Rgb::ZERO);
         let corner = 1.0 / (1.0 + self.tan_half.powi(2) * (1.0 + 1.0 / self.aspect.powi(2)));
-        for j in 0..n {
-            for i in 0..n {
-                let uv = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
-                let e = self.irradiance.eval(uv).max(Rgb::ZERO);
-                sum += e.as_dvec3();
-                peak = peak.max(e);
+        // A constant image's mean is itself (and the sum below would give it exactly).
+        let (mean, peak) = match &self.irradiance {
+            Texture::Constant(c) => (c.max(Rgb::ZERO), c.max(Rgb::ZERO)),
+            t => {
+                let (mut sum, mut peak) = (glam::DVec3::ZERO, Rgb::ZERO);
+                for j in 0..n {
+                    for i in 0..n {
+                        let uv =
+                            Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                        let e = t.eval(uv).max(Rgb::ZERO);
+                        sum += e.as_dvec3();
+                        peak = peak.max(e);
+                    }
+                }
+                ((sum / (n * n) as f64).as_vec3(), peak)
             }
-        }
+        };
         let area = 4.0 * self.tan_half * self.tan_half / self.aspect;
-        let mean = (sum / (n * n) as f64).as_vec3();
         let peak = peak * (PI * self.scale / corner.powf(1.5));
         (mean * (PI * self.scale * area), peak)
     }

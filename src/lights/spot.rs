@@ -102,13 +102,8 @@ impl BuildLight for Desc {
     }
 
     fn build(&self, cx: &LoadCtx, _name: &str) -> Result<Light> {
-        let world = cx.world;
-        let position = world.transform_point3(Vec3::from(self.position));
-        let axis = match (self.direction, self.to) {
-            (Some(d), None) => world.transform_vector3(Vec3::from(d)),
-            (None, Some(t)) => world.transform_point3(Vec3::from(t)) - position,
-            _ => bail!("a spot light takes exactly one of `direction` and `to`"),
-        };
+        let (position, axis) =
+            super::placed_axis(cx, self.position, self.direction, self.to, "a spot light")?;
         if axis.length_squared() == 0.0 {
             bail!("the spot light's axis has zero length");
         }
@@ -143,7 +138,9 @@ impl BuildLight for Desc {
                 ),
                 _ => {}
             }
-            let up = world.transform_vector3(Vec3::from(self.up.unwrap_or([0.0, 1.0, 0.0])));
+            let up = cx
+                .world
+                .transform_vector3(Vec3::from(self.up.unwrap_or([0.0, 1.0, 0.0])));
             light = light.with_texture(t.texture(cx)?, up)?;
         } else if self.up.is_some() {
             bail!("field `up` orients a `texture`: this spot light has none");
