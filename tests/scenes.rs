@@ -163,14 +163,7 @@ intensity = [5, 5, 5]
         ),
         ("falloff = \"cubic\"\n", "unknown variant `cubic`"),
     ] {
-        let dir = common::scenes::temp_dir("spot-bad");
-        let path = dir.join("s.toml");
-        std::fs::write(&path, format!("{base}{extra}")).unwrap();
-        let err = luz::scene::Scene::load(&path, &Default::default())
-            .err()
-            .unwrap_or_else(|| panic!("accepted: {extra}"));
-        let msg = format!("{err:#}");
-        assert!(msg.contains(want), "`{want}` not in: {msg}");
+        assert_refused("spot-bad", &format!("{base}{extra}"), want);
     }
 }
 
@@ -212,14 +205,7 @@ to = [0, 0, 0]
             "unknown variant `z`",
         ),
     ] {
-        let dir = common::scenes::temp_dir("projector-bad");
-        let path = dir.join("s.toml");
-        std::fs::write(&path, format!("{base}{extra}")).unwrap();
-        let err = luz::scene::Scene::load(&path, &Default::default())
-            .err()
-            .unwrap_or_else(|| panic!("accepted: {extra}"));
-        let msg = format!("{err:#}");
-        assert!(msg.contains(want), "`{want}` not in: {msg}");
+        assert_refused("projector-bad", &format!("{base}{extra}"), want);
     }
 }
 
@@ -268,13 +254,18 @@ type = "blend"
             "`weight`",
         ),
     ] {
-        let dir = common::scenes::temp_dir("blend-bad");
-        let path = dir.join("s.toml");
-        std::fs::write(&path, format!("{base}{extra}")).unwrap();
-        let err = luz::scene::Scene::load(&path, &Default::default())
-            .err()
-            .unwrap_or_else(|| panic!("accepted: {extra}"));
-        let msg = format!("{err:#}");
-        assert!(msg.contains(want), "`{want}` not in: {msg}");
+        assert_refused("blend-bad", &format!("{base}{extra}"), want);
     }
+}
+
+/// Writes `text` as a scene into a temp folder and checks that loading it fails with an error
+/// whose chain contains `want`.
+fn assert_refused(name: &str, text: &str, want: &str) {
+    let path = common::scenes::temp_dir(name).join("s.toml");
+    std::fs::write(&path, text).unwrap();
+    let err = luz::scene::Scene::load(&path, &Default::default())
+        .err()
+        .unwrap_or_else(|| panic!("accepted: {text}"));
+    let msg = format!("{err:#}");
+    assert!(msg.contains(want), "`{want}` not in: {msg}");
 }

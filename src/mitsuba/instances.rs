@@ -35,60 +35,44 @@ impl Cx<'_> {
             .unwrap_or_else(|| format!("shapegroup ({})", obj.loc));
         let mut parts = Vec::new();
         for (k, child) in obj.children_tagged("shape").enumerate() {
-            let flags = |t, f, c, n| (t, f, c, n);
-            let (
-                file,
-                transform,
-                material,
-                (flip_tex_coords, face_normals, compute_normals, flip_normals),
-            ) = match self.shape(child)? {
+            let (mut mesh, material) = match self.shape(child)? {
                 ShapeDesc::Obj(d) if d.emitter.is_none() => (
-                    d.file,
-                    d.transform,
+                    MeshDesc {
+                        file: d.file,
+                        transform: d.transform,
+                        flip_tex_coords: d.flip_tex_coords,
+                        face_normals: d.face_normals,
+                        flip_normals: d.flip_normals,
+                        compute_normals: d.compute_normals,
+                    },
                     d.material,
-                    flags(
-                        d.flip_tex_coords,
-                        d.face_normals,
-                        d.compute_normals,
-                        d.flip_normals,
-                    ),
                 ),
                 ShapeDesc::Ply(d) if d.emitter.is_none() => (
-                    d.file,
-                    d.transform,
+                    MeshDesc {
+                        file: d.file,
+                        transform: d.transform,
+                        flip_tex_coords: d.flip_tex_coords,
+                        face_normals: d.face_normals,
+                        flip_normals: d.flip_normals,
+                        compute_normals: d.compute_normals,
+                    },
                     d.material,
-                    flags(
-                        d.flip_tex_coords,
-                        d.face_normals,
-                        d.compute_normals,
-                        d.flip_normals,
-                    ),
                 ),
                 ShapeDesc::Obj(_) | ShapeDesc::Ply(_) => bail!(
-                    "{}: shapegroup `{group}`: instancing of emitters is not supported (as \
-                         in Mitsuba)",
+                    "{}: shapegroup `{group}`: instancing of emitters is not supported (as in \
+                     Mitsuba)",
                     child.loc
                 ),
                 _ => bail!(
                     "{}: shapegroup `{group}` holds a `{}`: luz instances obj and ply shapes \
-                         only",
+                     only",
                     child.loc,
                     child.plugin
                 ),
             };
-            let transform = if self.plant == Plant::GroupTransformIgnored {
-                Vec::new()
-            } else {
-                transform
-            };
-            let mesh = MeshDesc {
-                file,
-                transform,
-                flip_tex_coords,
-                face_normals,
-                flip_normals,
-                compute_normals,
-            };
+            if self.plant == Plant::GroupTransformIgnored {
+                mesh.transform.clear();
+            }
             let name = format!("{group}#{k}");
             self.meshes.insert(name.clone(), mesh);
             parts.push((name, material));
