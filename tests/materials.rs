@@ -17,7 +17,7 @@ use luz::materials::*;
 const N: usize = 1_000_000;
 /// χ² tests a correct sampler must pass: diffuse 2, conductor 9 + 1 anisotropic, plastic 4.
 const N_PASS_TESTS: usize = 16;
-const UV: Vec2 = Vec2::new(0.25, 0.75);
+const UV: &ShadingPoint = &ShadingPoint::at(Vec2::new(0.25, 0.75));
 
 fn alpha() -> f64 {
     sidak_alpha(0.01, N_PASS_TESTS)

@@ -15,7 +15,7 @@ use luz::materials::*;
 const N: usize = 1_000_000;
 /// χ² tests a correct sampler must pass (see the tests below).
 const N_PASS_TESTS: usize = 22;
-const UV: Vec2 = Vec2::new(0.3, 0.6);
+const UV: &ShadingPoint = &ShadingPoint::at(Vec2::new(0.3, 0.6));
 
 fn alpha() -> f64 {
     sidak_alpha(0.01, N_PASS_TESTS)

@@ -53,7 +53,8 @@ impl AovSink for AovSample {
         // reflectance or transmittance of the branch taken): averaged over samples this gives
         // Open Image Denoise's Fresnel blend of the reflected and transmitted albedos.
         let tint = beta.clamp(Rgb::ZERO, Rgb::ONE);
-        self.albedo = (tint * material.albedo_hint(hit.uv)).clamp(Rgb::ZERO, Rgb::ONE);
+        self.albedo = (tint * material.albedo_hint(&scene.shading_point(hit, material)))
+            .clamp(Rgb::ZERO, Rgb::ONE);
         self.normal = if hit.ns.dot(ray.d) > 0.0 {
             -hit.ns
         } else {

@@ -15,7 +15,7 @@
 
 use glam::Vec3;
 
-use crate::geometry::{Frame, Ray, RayOffset, Rgb};
+use crate::geometry::{Ray, RayOffset, Rgb};
 use crate::integrator::aov::{AovSink, NoAov};
 use crate::lights::{EmitterHit, LightSample, LightSampleContext};
 use crate::sampling::Sampler;
@@ -106,12 +106,8 @@ pub fn li_aov<A: AovSink>(
         // The shading frame keeps the shape's orientation (one-sided materials and dielectrics
         // need to know the side); the light context's normal faces the arriving ray.
         let ng = hit.ng;
-        // Anisotropic materials need the surface's own tangent (Mitsuba's ∂p/∂u frame).
-        let frame = if material.needs_tangent_frame() {
-            scene.tangent_frame(&hit)
-        } else {
-            Frame::from_normal(hit.ns)
-        };
+        let sp = scene.shading_point(&hit, material);
+        let frame = sp.frame;
         let wo = frame.to_local(wo_world);
         let n_facing = if hit.ns.dot(wo_world) < 0.0 {
             -hit.ns
@@ -132,7 +128,7 @@ pub fn li_aov<A: AovSink>(
                 let light = &scene.lights[i];
                 if let Some(ls) = light.sample_li(&ctx, u_light) {
                     let wi = frame.to_local(ls.wi);
-                    let f = material.eval(wo, wi, hit.uv);
+                    let f = material.eval(wo, wi, &sp);
                     if ls.pdf > 0.0 && ls.radiance != Rgb::ZERO && f != Rgb::ZERO {
                         stats.rays += 1;
                         if !shadowed(scene, s.offset, (hit.p, hit.p_err), ng, &ls) {
@@ -140,7 +136,7 @@ pub fn li_aov<A: AovSink>(
                             let w = if ls.delta || s.strategy == Strategy::Light {
                                 1.0
                             } else {
-                                s.weight(pdf_l, material.pdf(wo, wi, hit.uv))
+                                s.weight(pdf_l, material.pdf(wo, wi, &sp))
                             };
                             l += beta * f * wi.z.abs() * ls.radiance * (w / pdf_l);
                         }
@@ -156,7 +152,7 @@ pub fn li_aov<A: AovSink>(
         // Continue the path by BSDF sampling.
         let u_lobe = stream.next_f32();
         let u_dir = stream.next_2d();
-        let Some(bs) = material.sample(wo, hit.uv, u_lobe, u_dir) else {
+        let Some(bs) = material.sample(wo, &sp, u_lobe, u_dir) else {
             break;
         };
         if bs.pdf <= 0.0 || bs.weight == Rgb::ZERO || !bs.weight.is_finite() {

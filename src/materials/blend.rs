@@ -25,6 +25,7 @@ use anyhow::{Context, Result, bail};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
+use super::ShadingPoint;
 use super::{BsdfSample, BuildMaterial, ColorDesc, Material, MaterialDesc, Texture};
 use crate::geometry::Rgb;
 use crate::scene::LoadCtx;
@@ -84,24 +85,24 @@ pub struct Blend {
 }
 
 impl Blend {
-    /// w at `uv`, clamped to [0, 1] (NaN counts as 0).
-    pub fn w(&self, uv: Vec2) -> f32 {
-        let w = self.weight.eval_1(uv);
+    /// w at `sp`, clamped to [0, 1] (NaN counts as 0).
+    pub fn w(&self, sp: &ShadingPoint) -> f32 {
+        let w = self.weight.eval_1_at(sp);
         if w.is_nan() { 0.0 } else { w.clamp(0.0, 1.0) }
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
-        let w = self.w(uv);
-        self.first.eval(wo, wi, uv) * (1.0 - w) + self.second.eval(wo, wi, uv) * w
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
+        let w = self.w(sp);
+        self.first.eval(wo, wi, sp) * (1.0 - w) + self.second.eval(wo, wi, sp) * w
     }
 
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> f32 {
-        let w = self.w(uv);
-        self.first.pdf(wo, wi, uv) * (1.0 - w) + self.second.pdf(wo, wi, uv) * w
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> f32 {
+        let w = self.w(sp);
+        self.first.pdf(wo, wi, sp) * (1.0 - w) + self.second.pdf(wo, wi, sp) * w
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        let w = self.w(uv);
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        let w = self.w(sp);
         // Mitsuba's choice (the first where u_lobe > w), with w = 0 and 1 kept exact.
         let first = w < 1.0 && (u_lobe > w || w == 0.0);
         let (chosen, other, p_chosen) = if first {
@@ -114,15 +115,15 @@ impl Blend {
         } else {
             u_lobe / w
         };
-        let s = chosen.sample(wo, uv, u_nested.clamp(0.0, 1.0 - f32::EPSILON / 2.0), u)?;
+        let s = chosen.sample(wo, sp, u_nested.clamp(0.0, 1.0 - f32::EPSILON / 2.0), u)?;
         let p_other = 1.0 - p_chosen;
-        let pdf = p_chosen * s.pdf + p_other * other.pdf(wo, s.wi, uv);
+        let pdf = p_chosen * s.pdf + p_other * other.pdf(wo, s.wi, sp);
         if !(pdf > 0.0 && pdf.is_finite()) {
             return None;
         }
         // The mixture's f: the chosen lobe's value (a delta's includes its 1/|cos θi|) and the
         // other material's, each with its weight.
-        let f = s.f * p_chosen + other.eval(wo, s.wi, uv) * p_other;
+        let f = s.f * p_chosen + other.eval(wo, s.wi, sp) * p_other;
         if !f.is_finite() {
             return None;
         }

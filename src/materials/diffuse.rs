@@ -16,6 +16,7 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
+use super::ShadingPoint;
 use super::{BsdfSample, Texture};
 use crate::geometry::Rgb;
 use crate::sampling::warp::{cosine_hemisphere, cosine_hemisphere_pdf};
@@ -59,11 +60,11 @@ impl Diffuse {
         wo.z * wi.z > 0.0 && (wo.z > 0.0 || self.two_sided)
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         if !self.active(wo, wi) {
             return Rgb::ZERO;
         }
-        self.reflectance.eval(uv) * FRAC_1_PI
+        self.reflectance.eval_at(sp) * FRAC_1_PI
     }
 
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
@@ -73,7 +74,7 @@ impl Diffuse {
         cosine_hemisphere_pdf(wi.z.abs())
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u: Vec2) -> Option<BsdfSample> {
         if wo.z == 0.0 || (wo.z < 0.0 && !self.two_sided) {
             return None;
         }
@@ -84,6 +85,6 @@ impl Diffuse {
         if wo.z < 0.0 {
             wi.z = -wi.z;
         }
-        BsdfSample::new(wi, self.eval(wo, wi, uv), self.pdf(wo, wi))
+        BsdfSample::new(wi, self.eval(wo, wi, sp), self.pdf(wo, wi))
     }
 }

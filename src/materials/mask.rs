@@ -20,6 +20,7 @@ use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
+use super::ShadingPoint;
 use super::{BsdfSample, BuildMaterial, ColorDesc, Material, MaterialDesc, Texture};
 use crate::geometry::Rgb;
 use crate::scene::LoadCtx;
@@ -59,23 +60,23 @@ pub struct Mask {
 }
 
 impl Mask {
-    pub fn opacity(&self, uv: Vec2) -> f32 {
-        let o = self.opacity.eval_1(uv);
+    pub fn opacity(&self, sp: &ShadingPoint) -> f32 {
+        let o = self.opacity.eval_1_at(sp);
         if o.is_nan() { 0.0 } else { o.clamp(0.0, 1.0) }
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
-        self.nested.eval(wo, wi, uv) * self.opacity(uv)
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
+        self.nested.eval(wo, wi, sp) * self.opacity(sp)
     }
 
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> f32 {
-        self.nested.pdf(wo, wi, uv) * self.opacity(uv)
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> f32 {
+        self.nested.pdf(wo, wi, sp) * self.opacity(sp)
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        let op = self.opacity(uv);
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        let op = self.opacity(sp);
         if u_lobe < op {
-            let mut s = self.nested.sample(wo, uv, u_lobe / op, u)?;
+            let mut s = self.nested.sample(wo, sp, u_lobe / op, u)?;
             s.f *= op;
             s.pdf *= op;
             return Some(s);

@@ -38,6 +38,7 @@ pub mod plastic;
 pub mod roughconductor;
 pub mod roughdielectric;
 pub mod roughplastic;
+pub mod shading;
 pub mod smoothplastic;
 pub mod textures;
 pub mod thindielectric;
@@ -63,6 +64,7 @@ pub use plastic::Plastic;
 pub use roughconductor::{RoughConductor, Roughness};
 pub use roughdielectric::RoughDielectric;
 pub use roughplastic::RoughPlastic;
+pub use shading::ShadingPoint;
 pub use smoothplastic::SmoothPlastic;
 pub use textures::{Bitmap, Checkerboard};
 pub use thindielectric::ThinDielectric;
@@ -115,6 +117,18 @@ impl Texture {
             Texture::Checkerboard(c) => c.eval_1(uv),
             _ => textures::mi_luminance(self.eval(uv)),
         }
+    }
+
+    /// The colour at a shading point (what materials read).
+    #[inline]
+    pub fn eval_at(&self, sp: &ShadingPoint) -> Rgb {
+        self.eval(sp.uv)
+    }
+
+    /// The scalar value at a shading point (what materials read).
+    #[inline]
+    pub fn eval_1_at(&self, sp: &ShadingPoint) -> f32 {
+        self.eval_1(sp.uv)
     }
 
     /// The mean colour over the texture (for lobe sampling weights); image textures (served by
@@ -318,9 +332,9 @@ fn specular_tints(
     ))
 }
 
-/// An optional tint at `uv` (1 when absent).
-fn eval_tint(t: &Option<Texture>, uv: Vec2) -> Rgb {
-    t.as_ref().map_or(Rgb::ONE, |t| t.eval(uv))
+/// An optional tint at `sp` (1 when absent).
+fn eval_tint(t: &Option<Texture>, sp: &ShadingPoint) -> Rgb {
+    t.as_ref().map_or(Rgb::ONE, |t| t.eval_at(sp))
 }
 
 /// One sampled direction.
@@ -389,54 +403,54 @@ pub enum Material {
 
 impl Material {
     /// BSDF value for local directions `wo`, `wi`; 0 for delta lobes.
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         match self {
-            Material::Diffuse(m) => m.eval(wo, wi, uv),
+            Material::Diffuse(m) => m.eval(wo, wi, sp),
             Material::Conductor(m) => m.eval(wo, wi),
             Material::Dielectric(_) | Material::ThinDielectric(_) => Rgb::ZERO,
-            Material::Plastic(m) => m.eval(wo, wi, uv),
-            Material::RoughConductor(m) => m.eval(wo, wi, uv),
-            Material::RoughDielectric(m) => m.eval(wo, wi, uv),
-            Material::SmoothPlastic(m) => m.eval(wo, wi, uv),
-            Material::RoughPlastic(m) => m.eval(wo, wi, uv),
-            Material::TwoSided(m) => m.eval(wo, wi, uv),
-            Material::Mask(m) => m.eval(wo, wi, uv),
-            Material::Blend(m) => m.eval(wo, wi, uv),
+            Material::Plastic(m) => m.eval(wo, wi, sp),
+            Material::RoughConductor(m) => m.eval(wo, wi, sp),
+            Material::RoughDielectric(m) => m.eval(wo, wi, sp),
+            Material::SmoothPlastic(m) => m.eval(wo, wi, sp),
+            Material::RoughPlastic(m) => m.eval(wo, wi, sp),
+            Material::TwoSided(m) => m.eval(wo, wi, sp),
+            Material::Mask(m) => m.eval(wo, wi, sp),
+            Material::Blend(m) => m.eval(wo, wi, sp),
         }
     }
 
     /// Solid-angle density of [`Material::sample`] producing `wi`; 0 for delta lobes.
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> f32 {
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> f32 {
         match self {
             Material::Diffuse(m) => m.pdf(wo, wi),
             Material::Conductor(m) => m.pdf(wo, wi),
             Material::Dielectric(_) | Material::ThinDielectric(_) => 0.0,
-            Material::Plastic(m) => m.pdf(wo, wi, uv),
-            Material::RoughConductor(m) => m.pdf(wo, wi, uv),
-            Material::RoughDielectric(m) => m.pdf(wo, wi, uv),
+            Material::Plastic(m) => m.pdf(wo, wi, sp),
+            Material::RoughConductor(m) => m.pdf(wo, wi, sp),
+            Material::RoughDielectric(m) => m.pdf(wo, wi, sp),
             Material::SmoothPlastic(m) => m.pdf(wo, wi),
             Material::RoughPlastic(m) => m.pdf(wo, wi),
-            Material::TwoSided(m) => m.pdf(wo, wi, uv),
-            Material::Mask(m) => m.pdf(wo, wi, uv),
-            Material::Blend(m) => m.pdf(wo, wi, uv),
+            Material::TwoSided(m) => m.pdf(wo, wi, sp),
+            Material::Mask(m) => m.pdf(wo, wi, sp),
+            Material::Blend(m) => m.pdf(wo, wi, sp),
         }
     }
 
     /// Samples `wi` given `wo`: `u_lobe` picks a lobe, `u` the direction within it.
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         match self {
-            Material::Diffuse(m) => m.sample(wo, uv, u),
+            Material::Diffuse(m) => m.sample(wo, sp, u),
             Material::Conductor(m) => m.sample(wo, u),
             Material::Dielectric(m) => m.sample(wo, u_lobe),
-            Material::ThinDielectric(m) => m.sample(wo, uv, u_lobe),
-            Material::Plastic(m) => m.sample(wo, uv, u_lobe, u),
-            Material::RoughConductor(m) => m.sample(wo, uv, u),
-            Material::RoughDielectric(m) => m.sample(wo, uv, u_lobe, u),
-            Material::SmoothPlastic(m) => m.sample(wo, uv, u_lobe, u),
-            Material::RoughPlastic(m) => m.sample(wo, uv, u_lobe, u),
-            Material::TwoSided(m) => m.sample(wo, uv, u_lobe, u),
-            Material::Mask(m) => m.sample(wo, uv, u_lobe, u),
-            Material::Blend(m) => m.sample(wo, uv, u_lobe, u),
+            Material::ThinDielectric(m) => m.sample(wo, sp, u_lobe),
+            Material::Plastic(m) => m.sample(wo, sp, u_lobe, u),
+            Material::RoughConductor(m) => m.sample(wo, sp, u),
+            Material::RoughDielectric(m) => m.sample(wo, sp, u_lobe, u),
+            Material::SmoothPlastic(m) => m.sample(wo, sp, u_lobe, u),
+            Material::RoughPlastic(m) => m.sample(wo, sp, u_lobe, u),
+            Material::TwoSided(m) => m.sample(wo, sp, u_lobe, u),
+            Material::Mask(m) => m.sample(wo, sp, u_lobe, u),
+            Material::Blend(m) => m.sample(wo, sp, u_lobe, u),
         }
     }
 
@@ -472,22 +486,22 @@ impl Material {
     }
 
     /// A rough reflectance colour (for denoiser albedo buffers or path-guiding heuristics).
-    pub fn albedo_hint(&self, uv: Vec2) -> Rgb {
+    pub fn albedo_hint(&self, sp: &ShadingPoint) -> Rgb {
         match self {
-            Material::Diffuse(m) => m.reflectance.eval(uv),
+            Material::Diffuse(m) => m.reflectance.eval_at(sp),
             Material::Conductor(m) => m.fresnel.eval(1.0),
             Material::Dielectric(_) => Rgb::ONE,
-            Material::ThinDielectric(m) => eval_tint(&m.specular_transmittance, uv),
-            Material::Plastic(m) => m.reflectance.eval(uv),
+            Material::ThinDielectric(m) => eval_tint(&m.specular_transmittance, sp),
+            Material::Plastic(m) => m.reflectance.eval_at(sp),
             Material::RoughConductor(m) => m.eta.map(|_| 1.0),
             Material::RoughDielectric(_) => Rgb::ONE,
-            Material::SmoothPlastic(m) => m.diffuse.eval(uv),
-            Material::RoughPlastic(m) => m.diffuse.eval(uv),
-            Material::TwoSided(m) => m.front.albedo_hint(uv),
-            Material::Mask(m) => m.nested.albedo_hint(uv),
+            Material::SmoothPlastic(m) => m.diffuse.eval_at(sp),
+            Material::RoughPlastic(m) => m.diffuse.eval_at(sp),
+            Material::TwoSided(m) => m.front.albedo_hint(sp),
+            Material::Mask(m) => m.nested.albedo_hint(sp),
             Material::Blend(m) => {
-                let w = m.w(uv);
-                m.first.albedo_hint(uv) * (1.0 - w) + m.second.albedo_hint(uv) * w
+                let w = m.w(sp);
+                m.first.albedo_hint(sp) * (1.0 - w) + m.second.albedo_hint(sp) * w
             }
         }
     }

@@ -40,6 +40,7 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
+use super::ShadingPoint;
 use super::fresnel::fr_dielectric;
 use super::microfacet::{SMOOTH_ALPHA, TrowbridgeReitz, reflect};
 use super::{BsdfSample, Texture};
@@ -213,18 +214,18 @@ impl Plastic {
     }
 
     /// Probability of sampling the coating lobe for this `wo` (upper side).
-    pub fn spec_probability(&self, wo: Vec3, uv: Vec2) -> f32 {
+    pub fn spec_probability(&self, wo: Vec3, sp: &ShadingPoint) -> f32 {
         let f = self.coating_e(wo.z.abs());
-        let d = (1.0 - f) * luminance(self.reflectance.eval(uv)).max(0.0);
+        let d = (1.0 - f) * luminance(self.reflectance.eval_at(sp)).max(0.0);
         if f + d > 0.0 { f / (f + d) } else { 1.0 }
     }
 
     /// The two lobes' densities at `wi`, for tests of the mixture: `(p, pdf_spec, pdf_diffuse)`.
-    pub fn lobe_pdfs(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> (f32, f32, f32) {
+    pub fn lobe_pdfs(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> (f32, f32, f32) {
         let Some((wo, wi)) = self.orient(wo, wi) else {
-            return (self.spec_probability(wo, uv), 0.0, 0.0);
+            return (self.spec_probability(wo, sp), 0.0, 0.0);
         };
-        let p = self.spec_probability(wo, uv);
+        let p = self.spec_probability(wo, sp);
         let wm = wo + wi;
         let spec = if wm.length_squared() > 0.0 {
             let wm = wm.normalize();
@@ -240,7 +241,7 @@ impl Plastic {
         (p, spec, wi.z * FRAC_1_PI)
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         let Some((wo, wi)) = self.orient(wo, wi) else {
             return Rgb::ZERO;
         };
@@ -253,19 +254,19 @@ impl Plastic {
         } else {
             0.0
         };
-        let rho = self.reflectance.eval(uv);
+        let rho = self.reflectance.eval_at(sp);
         let t = (1.0 - self.coating_e(co)) * (1.0 - self.coating_e(ci));
         let inner = rho * (1.0 - self.fdr_int) / (Rgb::ONE - rho * self.fdr_int);
         let base = inner * (t * self.base_norm);
         Rgb::splat(spec) + base
     }
 
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> f32 {
-        let (p, spec, diff) = self.lobe_pdfs(wo, wi, uv);
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> f32 {
+        let (p, spec, diff) = self.lobe_pdfs(wo, wi, sp);
         p * spec + (1.0 - p) * diff
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         if wo.z == 0.0 || (wo.z < 0.0 && !self.two_sided) {
             return None;
         }
@@ -275,7 +276,7 @@ impl Plastic {
         } else {
             wo
         };
-        let p = self.spec_probability(wo_up, uv);
+        let p = self.spec_probability(wo_up, sp);
         let wi = if u_lobe < p {
             let wm = self.distrib.sample_wm(wo_up, u);
             reflect(wo_up, wm).normalize()
@@ -290,7 +291,7 @@ impl Plastic {
         } else {
             wi
         };
-        BsdfSample::new(wi, self.eval(wo, wi, uv), self.pdf(wo, wi, uv))
+        BsdfSample::new(wi, self.eval(wo, wi, sp), self.pdf(wo, wi, sp))
     }
 }
 

@@ -31,6 +31,7 @@ use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
+use super::ShadingPoint;
 use super::mi_microfacet::{Microfacet, MicrofacetKind, fresnel_conductor, reflect};
 use super::{BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_roughness};
 use crate::geometry::Rgb;
@@ -147,8 +148,12 @@ pub struct Roughness {
 }
 
 impl Roughness {
-    pub fn at(&self, uv: Vec2) -> Microfacet {
-        Microfacet::new(self.kind, self.alpha_u.eval_1(uv), self.alpha_v.eval_1(uv))
+    pub fn at(&self, sp: &ShadingPoint) -> Microfacet {
+        Microfacet::new(
+            self.kind,
+            self.alpha_u.eval_1_at(sp),
+            self.alpha_v.eval_1_at(sp),
+        )
     }
 
     /// True when α_u and α_v may differ (the shading frame's tangent then matters).
@@ -167,14 +172,14 @@ pub struct RoughConductor {
 }
 
 impl RoughConductor {
-    fn fresnel(&self, cos: f32, uv: Vec2) -> Rgb {
+    fn fresnel(&self, cos: f32, sp: &ShadingPoint) -> Rgb {
         let f = Rgb::new(
             fresnel_conductor(cos, self.eta.x, self.k.x),
             fresnel_conductor(cos, self.eta.y, self.k.y),
             fresnel_conductor(cos, self.eta.z, self.k.z),
         );
         match &self.specular {
-            Some(s) => f * s.eval(uv),
+            Some(s) => f * s.eval_at(sp),
             None => f,
         }
     }
@@ -183,7 +188,7 @@ impl RoughConductor {
         self.rough.is_none()
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         let Some(rough) = &self.rough else {
             return Rgb::ZERO;
         };
@@ -191,16 +196,16 @@ impl RoughConductor {
             return Rgb::ZERO;
         }
         let h = (wo + wi).normalize();
-        let distr = rough.at(uv);
+        let distr = rough.at(sp);
         let d = distr.d(h);
         if d == 0.0 {
             return Rgb::ZERO;
         }
         let g = distr.g(wo, wi, h);
-        self.fresnel(wo.dot(h), uv) * (d * g / (4.0 * wo.z * wi.z))
+        self.fresnel(wo.dot(h), sp) * (d * g / (4.0 * wo.z * wi.z))
     }
 
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> f32 {
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> f32 {
         let Some(rough) = &self.rough else {
             return 0.0;
         };
@@ -208,23 +213,23 @@ impl RoughConductor {
         if wo.z <= 0.0 || wi.z <= 0.0 || wo.dot(m) <= 0.0 || wi.dot(m) <= 0.0 {
             return 0.0;
         }
-        let distr = rough.at(uv);
+        let distr = rough.at(sp);
         distr.d(m) * distr.g1_exact(wo, m) / (4.0 * wo.z)
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u: Vec2) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
             return None;
         }
         let Some(rough) = &self.rough else {
             let wi = Vec3::new(-wo.x, -wo.y, wo.z);
-            return BsdfSample::delta(wi, self.fresnel(wo.z, uv) / wo.z, 1.0);
+            return BsdfSample::delta(wi, self.fresnel(wo.z, sp) / wo.z, 1.0);
         };
-        let (m, _) = rough.at(uv).sample(wo, u);
+        let (m, _) = rough.at(sp).sample(wo, u);
         let wi = reflect(wo, m);
         if wi.z <= 0.0 {
             return None;
         }
-        BsdfSample::new(wi, self.eval(wo, wi, uv), self.pdf(wo, wi, uv))
+        BsdfSample::new(wi, self.eval(wo, wi, sp), self.pdf(wo, wi, sp))
     }
 }

@@ -24,6 +24,7 @@ use anyhow::{Result, bail};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
+use super::ShadingPoint;
 use super::mi_microfacet::{fresnel_dielectric, reflect, refract};
 use super::roughconductor::{Roughness, RoughnessDesc};
 use super::{BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_ior};
@@ -94,7 +95,7 @@ impl RoughDielectric {
         (if m.z < 0.0 { -m } else { m }, reflect, eta)
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         if wo.z == 0.0 || wi.z == 0.0 {
             return Rgb::ZERO;
         }
@@ -102,24 +103,24 @@ impl RoughDielectric {
         if !m.is_finite() {
             return Rgb::ZERO;
         }
-        let distr = self.rough.at(uv);
+        let distr = self.rough.at(sp);
         let d = distr.d(m);
         let g = distr.g(wo, wi, m);
         let f = fresnel_dielectric(wo.dot(m), self.eta).0;
         let (co, ci) = (wo.z.abs(), wi.z.abs());
         if reflect {
-            tint(&self.specular_reflectance, uv) * (f * d * g / (4.0 * co * ci))
+            tint(&self.specular_reflectance, sp) * (f * d * g / (4.0 * co * ci))
         } else {
             let (om, im) = (wo.dot(m), wi.dot(m));
             let denom = om + eta * im;
             let v = ((1.0 - f) * d * g * eta * eta * om * im / (co * denom * denom)).abs()
                 / (eta * eta)
                 / ci;
-            tint(&self.specular_transmittance, uv) * v
+            tint(&self.specular_transmittance, sp) * v
         }
     }
 
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> f32 {
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> f32 {
         if wo.z == 0.0 || wi.z == 0.0 {
             return 0.0;
         }
@@ -135,17 +136,17 @@ impl RoughDielectric {
         };
         let up = if wo.z < 0.0 { -wo } else { wo };
         let f = fresnel_dielectric(wo.dot(m), self.eta).0;
-        let p = self.rough.at(uv).pdf(up, m) * if reflect { f } else { 1.0 - f };
+        let p = self.rough.at(sp).pdf(up, m) * if reflect { f } else { 1.0 - f };
         let r = p * dwh.abs();
         if r.is_finite() { r } else { 0.0 }
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         if wo.z == 0.0 {
             return None;
         }
         let up = if wo.z < 0.0 { -wo } else { wo };
-        let (m, pdf_m) = self.rough.at(uv).sample(up, u);
+        let (m, pdf_m) = self.rough.at(sp).sample(up, u);
         if pdf_m.is_nan() || pdf_m <= 0.0 {
             return None;
         }
@@ -163,6 +164,6 @@ impl RoughDielectric {
             }
             wi
         };
-        BsdfSample::new(wi, self.eval(wo, wi, uv), self.pdf(wo, wi, uv))
+        BsdfSample::new(wi, self.eval(wo, wi, sp), self.pdf(wo, wi, sp))
     }
 }

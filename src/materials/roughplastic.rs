@@ -31,6 +31,7 @@ use anyhow::{Result, bail};
 use glam::{DVec2, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
+use super::ShadingPoint;
 use super::mi_microfacet::{Microfacet, MicrofacetKind, fresnel_dielectric, reflect, refract};
 use super::smoothplastic::{default_plastic_ior, specular_sampling_weight};
 use super::{
@@ -230,15 +231,15 @@ impl RoughPlastic {
         ps / (ps + pd)
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return Rgb::ZERO;
         }
         let h = (wo + wi).normalize();
         let f = fresnel_dielectric(wo.dot(h), self.eta).0;
         let spec = f * self.distr.d(h) * self.distr.g(wo, wi, h) / (4.0 * wo.z * wi.z);
-        let tint = self.specular.as_ref().map_or(Rgb::ONE, |s| s.eval(uv));
-        let rho = self.diffuse.eval(uv);
+        let tint = self.specular.as_ref().map_or(Rgb::ONE, |s| s.eval_at(sp));
+        let rho = self.diffuse.eval_at(sp);
         let k = if self.nonlinear {
             rho * self.internal_reflectance
         } else {
@@ -258,7 +259,7 @@ impl RoughPlastic {
         ps * spec + (1.0 - ps) * wi.z / std::f32::consts::PI
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
             return None;
         }
@@ -270,6 +271,6 @@ impl RoughPlastic {
         if wi.z <= 0.0 {
             return None;
         }
-        BsdfSample::new(wi, self.eval(wo, wi, uv), self.pdf(wo, wi))
+        BsdfSample::new(wi, self.eval(wo, wi, sp), self.pdf(wo, wi))
     }
 }

@@ -26,6 +26,7 @@ use anyhow::Result;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
+use super::ShadingPoint;
 use super::mi_microfacet::{fresnel_dielectric, fresnel_diffuse_reflectance};
 use super::{
     BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_ior, default_reflectance,
@@ -112,13 +113,13 @@ impl SmoothPlastic {
         ps / (ps + pd)
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return Rgb::ZERO;
         }
         let f_o = fresnel_dielectric(wo.z, self.eta).0;
         let f_i = fresnel_dielectric(wi.z, self.eta).0;
-        let rho = self.diffuse.eval(uv);
+        let rho = self.diffuse.eval_at(sp);
         let k = if self.nonlinear {
             rho * self.fdr_int
         } else {
@@ -136,7 +137,7 @@ impl SmoothPlastic {
         (1.0 - self.prob_specular(f_o)) * wi.z / std::f32::consts::PI
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
             return None;
         }
@@ -144,13 +145,13 @@ impl SmoothPlastic {
         let ps = self.prob_specular(f_o);
         if u_lobe < ps {
             let wi = Vec3::new(-wo.x, -wo.y, wo.z);
-            let tint = self.specular.as_ref().map_or(Rgb::ONE, |s| s.eval(uv));
+            let tint = self.specular.as_ref().map_or(Rgb::ONE, |s| s.eval_at(sp));
             return BsdfSample::delta(wi, tint * (f_o / wi.z), ps);
         }
         let wi = cosine_hemisphere(u);
         if wi.z <= 0.0 {
             return None;
         }
-        BsdfSample::new(wi, self.eval(wo, wi, uv), self.pdf(wo, wi))
+        BsdfSample::new(wi, self.eval(wo, wi, sp), self.pdf(wo, wi))
     }
 }

@@ -19,9 +19,10 @@
 //! ```
 
 use anyhow::Result;
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use super::ShadingPoint;
 use super::fresnel::fr_dielectric;
 use super::{BsdfSample, BuildMaterial, ColorDesc, Material, Texture, check_ior, default_ior};
 use crate::scene::LoadCtx;
@@ -68,7 +69,7 @@ impl ThinDielectric {
         2.0 * r / (1.0 + r)
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32) -> Option<BsdfSample> {
         if wo.z == 0.0 {
             return None;
         }
@@ -79,7 +80,7 @@ impl ThinDielectric {
             (-wo, 1.0 - r, &self.specular_transmittance)
         };
         // f |cos θi| / pdf = the tint: the lobe's probability is its share of the energy.
-        BsdfSample::delta(wi, super::eval_tint(tint, uv) * (prob / wi.z.abs()), prob)
+        BsdfSample::delta(wi, super::eval_tint(tint, sp) * (prob / wi.z.abs()), prob)
     }
 }
 
@@ -108,8 +109,12 @@ mod tests {
                 let r = fr_dielectric(t.cos(), 1.5) as f64;
                 let series: f64 = r + (1.0 - r).powi(2) * r / (1.0 - r * r);
                 assert!((p.reflectance(wo) as f64 - series).abs() < 1e-6, "θ = {k}°");
-                let refl = p.sample(wo, Vec2::ZERO, 0.0).unwrap();
-                let pass = p.sample(wo, Vec2::ZERO, 0.9999).unwrap();
+                let refl = p
+                    .sample(wo, &ShadingPoint::at(glam::Vec2::ZERO), 0.0)
+                    .unwrap();
+                let pass = p
+                    .sample(wo, &ShadingPoint::at(glam::Vec2::ZERO), 0.9999)
+                    .unwrap();
                 assert_eq!(refl.wi, Vec3::new(-wo.x, -wo.y, wo.z));
                 assert_eq!(pass.wi, -wo);
                 assert!((refl.pdf + pass.pdf - 1.0).abs() < 1e-6);

@@ -15,6 +15,7 @@ use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
+use super::ShadingPoint;
 use super::{BsdfSample, BuildMaterial, Material, MaterialDesc};
 use crate::geometry::Rgb;
 use crate::scene::LoadCtx;
@@ -56,27 +57,27 @@ fn flip(v: Vec3) -> Vec3 {
 }
 
 impl TwoSided {
-    pub fn eval(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> Rgb {
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         if wo.z >= 0.0 {
-            self.front.eval(wo, wi, uv)
+            self.front.eval(wo, wi, sp)
         } else {
-            self.back.eval(flip(wo), flip(wi), uv)
+            self.back.eval(flip(wo), flip(wi), sp)
         }
     }
 
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, uv: Vec2) -> f32 {
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> f32 {
         if wo.z >= 0.0 {
-            self.front.pdf(wo, wi, uv)
+            self.front.pdf(wo, wi, sp)
         } else {
-            self.back.pdf(flip(wo), flip(wi), uv)
+            self.back.pdf(flip(wo), flip(wi), sp)
         }
     }
 
-    pub fn sample(&self, wo: Vec3, uv: Vec2, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, sp: &ShadingPoint, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         if wo.z >= 0.0 {
-            return self.front.sample(wo, uv, u_lobe, u);
+            return self.front.sample(wo, sp, u_lobe, u);
         }
-        let mut s = self.back.sample(flip(wo), uv, u_lobe, u)?;
+        let mut s = self.back.sample(flip(wo), sp, u_lobe, u)?;
         s.wi = flip(s.wi);
         Some(s)
     }

@@ -33,7 +33,7 @@ use crate::geometry::Ray;
 use crate::geometry::{Analytic, SphereGeom, TriangleBuffers};
 use crate::lights::selection::LightSelector;
 use crate::lights::{Light, LightSampling, SceneSphere};
-use crate::materials::Material;
+use crate::materials::{Material, ShadingPoint};
 use crate::settings::{IntegratorKind, PathSettings};
 
 pub use ctx::{LoadCtx, SceneImage, TexelRange};
@@ -206,6 +206,8 @@ pub struct SurfaceHit {
     pub uv: Vec2,
     pub shape: usize,
     pub prim: u32,
+    /// Barycentrics (b1, b2) of the hit in `prim` (0 on other shapes).
+    pub bary: Vec2,
     pub t: f32,
 }
 
@@ -279,6 +281,7 @@ impl Scene {
                     uv,
                     shape,
                     prim: hit.prim_id,
+                    bary: Vec2::new(hit.u, hit.v),
                     t: hit.t,
                 }
             }
@@ -295,6 +298,7 @@ impl Scene {
                     uv,
                     shape,
                     prim: hit.prim_id,
+                    bary: Vec2::new(hit.u, hit.v),
                     t: hit.t,
                 }
             }
@@ -313,6 +317,7 @@ impl Scene {
                     uv,
                     shape,
                     prim: 0,
+                    bary: Vec2::ZERO,
                     t: hit.t,
                 }
             }
@@ -326,6 +331,7 @@ impl Scene {
                     uv: s.uv,
                     shape,
                     prim: 0,
+                    bary: Vec2::ZERO,
                     t: hit.t,
                 }
             }
@@ -400,6 +406,25 @@ impl Scene {
             s,
             t: n.cross(s),
             n,
+        }
+    }
+
+    /// Where `material` is evaluated at `hit`: its shading frame is Mitsuba's ∂p/∂u frame
+    /// where the material is anisotropic, any frame about the shading normal elsewhere.
+    pub fn shading_point(&self, hit: &SurfaceHit, material: &Material) -> ShadingPoint {
+        let frame = if material.needs_tangent_frame() {
+            self.tangent_frame(hit)
+        } else {
+            crate::geometry::Frame::from_normal(hit.ns)
+        };
+        ShadingPoint {
+            uv: hit.uv,
+            prim: hit.prim,
+            bary: hit.bary,
+            dpdu: Vec3::ZERO,
+            dpdv: Vec3::ZERO,
+            ng: hit.ng,
+            frame,
         }
     }
 

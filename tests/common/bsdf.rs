@@ -2,7 +2,7 @@
 //! samples drawn from them.
 
 use glam::{Vec2, Vec3};
-use luz::materials::{BsdfSample, Material};
+use luz::materials::{BsdfSample, Material, ShadingPoint};
 use luz::sampling::SampleStream;
 
 /// Incident direction at polar angle θ (degrees) and azimuth `phi` (radians).
@@ -18,16 +18,17 @@ pub fn us(seed: u64, i: usize) -> (f32, Vec2) {
     (ul, s.next_2d())
 }
 
-/// `n` samples of `m` for `wo` at texture coordinates `uv`.
+/// `n` samples of `m` for `wo` at `sp`.
 pub fn draw(
     m: &Material,
     wo: Vec3,
-    uv: Vec2,
+    sp: &ShadingPoint,
     seed: u64,
     n: usize,
 ) -> impl Iterator<Item = Option<BsdfSample>> {
+    let sp = *sp;
     (0..n).map(move |i| {
         let (ul, u) = us(seed, i);
-        m.sample(wo, uv, ul, u)
+        m.sample(wo, &sp, ul, u)
     })
 }
