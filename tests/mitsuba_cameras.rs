@@ -1,7 +1,8 @@
 //! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
 //! perspective with a principal point; ply, serialized, rectangle, sphere, cube, disk and
 //! cylinder shapes,
-//! flip_normals, an hdrfilm crop; every parameter off its default; the pixel-filter scenes
+//! flip_normals, an hdrfilm crop; the thindielectric, blendbsdf, normalmap and bumpmap BSDFs;
+//! spot and projector lights; instances; every parameter off its default; the pixel-filter scenes
 //! `*_splat.xml` and the sphere, disk and cylinder lights `*_blocks.xml` are judged in
 //! `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1
@@ -15,7 +16,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 25] = [
+const SCENES: [&str; 27] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -41,6 +42,8 @@ const SCENES: [&str; 25] = [
     "test_bsdf_blendbsdf_path",
     "test_shape_instance_path",
     "test_shape_ply_normals_path",
+    "test_bsdf_normalmap_path",
+    "test_bsdf_bumpmap_path",
 ];
 
 fn here() -> PathBuf {

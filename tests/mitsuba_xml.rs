@@ -242,6 +242,30 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
             ["scene.xml:6", "spot", "`texture` must vary"],
         ),
         (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="bumpmap"><bsdf type="diffuse"/></bsdf></shape>"#,
+            [
+                "scene.xml:6",
+                "bumpmap",
+                "exactly one nested texture, got 0",
+            ],
+        ),
+        (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="bumpmap"><float name="scale" value="2"/><texture type="checkerboard"/><bsdf type="diffuse"/><bsdf type="diffuse"/></bsdf></shape>"#,
+            ["scene.xml:6", "bumpmap", "exactly one nested BSDF, got 2"],
+        ),
+        (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="bumpmap"><texture type="checkerboard"/><bsdf type="diffuse"/></bsdf></shape>"#,
+            ["`height`", "`bitmap` or a constant", "gradient"],
+        ),
+        (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="normalmap"><bsdf type="diffuse"/></bsdf></shape>"#,
+            ["scene.xml:6", "normalmap", "needs a `normalmap` texture"],
+        ),
+        (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="normalmap"><texture type="checkerboard" name="normalmap"/><bsdf type="diffuse"/></bsdf></shape>"#,
+            ["`normalmap`", "checkerboard", "eval_3"],
+        ),
+        (
             r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="dielectric"><string name="int_ior" value="unobtainium"/></bsdf></shape>"#,
             ["scene.xml:6", "`int_ior`", "bk7"],
         ),

@@ -161,6 +161,7 @@ impl CylinderGeom {
             n: n.as_vec3(),
             uv: Vec2::new((phi / std::f64::consts::TAU) as f32, local.z as f32),
             dpdu: dpdu.as_vec3(),
+            dpdv: dpdv.as_vec3(),
         }
     }
 

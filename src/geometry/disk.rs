@@ -93,11 +93,18 @@ impl DiskGeom {
         let dpdu = self
             .to_world
             .transform_vector3(DVec3::new(cos_phi, sin_phi, 0.0));
+        // Mitsuba's disk.cpp: the azimuth's derivative, scaled by 2π r.
+        let r = r2 * inv_r;
+        let dpdv = self
+            .to_world
+            .transform_vector3(DVec3::new(-sin_phi, cos_phi, 0.0))
+            * (std::f64::consts::TAU * r);
         AnalyticSurface {
             p: p.as_vec3(),
             n: self.n.as_vec3(),
             uv: polar_uv(DVec2::new(local.x, local.y)),
             dpdu: dpdu.as_vec3(),
+            dpdv: dpdv.as_vec3(),
         }
     }
 

@@ -31,6 +31,8 @@ pub struct AnalyticSurface {
     pub uv: Vec2,
     /// ∂p/∂u (Mitsuba's shading tangent); zero where it vanishes (a disk's centre).
     pub dpdu: Vec3,
+    /// ∂p/∂v (Mitsuba's `dp_dv`).
+    pub dpdv: Vec3,
 }
 
 impl Analytic {

@@ -27,6 +27,7 @@
 //! | textures `bitmap`, `checkerboard` | [`textures`] |
 
 pub mod blend;
+pub mod bumpmap;
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
@@ -34,6 +35,8 @@ pub mod fresnel;
 pub mod mask;
 pub mod mi_microfacet;
 pub mod microfacet;
+pub mod normalmap;
+pub mod perturbed;
 pub mod plastic;
 pub mod roughconductor;
 pub mod roughdielectric;
@@ -55,11 +58,13 @@ use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap, oiio::srgb_to_linear};
 use crate::scene::{LoadCtx, SceneImage, TexelRange};
 pub use blend::Blend;
+pub use bumpmap::BumpMap;
 pub use conductor::{Conductor, ConductorFresnel, Metal};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use mask::Mask;
 pub use microfacet::TrowbridgeReitz;
+pub use normalmap::NormalMap;
 pub use plastic::Plastic;
 pub use roughconductor::{RoughConductor, Roughness};
 pub use roughdielectric::RoughDielectric;
@@ -305,6 +310,8 @@ material_descs! {
     "twosided" => TwoSided(twosided),
     "mask" => Mask(mask),
     "blend" => Blend(blend),
+    "normalmap" => NormalMap(normalmap),
+    "bumpmap" => BumpMap(bumpmap),
 }
 
 /// The image files of a dielectric's optional `specular_reflectance` and
@@ -399,6 +406,8 @@ pub enum Material {
     TwoSided(Box<TwoSided>),
     Mask(Box<Mask>),
     Blend(Box<Blend>),
+    NormalMap(Box<NormalMap>),
+    BumpMap(Box<BumpMap>),
 }
 
 impl Material {
@@ -416,6 +425,8 @@ impl Material {
             Material::TwoSided(m) => m.eval(wo, wi, sp),
             Material::Mask(m) => m.eval(wo, wi, sp),
             Material::Blend(m) => m.eval(wo, wi, sp),
+            Material::NormalMap(m) => m.eval(wo, wi, sp),
+            Material::BumpMap(m) => m.eval(wo, wi, sp),
         }
     }
 
@@ -433,6 +444,8 @@ impl Material {
             Material::TwoSided(m) => m.pdf(wo, wi, sp),
             Material::Mask(m) => m.pdf(wo, wi, sp),
             Material::Blend(m) => m.pdf(wo, wi, sp),
+            Material::NormalMap(m) => m.pdf(wo, wi, sp),
+            Material::BumpMap(m) => m.pdf(wo, wi, sp),
         }
     }
 
@@ -451,6 +464,8 @@ impl Material {
             Material::TwoSided(m) => m.sample(wo, sp, u_lobe, u),
             Material::Mask(m) => m.sample(wo, sp, u_lobe, u),
             Material::Blend(m) => m.sample(wo, sp, u_lobe, u),
+            Material::NormalMap(m) => m.sample(wo, sp, u_lobe, u),
+            Material::BumpMap(m) => m.sample(wo, sp, u_lobe, u),
         }
     }
 
@@ -463,6 +478,8 @@ impl Material {
             Material::TwoSided(m) => m.front.needs_tangent_frame() || m.back.needs_tangent_frame(),
             Material::Mask(m) => m.nested.needs_tangent_frame(),
             Material::Blend(m) => m.first.needs_tangent_frame() || m.second.needs_tangent_frame(),
+            // The map's normal is in the ∂p/∂u frame, and a bump reads the differentials.
+            Material::NormalMap(_) | Material::BumpMap(_) => true,
             _ => false,
         }
     }
@@ -482,6 +499,8 @@ impl Material {
             Material::TwoSided(m) => m.front.is_delta() && m.back.is_delta(),
             Material::Mask(m) => m.nested.is_delta(),
             Material::Blend(m) => m.first.is_delta() && m.second.is_delta(),
+            Material::NormalMap(m) => m.inner.nested.is_delta(),
+            Material::BumpMap(m) => m.inner.nested.is_delta(),
         }
     }
 
@@ -499,6 +518,8 @@ impl Material {
             Material::RoughPlastic(m) => m.diffuse.eval_at(sp),
             Material::TwoSided(m) => m.front.albedo_hint(sp),
             Material::Mask(m) => m.nested.albedo_hint(sp),
+            Material::NormalMap(m) => m.inner.nested.albedo_hint(sp),
+            Material::BumpMap(m) => m.inner.nested.albedo_hint(sp),
             Material::Blend(m) => {
                 let w = m.w(sp);
                 m.first.albedo_hint(sp) * (1.0 - w) + m.second.albedo_hint(sp) * w
@@ -575,6 +596,63 @@ ior = 1.4
         assert!(
             matches!(&ms[4].1, Material::Plastic(p) if p.eta == 1.4 && p.distrib.alpha_x == 0.3)
         );
+    }
+
+    #[test]
+    fn normal_and_bump_maps_parse_with_mitsubas_defaults_and_refuse_textures_without_a_gradient() {
+        let ms = materials_of(
+            r#"
+[materials.a]
+type = "normalmap"
+normalmap = [0.6, 0.5, 0.9]
+material = { type = "diffuse" }
+[materials.b]
+type = "bumpmap"
+height = [0.5, 0.5, 0.5]
+scale = 0.25
+use_shadowing_function = false
+material = { type = "diffuse" }
+"#,
+        )
+        .unwrap();
+        match &ms[0].1 {
+            Material::NormalMap(m) => {
+                assert!(m.flip_invalid_normals && m.inner.shadowing);
+                assert!(matches!(m.inner.nested, Material::Diffuse(_)));
+            }
+            m => panic!("{m:?}"),
+        }
+        match &ms[1].1 {
+            Material::BumpMap(m) => {
+                assert!(m.flip_invalid_normals && !m.inner.shadowing && m.scale == 0.25)
+            }
+            m => panic!("{m:?}"),
+        }
+        assert!(ms[0].1.needs_tangent_frame() && ms[1].1.needs_tangent_frame());
+        for (toml, what) in [
+            (
+                "type = \"bumpmap\"\nheight = { checkerboard = [[0, 0, 0], [1, 1, 1]] }\nmaterial = { type = \"diffuse\" }",
+                "must be a `bitmap` or a constant",
+            ),
+            (
+                "type = \"bumpmap\"\nheight = [1, 1, 1]\nscale = inf\nmaterial = { type = \"diffuse\" }",
+                "must be finite",
+            ),
+            (
+                "type = \"normalmap\"\nnormalmap = { checkerboard = [[0, 0, 0], [1, 1, 1]] }\nmaterial = { type = \"diffuse\" }",
+                "cannot be a checkerboard",
+            ),
+            (
+                "type = \"normalmap\"\nmaterial = { type = \"diffuse\" }",
+                "missing field `normalmap`",
+            ),
+        ] {
+            let err = materials_of(&format!("[materials.m]\n{toml}\n"))
+                .err()
+                .unwrap_or_else(|| panic!("`{toml}` was accepted"));
+            let msg = format!("{err:#}");
+            assert!(msg.contains(what), "`{toml}`: {msg}");
+        }
     }
 
     #[test]

@@ -192,6 +192,30 @@ impl Bitmap {
         top * (1.0 - fy) + bottom * fy
     }
 
+    /// Mitsuba 3.9.1's `eval_1_grad`: the (u, v) gradient of the bilinear lookup's luminance
+    /// (zero for `nearest`, whose gradient is zero almost everywhere). As Mitsuba's, it goes
+    /// through `to_uv` by the transposed matrix and then multiplies by the resolution per
+    /// axis (the exact chain rule wherever `to_uv` does not mix u and v).
+    pub fn eval_1_grad(&self, uv: Vec2) -> Vec2 {
+        if self.nearest {
+            return Vec2::ZERO;
+        }
+        let res = Vec2::new(self.image.width as f32, self.image.height as f32);
+        let q = self.to_uv.transform_point2(uv) * res - 0.5;
+        let i = q.floor();
+        let (w1, w0) = (q - i, Vec2::ONE - (q - i));
+        let (x, y) = (i.x as i64, i.y as i64);
+        let f = |dx, dy| mi_luminance(self.texel(x + dx, y + dy));
+        let (f00, f10, f01, f11) = (f(0, 0), f(1, 0), f(0, 1), f(1, 1));
+        let dx = w0.y * (f10 - f00) + w1.y * (f11 - f01);
+        let dy = w0.x * (f01 - f00) + w1.x * (f11 - f10);
+        let m = self.to_uv.matrix2;
+        Vec2::new(
+            m.x_axis.x * dx + m.x_axis.y * dy,
+            m.y_axis.x * dx + m.y_axis.y * dy,
+        ) * res
+    }
+
     /// Mean of the texels (Mitsuba's `mean()`, for sampling weights).
     pub fn mean(&self) -> Rgb {
         let n = self.image.rgb.len().max(1) as f64;
@@ -266,6 +290,35 @@ mod tests {
         let m = Bitmap::new(image(4, 2), WrapMode::Mirror, true, Affine2::IDENTITY);
         assert_eq!(m.eval(Vec2::new(-0.1, 0.25)).x, 0.0);
         assert_eq!(m.eval(Vec2::new(1.1, 0.25)).x, 3.0);
+    }
+
+    #[test]
+    fn bitmap_gradient_matches_finite_differences() {
+        // A smooth-ish ramp so that the bilinear surface has no kink between the two points.
+        let img = ImageF32 {
+            width: 8,
+            height: 4,
+            rgb: (0..32)
+                .map(|i| {
+                    let (x, y) = ((i % 8) as f32, (i / 8) as f32);
+                    [0.1 * x * x + 0.3 * y, 0.05 * x, 0.2 * y * x]
+                })
+                .collect(),
+        };
+        let to_uv = Affine2::from_scale_angle_translation(Vec2::new(1.0, 1.0), 0.0, Vec2::ZERO);
+        let b = Bitmap::new(img, WrapMode::Clamp, false, to_uv);
+        let lum = |uv: Vec2| mi_luminance(b.eval(uv));
+        let uv = Vec2::new(0.41, 0.37);
+        let h = 1e-3;
+        let fd = Vec2::new(
+            (lum(uv + Vec2::X * h) - lum(uv - Vec2::X * h)) / (2.0 * h),
+            (lum(uv + Vec2::Y * h) - lum(uv - Vec2::Y * h)) / (2.0 * h),
+        );
+        let g = b.eval_1_grad(uv);
+        assert!((g - fd).length() < 1e-2 * fd.length(), "{g} vs {fd}");
+        let mut near = b.clone();
+        near.nearest = true;
+        assert_eq!(near.eval_1_grad(uv), Vec2::ZERO);
     }
 
     #[test]

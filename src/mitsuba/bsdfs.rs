@@ -226,8 +226,10 @@ impl Cx<'_> {
             "twosided" => self.twosided(obj)?,
             "mask" => self.mask(obj)?,
             "blendbsdf" => self.blendbsdf(obj)?,
+            "normalmap" => self.normalmap(obj)?,
+            "bumpmap" => self.bumpmap(obj)?,
             _ => bail!(
-                "{}: bsdf \"{p}\" is not supported (luz has diffuse, dielectric, thindielectric, roughdielectric, conductor, roughconductor, plastic, roughplastic, twosided, mask, blendbsdf)",
+                "{}: bsdf \"{p}\" is not supported (luz has diffuse, dielectric, thindielectric, roughdielectric, conductor, roughconductor, plastic, roughplastic, twosided, mask, blendbsdf, normalmap, bumpmap)",
                 obj.loc
             ),
         })
@@ -327,6 +329,62 @@ impl Cx<'_> {
         }
     }
 
+    /// The one BSDF nested in a `normalmap` or `bumpmap`.
+    fn one_nested(&mut self, obj: &Rc<Obj>) -> Result<Box<MaterialDesc>> {
+        let mut n = self.nested_bsdfs(obj)?;
+        match (n.pop(), n.is_empty()) {
+            (Some(m), true) => Ok(Box::new(m)),
+            _ => bail!(
+                "{}: {} takes exactly one nested BSDF, got {}",
+                obj.loc,
+                obj.plugin,
+                obj.children_tagged("bsdf").count()
+            ),
+        }
+    }
+
+    /// `normalmap`: the `normalmap` texture (required) and one nested BSDF.
+    fn normalmap(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
+        let Some(mut normalmap) = self.texture_opt(obj, "normalmap", Range::Positive)? else {
+            bail!("{}: normalmap needs a `normalmap` texture", obj.loc);
+        };
+        if matches!(self.plant, Plant::NormalMapGreenFlip | Plant::NormalMapSrgb) {
+            normalmap = misread(normalmap, self.plant);
+        }
+        Ok(MaterialDesc::NormalMap(materials::normalmap::Desc {
+            normalmap,
+            material: self.one_nested(obj)?,
+            flip_invalid_normals: obj.bool_or("flip_invalid_normals", true)?,
+            use_shadowing_function: obj.bool_or("use_shadowing_function", true)?,
+        }))
+    }
+
+    /// `bumpmap`: exactly one nested texture, whatever its name (as Mitsuba reads it), and one
+    /// nested BSDF.
+    fn bumpmap(&mut self, obj: &Rc<Obj>) -> Result<MaterialDesc> {
+        let textures: Vec<Rc<Obj>> = obj.children_any_name("texture").cloned().collect();
+        let [t] = textures.as_slice() else {
+            bail!(
+                "{}: bumpmap takes exactly one nested texture, got {}",
+                obj.loc,
+                textures.len()
+            );
+        };
+        let height = self.texture_obj(t, Range::Positive)?;
+        let scale = obj.float_or("scale", 1.0)? as f32;
+        Ok(MaterialDesc::BumpMap(materials::bumpmap::Desc {
+            height,
+            scale: if self.plant == Plant::BumpScaleNegated {
+                -scale
+            } else {
+                scale
+            },
+            material: self.one_nested(obj)?,
+            flip_invalid_normals: obj.bool_or("flip_invalid_normals", true)?,
+            use_shadowing_function: obj.bool_or("use_shadowing_function", true)?,
+        }))
+    }
+
     /// η and k of a conductor: `material` (from `ior/NAME.{eta,k}.spd`) or `eta`/`k`
     /// (default η = 0, k = 1), converted unweighted and unbounded.
     fn conductor_ior(&mut self, obj: &Obj) -> Result<([f32; 3], [f32; 3])> {
@@ -367,5 +425,20 @@ impl Cx<'_> {
                 Ok((read("eta")?, read("k")?))
             }
         }
+    }
+}
+
+/// The planted defects of a normal map: the green channel of a constant inverted,
+/// c.y → 1 − c.y, or a bitmap decoded from sRGB (`raw` negated).
+fn misread(c: ColorDesc, plant: Plant) -> ColorDesc {
+    match c {
+        ColorDesc::Rgb([r, g, b]) if plant == Plant::NormalMapGreenFlip => {
+            ColorDesc::Rgb([r, 1.0 - g, b])
+        }
+        ColorDesc::Bitmap(mut b) if plant == Plant::NormalMapSrgb => {
+            b.raw = !b.raw;
+            ColorDesc::Bitmap(b)
+        }
+        c => c,
     }
 }

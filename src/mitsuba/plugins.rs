@@ -88,6 +88,13 @@ pub enum Plant {
     GroupTransformIgnored,
     /// No vertex normals computed for meshes without them (luz's flat TOML default).
     NormalsNotComputed,
+    /// Every constant normal map with its green channel inverted (the other tangent
+    /// convention).
+    NormalMapGreenFlip,
+    /// Every normal map's bitmaps decoded from sRGB (`raw` negated).
+    NormalMapSrgb,
+    /// Every bump map's `scale` negated (the relief inverted).
+    BumpScaleNegated,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -438,7 +445,7 @@ impl Cx<'_> {
         }
     }
 
-    fn texture_obj(&mut self, t: &Rc<Obj>, range: Range) -> Result<ColorDesc> {
+    pub(super) fn texture_obj(&mut self, t: &Rc<Obj>, range: Range) -> Result<ColorDesc> {
         let tex = match t.plugin.as_str() {
             "bitmap" => self.bitmap(t)?,
             "checkerboard" => {

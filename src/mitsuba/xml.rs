@@ -218,6 +218,16 @@ impl Obj {
             .map(|c| &c.obj)
     }
 
+    /// Every nested object of element `tag`, whatever name it is passed as (Mitsuba's
+    /// `props.objects()`), marking them read.
+    pub fn children_any_name<'a>(&'a self, tag: &'a str) -> impl Iterator<Item = &'a Rc<Obj>> {
+        self.children
+            .iter()
+            .filter(move |c| c.obj.tag == tag)
+            .inspect(|c| c.used.set(true))
+            .map(|c| &c.obj)
+    }
+
     /// Marks a property read without interpreting it (parameters that do not change the
     /// image, listed under `-v`).
     pub fn accept(&self, name: &str) -> Option<String> {

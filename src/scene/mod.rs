@@ -29,8 +29,8 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 
 use crate::accel::embree::{self, BuildOptions};
 use crate::camera::Camera;
-use crate::geometry::Ray;
 use crate::geometry::{Analytic, SphereGeom, TriangleBuffers};
+use crate::geometry::{Frame, Ray};
 use crate::lights::selection::LightSelector;
 use crate::lights::{Light, LightSampling, SceneSphere};
 use crate::materials::{Material, ShadingPoint};
@@ -86,6 +86,41 @@ impl SphereUv {
                 Vec2::new(
                     (l.y.atan2(l.x) * 0.5 * FRAC_1_PI).rem_euclid(1.0),
                     l.z.clamp(-1.0, 1.0).acos() * FRAC_1_PI,
+                )
+            }
+        }
+    }
+}
+
+impl SphereUv {
+    /// ∂p/∂u and ∂p/∂v at the unit normal `n` of a sphere of radius `r` (Mitsuba's
+    /// `sphere.cpp` for its parameterisation; the same derivation for luz's), in world space.
+    /// At the poles ∂p/∂v is Mitsuba's fixed (1, 0, 0) in the sphere's frame.
+    pub fn differentials(self, n: Vec3, r: f32) -> (Vec3, Vec3) {
+        use std::f32::consts::{PI, TAU};
+        match self {
+            SphereUv::Luz => {
+                // n = (sin θ sin φ, cos θ, −sin θ cos φ) with (u, v) = (φ / 2π, θ / π).
+                let rd = n.x.hypot(n.z);
+                let dv = if rd == 0.0 {
+                    Vec3::X
+                } else {
+                    Vec3::new(n.y * n.x / rd, -rd, n.y * n.z / rd)
+                };
+                (Vec3::new(-n.z, 0.0, n.x) * (TAU * r), dv * (PI * r))
+            }
+            SphereUv::Mitsuba(to_local) => {
+                let l = to_local * n;
+                let rd = l.x.hypot(l.y);
+                let dv = if rd == 0.0 {
+                    Vec3::X
+                } else {
+                    Vec3::new(l.z * l.x / rd, l.z * l.y / rd, -rd)
+                };
+                let to_world = to_local.transpose();
+                (
+                    to_world * Vec3::new(-l.y, l.x, 0.0) * (TAU * r),
+                    to_world * dv * (PI * r),
                 )
             }
         }
@@ -208,6 +243,8 @@ pub struct SurfaceHit {
     pub prim: u32,
     /// Barycentrics (b1, b2) of the hit in `prim` (0 on other shapes).
     pub bary: Vec2,
+    /// Which of an instance's meshes was hit (0 on other shapes).
+    pub part: u32,
     pub t: f32,
 }
 
@@ -282,6 +319,7 @@ impl Scene {
                     shape,
                     prim: hit.prim_id,
                     bary: Vec2::new(hit.u, hit.v),
+                    part: 0,
                     t: hit.t,
                 }
             }
@@ -299,6 +337,7 @@ impl Scene {
                     shape,
                     prim: hit.prim_id,
                     bary: Vec2::new(hit.u, hit.v),
+                    part: hit.geom_id,
                     t: hit.t,
                 }
             }
@@ -318,6 +357,7 @@ impl Scene {
                     shape,
                     prim: 0,
                     bary: Vec2::ZERO,
+                    part: 0,
                     t: hit.t,
                 }
             }
@@ -332,6 +372,7 @@ impl Scene {
                     shape,
                     prim: 0,
                     bary: Vec2::ZERO,
+                    part: 0,
                     t: hit.t,
                 }
             }
@@ -375,54 +416,55 @@ impl Scene {
         self.accel.occluded(ray)
     }
 
-    /// The shading frame Mitsuba uses at a mesh hit: the shading normal with its tangent
-    /// along ∂p/∂u (from the triangle's UVs; any tangent when there are none).
-    pub fn tangent_frame(&self, hit: &SurfaceHit) -> crate::geometry::Frame {
-        let n = hit.ns;
-        let fallback = crate::geometry::Frame::from_normal(n);
-        let mesh = match &self.shapes[hit.shape].geom {
-            ShapeGeom::Mesh(mesh) => mesh,
-            ShapeGeom::Analytic(a) => return analytic_frame(a, hit, fallback),
-            _ => return fallback,
-        };
-        let Some(uvs) = &mesh.uvs else {
-            return fallback;
-        };
-        let [p0, p1, p2] = mesh.tris.triangle(hit.prim);
-        let idx = mesh.tris.indices()[hit.prim as usize];
-        let [t0, t1, t2] = idx.map(|i| uvs[i as usize]);
-        let (duv0, duv1) = (t1 - t0, t2 - t0);
-        let (dp0, dp1) = (p1 - p0, p2 - p0);
-        let det = duv0.x * duv1.y - duv0.y * duv1.x;
-        if det == 0.0 || !det.is_finite() {
-            return fallback;
-        }
-        let dpdu = (dp0 * duv1.y - dp1 * duv0.y) / det;
-        let s = (dpdu - n * n.dot(dpdu)).normalize_or_zero();
-        if s == Vec3::ZERO {
-            return fallback;
-        }
-        crate::geometry::Frame {
-            s,
-            t: n.cross(s),
-            n,
+    /// Mitsuba's ∂p/∂u and ∂p/∂v at `hit`, in world space (its `dp_du`, `dp_dv`): on a mesh
+    /// from the triangle's UVs (a tangent pair about the face normal where they are
+    /// degenerate) or, without UVs, its edges p1 − p0 and p2 − p0 (the barycentric
+    /// parameterisation); on spheres, disks and cylinders from their parameterisation.
+    pub fn differentials(&self, hit: &SurfaceHit) -> (Vec3, Vec3) {
+        match &self.shapes[hit.shape].geom {
+            ShapeGeom::Mesh(mesh) => mesh_differentials(mesh, hit.prim).unwrap_or_else(|| {
+                let f = Frame::from_normal(hit.ng);
+                (f.s, f.t)
+            }),
+            ShapeGeom::Instance(inst) => {
+                let mesh = &inst.meshes[hit.part as usize];
+                match mesh_differentials(mesh, hit.prim) {
+                    Some((u, v)) => (
+                        inst.to_world.transform_vector3(u),
+                        inst.to_world.transform_vector3(v),
+                    ),
+                    None => {
+                        let f = Frame::from_normal(hit.ng);
+                        (f.s, f.t)
+                    }
+                }
+            }
+            ShapeGeom::Sphere(s, param) => {
+                param.differentials((hit.p - s.center) / s.radius, s.radius)
+            }
+            ShapeGeom::Analytic(a) => {
+                let surf = a.surface(hit.p.as_dvec3());
+                (surf.dpdu, surf.dpdv)
+            }
         }
     }
 
-    /// Where `material` is evaluated at `hit`: its shading frame is Mitsuba's ∂p/∂u frame
-    /// where the material is anisotropic, any frame about the shading normal elsewhere.
+    /// Where `material` is evaluated at `hit`: its shading frame is Mitsuba's ∂p/∂u frame, and
+    /// its differentials are filled, where the material is anisotropic or perturbs its frame;
+    /// elsewhere the frame is any one about the shading normal.
     pub fn shading_point(&self, hit: &SurfaceHit, material: &Material) -> ShadingPoint {
-        let frame = if material.needs_tangent_frame() {
-            self.tangent_frame(hit)
+        let (frame, dpdu, dpdv) = if material.needs_tangent_frame() {
+            let (dpdu, dpdv) = self.differentials(hit);
+            (tangent_frame(hit.ns, dpdu), dpdu, dpdv)
         } else {
-            crate::geometry::Frame::from_normal(hit.ns)
+            (Frame::from_normal(hit.ns), Vec3::ZERO, Vec3::ZERO)
         };
         ShadingPoint {
             uv: hit.uv,
             prim: hit.prim,
             bary: hit.bary,
-            dpdu: Vec3::ZERO,
-            dpdv: Vec3::ZERO,
+            dpdu,
+            dpdv,
             ng: hit.ng,
             frame,
         }
@@ -433,24 +475,40 @@ impl Scene {
     }
 }
 
-/// Mitsuba's shading frame on a disk or cylinder: the normal with its tangent along ∂p/∂u
-/// (`fallback` where that vanishes, at a disk's centre).
-fn analytic_frame(
-    a: &Analytic,
-    hit: &SurfaceHit,
-    fallback: crate::geometry::Frame,
-) -> crate::geometry::Frame {
-    let n = hit.ns;
-    let dpdu = a.surface(hit.p.as_dvec3()).dpdu;
+/// Mitsuba's shading frame (`initialize_sh_frame`): the normal with its tangent along ∂p/∂u
+/// (any tangent where that vanishes or is along the normal).
+fn tangent_frame(n: Vec3, dpdu: Vec3) -> Frame {
     let s = (dpdu - n * n.dot(dpdu)).normalize_or_zero();
     if s == Vec3::ZERO {
-        return fallback;
+        return Frame::from_normal(n);
     }
-    crate::geometry::Frame {
+    Frame {
         s,
         t: n.cross(s),
         n,
     }
+}
+
+/// ∂p/∂u and ∂p/∂v of a mesh's triangle `prim` (in the mesh's space), as Mitsuba's
+/// `compute_surface_interaction`; `None` where its UVs are degenerate (Mitsuba then takes a
+/// tangent pair about the face normal).
+fn mesh_differentials(mesh: &Mesh, prim: u32) -> Option<(Vec3, Vec3)> {
+    let [p0, p1, p2] = mesh.tris.triangle(prim);
+    let (dp0, dp1) = (p1 - p0, p2 - p0);
+    let Some(uvs) = &mesh.uvs else {
+        return Some((dp0, dp1));
+    };
+    let idx = mesh.tris.indices()[prim as usize];
+    let [t0, t1, t2] = idx.map(|i| uvs[i as usize]);
+    let (duv0, duv1) = (t1 - t0, t2 - t0);
+    let det = duv0.x * duv1.y - duv0.y * duv1.x;
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    Some((
+        (dp0 * duv1.y - dp1 * duv0.y) / det,
+        (dp1 * duv0.x - dp0 * duv1.x) / det,
+    ))
 }
 
 /// Prepares the calling thread for ray queries (Embree asks for flush-to-zero and
@@ -503,4 +561,32 @@ fn mesh_shading(mesh: &Mesh, hit: &embree::Hit, ng: Vec3) -> (Vec3, Vec2) {
         None => Vec2::new(u, v),
     };
     (ns, uv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Moving along ∂p/∂u (∂p/∂v) by ε moves the texture coordinates by (ε, 0) ((0, ε)),
+    /// for both parameterisations, away from the seam and the poles.
+    #[test]
+    fn sphere_differentials_are_the_derivatives_of_the_uv_map() {
+        let turn = glam::Mat3::from_euler(glam::EulerRot::XYZ, 0.3, -0.7, 1.1);
+        for param in [SphereUv::Luz, SphereUv::Mitsuba(turn)] {
+            for n in [
+                Vec3::new(0.3, 0.5, -0.8),
+                Vec3::new(-0.6, -0.2, 0.4),
+                Vec3::new(0.1, 0.9, 0.2),
+            ] {
+                let (n, r, eps) = (n.normalize(), 0.7, 1e-3);
+                let (du, dv) = param.differentials(n, r);
+                let uv = param.uv(n);
+                let moved = |d: Vec3| param.uv((n * r + d * eps).normalize()) - uv;
+                let (a, b) = (moved(du) / eps, moved(dv) / eps);
+                assert!((a - Vec2::X).length() < 1e-2, "{param:?} {n}: {a}");
+                assert!((b - Vec2::Y).length() < 1e-2, "{param:?} {n}: {b}");
+                assert!(du.dot(n).abs() < 1e-5 && dv.dot(n).abs() < 1e-5);
+            }
+        }
+    }
 }

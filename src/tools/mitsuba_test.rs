@@ -243,6 +243,9 @@ pub fn plant_name(p: Plant) -> String {
         Plant::BlendSwap => "blendbsdf's two BSDFs swapped".into(),
         Plant::GroupTransformIgnored => "shapegroup shapes' to_world ignored".into(),
         Plant::NormalsNotComputed => "vertex normals not computed".into(),
+        Plant::NormalMapGreenFlip => "normal map constants' green channel inverted".into(),
+        Plant::NormalMapSrgb => "normal map bitmaps decoded from sRGB".into(),
+        Plant::BumpScaleNegated => "bump map scale negated".into(),
     }
 }
 
@@ -276,6 +279,9 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_bsdf_blendbsdf_path", Plant::BlendSwap),
         ("test_shape_instance_path", Plant::GroupTransformIgnored),
         ("test_shape_ply_normals_path", Plant::NormalsNotComputed),
+        ("test_bsdf_normalmap_path", Plant::NormalMapGreenFlip),
+        ("test_bsdf_normalmap_path", Plant::NormalMapSrgb),
+        ("test_bsdf_bumpmap_path", Plant::BumpScaleNegated),
     ]
 }
 
