@@ -736,3 +736,43 @@ fn ptracer_is_rendered_by_the_path_tracer_with_a_warning() {
     assert!(e.contains("ptracer") && e.contains("hide_emitters"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Mitsuba's `obj.cpp` reads an OBJ as one mesh whatever its groups, so a vertex two groups
+/// share gets one computed normal from the faces of both. A bent strip of two groups meeting
+/// at a right angle: Mitsuba 3.9.1 (`mi.traverse(mi.load_dict({'type': 'obj', …}))`) gives the
+/// shared edge (0.70710677, 0, 0.70710677) and the others +z or +x, as each group alone would.
+#[test]
+fn obj_groups_share_their_vertices_and_computed_normals_as_in_mitsuba() {
+    const BENT: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 1 0 -1\nv 1 1 -1\n\
+                        o a\ng a\nf 1 2 3 4\no b\ng b\nusemtl nothing\nf 2 5 6 3\n";
+    let body = r#"<shape type="obj"><string name="filename" value="bent.obj"/></shape>"#;
+    let dir = scratch(
+        "obj-groups",
+        &[("scene.xml", &scene_with(body)), ("bent.obj", BENT)],
+    );
+    let scene = load(&dir).unwrap();
+    let meshes: Vec<_> = scene
+        .shapes
+        .iter()
+        .filter_map(|s| match &s.geom {
+            luz::scene::ShapeGeom::Mesh(m) => Some(m),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(meshes.len(), 1, "one mesh for the whole file");
+    let m = meshes[0];
+    let normals = m.normals.as_ref().expect("computed normals");
+    for (p, n) in m.tris.positions().iter().zip(normals) {
+        let shared = p[0] == 1.0 && p[2] == 0.0;
+        let want = match (shared, p[2] == 0.0) {
+            (true, _) => glam::Vec3::new(0.70710677, 0.0, 0.70710677),
+            (false, true) => glam::Vec3::Z,
+            (false, false) => glam::Vec3::X,
+        };
+        assert!(
+            (*n - want).length() < 1e-6,
+            "{p:?}: {n} vs Mitsuba's {want}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -258,6 +258,26 @@ type = "blend"
     }
 }
 
+/// `single_mesh` reads an OBJ as one mesh, which has one material: it needs `mtl = false`.
+#[test]
+fn obj_single_mesh_needs_the_mtl_ignored() {
+    let dir = common::scenes::temp_dir("obj-single");
+    std::fs::write(dir.join("t.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let text = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n\
+                [[shapes]]\ntype = \"obj\"\nfile = \"t.obj\"\nsingle_mesh = true\n";
+    std::fs::write(dir.join("s.toml"), text).unwrap();
+    let err = luz::scene::Scene::load(&dir.join("s.toml"), &Default::default())
+        .err()
+        .expect("accepted single_mesh with the MTL read");
+    assert!(
+        format!("{err:#}").contains("`single_mesh` needs `mtl = false`"),
+        "{err:#}"
+    );
+    let ok = text.replace("single_mesh = true", "single_mesh = true\nmtl = false");
+    std::fs::write(dir.join("s.toml"), ok).unwrap();
+    luz::scene::Scene::load(&dir.join("s.toml"), &Default::default()).unwrap();
+}
+
 /// Writes `text` as a scene into a temp folder and checks that loading it fails with an error
 /// whose chain contains `want`.
 fn assert_refused(name: &str, text: &str, want: &str) {

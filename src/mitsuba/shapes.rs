@@ -93,6 +93,8 @@ impl Cx<'_> {
                 // Mitsuba 3.9.1 computes vertex normals for a mesh without them
                 // (`mesh.cpp`: `from_packed` → `compute_normals`).
                 compute_normals: !face_normals && self.plant != Plant::NormalsNotComputed,
+                // Mitsuba's obj.cpp reads the file as one mesh, whatever its groups.
+                single_mesh: true,
                 flip_normals,
             }),
             (_, Some(file)) => ShapeDesc::Ply(shapes::ply::Desc {

@@ -84,16 +84,20 @@ pub fn load_obj(
     m: &Mat4,
     with_mtl: bool,
     emission_from_ka: bool,
+    single_mesh: bool,
     cx: &LoadCtx,
 ) -> Result<ObjFile> {
     if !path.exists() {
         bail!("file not found");
     }
-    let (text, models, mtl) = read_obj(path, cx)?;
+    let (text, models, mtl) = read_obj(path, single_mesh, cx)?;
     for mat in &mtl {
         check_mtl(mat, emission_from_ka)?;
     }
-    check_usemtl(&text, &mtl)?;
+    // Mitsuba's reading ignores `usemtl`: a name its MTL files lack is no error there.
+    if !single_mesh {
+        check_usemtl(&text, &mtl)?;
+    }
     let mut materials = Vec::new();
     if with_mtl {
         let dir = path.parent().unwrap_or(Path::new("."));
@@ -188,11 +192,35 @@ pub fn load_obj(
     })
 }
 
+/// `text` with its `o`, `g` and `usemtl` lines blanked (line numbers kept for tobj's errors).
+fn without_groups(text: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(text.len());
+    for line in text.split_inclusive(|&b| b == b'\n') {
+        let first = line
+            .split(|b| b.is_ascii_whitespace())
+            .find(|w| !w.is_empty());
+        if matches!(first, Some(b"o" | b"g" | b"usemtl")) {
+            out.push(b'\n');
+        } else {
+            out.extend_from_slice(line);
+        }
+    }
+    out
+}
+
 /// The OBJ's text, its objects and its MTL materials, each file read with a bound and
 /// recorded in `cx` as tobj opens it. Every MTL failure is an error (tobj reports one only
 /// when no other MTL loaded), even where the materials are overridden (an instance's mesh):
 /// the file set is broken, and its emission may be read.
-fn read_obj(path: &Path, cx: &LoadCtx) -> Result<(Vec<u8>, Vec<tobj::Model>, Vec<tobj::Material>)> {
+///
+/// With `single_mesh` the file is read as one object, as Mitsuba reads it: its `o`, `g` and
+/// `usemtl` lines are skipped, so that a vertex shared by two groups is one vertex (one
+/// computed normal), keyed by its (position, uv, normal) indices as Mitsuba's `obj.cpp` does.
+fn read_obj(
+    path: &Path,
+    single_mesh: bool,
+    cx: &LoadCtx,
+) -> Result<(Vec<u8>, Vec<tobj::Model>, Vec<tobj::Material>)> {
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -202,7 +230,12 @@ fn read_obj(path: &Path, cx: &LoadCtx) -> Result<(Vec<u8>, Vec<tobj::Model>, Vec
     let text = crate::limits::read_text_bounded(path, limit)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mtl_errors = std::cell::RefCell::new(Vec::new());
-    let (models, mtl) = tobj::load_obj_buf(&mut text.as_slice(), &opts, |p| {
+    let read = if single_mesh {
+        without_groups(&text)
+    } else {
+        text.clone()
+    };
+    let (models, mtl) = tobj::load_obj_buf(&mut read.as_slice(), &opts, |p| {
         let full = dir.join(p);
         cx.record(&full);
         match crate::limits::read_text_bounded(&full, limit) {
@@ -296,7 +329,15 @@ mod tests {
         std::fs::write(dir.join("m.obj"), obj).unwrap();
         for from_ka in [false, true] {
             let cx = LoadCtx::new(Mat4::IDENTITY, &dir, &[]);
-            let file = load_obj(&dir.join("m.obj"), &Mat4::IDENTITY, true, from_ka, &cx).unwrap();
+            let file = load_obj(
+                &dir.join("m.obj"),
+                &Mat4::IDENTITY,
+                true,
+                from_ka,
+                false,
+                &cx,
+            )
+            .unwrap();
             assert_eq!(cx.files(), [dir.join("m.mtl")], "the MTL is recorded");
             let (objs, materials) = (&file.objects, &file.materials);
             assert_eq!(objs.len(), 5);

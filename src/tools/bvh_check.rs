@@ -562,7 +562,7 @@ pub fn load_input(path: &Path) -> Result<CheckInput> {
         Ok((p, i, scene.camera.clone()))
     } else {
         let cx = crate::scene::LoadCtx::new(glam::Mat4::IDENTITY, Path::new("."), &[]);
-        let meshes = crate::scene::load_mesh_file(path, &glam::Mat4::IDENTITY, &cx)?;
+        let meshes = crate::scene::load_mesh_file(path, &glam::Mat4::IDENTITY, false, &cx)?;
         let mut pos = Vec::new();
         let mut idx = Vec::new();
         for m in &meshes {

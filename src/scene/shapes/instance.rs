@@ -72,6 +72,9 @@ pub struct MeshDesc {
     /// As on `obj` and `ply` shapes: Mitsuba's vertex normals where the file has none.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub compute_normals: bool,
+    /// As on `obj` shapes: the whole OBJ as one mesh.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub single_mesh: bool,
 }
 
 impl MeshDesc {
@@ -79,7 +82,8 @@ impl MeshDesc {
     pub fn load(&self, name: &str, cx: &LoadCtx) -> Result<Vec<Mesh>> {
         transform::check(&self.transform, &format!("meshes.{name}.transform"))?;
         let path = cx.open(&self.file);
-        let meshes = load_mesh_file(&path, &transform::compose(&self.transform), cx)
+        let m = transform::compose(&self.transform);
+        let meshes = load_mesh_file(&path, &m, self.single_mesh, cx)
             .with_context(|| format!("mesh `{name}`: file {}", path.display()))?;
         meshes
             .into_iter()
@@ -97,13 +101,14 @@ impl MeshDesc {
 }
 
 /// Loads a mesh file by extension: `.ply` / `.ply.gz` as one mesh, `.obj` as one mesh per
-/// object (MTL materials ignored: an instance's `material` applies).
-pub fn load_mesh_file(path: &Path, m: &Mat4, cx: &LoadCtx) -> Result<Vec<Mesh>> {
+/// object, or as one mesh with `single_mesh` (MTL materials ignored: an instance's
+/// `material` applies).
+pub fn load_mesh_file(path: &Path, m: &Mat4, single_mesh: bool, cx: &LoadCtx) -> Result<Vec<Mesh>> {
     let name = path.to_string_lossy().to_ascii_lowercase();
     if name.ends_with(".ply") || name.ends_with(".ply.gz") {
         Ok(vec![super::ply::load_ply(path, m)?])
     } else if name.ends_with(".obj") {
-        let objs = load_obj(path, m, false, false, cx)?;
+        let objs = load_obj(path, m, false, false, single_mesh, cx)?;
         Ok(objs.objects.into_iter().map(|o| o.mesh).collect())
     } else {
         bail!("unknown mesh format (expected .ply, .ply.gz or .obj)")

@@ -6,9 +6,10 @@
 //! `transform`, `emitter` (an area light, `src/lights/area.rs`), and for Mitsuba's `obj`:
 //! `mtl = false` (ignore the MTL file's materials and emission, as Mitsuba does; `material`
 //! absent then means the default grey), `flip_tex_coords` (v ← 1 − v, Mitsuba's default for
-//! OBJ) and `face_normals` (drop the shading normals).
+//! OBJ), `face_normals` (drop the shading normals), `compute_normals` and `single_mesh` (the
+//! whole file as one mesh).
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 
 use super::{BuildShape, Built, Geom, MaterialRef, Part, plan_mesh};
 use crate::lights::area::EmitterDesc;
@@ -38,6 +39,11 @@ shape_desc! {
         /// the XML import sets it, as Mitsuba always smooths such meshes. Default false: flat.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         pub compute_normals: bool,
+        /// Read the whole file as one mesh, ignoring its `o`, `g` and `usemtl` lines (as
+        /// Mitsuba does: a vertex that two groups share has one computed normal). Needs
+        /// `mtl = false`. Default false: one mesh per object.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        pub single_mesh: bool,
     }
 }
 
@@ -53,9 +59,19 @@ impl BuildShape for Desc {
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
         let m = super::placement(cx, &self.transform, what)?;
         let path = cx.open(&self.file);
+        if self.single_mesh && self.mtl {
+            bail!("{what}: `single_mesh` needs `mtl = false` (one mesh has one material)");
+        }
         let with_mtl = self.mtl && self.material.is_none();
-        let loaded = load_obj(&path, &m, with_mtl, self.emission_from_ka, cx)
-            .with_context(|| format!("{what}: OBJ file {}", path.display()))?;
+        let loaded = load_obj(
+            &path,
+            &m,
+            with_mtl,
+            self.emission_from_ka,
+            self.single_mesh,
+            cx,
+        )
+        .with_context(|| format!("{what}: OBJ file {}", path.display()))?;
         let mut parts = Vec::new();
         for ObjObject {
             name,
