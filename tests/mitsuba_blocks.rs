@@ -1,7 +1,6 @@
 //! Scenes of `tests/mitsuba_cameras/` that Mitsuba's z-test cannot judge, against Mitsuba 3.9.1
 //! by 4 × 4 block means with luz's own error: the pixel filters (FIS, whose variance is not
-//! splatting's) and the sphere, disk and cylinder lights (whose variance, with luz's selection
-//! by power, is not Mitsuba's with its uniform selection). 12 seeds of 256 spp per scene, Student-t with 11
+//! splatting's). 12 seeds of 256 spp per scene, Student-t with 11
 //! degrees of freedom, Šidák α = 1e-3 over the 144 blocks and channels of each scene. Every
 //! planted defect (a text edit of the scene) must fail. References:
 //! `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras` (skipped when absent).
@@ -85,16 +84,10 @@ fn box_filter(text: &str) -> String {
     format!("{}<rfilter type=\"box\"/>{}", &text[..a], &text[b..])
 }
 
-/// The scene's light (sphere, disk or cylinder) 10 % brighter.
-fn brighter_light(text: &str) -> String {
-    assert!(text.contains("value=\"12, 10, 8\""));
-    text.replace("value=\"12, 10, 8\"", "value=\"13.2, 11, 8.8\"")
-}
-
 type Edit = fn(&str) -> String;
 
 /// Each scene (file stem, reference name) and its planted defects.
-const CASES: [(&str, &str, Option<Edit>); 7] = [
+const CASES: [(&str, &str, Option<Edit>); 4] = [
     ("test_rfilter_tent_splat", "test_rfilter_tent", None),
     (
         "test_rfilter_gaussian_splat",
@@ -107,28 +100,14 @@ const CASES: [(&str, &str, Option<Edit>); 7] = [
         "test_rfilter_lanczos",
         Some(box_filter),
     ),
-    (
-        "test_shape_sphere_emitter_blocks",
-        "test_shape_sphere_emitter",
-        Some(brighter_light),
-    ),
-    (
-        "test_shape_disk_emitter_blocks",
-        "test_shape_disk_emitter",
-        Some(brighter_light),
-    ),
-    (
-        "test_shape_cylinder_emitter_blocks",
-        "test_shape_cylinder_emitter",
-        Some(brighter_light),
-    ),
 ];
 
-/// Measured: tent, gaussian, mitchell, lanczos and the sphere light match (min p 6e-3 to
-/// 2.5e-2 against α = 7e-6); each planted defect gives p = 0. Mitsuba's z-test on the same
-/// scenes: luz's z has a standard deviation of 1.17 on the tent and gaussian scenes (1.00 on
-/// box-filtered ones), and the sphere light's pixels reach z = 5.8 at 2604 spp and 6.1 at
-/// 20832 spp, at other pixels and of either sign: variance, not bias.
+/// Measured: tent, gaussian, mitchell and lanczos match (min p 6e-3 to 2.5e-2 against
+/// α = 7e-6); each planted defect gives p = 0. Mitsuba's z-test on the same scenes: luz's z
+/// has a standard deviation of 1.17 on the tent and gaussian scenes (1.00 on box-filtered
+/// ones): FIS and splatting agree in expectation, not in per-sample variance. (The sphere,
+/// disk and cylinder lights were judged here until light selection gave small lights beside
+/// the sky their share; they now pass the z-test, `tests/mitsuba_cameras.rs`.)
 #[test]
 fn scenes_match_mitsuba_by_block_means() {
     let root =

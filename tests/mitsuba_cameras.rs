@@ -1,9 +1,8 @@
 //! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
 //! perspective with a principal point; ply, serialized, rectangle, sphere, cube, disk and
-//! cylinder shapes,
-//! flip_normals, an hdrfilm crop; the thindielectric, blendbsdf, normalmap and bumpmap BSDFs;
-//! spot and projector lights; instances; every parameter off its default; the pixel-filter scenes
-//! `*_splat.xml` and the sphere, disk and cylinder lights `*_blocks.xml` are judged in
+//! cylinder shapes and their area lights; flip_normals, an hdrfilm crop; the thindielectric,
+//! blendbsdf, normalmap and bumpmap BSDFs; spot and projector lights; instances; every
+//! parameter off its default; the pixel-filter scenes `*_splat.xml` are judged in
 //! `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1
 //! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
@@ -27,13 +26,13 @@ const SCENES: [&str; 27] = [
     "test_shape_ply_path",
     "test_shape_rectangle_path",
     "test_shape_sphere_path",
-    "test_shape_sphere_emitter_blocks",
+    "test_shape_sphere_emitter_path",
     "test_shape_cube_path",
     "test_shape_disk_path",
     "test_shape_cylinder_path",
     "test_shape_serialized_path",
-    "test_shape_disk_emitter_blocks",
-    "test_shape_cylinder_emitter_blocks",
+    "test_shape_disk_emitter_path",
+    "test_shape_cylinder_emitter_path",
     "test_shape_flip_normals_path",
     "test_film_crop_path",
     "test_bsdf_thindielectric_path",

@@ -93,6 +93,8 @@ pub enum Plant {
     NormalMapGreenFlip,
     /// Every normal map's bitmaps decoded from sRGB (`raw` negated).
     NormalMapSrgb,
+    /// Every shape's `area` emitter times this factor.
+    AreaRadianceScale(f32),
     /// Every bump map's `scale` negated (the relief inverted).
     BumpScaleNegated,
 }

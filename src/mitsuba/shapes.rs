@@ -313,7 +313,10 @@ impl Cx<'_> {
         e.finish()?;
         Ok(Some(EmitterDesc {
             emission: ColorDesc::Rgb(radiance),
-            emission_scale: 1.0,
+            emission_scale: match self.plant {
+                Plant::AreaRadianceScale(s) => s,
+                _ => 1.0,
+            },
             two_sided: false,
             name: None,
             sampling: None,

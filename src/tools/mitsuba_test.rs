@@ -246,6 +246,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::NormalMapGreenFlip => "normal map constants' green channel inverted".into(),
         Plant::NormalMapSrgb => "normal map bitmaps decoded from sRGB".into(),
         Plant::BumpScaleNegated => "bump map scale negated".into(),
+        Plant::AreaRadianceScale(s) => format!("area emitters × {s}"),
     }
 }
 
@@ -282,6 +283,18 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_bsdf_normalmap_path", Plant::NormalMapGreenFlip),
         ("test_bsdf_normalmap_path", Plant::NormalMapSrgb),
         ("test_bsdf_bumpmap_path", Plant::BumpScaleNegated),
+        (
+            "test_shape_sphere_emitter_path",
+            Plant::AreaRadianceScale(1.1),
+        ),
+        (
+            "test_shape_disk_emitter_path",
+            Plant::AreaRadianceScale(1.1),
+        ),
+        (
+            "test_shape_cylinder_emitter_path",
+            Plant::AreaRadianceScale(1.1),
+        ),
     ]
 }
 
