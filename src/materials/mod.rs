@@ -173,17 +173,63 @@ impl Texture {
     }
 }
 
-/// Where a colour comes from in the scene file: an RGB triple, an image file on the shape's
-/// UVs (`{ texture = "file" }`, relative to the scene file), or one of Mitsuba's textures on
-/// Mitsuba's UVs (`{ bitmap = "file", … }`, `{ checkerboard = [c0, c1], … }`, see
-/// [`textures`]).
-#[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
+/// Where a colour comes from in the scene file: an RGB triple (or one number, a grey), an
+/// image file on the shape's UVs (`{ texture = "file" }`, relative to the scene file), or
+/// one of Mitsuba's textures on Mitsuba's UVs (`{ bitmap = "file", … }`,
+/// `{ checkerboard = [c0, c1], … }`, see [`textures`]).
+#[derive(Debug, PartialEq, Serialize, Clone)]
 #[serde(untagged)]
 pub enum ColorDesc {
     Rgb([f32; 3]),
     Texture { texture: String },
     Bitmap(textures::BitmapDesc),
     Checkerboard(textures::CheckerboardDesc),
+}
+
+/// The forms a colour value is written in: a number is a grey.
+const COLOR_FORMS: &str = "a number, [r, g, b], { texture = \"file\" }, { bitmap = \"file\", … } or { checkerboard = [c0, c1], … }";
+
+impl<'de> Deserialize<'de> for ColorDesc {
+    /// By the value's shape, so that a mistake is named with the accepted forms (serde's
+    /// untagged enums say only that no variant matched).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error;
+        let v = toml::Value::deserialize(d)?;
+        let number = |v: &toml::Value| match v {
+            toml::Value::Float(f) => Some(*f as f32),
+            toml::Value::Integer(i) => Some(*i as f32),
+            _ => None,
+        };
+        let table_key = |k: &str| v.as_table().is_some_and(|t| t.contains_key(k));
+        let parsed = if let Some(g) = number(&v) {
+            Ok(ColorDesc::Rgb([g; 3]))
+        } else if let Some(a) = v.as_array() {
+            match a.iter().map(number).collect::<Option<Vec<f32>>>() {
+                Some(c) if c.len() == 3 => Ok(ColorDesc::Rgb([c[0], c[1], c[2]])),
+                _ => Err(format!("an RGB colour is 3 numbers, got {v}")),
+            }
+        } else if table_key("texture") {
+            #[derive(Deserialize)]
+            #[serde(deny_unknown_fields)]
+            struct File {
+                texture: String,
+            }
+            File::deserialize(v.clone())
+                .map(|f| ColorDesc::Texture { texture: f.texture })
+                .map_err(|e| e.to_string())
+        } else if table_key("bitmap") {
+            textures::BitmapDesc::deserialize(v.clone())
+                .map(ColorDesc::Bitmap)
+                .map_err(|e| e.to_string())
+        } else if table_key("checkerboard") {
+            textures::CheckerboardDesc::deserialize(v.clone())
+                .map(ColorDesc::Checkerboard)
+                .map_err(|e| e.to_string())
+        } else {
+            Err(format!("expected a colour ({COLOR_FORMS}), got {v}"))
+        };
+        parsed.map_err(D::Error::custom)
+    }
 }
 
 impl ColorDesc {
@@ -656,6 +702,15 @@ material = { type = "diffuse" }
     }
 
     #[test]
+    fn a_colour_may_be_one_number_a_grey() {
+        let ms = materials_of("[materials.m]\ntype = \"diffuse\"\nreflectance = 0.25\n").unwrap();
+        match &ms[0].1 {
+            Material::Diffuse(d) => assert_eq!(d.reflectance.mean(), Rgb::splat(0.25)),
+            m => panic!("{m:?}"),
+        }
+    }
+
+    #[test]
     fn bad_material_parameters_are_errors() {
         for (toml, what) in [
             (
@@ -674,6 +729,18 @@ material = { type = "diffuse" }
             ("type = \"plastic\"\nroughness = -1", "must be ≥ 0"),
             ("type = \"dielectric\"\nior = 0", "must be positive"),
             ("type = \"dielectric\"\nroughness = 0.1", "unknown field"),
+            (
+                "type = \"diffuse\"\nreflectance = { bitmp = \"x.png\" }",
+                "expected a colour (a number, [r, g, b]",
+            ),
+            (
+                "type = \"diffuse\"\nreflectance = [1, 0.5]",
+                "an RGB colour is 3 numbers",
+            ),
+            (
+                "type = \"diffuse\"\nreflectance = { bitmap = \"x.png\", fliter = \"nearest\" }",
+                "unknown field `fliter`",
+            ),
         ] {
             let err = materials_of(&format!("[materials.m]\n{toml}\n"))
                 .err()
