@@ -15,7 +15,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 25] = [
+const SCENES: [&str; 26] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -41,6 +41,7 @@ const SCENES: [&str; 25] = [
     "test_bsdf_blendbsdf_path",
     "test_shape_instance_path",
     "test_shape_ply_normals_path",
+    "test_texture_mesh_attribute_path",
 ];
 
 fn here() -> PathBuf {

@@ -152,6 +152,13 @@ impl EmitterDesc {
             ColorDesc::Bitmap(_) | ColorDesc::Checkerboard(_) => {
                 bail!("{what}: emission takes an RGB triple or `{{ texture = \"file\" }}`")
             }
+            ColorDesc::MeshAttribute(a) => bail!(
+                "{what}: field `emitter.emission` is {{ mesh_attribute = \"{}\" }}: an area \
+                 light's emission takes an RGB triple or `{{ texture = \"file\" }}`, not a mesh \
+                 attribute (its power integrates the emission over the mesh, which luz does \
+                 not do for mesh attributes)",
+                a.mesh_attribute
+            ),
         };
         let light = AreaLight::new(
             tris.clone(),

@@ -61,7 +61,7 @@ impl BuildMaterial for Desc {
         }
         let [first, second]: [Material; 2] = built.try_into().expect("two materials");
         Ok(Material::Blend(Box::new(Blend {
-            weight: self.weight.reflectance("weight", cx)?,
+            weight: cx.scalar_lookups(|| self.weight.reflectance("weight", cx))?,
             first,
             second,
         })))

@@ -47,7 +47,7 @@ impl BuildMaterial for Desc {
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
         Ok(Material::Mask(Box::new(Mask {
-            opacity: self.opacity.reflectance("opacity", cx)?,
+            opacity: cx.scalar_lookups(|| self.opacity.reflectance("opacity", cx))?,
             nested: self.material.desc().build(cx).context("in `material`")?,
         })))
     }

@@ -25,6 +25,7 @@
 //! | `twosided` | [`twosided`] |
 //! | `mask` | [`mask`] |
 //! | textures `bitmap`, `checkerboard` | [`textures`] |
+//! | texture `mesh_attribute` | [`mesh_attribute`] |
 
 pub mod blend;
 pub mod conductor;
@@ -32,6 +33,7 @@ pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
 pub mod mask;
+pub mod mesh_attribute;
 pub mod mi_microfacet;
 pub mod microfacet;
 pub mod plastic;
@@ -84,6 +86,8 @@ pub enum Texture {
     Bitmap(Arc<Bitmap>),
     /// Mitsuba's `checkerboard`.
     Checkerboard(Arc<Checkerboard>),
+    /// Mitsuba's `mesh_attribute`: read at a shading point only ([`Texture::eval_at`]).
+    MeshAttribute(Arc<mesh_attribute::AttributeTexture>),
     /// The same image held in memory, after bad texels were cleaned (Rust bilinear, same
     /// convention as `Image`): OpenImageIO's filter would spread a bad texel to its neighbours.
     InMemory {
@@ -107,6 +111,7 @@ impl Texture {
                 if *srgb { c.map(srgb_to_linear) } else { c }
             }
             Texture::Checkerboard(c) => c.eval(uv),
+            Texture::MeshAttribute(a) => a.eval(&ShadingPoint::at(uv)),
         }
     }
 
@@ -122,13 +127,21 @@ impl Texture {
     /// The colour at a shading point (what materials read).
     #[inline]
     pub fn eval_at(&self, sp: &ShadingPoint) -> Rgb {
-        self.eval(sp.uv)
+        match self {
+            Texture::MeshAttribute(a) => a.eval(sp),
+            Texture::Checkerboard(c) => c.eval_at(sp),
+            _ => self.eval(sp.uv),
+        }
     }
 
     /// The scalar value at a shading point (what materials read).
     #[inline]
     pub fn eval_1_at(&self, sp: &ShadingPoint) -> f32 {
-        self.eval_1(sp.uv)
+        match self {
+            Texture::MeshAttribute(a) => a.eval_1(sp),
+            Texture::Checkerboard(c) => c.eval_1_at(sp),
+            _ => self.eval_1(sp.uv),
+        }
     }
 
     /// The mean colour over the texture (for lobe sampling weights); image textures (served by
@@ -139,6 +152,19 @@ impl Texture {
             Texture::Image { .. } | Texture::InMemory { .. } => self.eval(Vec2::splat(0.5)),
             Texture::Bitmap(b) => b.mean(),
             Texture::Checkerboard(c) => c.mean(),
+            // Mitsuba's has none (its `mean()` throws): the plastics that need one refuse it.
+            Texture::MeshAttribute(_) => Rgb::ZERO,
+        }
+    }
+
+    /// Whether the texture (or one nested in it) is a `mesh_attribute`, which has no mean.
+    pub fn reads_mesh_attributes(&self) -> bool {
+        match self {
+            Texture::MeshAttribute(_) => true,
+            Texture::Checkerboard(c) => {
+                c.color0.reads_mesh_attributes() || c.color1.reads_mesh_attributes()
+            }
+            _ => false,
         }
     }
 
@@ -149,7 +175,7 @@ impl Texture {
             Texture::Image { image, .. } => (image.width(), image.height()),
             Texture::Bitmap(b) => (b.image.width, b.image.height),
             Texture::InMemory { image, .. } => (image.width, image.height),
-            Texture::Constant(_) | Texture::Checkerboard(_) => (1, 1),
+            Texture::Constant(_) | Texture::Checkerboard(_) | Texture::MeshAttribute(_) => (1, 1),
         }
     }
 
@@ -163,6 +189,7 @@ impl Texture {
             }
             (Texture::Bitmap(a), Texture::Bitmap(b)) => Arc::ptr_eq(a, b),
             (Texture::Checkerboard(a), Texture::Checkerboard(b)) => Arc::ptr_eq(a, b),
+            (Texture::MeshAttribute(a), Texture::MeshAttribute(b)) => Arc::ptr_eq(a, b),
             _ => false,
         }
     }
@@ -171,7 +198,8 @@ impl Texture {
 /// Where a colour comes from in the scene file: an RGB triple, an image file on the shape's
 /// UVs (`{ texture = "file" }`, relative to the scene file), or one of Mitsuba's textures on
 /// Mitsuba's UVs (`{ bitmap = "file", … }`, `{ checkerboard = [c0, c1], … }`, see
-/// [`textures`]).
+/// [`textures`]), or a mesh attribute (`{ mesh_attribute = "vertex_color", scale = 1 }`, see
+/// [`mesh_attribute`]).
 #[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]
 #[serde(untagged)]
 pub enum ColorDesc {
@@ -179,13 +207,14 @@ pub enum ColorDesc {
     Texture { texture: String },
     Bitmap(textures::BitmapDesc),
     Checkerboard(textures::CheckerboardDesc),
+    MeshAttribute(mesh_attribute::MeshAttributeDesc),
 }
 
 impl ColorDesc {
     /// The image files it names.
     pub fn images(&self) -> Vec<&str> {
         match self {
-            ColorDesc::Rgb(_) => Vec::new(),
+            ColorDesc::Rgb(_) | ColorDesc::MeshAttribute(_) => Vec::new(),
             ColorDesc::Texture { texture } => vec![texture],
             ColorDesc::Bitmap(b) => vec![&b.bitmap],
             ColorDesc::Checkerboard(c) => {
@@ -206,14 +235,24 @@ impl ColorDesc {
 
     /// The texture of a value that is not a reflectance (a microfacet α, a checkerboard's
     /// colours, which may be either): an RGB triple as written (the caller checks it), an
-    /// image as [`image_texture`] reads it.
+    /// image as [`image_texture`] reads it. (A value read by a scalar lookup is built by
+    /// [`ColorDesc::scalar_texture`].)
     pub fn texture(&self, cx: &LoadCtx) -> Result<Texture> {
         match self {
             ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
             ColorDesc::Texture { texture } => image_texture(cx, &cx.resolve(texture)),
             ColorDesc::Bitmap(b) => b.texture(cx),
             ColorDesc::Checkerboard(c) => c.texture(cx),
+            ColorDesc::MeshAttribute(a) => a.texture(cx),
         }
+    }
+}
+
+impl ColorDesc {
+    /// [`ColorDesc::texture`] for a value read by scalar lookups (`eval_1`: a roughness, an
+    /// opacity, a blend weight), so that the mesh attributes it reads are checked as scalars.
+    pub fn scalar_texture(&self, cx: &LoadCtx) -> Result<Texture> {
+        cx.scalar_lookups(|| self.texture(cx))
     }
 }
 

@@ -88,7 +88,7 @@ impl RoughnessDesc {
                     check_roughness(name, *v)?;
                 }
             }
-            c.texture(cx)
+            c.scalar_texture(cx)
         };
         let (alpha_u, alpha_v) = match (&self.alpha, &self.alpha_u, &self.alpha_v) {
             (Some(a), None, None) => {

@@ -80,11 +80,16 @@ impl BuildMaterial for Desc {
         Ok(Material::RoughPlastic(Box::new(RoughPlastic::new(
             kind,
             check_roughness("alpha", self.alpha)?,
-            self.diffuse_reflectance
-                .reflectance("diffuse_reflectance", cx)?,
+            super::mesh_attribute::with_mean(
+                self.diffuse_reflectance
+                    .reflectance("diffuse_reflectance", cx)?,
+                "diffuse_reflectance",
+            )?,
             self.specular_reflectance
                 .as_ref()
                 .map(|s| s.reflectance("specular_reflectance", cx))
+                .transpose()?
+                .map(|t| super::mesh_attribute::with_mean(t, "specular_reflectance"))
                 .transpose()?,
             eta,
             self.nonlinear,

@@ -7,7 +7,7 @@ use glam::{Vec2, Vec3};
 use crate::geometry::Frame;
 
 #[derive(Clone, Copy, Debug)]
-pub struct ShadingPoint {
+pub struct ShadingPoint<'a> {
     pub uv: Vec2,
     /// The hit triangle (0 for other shapes).
     pub prim: u32,
@@ -21,12 +21,15 @@ pub struct ShadingPoint {
     pub ng: Vec3,
     /// The unperturbed shading frame (world) that the material's local directions are in.
     pub frame: Frame,
+    /// The hit mesh's attributes, for `mesh_attribute` textures: filled only in scenes whose
+    /// materials read some ([`crate::scene::Scene::shading_point`]), `None` elsewhere.
+    pub attributes: Option<super::mesh_attribute::HitAttributes<'a>>,
 }
 
-impl ShadingPoint {
+impl ShadingPoint<'_> {
     /// A point known only by its texture coordinates, in the frame of its own local axes
     /// (what material tests and texture-only callers use).
-    pub const fn at(uv: Vec2) -> ShadingPoint {
+    pub const fn at(uv: Vec2) -> ShadingPoint<'static> {
         ShadingPoint {
             uv,
             prim: 0,
@@ -39,6 +42,7 @@ impl ShadingPoint {
                 t: Vec3::Y,
                 n: Vec3::Z,
             },
+            attributes: None,
         }
     }
 }

@@ -63,11 +63,16 @@ impl BuildMaterial for Desc {
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
         Ok(Material::SmoothPlastic(SmoothPlastic::new(
-            self.diffuse_reflectance
-                .reflectance("diffuse_reflectance", cx)?,
+            super::mesh_attribute::with_mean(
+                self.diffuse_reflectance
+                    .reflectance("diffuse_reflectance", cx)?,
+                "diffuse_reflectance",
+            )?,
             self.specular_reflectance
                 .as_ref()
                 .map(|s| s.reflectance("specular_reflectance", cx))
+                .transpose()?
+                .map(|t| super::mesh_attribute::with_mean(t, "specular_reflectance"))
                 .transpose()?,
             check_ior(self.ior)?,
             self.nonlinear,

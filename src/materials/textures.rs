@@ -20,6 +20,10 @@
 //! reflectance = { checkerboard = [[0.4, 0.4, 0.4], [0.2, 0.2, 0.2]], to_uv = [4, 0, 0, 0, 4, 0] }
 //! ```
 //!
+//! A colour is also read from the hit mesh's attributes, `{ mesh_attribute = "vertex_color",
+//! scale = 0.5 }` (Mitsuba's `mesh_attribute`, see [`super::mesh_attribute`]), anywhere a
+//! material reads a texture (a checkerboard's colours too).
+//!
 //! `to_uv` is a row-major 2 × 3 affine map: (u', v') = (a u + b v + c, d u + e v + f)
 //! (default identity). `filter` is `bilinear` (default) or `nearest`, `wrap` `repeat`
 //! (default), `mirror` or `clamp`; `raw` skips the sRGB decoding of 8-bit images.
@@ -233,6 +237,24 @@ impl Checkerboard {
             self.color1.eval_1(uv)
         } else {
             self.color0.eval_1(uv)
+        }
+    }
+
+    /// [`Checkerboard::eval`] at a shading point (its colours may be read there).
+    pub fn eval_at(&self, sp: &super::ShadingPoint) -> Rgb {
+        if self.first(sp.uv) {
+            self.color0.eval_at(sp)
+        } else {
+            self.color1.eval_at(sp)
+        }
+    }
+
+    /// [`Checkerboard::eval_1`] at a shading point.
+    pub fn eval_1_at(&self, sp: &super::ShadingPoint) -> f32 {
+        if self.first(sp.uv) {
+            self.color1.eval_1_at(sp)
+        } else {
+            self.color0.eval_1_at(sp)
         }
     }
 

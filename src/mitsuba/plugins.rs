@@ -33,6 +33,7 @@ use crate::lights::LightDesc;
 use crate::materials::textures::{
     BitmapDesc, CheckerboardDesc, TextureFilter, WrapMode, identity_uv,
 };
+use crate::materials::mesh_attribute::MeshAttributeDesc;
 use crate::materials::{ColorDesc, MaterialDesc};
 use crate::scene::schema::{
     CameraDesc, FilmDesc, FilterDesc, RenderDesc, SceneFile, ShapeDesc, TransformOp,
@@ -88,6 +89,9 @@ pub enum Plant {
     GroupTransformIgnored,
     /// No vertex normals computed for meshes without them (luz's flat TOML default).
     NormalsNotComputed,
+    /// Every `mesh_attribute` reads the face attribute of a vertex attribute's name and the
+    /// other way round (`vertex_color` ↔ `face_color`).
+    AttributeKindSwap,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -449,13 +453,36 @@ impl Cx<'_> {
                     to_uv: to_uv(t)?,
                 })
             }
+            "mesh_attribute" => self.mesh_attribute(t)?,
             p => bail!(
-                "{}: texture \"{p}\" is not supported (luz has bitmap, checkerboard)",
+                "{}: texture \"{p}\" is not supported (luz has bitmap, checkerboard, \
+                 mesh_attribute)",
                 t.loc
             ),
         };
         t.finish()?;
         Ok(tex)
+    }
+
+    /// Mitsuba's `mesh_attribute` (`name`, `scale`); luz's loader checks the name against
+    /// the shapes that read it.
+    fn mesh_attribute(&mut self, t: &Obj) -> Result<ColorDesc> {
+        let name = t
+            .string("name")?
+            .ok_or_else(|| anyhow!("{}: mesh_attribute needs `name`", t.loc))?;
+        let name = if self.plant == Plant::AttributeKindSwap {
+            match (name.strip_prefix("vertex_"), name.strip_prefix("face_")) {
+                (Some(rest), _) => format!("face_{rest}"),
+                (_, Some(rest)) => format!("vertex_{rest}"),
+                _ => name,
+            }
+        } else {
+            name
+        };
+        Ok(ColorDesc::MeshAttribute(MeshAttributeDesc {
+            mesh_attribute: name,
+            scale: t.float_or("scale", 1.0)? as f32,
+        }))
     }
 
     fn bitmap(&mut self, t: &Obj) -> Result<ColorDesc> {

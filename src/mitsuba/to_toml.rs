@@ -132,6 +132,9 @@ reflectance = { bitmap = "b.png", filter = "nearest", wrap = "clamp", raw = true
 [materials.mc]
 type = "mitsuba_conductor"
 roughness = { distribution = "ggx", alpha = { checkerboard = [[0.1, 0.1, 0.1], { bitmap = "a.png" }] } }
+[materials.ma]
+type = "diffuse"
+reflectance = { checkerboard = [{ mesh_attribute = "vertex_color", scale = 0.5 }, { mesh_attribute = "face_w" }] }
 [materials.rd]
 type = "mitsuba_roughdielectric"
 specular_transmittance = [0.9, 0.8, 0.7]

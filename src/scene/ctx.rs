@@ -10,7 +10,7 @@
 //! Files are opened through the context ([`LoadCtx::open`], [`LoadCtx::texture`]), which
 //! records each path in order: the scene hash covers exactly the files a load read.
 
-use std::cell::{OnceCell, RefCell};
+use std::cell::{Cell, OnceCell, RefCell};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -20,6 +20,7 @@ use glam::Mat4;
 use crate::image::{ImageF32, Texture, TextureSystem, Wrap};
 use crate::image::{bad_texel_warning, clamp_texels, texel_warning};
 use crate::lights::LightSampling;
+use crate::materials::mesh_attribute::AttributeUse;
 
 /// What a scene texture's texels may be (see [`LoadCtx::scene_texture`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,8 +49,15 @@ pub struct LoadCtx<'a> {
     /// Whether the integrator combines light and BSDF samples by MIS (`render.strategy =
     /// "mis"`): lights whose best sampler depends on it (the env map's compensated warp) read it.
     pub bsdf_mis: bool,
+    /// The mesh attributes that the scene's materials read (by name, each once): what mesh
+    /// loaders keep. Set after the materials are built.
+    pub mesh_attributes: Vec<String>,
     images: OnceCell<TextureSystem>,
     files: RefCell<Vec<PathBuf>>,
+    /// The mesh attributes read by the material being built (`None` outside a material).
+    attribute_uses: RefCell<Option<Vec<AttributeUse>>>,
+    /// Whether the value being built is read by scalar lookups.
+    scalar: Cell<bool>,
 }
 
 impl<'a> LoadCtx<'a> {
@@ -59,9 +67,49 @@ impl<'a> LoadCtx<'a> {
             base: base.to_path_buf(),
             light_sampling,
             bsdf_mis: true,
+            mesh_attributes: Vec::new(),
             images: OnceCell::new(),
             files: RefCell::new(Vec::new()),
+            attribute_uses: RefCell::new(None),
+            scalar: Cell::new(false),
         }
+    }
+
+    /// Runs `build` (a material's) and returns, with its result, the mesh attributes it read.
+    pub fn reading_attributes<T>(&self, build: impl FnOnce() -> T) -> (T, Vec<AttributeUse>) {
+        let outer = self.attribute_uses.replace(Some(Vec::new()));
+        let r = build();
+        let uses = self.attribute_uses.replace(outer).unwrap_or_default();
+        (r, uses)
+    }
+
+    /// Runs `build` (a texture's) with its mesh attributes recorded as scalar reads.
+    pub fn scalar_lookups<T>(&self, build: impl FnOnce() -> T) -> T {
+        let outer = self.scalar.replace(true);
+        let r = build();
+        self.scalar.set(outer);
+        r
+    }
+
+    /// Records that the material being built reads the mesh attribute `name`; outside a
+    /// material (a light's emission or texture) a mesh attribute is refused.
+    pub fn use_mesh_attribute(&self, name: &str) -> Result<()> {
+        let mut uses = self.attribute_uses.borrow_mut();
+        let Some(uses) = uses.as_mut() else {
+            anyhow::bail!(
+                "mesh_attribute \"{name}\": mesh attributes are read by materials only, not by \
+                 lights (an area light's emission integrates its texture over the mesh for its \
+                 power, which luz does not do for mesh attributes)"
+            );
+        };
+        let u = AttributeUse {
+            name: name.to_string(),
+            scalar: self.scalar.get(),
+        };
+        if !uses.contains(&u) {
+            uses.push(u);
+        }
+        Ok(())
     }
 
     /// `file` as written in the scene, resolved against the scene's directory.

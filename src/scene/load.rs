@@ -20,6 +20,7 @@ use crate::accel::embree::{self, BuildOptions};
 use crate::geometry::{RayOffset, Rgb};
 use crate::lights::selection::LightSelector;
 use crate::lights::{Light, LightSampling, SceneSphere};
+use crate::materials::mesh_attribute::{AttributeUse, check_uses};
 use crate::materials::{Diffuse, Material, Texture};
 use crate::settings::Strategy;
 
@@ -48,6 +49,8 @@ struct Builder<'a> {
     file: &'a SceneFile,
     materials: Vec<Material>,
     material_ids: HashMap<String, usize>,
+    /// The mesh attributes each named material reads, with its name (by index).
+    material_uses: Vec<(String, Vec<AttributeUse>)>,
     default_material: usize,
     lights: Vec<Light>,
     light_names: Vec<String>,
@@ -104,6 +107,9 @@ impl Builder<'_> {
                 MaterialRef::Named(n) => self.lookup(&n, what)?,
                 MaterialRef::Own(i) => first_own + i,
             };
+            if let Some((name, uses)) = self.material_uses.get(material) {
+                check_attributes(&geom, uses, name).context(what.to_string())?;
+            }
             self.shapes.push(Shape {
                 name: part.name,
                 geom,
@@ -156,34 +162,62 @@ impl Builder<'_> {
     }
 }
 
+/// Checks that the shape `geom` has the mesh attributes its material `name` reads (`uses`):
+/// every mesh of an instance; a sphere, disk or cylinder has none.
+fn check_attributes(geom: &ShapeGeom, uses: &[AttributeUse], name: &str) -> Result<()> {
+    if uses.is_empty() {
+        return Ok(());
+    }
+    match geom {
+        ShapeGeom::Mesh(m) => check_uses(uses, &m.attributes, name),
+        ShapeGeom::Instance(inst) => inst.meshes.iter().enumerate().try_for_each(|(i, m)| {
+            check_uses(uses, &m.attributes, name)
+                .with_context(|| format!("mesh {i} of `{}`", inst.name))
+        }),
+        ShapeGeom::Sphere(..) | ShapeGeom::Analytic(_) => bail!(
+            "material `{name}` reads the mesh attribute \"{}\", but this shape is not a mesh \
+             (mesh attributes come from PLY files)",
+            uses[0].name
+        ),
+    }
+}
+
 /// Adds a stored mesh to the load statistics; `placements` is how many times it counts in
 /// the scene's triangle total (1 for a plain shape, 0 for a named mesh counted per instance).
 fn count_mesh(stats: &mut LoadStats, m: &Mesh, placements: u64) {
     let n = m.tris.indices().len() as u64;
     stats.mesh_bytes += m.tris.bytes() as u64;
     stats.attribute_bytes += m.normals.as_ref().map_or(0, |v| v.capacity() * 12) as u64
-        + m.uvs.as_ref().map_or(0, |v| v.len() * 8) as u64;
+        + m.uvs.as_ref().map_or(0, |v| v.len() * 8) as u64
+        + m.attributes.iter().map(|a| a.data.len() as u64 * 4).sum::<u64>();
     stats.stored_triangles += n;
     stats.instanced_triangles += n * placements;
 }
 
+/// What [`materials`] makes: the materials, their indices by name, and the mesh attributes
+/// each named one reads.
+type Materials = (
+    Vec<Material>,
+    HashMap<String, usize>,
+    Vec<(String, Vec<AttributeUse>)>,
+);
+
 /// Materials: the named ones of the file, then a default grey for shapes that name none.
-fn materials(file: &SceneFile, cx: &LoadCtx) -> Result<(Vec<Material>, HashMap<String, usize>)> {
+fn materials(file: &SceneFile, cx: &LoadCtx) -> Result<Materials> {
     let mut materials = Vec::new();
     let mut ids = HashMap::new();
+    let mut uses = Vec::new();
     for (name, desc) in &file.materials {
         ids.insert(name.clone(), materials.len());
-        let m = desc
-            .desc()
-            .build(cx)
-            .with_context(|| format!("in material `{name}`"))?;
-        materials.push(m);
+        let (m, read) = cx.reading_attributes(|| desc.desc().build(cx));
+        materials.push(m.with_context(|| format!("in material `{name}`"))?);
+        uses.push((name.clone(), read));
     }
     materials.push(Material::Diffuse(Diffuse {
         reflectance: Texture::Constant(Rgb::splat(0.5)),
         two_sided: false,
     }));
-    Ok((materials, ids))
+    Ok((materials, ids, uses))
 }
 
 /// The bounding sphere of the committed scene (zero for an empty one); geometry beyond the
@@ -235,7 +269,13 @@ pub(super) fn build(
         cx.record(f);
     }
     let mut plan = plan(&file, &cx);
-    let (materials, material_ids) = materials(&file, &cx)?;
+    let (materials, material_ids, material_uses) = materials(&file, &cx)?;
+    for u in material_uses.iter().flat_map(|(_, u)| u) {
+        if !cx.mesh_attributes.contains(&u.name) {
+            cx.mesh_attributes.push(u.name.clone());
+        }
+    }
+    let reads_mesh_attributes = !cx.mesh_attributes.is_empty();
     let build_opts = settings::build_options(&file.render, opts.build);
     let device = embree::Device::for_threads(opts.threads)?;
     let mut b = Builder {
@@ -243,6 +283,7 @@ pub(super) fn build(
         default_material: materials.len() - 1,
         materials,
         material_ids,
+        material_uses,
         lights: Vec::new(),
         light_names: Vec::new(),
         shapes: Vec::new(),
@@ -346,6 +387,7 @@ pub(super) fn build(
         seed: file.render.seed,
         shapes: b.shapes,
         materials: b.materials,
+        reads_mesh_attributes,
         lights,
         light_names,
         infinite_lights,

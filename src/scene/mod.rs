@@ -33,6 +33,7 @@ use crate::geometry::Ray;
 use crate::geometry::{Analytic, SphereGeom, TriangleBuffers};
 use crate::lights::selection::LightSelector;
 use crate::lights::{Light, LightSampling, SceneSphere};
+use crate::materials::mesh_attribute::HitAttributes;
 use crate::materials::{Material, ShadingPoint};
 use crate::settings::{IntegratorKind, PathSettings};
 
@@ -50,6 +51,9 @@ pub struct Mesh {
     pub normals: Option<Vec<Vec3>>,
     /// Shared with the mesh's area light, if it emits.
     pub uvs: Option<Arc<[Vec2]>>,
+    /// Vertex and face attributes (PLY), those the scene's materials read; face values per
+    /// triangle.
+    pub attributes: Vec<crate::materials::mesh_attribute::MeshAttribute>,
 }
 
 pub enum ShapeGeom {
@@ -168,6 +172,9 @@ pub struct Scene {
     pub seed: Option<u64>,
     pub shapes: Vec<Shape>,
     pub materials: Vec<Material>,
+    /// Whether a material reads mesh attributes: only then does a shading point look up
+    /// the hit mesh's.
+    pub reads_mesh_attributes: bool,
     pub lights: Vec<Light>,
     pub light_names: Vec<String>,
     /// Lights seen by rays that escape the scene (environment maps).
@@ -208,6 +215,9 @@ pub struct SurfaceHit {
     pub prim: u32,
     /// Barycentrics (b1, b2) of the hit in `prim` (0 on other shapes).
     pub bary: Vec2,
+    /// The mesh hit within an instance (`inst.meshes[mesh]`, Embree's geometry ID); 0 on
+    /// other shapes.
+    pub mesh: u32,
     pub t: f32,
 }
 
@@ -282,6 +292,7 @@ impl Scene {
                     shape,
                     prim: hit.prim_id,
                     bary: Vec2::new(hit.u, hit.v),
+                    mesh: 0,
                     t: hit.t,
                 }
             }
@@ -299,6 +310,7 @@ impl Scene {
                     shape,
                     prim: hit.prim_id,
                     bary: Vec2::new(hit.u, hit.v),
+                    mesh: hit.geom_id,
                     t: hit.t,
                 }
             }
@@ -318,6 +330,7 @@ impl Scene {
                     shape,
                     prim: 0,
                     bary: Vec2::ZERO,
+                    mesh: 0,
                     t: hit.t,
                 }
             }
@@ -332,6 +345,7 @@ impl Scene {
                     shape,
                     prim: 0,
                     bary: Vec2::ZERO,
+                    mesh: 0,
                     t: hit.t,
                 }
             }
@@ -411,7 +425,7 @@ impl Scene {
 
     /// Where `material` is evaluated at `hit`: its shading frame is Mitsuba's ∂p/∂u frame
     /// where the material is anisotropic, any frame about the shading normal elsewhere.
-    pub fn shading_point(&self, hit: &SurfaceHit, material: &Material) -> ShadingPoint {
+    pub fn shading_point(&self, hit: &SurfaceHit, material: &Material) -> ShadingPoint<'_> {
         let frame = if material.needs_tangent_frame() {
             self.tangent_frame(hit)
         } else {
@@ -425,7 +439,25 @@ impl Scene {
             dpdv: Vec3::ZERO,
             ng: hit.ng,
             frame,
+            attributes: if self.reads_mesh_attributes {
+                self.hit_attributes(hit)
+            } else {
+                None
+            },
         }
+    }
+
+    /// The attributes of the mesh `hit` is on (through an instance, the instanced mesh's).
+    fn hit_attributes(&self, hit: &SurfaceHit) -> Option<HitAttributes<'_>> {
+        let mesh = match &self.shapes[hit.shape].geom {
+            ShapeGeom::Mesh(m) => m,
+            ShapeGeom::Instance(inst) => &inst.meshes[hit.mesh as usize],
+            _ => return None,
+        };
+        Some(HitAttributes {
+            attributes: &mesh.attributes,
+            indices: mesh.tris.indices(),
+        })
     }
 
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {

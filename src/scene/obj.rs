@@ -177,7 +177,12 @@ pub fn load_obj(
         let tris = Arc::new(TriangleBuffers::new(positions, indices)?);
         out.push(ObjObject {
             name: model.name,
-            mesh: Mesh { tris, normals, uvs },
+            mesh: Mesh {
+                tris,
+                normals,
+                uvs,
+                attributes: Vec::new(),
+            },
             material: mat,
             emission,
         });

@@ -8,7 +8,9 @@
 //! Reads `vertex` (`x y z`, optional `nx ny nz`, optional `u v` / `s t` / `texture_u
 //! texture_v`; other properties are skipped) and `face` (`vertex_indices` or `vertex_index`
 //! lists, polygons fan-triangulated; other properties skipped). Other elements are skipped.
-//! [`write_binary`] writes positions and triangles as binary little-endian PLY.
+//! [`read_with`] also keeps the vertex and face attributes it is asked for (Mitsuba's
+//! grouping of the other properties, [`attributes`]), a face's values repeated for each of
+//! its triangles. [`write_binary`] writes positions and triangles as binary little-endian PLY.
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Read, Write};
@@ -17,6 +19,8 @@ use std::path::Path;
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{Vec2, Vec3};
 
+use crate::materials::mesh_attribute::{AttributeKind, MeshAttribute};
+
 /// A mesh as read from a PLY file.
 pub struct PlyMesh {
     /// Capacity is one more than the length (room for Embree's padding vertex).
@@ -24,6 +28,8 @@ pub struct PlyMesh {
     pub indices: Vec<[u32; 3]>,
     pub normals: Option<Vec<Vec3>>,
     pub uvs: Option<Vec<Vec2>>,
+    /// The attributes asked for that the file has ([`read_with`]).
+    pub attributes: Vec<MeshAttribute>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -82,6 +88,7 @@ struct Element {
     props: Vec<Property>,
 }
 
+mod attributes;
 #[allow(unsafe_code)] // memory-maps the file it parses
 mod parallel;
 
@@ -95,6 +102,12 @@ const MAX_LINE: u64 = 1 << 16;
 /// against the bytes the file can hold (its size uncompressed, 1032× its size compressed). A
 /// gzip stream is read to its end, so a bad CRC or a missing trailer is an error.
 pub fn read(path: &Path) -> Result<PlyMesh> {
+    read_with(path, &[])
+}
+
+/// [`read`], keeping the vertex and face attributes named in `wanted` that the file has
+/// (sequentially: the parallel reader keeps none).
+pub fn read_with(path: &Path, wanted: &[String]) -> Result<PlyMesh> {
     let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     let meta = file.metadata()?;
     if meta.is_dir() {
@@ -104,14 +117,17 @@ pub fn read(path: &Path) -> Result<PlyMesh> {
     let len = meta.is_file().then_some(meta.len());
     let mut buf = BufReader::with_capacity(1 << 20, file);
     let gz = buf.fill_buf()?.starts_with(&[0x1f, 0x8b]);
-    if !gz && let Some(mesh) = parallel::read(buf.get_ref())? {
+    if !gz
+        && wanted.is_empty()
+        && let Some(mesh) = parallel::read(buf.get_ref())?
+    {
         return Ok(mesh);
     }
     if gz {
         let dec = flate2::bufread::MultiGzDecoder::new(buf);
         let mut r = BufReader::with_capacity(1 << 20, dec);
         let avail = len.map(|l| l.saturating_mul(crate::limits::DEFLATE_RATIO));
-        let mesh = read_limited(&mut r, avail)?;
+        let mesh = read_limited(&mut r, avail, wanted)?;
         // Through the trailer: flate2 checks the CRC and length there.
         let rest = std::io::copy(&mut (&mut r).take(1 << 26), &mut std::io::sink())
             .context("the gzip stream is corrupt (CRC, length or trailer)")?;
@@ -120,17 +136,18 @@ pub fn read(path: &Path) -> Result<PlyMesh> {
         }
         Ok(mesh)
     } else {
-        read_limited(&mut buf, len)
+        read_limited(&mut buf, len, wanted)
     }
 }
 
 /// Reads PLY from any buffered reader.
 pub fn read_from<R: BufRead>(r: &mut R) -> Result<PlyMesh> {
-    read_limited(r, None)
+    read_limited(r, None, &[])
 }
 
-/// Reads PLY from a reader that can yield at most `avail` bytes (`None`: unknown).
-fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>) -> Result<PlyMesh> {
+/// Reads PLY from a reader that can yield at most `avail` bytes (`None`: unknown), keeping
+/// the attributes named in `wanted`.
+fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>, wanted: &[String]) -> Result<PlyMesh> {
     let (format, elements, header_len) = header(r)?;
     check_claims(
         format,
@@ -142,6 +159,7 @@ fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>) -> Result<PlyMesh> {
         indices: Vec::new(),
         normals: None,
         uvs: None,
+        attributes: Vec::new(),
     };
     let mut ascii = AsciiTokens {
         line: String::new(),
@@ -149,8 +167,8 @@ fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>) -> Result<PlyMesh> {
     };
     for el in &elements {
         match el.name.as_str() {
-            "vertex" => read_vertices(r, format, el, &mut mesh, &mut ascii)?,
-            "face" => read_faces(r, format, el, &mut mesh, &mut ascii)?,
+            "vertex" => read_vertices(r, format, el, &mut mesh, &mut ascii, wanted)?,
+            "face" => read_faces(r, format, el, &mut mesh, &mut ascii, wanted)?,
             _ => skip_element(r, format, el, &mut ascii)?,
         }
     }
@@ -386,8 +404,10 @@ fn read_vertices<R: BufRead>(
     el: &Element,
     mesh: &mut PlyMesh,
     ascii: &mut AsciiTokens,
+    wanted: &[String],
 ) -> Result<()> {
-    // Slot of each property: 0..3 position, 3..6 normal, 6..8 uv, usize::MAX skipped.
+    // Slot of each property: 0..3 position, 3..6 normal, 6..8 uv, 8.. attribute channels,
+    // usize::MAX skipped.
     let mut slots = Vec::new();
     for p in &el.props {
         match p {
@@ -395,6 +415,7 @@ fn read_vertices<R: BufRead>(
             Property::List(..) => slots.push(usize::MAX),
         }
     }
+    let mut attrs = Attributes::new("vertex_", el, wanted, &mut slots, 8);
     let has = |s: usize| slots.contains(&s);
     if !(has(0) && has(1) && has(2)) {
         bail!("the vertex element lacks x, y or z");
@@ -406,7 +427,7 @@ fn read_vertices<R: BufRead>(
     let mut ts = Vec::with_capacity(if uvs { el.count } else { 0 });
     let all_scalar = el.props.iter().all(|p| matches!(p, Property::Scalar(..)));
     let mut row = Vec::new();
-    let mut vals = [0.0f64; 8];
+    let mut vals = vec![0.0f64; 8 + attrs.channels];
     for i in 0..el.count {
         if format != Format::Ascii && all_scalar {
             // Fast path: one read per vertex.
@@ -460,10 +481,62 @@ fn read_vertices<R: BufRead>(
         if uvs {
             ts.push(Vec2::new(vals[6] as f32, vals[7] as f32));
         }
+        attrs.push(&vals[8..], 1);
     }
     mesh.normals = normals.then_some(ns);
     mesh.uvs = uvs.then_some(ts);
+    mesh.attributes.extend(attrs.done());
     Ok(())
+}
+
+/// The attributes being read from one element: which properties fill them (the slots from
+/// `first` on, in `slots`), and their values so far.
+struct Attributes {
+    /// Channels of all the attributes together (one slot each).
+    channels: usize,
+    out: Vec<MeshAttribute>,
+}
+
+impl Attributes {
+    /// Finds the attributes of `el` that are `wanted` and gives their properties slots.
+    fn new(kind: &str, el: &Element, wanted: &[String], slots: &mut [usize], first: usize) -> Self {
+        let kind_of = if kind == "face_" { AttributeKind::Face } else { AttributeKind::Vertex };
+        let mut channels = 0;
+        let mut out = Vec::new();
+        for g in attributes::groups(kind, &el.props) {
+            if !wanted.contains(&g.name) {
+                continue;
+            }
+            for &p in &g.props {
+                slots[p] = first + channels;
+                channels += 1;
+            }
+            out.push(MeshAttribute {
+                name: g.name,
+                kind: kind_of,
+                channels: g.props.len(),
+                data: Vec::with_capacity(el.count * g.props.len()),
+            });
+        }
+        Attributes { channels, out }
+    }
+
+    /// Appends one row's values (`vals`, in slot order) `times` times (a face's, once per
+    /// triangle made from it).
+    fn push(&mut self, vals: &[f64], times: usize) {
+        let mut at = 0;
+        for a in &mut self.out {
+            let v = &vals[at..at + a.channels];
+            for _ in 0..times {
+                a.data.extend(v.iter().map(|&x| x as f32));
+            }
+            at += a.channels;
+        }
+    }
+
+    fn done(self) -> Vec<MeshAttribute> {
+        self.out
+    }
 }
 
 fn read_faces<R: BufRead>(
@@ -472,6 +545,7 @@ fn read_faces<R: BufRead>(
     el: &Element,
     mesh: &mut PlyMesh,
     ascii: &mut AsciiTokens,
+    wanted: &[String],
 ) -> Result<()> {
     let list = el.props.iter().position(
         |p| matches!(p, Property::List(_, _, n) if n == "vertex_indices" || n == "vertex_index"),
@@ -480,13 +554,20 @@ fn read_faces<R: BufRead>(
         bail!("the face element has no vertex_indices list");
     };
     mesh.indices = Vec::with_capacity(el.count);
+    let mut slots = vec![usize::MAX; el.props.len()];
+    let mut attrs = Attributes::new("face_", el, wanted, &mut slots, 0);
+    let mut vals = vec![0.0f64; attrs.channels];
     let mut poly: Vec<u32> = Vec::with_capacity(8);
     let mut b = [0u8; 8];
     for f in 0..el.count {
+        let before = mesh.indices.len();
         for (k, p) in el.props.iter().enumerate() {
             match p {
                 Property::Scalar(t, _) => {
-                    value(r, format, *t, ascii)?;
+                    let v = value(r, format, *t, ascii)?;
+                    if slots[k] != usize::MAX {
+                        vals[slots[k]] = v;
+                    }
                 }
                 Property::List(ct, it, _) => {
                     let n = count(value(r, format, *ct, ascii)?)?;
@@ -519,7 +600,9 @@ fn read_faces<R: BufRead>(
                 }
             }
         }
+        attrs.push(&vals, mesh.indices.len() - before);
     }
+    mesh.attributes.extend(attrs.done());
     Ok(())
 }
 

@@ -67,7 +67,7 @@ pub fn build_row(path: &Path, build: BuildOptions) -> Result<BuildRow> {
     let rss0 = rss().unwrap_or(0);
     reset_peak_rss();
     let t = Instant::now();
-    let mesh = crate::scene::load_ply(path, &Mat4::IDENTITY)?;
+    let mesh = crate::scene::load_ply(path, &Mat4::IDENTITY, &[])?;
     let parse_s = t.elapsed().as_secs_f64();
     let tris = mesh.tris.clone();
     drop(mesh);
@@ -114,7 +114,7 @@ fn mrays(rays: &[Ray], reps: usize, f: impl Fn(&Ray) -> u32 + Sync) -> f64 {
 
 /// Rows of the ray-throughput table: (ray set, query, Embree Mrays/s, obvhs Mrays/s).
 pub fn throughput(path: &Path, n: usize) -> Result<Vec<(String, &'static str, f64, f64)>> {
-    let mesh = crate::scene::load_ply(path, &Mat4::IDENTITY)?;
+    let mesh = crate::scene::load_ply(path, &Mat4::IDENTITY, &[])?;
     let tris: Arc<TriangleBuffers> = mesh.tris.clone();
     let mut b = embree::SceneBuilder::new(embree::Device::new()?, BuildOptions::default())?;
     b.add_triangles(tris.clone())?;

@@ -243,6 +243,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::BlendSwap => "blendbsdf's two BSDFs swapped".into(),
         Plant::GroupTransformIgnored => "shapegroup shapes' to_world ignored".into(),
         Plant::NormalsNotComputed => "vertex normals not computed".into(),
+        Plant::AttributeKindSwap => "mesh attributes vertex_ and face_ swapped".into(),
     }
 }
 
@@ -276,6 +277,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
         ("test_bsdf_blendbsdf_path", Plant::BlendSwap),
         ("test_shape_instance_path", Plant::GroupTransformIgnored),
         ("test_shape_ply_normals_path", Plant::NormalsNotComputed),
+        ("test_texture_mesh_attribute_path", Plant::AttributeKindSwap),
     ]
 }
 

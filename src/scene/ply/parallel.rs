@@ -137,6 +137,7 @@ pub fn read(file: &File) -> Result<Option<PlyMesh>> {
         indices: Vec::new(),
         normals: None,
         uvs: None,
+        attributes: Vec::new(),
     };
     let (mut have_vertices, mut have_faces) = (false, false);
     for el in &elements {

@@ -101,7 +101,7 @@ impl MeshDesc {
 pub fn load_mesh_file(path: &Path, m: &Mat4, cx: &LoadCtx) -> Result<Vec<Mesh>> {
     let name = path.to_string_lossy().to_ascii_lowercase();
     if name.ends_with(".ply") || name.ends_with(".ply.gz") {
-        Ok(vec![super::ply::load_ply(path, m)?])
+        Ok(vec![super::ply::load_ply(path, m, &cx.mesh_attributes)?])
     } else if name.ends_with(".obj") {
         let objs = load_obj(path, m, false, false, cx)?;
         Ok(objs.objects.into_iter().map(|o| o.mesh).collect())

@@ -184,6 +184,7 @@ fn flipped(mesh: Mesh, flip: bool) -> Result<Mesh> {
         tris: std::sync::Arc::new(tris),
         normals: mesh.normals.map(|n| n.into_iter().map(|v| -v).collect()),
         uvs: mesh.uvs,
+        attributes: mesh.attributes,
     })
 }
 

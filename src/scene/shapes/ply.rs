@@ -3,7 +3,9 @@
 //!
 //! Parameters: `file` (relative to the scene file), `flip_tex_coords` (v ← 1 − v, default
 //! false), `face_normals` (ignore the file's normals, default false), `material`, `transform`,
-//! `emitter` (an area light, `src/lights/area.rs`). The reader checks the counts the header claims before
+//! `emitter` (an area light, `src/lights/area.rs`). The mesh keeps the file's vertex and face
+//! attributes that the scene's materials read (`mesh_attribute` textures,
+//! `src/materials/mesh_attribute.rs`). The reader checks the counts the header claims before
 //! it allocates (`src/scene/ply.rs`); every vertex, after the transforms, must lie within the
 //! coordinate range.
 
@@ -44,8 +46,8 @@ impl BuildShape for Desc {
     fn build(&self, cx: &LoadCtx, what: &str) -> Result<Built> {
         let m = super::placement(cx, &self.transform, what)?;
         let path = cx.open(&self.file);
-        let mesh =
-            load_ply(&path, &m).with_context(|| format!("{what}: PLY file {}", path.display()))?;
+        let mesh = load_ply(&path, &m, &cx.mesh_attributes)
+            .with_context(|| format!("{what}: PLY file {}", path.display()))?;
         let mesh = super::finished(
             mesh,
             self.flip_tex_coords,
@@ -58,8 +60,9 @@ impl BuildShape for Desc {
 }
 
 /// Loads a PLY file as one mesh transformed by `m` (in place: positions and normals are the
-/// arrays the parser filled, handed on without a copy).
-pub fn load_ply(path: &Path, m: &Mat4) -> Result<Mesh> {
+/// arrays the parser filled, handed on without a copy), with those of its attributes that
+/// are named in `attributes`.
+pub fn load_ply(path: &Path, m: &Mat4, attributes: &[String]) -> Result<Mesh> {
     if !path.exists() {
         bail!("file not found");
     }
@@ -68,7 +71,8 @@ pub fn load_ply(path: &Path, m: &Mat4) -> Result<Mesh> {
         indices,
         normals,
         uvs,
-    } = ply::read(path)?;
+        attributes,
+    } = ply::read_with(path, attributes)?;
     if indices.is_empty() {
         bail!("the file has no faces");
     }
@@ -96,5 +100,6 @@ pub fn load_ply(path: &Path, m: &Mat4) -> Result<Mesh> {
         tris,
         normals,
         uvs: uvs.map(Arc::from),
+        attributes,
     })
 }

@@ -76,6 +76,7 @@ impl BuildShape for Desc {
             .map(|t| t.iter().map(|&c| Vec2::from(c)).collect::<Arc<[Vec2]>>());
         let tris = TriangleBuffers::new(positions, s.faces).with_context(context)?;
         let mesh = Mesh {
+            attributes: Vec::new(),
             tris: Arc::new(tris),
             normals,
             uvs,
