@@ -19,7 +19,8 @@
     <shape type="ply">
         <string name="filename" value="meshes/attributes.ply"/>
         <transform name="to_world">
-            <rotate x="1" y="0.3" angle="35"/>
+            <rotate x="1" angle="35"/>
+            <rotate y="1" angle="20"/>
             <scale value="0.5"/>
             <translate value="-0.15, 0.5, 0.15"/>
         </transform>
