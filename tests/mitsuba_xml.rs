@@ -162,6 +162,25 @@ fn defaults_substitution_includes_paths_refs_and_transform_order() {
     assert!(m.abs_diff_eq(expect, 1e-12), "{m:?}");
     let p = m.transform_point3(DVec3::new(1.0, 0.0, 0.0));
     assert!((p - DVec3::new(0.0, 3.0, 0.0)).length() < 1e-12, "{p:?}");
+    // A rotation axis is used as written, as Mitsuba 3.9.1's parser does: its matrix for
+    // <rotate x="2" angle="90"/> (ScalarTransform4f().rotate([2, 0, 0], 90)) is
+    // [[4, 0, 0], [0, 0, -2], [0, 2, 0]].
+    let text = std::fs::read_to_string(dir.join("scene.xml")).unwrap();
+    let text = text.replace(
+        r#"<rotate z="1" angle="90"/>"#,
+        r#"<rotate x="2" angle="90"/>"#,
+    );
+    std::fs::write(dir.join("scene.xml"), text).unwrap();
+    let doc = parse_file(&dir.join("scene.xml"), &[]).unwrap();
+    let m = doc.objects[2].transform("to_world").unwrap().unwrap();
+    let mi = DMat4::from_cols_array_2d(&[
+        [4.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 2.0, 0.0],
+        [0.0, -2.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+    ]);
+    let expect = mi * DMat4::from_translation(DVec3::X) * DMat4::from_scale(DVec3::splat(2.0));
+    assert!(m.abs_diff_eq(expect, 1e-12), "{m:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

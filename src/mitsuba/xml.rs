@@ -605,7 +605,9 @@ impl Parser {
                 }
                 let angle =
                     attr("angle")?.ok_or_else(|| anyhow!("{loc}: <rotate> needs `angle`"))?;
-                DMat4::from_axis_angle(axis.normalize(), parse_f64(&angle, loc)?.to_radians())
+                // As Mitsuba's parser: Rodrigues' matrix of the axis as written, not
+                // normalised (a longer axis also scales along itself).
+                DMat4::from_axis_angle(axis, parse_f64(&angle, loc)?.to_radians())
             }
             "matrix" => {
                 let v = attr("value")?.ok_or_else(|| anyhow!("{loc}: <matrix> needs `value`"))?;
