@@ -269,3 +269,114 @@ fn assert_refused(name: &str, text: &str, want: &str) {
     let msg = format!("{err:#}");
     assert!(msg.contains(want), "`{want}` not in: {msg}");
 }
+
+/// A TOML scene whose materials read the PLY attributes of tests/mitsuba_cameras/meshes
+/// (an icosphere): a ray at each face's centroid, on the mesh and on an instance of it, finds
+/// the face's colour (times its scale) and the mean of its vertices' colours; the refusals
+/// name the attribute and why.
+#[test]
+fn mesh_attributes_are_read_at_hits_and_bad_uses_are_refused() {
+    use glam::Vec3;
+    use luz::geometry::Ray;
+    let ply = repo().join("tests/mitsuba_cameras/meshes/attributes.ply");
+    let base = format!(
+        r#"
+[camera]
+from = [0, 0, 6]
+to = [0, 0, 0]
+[[lights]]
+type = "point"
+position = [0, 4, 4]
+intensity = [5, 5, 5]
+[materials.v]
+type = "diffuse"
+reflectance = {{ mesh_attribute = "vertex_color", scale = 0.002 }}
+[materials.f]
+type = "diffuse"
+reflectance = {{ checkerboard = [{{ mesh_attribute = "face_color", scale = 0.5 }}, {{ mesh_attribute = "face_color", scale = 0.5 }}] }}
+[meshes.m]
+file = "{}"
+"#,
+        ply.display()
+    );
+    let ok = format!(
+        "{base}[[shapes]]\ntype = \"ply\"\nfile = \"{}\"\nmaterial = \"v\"\n\
+         [[shapes]]\ntype = \"instance\"\nmesh = \"m\"\nmaterial = \"f\"\n\
+         transform = [{{ translate = [5, 0, 0] }}]\n",
+        ply.display()
+    );
+    let scene = common::scenes::load_toml("mesh-attr", &ok, &[]);
+    let wanted = ["vertex_color".to_string(), "face_color".to_string()];
+    let mesh = luz::scene::ply::read_with(&ply, &wanted).unwrap();
+    let attr = |n: &str| &mesh.attributes.iter().find(|a| a.name == n).unwrap().data;
+    let (vcol, fcol) = (attr("vertex_color"), attr("face_color"));
+    let rgb = |d: &[f32], i: usize| Vec3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+    for (k, tri) in mesh.indices.iter().enumerate() {
+        let c = tri.map(|i| Vec3::from(mesh.positions[i as usize]));
+        let centroid = (c[0] + c[1] + c[2]) / 3.0;
+        let want_v = tri.iter().map(|&i| rgb(vcol, i as usize)).sum::<Vec3>() / 3.0 * 0.002;
+        for (shift, want) in [(Vec3::ZERO, want_v), (Vec3::X * 5.0, rgb(fcol, k) * 0.5)] {
+            let ray = Ray::new(centroid * 3.0 + shift, -centroid);
+            let hit = scene.intersect(&ray).expect("the ray hits the icosphere");
+            assert_eq!(hit.prim as usize, k);
+            let m = scene.material_of(&hit);
+            let got = m.albedo_hint(&scene.shading_point(&hit, m));
+            assert!(
+                (got - want).abs().max_element() < 1e-4,
+                "face {k}: {got} vs {want}"
+            );
+        }
+    }
+    let ply_shape = |material: &str| {
+        format!(
+            "[[shapes]]\ntype = \"ply\"\nfile = \"{}\"\nmaterial = \"{material}\"\n",
+            ply.display()
+        )
+    };
+    let with = |m: &str| format!("{base}[materials.x]\n{m}\n{}", ply_shape("x"));
+    for (text, want) in [
+        (
+            with("type = \"diffuse\"\nreflectance = { mesh_attribute = \"vertex_foo\" }"),
+            "\"vertex_foo\", which this mesh does not have (its attributes: vertex_color, vertex_w, face_color, face_w;",
+        ),
+        (
+            with("type = \"diffuse\"\nreflectance = { mesh_attribute = \"color\" }"),
+            "field `mesh_attribute` is \"color\"",
+        ),
+        (
+            with(
+                "type = \"blend\"\nweight = { mesh_attribute = \"face_color\" }\n\
+                 materials = [{ type = \"diffuse\" }, { type = \"diffuse\" }]",
+            ),
+            "\"face_color\" as a scalar",
+        ),
+        (
+            with(
+                "type = \"mitsuba_plastic\"\ndiffuse_reflectance = { mesh_attribute = \"face_w\" }",
+            ),
+            "the mean of `diffuse_reflectance`",
+        ),
+        (
+            format!("{base}[[shapes]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"v\"\n"),
+            "this shape is not a mesh",
+        ),
+        (
+            format!(
+                "{base}[[shapes]]\ntype = \"ply\"\nfile = \"{}\"\n\
+                 emitter = {{ emission = {{ mesh_attribute = \"vertex_color\" }} }}\n",
+                ply.display()
+            ),
+            "field `emitter.emission` is { mesh_attribute = \"vertex_color\" }",
+        ),
+        (
+            format!(
+                "{base}[[lights]]\ntype = \"spot\"\nposition = [0, 2, 0]\n\
+                 direction = [0, -1, 0]\nintensity = [1, 1, 1]\nfalloff = \"linear\"\n\
+                 texture = {{ mesh_attribute = \"vertex_color\" }}\n"
+            ),
+            "mesh attributes are read by materials only",
+        ),
+    ] {
+        assert_refused("mesh-attr-bad", &text, want);
+    }
+}

@@ -63,13 +63,18 @@ impl MeshAttributeDesc {
             );
         }
         if !self.scale.is_finite() {
-            bail!("mesh_attribute \"{name}\": field `scale` is {}: it must be finite", self.scale);
+            bail!(
+                "mesh_attribute \"{name}\": field `scale` is {}: it must be finite",
+                self.scale
+            );
         }
         cx.use_mesh_attribute(name)?;
-        Ok(Texture::MeshAttribute(std::sync::Arc::new(AttributeTexture {
-            name: name.clone(),
-            scale: self.scale,
-        })))
+        Ok(Texture::MeshAttribute(std::sync::Arc::new(
+            AttributeTexture {
+                name: name.clone(),
+                scale: self.scale,
+            },
+        )))
     }
 }
 
@@ -97,7 +102,11 @@ impl MeshAttribute {
         let c = self.channels;
         let at = |i: usize| -> Rgb {
             let v = &self.data[i * c..i * c + c];
-            if c == 1 { Rgb::splat(v[0]) } else { Rgb::new(v[0], v[1], v[2]) }
+            if c == 1 {
+                Rgb::splat(v[0])
+            } else {
+                Rgb::new(v[0], v[1], v[2])
+            }
         };
         match self.kind {
             AttributeKind::Face => at(sp.prim as usize),
@@ -110,6 +119,14 @@ impl MeshAttribute {
             }
         }
     }
+}
+
+/// A mesh's attributes: those the scene's materials read, and the names of all its file has
+/// (for messages).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshAttributes {
+    pub kept: Vec<MeshAttribute>,
+    pub in_file: Vec<String>,
 }
 
 /// The attributes of the mesh a shading point is on, and its triangles' vertex indices.
@@ -157,17 +174,21 @@ pub struct AttributeUse {
 /// evaluates; `material` names the material for the message.
 pub fn check_uses(
     uses: &[AttributeUse],
-    attributes: &[MeshAttribute],
+    attributes: &MeshAttributes,
     material: &str,
 ) -> Result<()> {
     for u in uses {
-        let Some(a) = attributes.iter().find(|a| a.name == u.name) else {
-            let have: Vec<&str> = attributes.iter().map(|a| a.name.as_str()).collect();
+        let Some(a) = attributes.kept.iter().find(|a| a.name == u.name) else {
+            let have = &attributes.in_file;
             bail!(
                 "material `{material}` reads the mesh attribute \"{}\", which this mesh does not \
-                 have (it has {}; attributes come from PLY files)",
+                 have (its attributes: {}; attributes come from PLY files)",
                 u.name,
-                if have.is_empty() { "none".to_string() } else { have.join(", ") }
+                if have.is_empty() {
+                    "none".to_string()
+                } else {
+                    have.join(", ")
+                }
             );
         };
         if a.channels != 1 && a.channels != 3 {
@@ -266,20 +287,33 @@ mod tests {
 
     #[test]
     fn uses_are_checked_against_the_mesh() {
-        let (mut attributes, _) = mesh();
+        let (kept, _) = mesh();
+        let mut attributes = MeshAttributes {
+            in_file: vec![
+                "vertex_color".into(),
+                "vertex_w".into(),
+                "face_w".into(),
+                "face_q".into(),
+            ],
+            kept,
+        };
         let ok = |n: &str, scalar| AttributeUse {
             name: n.into(),
             scalar,
         };
-        assert!(check_uses(&[ok("vertex_color", false), ok("face_w", true)], &attributes, "m").is_ok());
+        let both = [ok("vertex_color", false), ok("face_w", true)];
+        assert!(check_uses(&both, &attributes, "m").is_ok());
         let e = check_uses(&[ok("face_color", false)], &attributes, "m").unwrap_err();
-        assert!(format!("{e}").contains("\"face_color\", which this mesh does not have (it has vertex_color, vertex_w, face_w"), "{e}");
+        let want = "material `m` reads the mesh attribute \"face_color\", which this mesh does \
+                    not have (its attributes: vertex_color, vertex_w, face_w, face_q;";
+        assert!(format!("{e}").contains(want), "{e}");
         let e = check_uses(&[ok("vertex_color", true)], &attributes, "m").unwrap_err();
         assert!(format!("{e}").contains("as a scalar"), "{e}");
-        attributes[0].channels = 4;
+        attributes.kept[0].channels = 4;
         let e = check_uses(&[ok("vertex_color", false)], &attributes, "m").unwrap_err();
         assert!(format!("{e}").contains("4 channels"), "{e}");
-        let e = check_uses(&[ok("vertex_w", false)], &[], "m").unwrap_err();
-        assert!(format!("{e}").contains("it has none"), "{e}");
+        let none = MeshAttributes::default();
+        let e = check_uses(&[ok("vertex_w", false)], &none, "m").unwrap_err();
+        assert!(format!("{e}").contains("(its attributes: none;"), "{e}");
     }
 }

@@ -30,10 +30,10 @@ use glam::{DMat3, DMat4, DVec3, Mat3};
 use super::spectrum::{self, SpectrumUse};
 use super::xml::{Document, Loc, Obj, Spectrum, Value};
 use crate::lights::LightDesc;
+use crate::materials::mesh_attribute::MeshAttributeDesc;
 use crate::materials::textures::{
     BitmapDesc, CheckerboardDesc, TextureFilter, WrapMode, identity_uv,
 };
-use crate::materials::mesh_attribute::MeshAttributeDesc;
 use crate::materials::{ColorDesc, MaterialDesc};
 use crate::scene::schema::{
     CameraDesc, FilmDesc, FilterDesc, RenderDesc, SceneFile, ShapeDesc, TransformOp,

@@ -189,7 +189,11 @@ fn count_mesh(stats: &mut LoadStats, m: &Mesh, placements: u64) {
     stats.mesh_bytes += m.tris.bytes() as u64;
     stats.attribute_bytes += m.normals.as_ref().map_or(0, |v| v.capacity() * 12) as u64
         + m.uvs.as_ref().map_or(0, |v| v.len() * 8) as u64
-        + m.attributes.iter().map(|a| a.data.len() as u64 * 4).sum::<u64>();
+        + m.attributes
+            .kept
+            .iter()
+            .map(|a| a.data.len() as u64 * 4)
+            .sum::<u64>();
     stats.stored_triangles += n;
     stats.instanced_triangles += n * placements;
 }

@@ -53,7 +53,7 @@ pub struct Mesh {
     pub uvs: Option<Arc<[Vec2]>>,
     /// Vertex and face attributes (PLY), those the scene's materials read; face values per
     /// triangle.
-    pub attributes: Vec<crate::materials::mesh_attribute::MeshAttribute>,
+    pub attributes: crate::materials::mesh_attribute::MeshAttributes,
 }
 
 pub enum ShapeGeom {
@@ -455,7 +455,7 @@ impl Scene {
             _ => return None,
         };
         Some(HitAttributes {
-            attributes: &mesh.attributes,
+            attributes: &mesh.attributes.kept,
             indices: mesh.tris.indices(),
         })
     }

@@ -181,7 +181,7 @@ pub fn load_obj(
                 tris,
                 normals,
                 uvs,
-                attributes: Vec::new(),
+                attributes: Default::default(),
             },
             material: mat,
             emission,

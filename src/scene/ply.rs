@@ -30,6 +30,8 @@ pub struct PlyMesh {
     pub uvs: Option<Vec<Vec2>>,
     /// The attributes asked for that the file has ([`read_with`]).
     pub attributes: Vec<MeshAttribute>,
+    /// The names of every attribute the file has (found when some are asked for).
+    pub attribute_names: Vec<String>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -160,6 +162,7 @@ fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>, wanted: &[String]) ->
         normals: None,
         uvs: None,
         attributes: Vec::new(),
+        attribute_names: Vec::new(),
     };
     let mut ascii = AsciiTokens {
         line: String::new(),
@@ -485,7 +488,7 @@ fn read_vertices<R: BufRead>(
     }
     mesh.normals = normals.then_some(ns);
     mesh.uvs = uvs.then_some(ts);
-    mesh.attributes.extend(attrs.done());
+    attrs.done(mesh);
     Ok(())
 }
 
@@ -495,15 +498,25 @@ struct Attributes {
     /// Channels of all the attributes together (one slot each).
     channels: usize,
     out: Vec<MeshAttribute>,
+    /// Every attribute of the element, wanted or not.
+    names: Vec<String>,
 }
 
 impl Attributes {
     /// Finds the attributes of `el` that are `wanted` and gives their properties slots.
     fn new(kind: &str, el: &Element, wanted: &[String], slots: &mut [usize], first: usize) -> Self {
-        let kind_of = if kind == "face_" { AttributeKind::Face } else { AttributeKind::Vertex };
+        let kind_of = if kind == "face_" {
+            AttributeKind::Face
+        } else {
+            AttributeKind::Vertex
+        };
         let mut channels = 0;
         let mut out = Vec::new();
+        let mut names = Vec::new();
         for g in attributes::groups(kind, &el.props) {
+            if !wanted.is_empty() {
+                names.push(g.name.clone());
+            }
             if !wanted.contains(&g.name) {
                 continue;
             }
@@ -518,7 +531,11 @@ impl Attributes {
                 data: Vec::with_capacity(el.count * g.props.len()),
             });
         }
-        Attributes { channels, out }
+        Attributes {
+            channels,
+            out,
+            names,
+        }
     }
 
     /// Appends one row's values (`vals`, in slot order) `times` times (a face's, once per
@@ -534,8 +551,9 @@ impl Attributes {
         }
     }
 
-    fn done(self) -> Vec<MeshAttribute> {
-        self.out
+    fn done(self, mesh: &mut PlyMesh) {
+        mesh.attributes.extend(self.out);
+        mesh.attribute_names.extend(self.names);
     }
 }
 
@@ -602,7 +620,7 @@ fn read_faces<R: BufRead>(
         }
         attrs.push(&vals, mesh.indices.len() - before);
     }
-    mesh.attributes.extend(attrs.done());
+    attrs.done(mesh);
     Ok(())
 }
 
@@ -785,6 +803,88 @@ mod tests {
         std::fs::write(&p, &bytes).unwrap();
         let e = read(&p).err().unwrap();
         assert!(format!("{e}").contains("indexes vertex"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Attributes asked for are kept: vertex ones per vertex (integers as they are), face ones
+    /// repeated for each triangle of a fan-triangulated polygon, whether the properties come
+    /// before or after the index list; the binary path (parallel otherwise) keeps them too.
+    #[test]
+    fn attributes_follow_their_vertices_and_polygons() {
+        let ply = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n\
+            property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n\
+            property float w_x\nelement face 3\nproperty float q_0\n\
+            property list uchar int vertex_indices\nproperty float c_r\nproperty float c_g\n\
+            property float c_b\nend_header\n\
+            0 0 0 255 0 10 0.5\n1 0 0 0 255 20 1.5\n1 1 0 0 0 30 2.5\n0 1 0 9 9 40 3.5\n\
+            2 2 0 1 1 50 4.5\n\
+            7 4 0 1 2 3 0.1 0.2 0.3\n8 3 1 4 2 0.4 0.5 0.6\n9 5 0 1 4 2 3 0.7 0.8 0.9\n";
+        let want: Vec<String> = [
+            "vertex_color",
+            "vertex_w",
+            "face_q",
+            "face_c_color",
+            "face_x",
+        ]
+        .map(String::from)
+        .to_vec();
+        let m = read_limited(&mut ply.as_bytes(), None, &want).unwrap();
+        assert_eq!(
+            m.indices,
+            vec![
+                [0, 1, 2],
+                [0, 2, 3],
+                [1, 4, 2],
+                [0, 1, 4],
+                [0, 4, 2],
+                [0, 2, 3]
+            ]
+        );
+        let get = |n: &str| m.attributes.iter().find(|a| a.name == n).unwrap();
+        let col = get("vertex_color");
+        assert_eq!((col.kind, col.channels), (AttributeKind::Vertex, 3));
+        assert_eq!(col.data[..6], [255.0, 0.0, 10.0, 0.0, 255.0, 20.0]);
+        assert_eq!(get("vertex_w").data, vec![0.5, 1.5, 2.5, 3.5, 4.5]);
+        let q = get("face_q");
+        assert_eq!((q.kind, q.channels), (AttributeKind::Face, 1));
+        assert_eq!(q.data, vec![7.0, 7.0, 8.0, 9.0, 9.0, 9.0]);
+        let c = get("face_c_color");
+        assert_eq!(c.data[6..9], [0.4, 0.5, 0.6]);
+        assert_eq!(c.data[15..], [0.7, 0.8, 0.9]);
+        assert_eq!(m.attributes.len(), 4, "no face_x in the file");
+        // Not asked for: none kept.
+        assert!(
+            read_from(&mut ply.as_bytes())
+                .unwrap()
+                .attributes
+                .is_empty()
+        );
+        // Binary (uniform rows: the parallel reader's case), asked for: read sequentially.
+        let dir = std::env::temp_dir().join(format!("luz-ply-attr-{}", std::process::id()));
+        let p = dir.join("a.ply");
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n\
+            property float y\nproperty float z\nproperty float t_x\nelement face 1\n\
+            property list uchar uint vertex_indices\nproperty float t_x\nend_header\n"
+            .to_vec();
+        for (i, v) in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+            .iter()
+            .enumerate()
+        {
+            for c in v.iter().chain(&[i as f32 * 0.25]) {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        b.push(3);
+        for i in [0u32, 1, 2] {
+            b.extend_from_slice(&i.to_le_bytes());
+        }
+        b.extend_from_slice(&0.75f32.to_le_bytes());
+        std::fs::write(&p, &b).unwrap();
+        let m = read_with(&p, &["vertex_t".into(), "face_t".into()]).unwrap();
+        assert_eq!(m.attributes[0].data, vec![0.0, 0.25, 0.5]);
+        assert_eq!(m.attributes[1].data, vec![0.75]);
+        assert!(read(&p).unwrap().attributes.is_empty());
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -118,7 +118,9 @@ fn postfixed(kind: &str, names: &[Option<&str>], reserved: &[&str], out: &mut Ve
             i += 1;
             continue;
         };
-        let split = name.rfind('_').map(|pos| (&name[..pos], name[pos + 1..].as_bytes()));
+        let split = name
+            .rfind('_')
+            .map(|pos| (&name[..pos], name[pos + 1..].as_bytes()));
         let Some((pre, &[post])) = split else {
             // No postfix, or one longer than a letter: ignored, and it ends an attribute.
             if let Some(r) = cur.take() {
@@ -190,7 +192,10 @@ mod tests {
     #[test]
     fn colours_and_postfixed_properties_group_as_mitsuba() {
         assert_eq!(
-            names("vertex_", "x y z nx ny nz u v red green blue alpha w_x t_0 t_1 t_2"),
+            names(
+                "vertex_",
+                "x y z nx ny nz u v red green blue alpha w_x t_0 t_1 t_2"
+            ),
             vec![
                 ("vertex_color".into(), vec![8, 9, 10, 11]),
                 ("vertex_w".into(), vec![12]),
@@ -205,7 +210,10 @@ mod tests {
             ]
         );
         // Two channels, or four, are not kept; `s t` are texture coordinates without `u v`.
-        assert_eq!(names("vertex_", "x y z s t p_x p_y q_x q_y q_z q_w"), vec![]);
+        assert_eq!(
+            names("vertex_", "x y z s t p_x p_y q_x q_y q_z q_w"),
+            vec![]
+        );
         // With `u v` present, `s` and `t` are plain (ignored) names; `r g b` win over `red`.
         assert_eq!(
             names("vertex_", "x y z u v r g b red m_1"),

@@ -138,6 +138,7 @@ pub fn read(file: &File) -> Result<Option<PlyMesh>> {
         normals: None,
         uvs: None,
         attributes: Vec::new(),
+        attribute_names: Vec::new(),
     };
     let (mut have_vertices, mut have_faces) = (false, false);
     for el in &elements {

@@ -18,6 +18,7 @@ use rayon::prelude::*;
 
 use super::{BuildShape, Built, plan_mesh};
 use crate::geometry::TriangleBuffers;
+use crate::materials::mesh_attribute::MeshAttributes;
 use crate::scene::{LoadCtx, Mesh, Plan, checks, ply, transform};
 
 shape_desc! {
@@ -72,6 +73,7 @@ pub fn load_ply(path: &Path, m: &Mat4, attributes: &[String]) -> Result<Mesh> {
         normals,
         uvs,
         attributes,
+        attribute_names,
     } = ply::read_with(path, attributes)?;
     if indices.is_empty() {
         bail!("the file has no faces");
@@ -100,6 +102,9 @@ pub fn load_ply(path: &Path, m: &Mat4, attributes: &[String]) -> Result<Mesh> {
         tris,
         normals,
         uvs: uvs.map(Arc::from),
-        attributes,
+        attributes: MeshAttributes {
+            kept: attributes,
+            in_file: attribute_names,
+        },
     })
 }

@@ -52,7 +52,7 @@ impl BuildShape for Desc {
         let uvs: Arc<[Vec2]> = t.iter().map(|&c| Vec2::from(c)).collect();
         let tris = Arc::new(TriangleBuffers::new(pos, vec![[0, 1, 2], [0, 2, 3]])?);
         let mesh = Mesh {
-            attributes: Vec::new(),
+            attributes: Default::default(),
             tris,
             normals: None,
             uvs: Some(uvs),

@@ -76,7 +76,7 @@ impl BuildShape for Desc {
             .map(|t| t.iter().map(|&c| Vec2::from(c)).collect::<Arc<[Vec2]>>());
         let tris = TriangleBuffers::new(positions, s.faces).with_context(context)?;
         let mesh = Mesh {
-            attributes: Vec::new(),
+            attributes: Default::default(),
             tris: Arc::new(tris),
             normals,
             uvs,
