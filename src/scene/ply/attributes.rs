@@ -120,7 +120,7 @@ fn postfixed(kind: &str, names: &[Option<&str>], reserved: &[&str], out: &mut Ve
         };
         let split = name
             .rfind('_')
-            .map(|pos| (&name[..pos], name[pos + 1..].as_bytes()));
+            .map(|pos| (&name[..pos], &name.as_bytes()[pos + 1..]));
         let Some((pre, &[post])) = split else {
             // No postfix, or one longer than a letter: ignored, and it ends an attribute.
             if let Some(r) = cur.take() {
