@@ -1,7 +1,7 @@
 //! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
 //! perspective with a principal point; ply, serialized, rectangle, sphere, cube, disk and
 //! cylinder shapes,
-//! flip_normals, an hdrfilm crop; every parameter off its default; the pixel-filter scenes
+//! flip_normals, an hdrfilm crop, a mesh_attribute texture; every parameter off its default; the pixel-filter scenes
 //! `*_splat.xml` and the sphere, disk and cylinder lights `*_blocks.xml` are judged in
 //! `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1

@@ -19,6 +19,13 @@
 //! a scalar lookup (roughness, opacity, blend weight) takes 1-channel attributes only, as
 //! Mitsuba's `eval_attribute_1`.
 //!
+//! luz interpolates with the barycentrics of the hit itself (Embree's), which are Mitsuba's
+//! `barycentric_coordinates` (a least-squares fit of the hit point in the triangle) on a plain
+//! mesh. On a mesh placed by an `instance` Mitsuba 3.9.1 fits the world-space hit point to the
+//! object-space triangle, so its vertex attributes there are off unless the instance's
+//! transform is the identity (measured: up to 2.1 apart in a 32 × 32 render of one translated
+//! instance); luz keeps the true barycentrics.
+//!
 //! Attributes come from PLY files (`src/scene/ply/attributes.rs` says which properties form
 //! which attribute); a mesh keeps only those that the scene's materials read. Refused at load
 //! (each error names the shape, the material and the attribute): an attribute the shape's
