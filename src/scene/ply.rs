@@ -155,6 +155,7 @@ fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>, wanted: &[String]) ->
         format,
         &elements,
         avail.map(|a| a.saturating_sub(header_len)),
+        wanted,
     )?;
     let mut mesh = PlyMesh {
         positions: Vec::new(),
@@ -194,8 +195,14 @@ fn bounded_line<R: BufRead>(r: &mut R, line: &mut String) -> Result<usize> {
 }
 
 /// Refuses a header whose counts need more memory than the limit (the arrays luz allocates
-/// for them), or more bytes than the reader can yield (the smallest body they can take).
-fn check_claims(format: Format, elements: &[Element], avail: Option<u64>) -> Result<()> {
+/// for them, with the `wanted` attributes), or more bytes than the reader can yield (the
+/// smallest body they can take).
+fn check_claims(
+    format: Format,
+    elements: &[Element],
+    avail: Option<u64>,
+    wanted: &[String],
+) -> Result<()> {
     let mut least: u128 = 0;
     let mut memory: u128 = 0;
     for el in elements {
@@ -226,7 +233,20 @@ fn check_claims(format: Format, elements: &[Element], avail: Option<u64>) -> Res
             "face" => 12,
             _ => 0,
         };
-        memory += el.count as u128 * per_item;
+        let kind = if el.name == "face" {
+            "face_"
+        } else {
+            "vertex_"
+        };
+        let attributes: u128 = match el.name.as_str() {
+            "vertex" | "face" if !wanted.is_empty() => attributes::groups(kind, &el.props)
+                .iter()
+                .filter(|g| wanted.contains(&g.name))
+                .map(|g| 4 * g.props.len() as u128)
+                .sum(),
+            _ => 0,
+        };
+        memory += el.count as u128 * (per_item + attributes);
     }
     let counts: Vec<String> = elements
         .iter()

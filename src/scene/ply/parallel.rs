@@ -131,7 +131,7 @@ pub fn read(file: &File) -> Result<Option<PlyMesh>> {
         return Ok(None);
     }
     // The file's size proves the counts; the arrays they need must still fit the limit.
-    check_claims(format, &elements, Some(body.len() as u64))?;
+    check_claims(format, &elements, Some(body.len() as u64), &[])?;
     let mut mesh = PlyMesh {
         positions: Vec::new(),
         indices: Vec::new(),
