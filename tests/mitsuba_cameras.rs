@@ -1,8 +1,9 @@
 //! The camera and shape scenes of `tests/mitsuba_cameras/` (orthographic, thinlens,
 //! perspective with a principal point; ply, serialized, rectangle, sphere, cube, disk and
 //! cylinder shapes and their area lights; flip_normals, an hdrfilm crop; the thindielectric,
-//! blendbsdf, normalmap and bumpmap BSDFs; spot and projector lights; instances; every
-//! parameter off its default; the pixel-filter scenes `*_splat.xml` are judged in
+//! blendbsdf, normalmap and bumpmap BSDFs; a mesh_attribute texture; spot and projector
+//! lights; instances; every parameter off its default; the pixel-filter scenes `*_splat.xml`
+//! are judged in
 //! `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1
 //! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
@@ -15,7 +16,7 @@ use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 
-const SCENES: [&str; 27] = [
+const SCENES: [&str; 28] = [
     "test_orthographic_path",
     "test_thinlens_path",
     "test_perspective_ppo_path",
@@ -43,6 +44,7 @@ const SCENES: [&str; 27] = [
     "test_shape_ply_normals_path",
     "test_bsdf_normalmap_path",
     "test_bsdf_bumpmap_path",
+    "test_texture_mesh_attribute_path",
 ];
 
 fn here() -> PathBuf {

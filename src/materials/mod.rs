@@ -25,6 +25,7 @@
 //! | `twosided` | [`twosided`] |
 //! | `mask` | [`mask`] |
 //! | textures `bitmap`, `checkerboard` | [`textures`] |
+//! | texture `mesh_attribute` | [`mesh_attribute`] |
 
 pub mod blend;
 pub mod bumpmap;
@@ -33,6 +34,7 @@ pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
 pub mod mask;
+pub mod mesh_attribute;
 pub mod mi_microfacet;
 pub mod microfacet;
 pub mod normalmap;
@@ -89,6 +91,8 @@ pub enum Texture {
     Bitmap(Arc<Bitmap>),
     /// Mitsuba's `checkerboard`.
     Checkerboard(Arc<Checkerboard>),
+    /// Mitsuba's `mesh_attribute`: read at a shading point only ([`Texture::eval_at`]).
+    MeshAttribute(Arc<mesh_attribute::AttributeTexture>),
     /// The same image held in memory, after bad texels were cleaned (Rust bilinear, same
     /// convention as `Image`): OpenImageIO's filter would spread a bad texel to its neighbours.
     InMemory {
@@ -112,6 +116,7 @@ impl Texture {
                 if *srgb { c.map(srgb_to_linear) } else { c }
             }
             Texture::Checkerboard(c) => c.eval(uv),
+            Texture::MeshAttribute(a) => a.eval(&ShadingPoint::at(uv)),
         }
     }
 
@@ -127,13 +132,21 @@ impl Texture {
     /// The colour at a shading point (what materials read).
     #[inline]
     pub fn eval_at(&self, sp: &ShadingPoint) -> Rgb {
-        self.eval(sp.uv)
+        match self {
+            Texture::MeshAttribute(a) => a.eval(sp),
+            Texture::Checkerboard(c) => c.eval_at(sp),
+            _ => self.eval(sp.uv),
+        }
     }
 
     /// The scalar value at a shading point (what materials read).
     #[inline]
     pub fn eval_1_at(&self, sp: &ShadingPoint) -> f32 {
-        self.eval_1(sp.uv)
+        match self {
+            Texture::MeshAttribute(a) => a.eval_1(sp),
+            Texture::Checkerboard(c) => c.eval_1_at(sp),
+            _ => self.eval_1(sp.uv),
+        }
     }
 
     /// The mean colour over the texture (for lobe sampling weights); image textures (served by
@@ -144,6 +157,19 @@ impl Texture {
             Texture::Image { .. } | Texture::InMemory { .. } => self.eval(Vec2::splat(0.5)),
             Texture::Bitmap(b) => b.mean(),
             Texture::Checkerboard(c) => c.mean(),
+            // Mitsuba's has none (its `mean()` throws): the plastics that need one refuse it.
+            Texture::MeshAttribute(_) => Rgb::ZERO,
+        }
+    }
+
+    /// Whether the texture (or one nested in it) is a `mesh_attribute`, which has no mean.
+    pub fn reads_mesh_attributes(&self) -> bool {
+        match self {
+            Texture::MeshAttribute(_) => true,
+            Texture::Checkerboard(c) => {
+                c.color0.reads_mesh_attributes() || c.color1.reads_mesh_attributes()
+            }
+            _ => false,
         }
     }
 
@@ -154,7 +180,7 @@ impl Texture {
             Texture::Image { image, .. } => (image.width(), image.height()),
             Texture::Bitmap(b) => (b.image.width, b.image.height),
             Texture::InMemory { image, .. } => (image.width, image.height),
-            Texture::Constant(_) | Texture::Checkerboard(_) => (1, 1),
+            Texture::Constant(_) | Texture::Checkerboard(_) | Texture::MeshAttribute(_) => (1, 1),
         }
     }
 
@@ -168,15 +194,17 @@ impl Texture {
             }
             (Texture::Bitmap(a), Texture::Bitmap(b)) => Arc::ptr_eq(a, b),
             (Texture::Checkerboard(a), Texture::Checkerboard(b)) => Arc::ptr_eq(a, b),
+            (Texture::MeshAttribute(a), Texture::MeshAttribute(b)) => Arc::ptr_eq(a, b),
             _ => false,
         }
     }
 }
 
 /// Where a colour comes from in the scene file: an RGB triple (or one number, a grey), an
-/// image file on the shape's UVs (`{ texture = "file" }`, relative to the scene file), or
-/// one of Mitsuba's textures on Mitsuba's UVs (`{ bitmap = "file", … }`,
-/// `{ checkerboard = [c0, c1], … }`, see [`textures`]).
+/// image file on the shape's UVs (`{ texture = "file" }`, relative to the scene file), one of
+/// Mitsuba's textures on Mitsuba's UVs (`{ bitmap = "file", … }`,
+/// `{ checkerboard = [c0, c1], … }`, see [`textures`]), or a mesh attribute
+/// (`{ mesh_attribute = "vertex_color", scale = 1 }`, see [`mesh_attribute`]).
 #[derive(Debug, PartialEq, Serialize, Clone)]
 #[serde(untagged)]
 pub enum ColorDesc {
@@ -184,10 +212,11 @@ pub enum ColorDesc {
     Texture { texture: String },
     Bitmap(textures::BitmapDesc),
     Checkerboard(textures::CheckerboardDesc),
+    MeshAttribute(mesh_attribute::MeshAttributeDesc),
 }
 
 /// The forms a colour value is written in: a number is a grey.
-const COLOR_FORMS: &str = "a number, [r, g, b], { texture = \"file\" }, { bitmap = \"file\", … } or { checkerboard = [c0, c1], … }";
+const COLOR_FORMS: &str = "a number, [r, g, b], { texture = \"file\" }, { bitmap = \"file\", … }, { checkerboard = [c0, c1], … } or { mesh_attribute = \"name\", … }";
 
 impl<'de> Deserialize<'de> for ColorDesc {
     /// By the value's shape, so that a mistake is named with the accepted forms (serde's
@@ -225,6 +254,10 @@ impl<'de> Deserialize<'de> for ColorDesc {
             textures::CheckerboardDesc::deserialize(v.clone())
                 .map(ColorDesc::Checkerboard)
                 .map_err(|e| e.to_string())
+        } else if table_key("mesh_attribute") {
+            mesh_attribute::MeshAttributeDesc::deserialize(v.clone())
+                .map(ColorDesc::MeshAttribute)
+                .map_err(|e| e.to_string())
         } else {
             Err(format!("expected a colour ({COLOR_FORMS}), got {v}"))
         };
@@ -236,7 +269,7 @@ impl ColorDesc {
     /// The image files it names.
     pub fn images(&self) -> Vec<&str> {
         match self {
-            ColorDesc::Rgb(_) => Vec::new(),
+            ColorDesc::Rgb(_) | ColorDesc::MeshAttribute(_) => Vec::new(),
             ColorDesc::Texture { texture } => vec![texture],
             ColorDesc::Bitmap(b) => vec![&b.bitmap],
             ColorDesc::Checkerboard(c) => {
@@ -257,14 +290,24 @@ impl ColorDesc {
 
     /// The texture of a value that is not a reflectance (a microfacet α, a checkerboard's
     /// colours, which may be either): an RGB triple as written (the caller checks it), an
-    /// image as [`image_texture`] reads it.
+    /// image as [`image_texture`] reads it. (A value read by a scalar lookup is built by
+    /// [`ColorDesc::scalar_texture`].)
     pub fn texture(&self, cx: &LoadCtx) -> Result<Texture> {
         match self {
             ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
             ColorDesc::Texture { texture } => image_texture(cx, &cx.resolve(texture)),
             ColorDesc::Bitmap(b) => b.texture(cx),
             ColorDesc::Checkerboard(c) => c.texture(cx),
+            ColorDesc::MeshAttribute(a) => a.texture(cx),
         }
+    }
+}
+
+impl ColorDesc {
+    /// [`ColorDesc::texture`] for a value read by scalar lookups (`eval_1`: a roughness, an
+    /// opacity, a blend weight), so that the mesh attributes it reads are checked as scalars.
+    pub fn scalar_texture(&self, cx: &LoadCtx) -> Result<Texture> {
+        cx.scalar_lookups(|| self.texture(cx))
     }
 }
 

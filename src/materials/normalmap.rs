@@ -53,7 +53,9 @@ impl BuildMaterial for Desc {
     }
 
     fn build(&self, cx: &LoadCtx) -> Result<Material> {
-        let normals = self.normalmap.texture(cx).context("in `normalmap`")?;
+        let normals = cx
+            .vector_lookups(|| self.normalmap.texture(cx))
+            .context("in `normalmap`")?;
         if matches!(normals, Texture::Checkerboard(_)) {
             bail!(
                 "field `normalmap` cannot be a checkerboard (Mitsuba 3.9.1's has no colour lookup for normals, `eval_3`)"

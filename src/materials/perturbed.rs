@@ -37,7 +37,7 @@ fn tan_theta_2(v: Vec3) -> f32 {
 
 impl Perturbed {
     /// The shading point the nested material sees: the perturbed frame, in world space.
-    fn nested_point(sp: &ShadingPoint, pf: &Frame) -> ShadingPoint {
+    fn nested_point<'a>(sp: &ShadingPoint<'a>, pf: &Frame) -> ShadingPoint<'a> {
         ShadingPoint {
             frame: Frame {
                 s: sp.frame.to_world(pf.s),

@@ -33,6 +33,7 @@ use crate::geometry::{Analytic, SphereGeom, TriangleBuffers};
 use crate::geometry::{Frame, Ray};
 use crate::lights::selection::LightSelector;
 use crate::lights::{Light, LightSampling, SceneSphere};
+use crate::materials::mesh_attribute::HitAttributes;
 use crate::materials::{Material, ShadingPoint};
 use crate::settings::{IntegratorKind, PathSettings};
 
@@ -50,6 +51,9 @@ pub struct Mesh {
     pub normals: Option<Vec<Vec3>>,
     /// Shared with the mesh's area light, if it emits.
     pub uvs: Option<Arc<[Vec2]>>,
+    /// Vertex and face attributes (PLY), those the scene's materials read; face values per
+    /// triangle.
+    pub attributes: crate::materials::mesh_attribute::MeshAttributes,
 }
 
 pub enum ShapeGeom {
@@ -203,6 +207,9 @@ pub struct Scene {
     pub seed: Option<u64>,
     pub shapes: Vec<Shape>,
     pub materials: Vec<Material>,
+    /// Whether a material reads mesh attributes: only then does a shading point look up
+    /// the hit mesh's.
+    pub reads_mesh_attributes: bool,
     pub lights: Vec<Light>,
     pub light_names: Vec<String>,
     /// Lights seen by rays that escape the scene (environment maps).
@@ -243,8 +250,9 @@ pub struct SurfaceHit {
     pub prim: u32,
     /// Barycentrics (b1, b2) of the hit in `prim` (0 on other shapes).
     pub bary: Vec2,
-    /// Which of an instance's meshes was hit (0 on other shapes).
-    pub part: u32,
+    /// The mesh hit within an instance (`inst.meshes[mesh]`, Embree's geometry ID); 0 on
+    /// other shapes.
+    pub mesh: u32,
     pub t: f32,
 }
 
@@ -319,7 +327,7 @@ impl Scene {
                     shape,
                     prim: hit.prim_id,
                     bary: Vec2::new(hit.u, hit.v),
-                    part: 0,
+                    mesh: 0,
                     t: hit.t,
                 }
             }
@@ -337,7 +345,7 @@ impl Scene {
                     shape,
                     prim: hit.prim_id,
                     bary: Vec2::new(hit.u, hit.v),
-                    part: hit.geom_id,
+                    mesh: hit.geom_id,
                     t: hit.t,
                 }
             }
@@ -357,7 +365,7 @@ impl Scene {
                     shape,
                     prim: 0,
                     bary: Vec2::ZERO,
-                    part: 0,
+                    mesh: 0,
                     t: hit.t,
                 }
             }
@@ -372,7 +380,7 @@ impl Scene {
                     shape,
                     prim: 0,
                     bary: Vec2::ZERO,
-                    part: 0,
+                    mesh: 0,
                     t: hit.t,
                 }
             }
@@ -427,7 +435,7 @@ impl Scene {
                 (f.s, f.t)
             }),
             ShapeGeom::Instance(inst) => {
-                let mesh = &inst.meshes[hit.part as usize];
+                let mesh = &inst.meshes[hit.mesh as usize];
                 match mesh_differentials(mesh, hit.prim) {
                     Some((u, v)) => (
                         inst.to_world.transform_vector3(u),
@@ -452,7 +460,7 @@ impl Scene {
     /// Where `material` is evaluated at `hit`: its shading frame is Mitsuba's ∂p/∂u frame, and
     /// its differentials are filled, where the material is anisotropic or perturbs its frame;
     /// elsewhere the frame is any one about the shading normal.
-    pub fn shading_point(&self, hit: &SurfaceHit, material: &Material) -> ShadingPoint {
+    pub fn shading_point(&self, hit: &SurfaceHit, material: &Material) -> ShadingPoint<'_> {
         let (frame, dpdu, dpdv) = if material.needs_tangent_frame() {
             let (dpdu, dpdv) = self.differentials(hit);
             (tangent_frame(hit.ns, dpdu), dpdu, dpdv)
@@ -467,7 +475,25 @@ impl Scene {
             dpdv,
             ng: hit.ng,
             frame,
+            attributes: if self.reads_mesh_attributes {
+                self.hit_attributes(hit)
+            } else {
+                None
+            },
         }
+    }
+
+    /// The attributes of the mesh `hit` is on (through an instance, the instanced mesh's).
+    fn hit_attributes(&self, hit: &SurfaceHit) -> Option<HitAttributes<'_>> {
+        let mesh = match &self.shapes[hit.shape].geom {
+            ShapeGeom::Mesh(m) => m,
+            ShapeGeom::Instance(inst) => &inst.meshes[hit.mesh as usize],
+            _ => return None,
+        };
+        Some(HitAttributes {
+            attributes: &mesh.attributes.kept,
+            indices: mesh.tris.indices(),
+        })
     }
 
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {

@@ -8,7 +8,9 @@
 //! Reads `vertex` (`x y z`, optional `nx ny nz`, optional `u v` / `s t` / `texture_u
 //! texture_v`; other properties are skipped) and `face` (`vertex_indices` or `vertex_index`
 //! lists, polygons fan-triangulated; other properties skipped). Other elements are skipped.
-//! [`write_binary`] writes positions and triangles as binary little-endian PLY.
+//! [`read_with`] also keeps the vertex and face attributes it is asked for (Mitsuba's
+//! grouping of the other properties, [`attributes`]), a face's values repeated for each of
+//! its triangles. [`write_binary`] writes positions and triangles as binary little-endian PLY.
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Read, Write};
@@ -17,6 +19,8 @@ use std::path::Path;
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{Vec2, Vec3};
 
+use crate::materials::mesh_attribute::{AttributeKind, MeshAttribute};
+
 /// A mesh as read from a PLY file.
 pub struct PlyMesh {
     /// Capacity is one more than the length (room for Embree's padding vertex).
@@ -24,6 +28,10 @@ pub struct PlyMesh {
     pub indices: Vec<[u32; 3]>,
     pub normals: Option<Vec<Vec3>>,
     pub uvs: Option<Vec<Vec2>>,
+    /// The attributes asked for that the file has ([`read_with`]).
+    pub attributes: Vec<MeshAttribute>,
+    /// The names of every attribute the file has (found when some are asked for).
+    pub attribute_names: Vec<String>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -82,6 +90,7 @@ struct Element {
     props: Vec<Property>,
 }
 
+mod attributes;
 #[allow(unsafe_code)] // memory-maps the file it parses
 mod parallel;
 
@@ -95,6 +104,12 @@ const MAX_LINE: u64 = 1 << 16;
 /// against the bytes the file can hold (its size uncompressed, 1032× its size compressed). A
 /// gzip stream is read to its end, so a bad CRC or a missing trailer is an error.
 pub fn read(path: &Path) -> Result<PlyMesh> {
+    read_with(path, &[])
+}
+
+/// [`read`], keeping the vertex and face attributes named in `wanted` that the file has
+/// (sequentially: the parallel reader keeps none).
+pub fn read_with(path: &Path, wanted: &[String]) -> Result<PlyMesh> {
     let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     let meta = file.metadata()?;
     if meta.is_dir() {
@@ -104,14 +119,17 @@ pub fn read(path: &Path) -> Result<PlyMesh> {
     let len = meta.is_file().then_some(meta.len());
     let mut buf = BufReader::with_capacity(1 << 20, file);
     let gz = buf.fill_buf()?.starts_with(&[0x1f, 0x8b]);
-    if !gz && let Some(mesh) = parallel::read(buf.get_ref())? {
+    if !gz
+        && wanted.is_empty()
+        && let Some(mesh) = parallel::read(buf.get_ref())?
+    {
         return Ok(mesh);
     }
     if gz {
         let dec = flate2::bufread::MultiGzDecoder::new(buf);
         let mut r = BufReader::with_capacity(1 << 20, dec);
         let avail = len.map(|l| l.saturating_mul(crate::limits::DEFLATE_RATIO));
-        let mesh = read_limited(&mut r, avail)?;
+        let mesh = read_limited(&mut r, avail, wanted)?;
         // Through the trailer: flate2 checks the CRC and length there.
         let rest = std::io::copy(&mut (&mut r).take(1 << 26), &mut std::io::sink())
             .context("the gzip stream is corrupt (CRC, length or trailer)")?;
@@ -120,28 +138,32 @@ pub fn read(path: &Path) -> Result<PlyMesh> {
         }
         Ok(mesh)
     } else {
-        read_limited(&mut buf, len)
+        read_limited(&mut buf, len, wanted)
     }
 }
 
 /// Reads PLY from any buffered reader.
 pub fn read_from<R: BufRead>(r: &mut R) -> Result<PlyMesh> {
-    read_limited(r, None)
+    read_limited(r, None, &[])
 }
 
-/// Reads PLY from a reader that can yield at most `avail` bytes (`None`: unknown).
-fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>) -> Result<PlyMesh> {
+/// Reads PLY from a reader that can yield at most `avail` bytes (`None`: unknown), keeping
+/// the attributes named in `wanted`.
+fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>, wanted: &[String]) -> Result<PlyMesh> {
     let (format, elements, header_len) = header(r)?;
     check_claims(
         format,
         &elements,
         avail.map(|a| a.saturating_sub(header_len)),
+        wanted,
     )?;
     let mut mesh = PlyMesh {
         positions: Vec::new(),
         indices: Vec::new(),
         normals: None,
         uvs: None,
+        attributes: Vec::new(),
+        attribute_names: Vec::new(),
     };
     let mut ascii = AsciiTokens {
         line: String::new(),
@@ -149,8 +171,8 @@ fn read_limited<R: BufRead>(r: &mut R, avail: Option<u64>) -> Result<PlyMesh> {
     };
     for el in &elements {
         match el.name.as_str() {
-            "vertex" => read_vertices(r, format, el, &mut mesh, &mut ascii)?,
-            "face" => read_faces(r, format, el, &mut mesh, &mut ascii)?,
+            "vertex" => read_vertices(r, format, el, &mut mesh, &mut ascii, wanted)?,
+            "face" => read_faces(r, format, el, &mut mesh, &mut ascii, wanted)?,
             _ => skip_element(r, format, el, &mut ascii)?,
         }
     }
@@ -173,8 +195,14 @@ fn bounded_line<R: BufRead>(r: &mut R, line: &mut String) -> Result<usize> {
 }
 
 /// Refuses a header whose counts need more memory than the limit (the arrays luz allocates
-/// for them), or more bytes than the reader can yield (the smallest body they can take).
-fn check_claims(format: Format, elements: &[Element], avail: Option<u64>) -> Result<()> {
+/// for them, with the `wanted` attributes), or more bytes than the reader can yield (the
+/// smallest body they can take).
+fn check_claims(
+    format: Format,
+    elements: &[Element],
+    avail: Option<u64>,
+    wanted: &[String],
+) -> Result<()> {
     let mut least: u128 = 0;
     let mut memory: u128 = 0;
     for el in elements {
@@ -205,7 +233,20 @@ fn check_claims(format: Format, elements: &[Element], avail: Option<u64>) -> Res
             "face" => 12,
             _ => 0,
         };
-        memory += el.count as u128 * per_item;
+        let kind = if el.name == "face" {
+            "face_"
+        } else {
+            "vertex_"
+        };
+        let attributes: u128 = match el.name.as_str() {
+            "vertex" | "face" if !wanted.is_empty() => attributes::groups(kind, &el.props)
+                .iter()
+                .filter(|g| wanted.contains(&g.name))
+                .map(|g| 4 * g.props.len() as u128)
+                .sum(),
+            _ => 0,
+        };
+        memory += el.count as u128 * (per_item + attributes);
     }
     let counts: Vec<String> = elements
         .iter()
@@ -386,8 +427,10 @@ fn read_vertices<R: BufRead>(
     el: &Element,
     mesh: &mut PlyMesh,
     ascii: &mut AsciiTokens,
+    wanted: &[String],
 ) -> Result<()> {
-    // Slot of each property: 0..3 position, 3..6 normal, 6..8 uv, usize::MAX skipped.
+    // Slot of each property: 0..3 position, 3..6 normal, 6..8 uv, 8.. attribute channels,
+    // usize::MAX skipped.
     let mut slots = Vec::new();
     for p in &el.props {
         match p {
@@ -395,6 +438,7 @@ fn read_vertices<R: BufRead>(
             Property::List(..) => slots.push(usize::MAX),
         }
     }
+    let mut attrs = Attributes::new("vertex_", el, wanted, &mut slots, 8);
     let has = |s: usize| slots.contains(&s);
     if !(has(0) && has(1) && has(2)) {
         bail!("the vertex element lacks x, y or z");
@@ -406,7 +450,7 @@ fn read_vertices<R: BufRead>(
     let mut ts = Vec::with_capacity(if uvs { el.count } else { 0 });
     let all_scalar = el.props.iter().all(|p| matches!(p, Property::Scalar(..)));
     let mut row = Vec::new();
-    let mut vals = [0.0f64; 8];
+    let mut vals = vec![0.0f64; 8 + attrs.channels];
     for i in 0..el.count {
         if format != Format::Ascii && all_scalar {
             // Fast path: one read per vertex.
@@ -460,10 +504,77 @@ fn read_vertices<R: BufRead>(
         if uvs {
             ts.push(Vec2::new(vals[6] as f32, vals[7] as f32));
         }
+        attrs.push(&vals[8..], 1);
     }
     mesh.normals = normals.then_some(ns);
     mesh.uvs = uvs.then_some(ts);
+    attrs.done(mesh);
     Ok(())
+}
+
+/// The attributes being read from one element: which properties fill them (the slots from
+/// `first` on, in `slots`), and their values so far.
+struct Attributes {
+    /// Channels of all the attributes together (one slot each).
+    channels: usize,
+    out: Vec<MeshAttribute>,
+    /// Every attribute of the element, wanted or not.
+    names: Vec<String>,
+}
+
+impl Attributes {
+    /// Finds the attributes of `el` that are `wanted` and gives their properties slots.
+    fn new(kind: &str, el: &Element, wanted: &[String], slots: &mut [usize], first: usize) -> Self {
+        let kind_of = if kind == "face_" {
+            AttributeKind::Face
+        } else {
+            AttributeKind::Vertex
+        };
+        let mut channels = 0;
+        let mut out = Vec::new();
+        let mut names = Vec::new();
+        for g in attributes::groups(kind, &el.props) {
+            if !wanted.is_empty() {
+                names.push(g.name.clone());
+            }
+            if !wanted.contains(&g.name) {
+                continue;
+            }
+            for &p in &g.props {
+                slots[p] = first + channels;
+                channels += 1;
+            }
+            out.push(MeshAttribute {
+                name: g.name,
+                kind: kind_of,
+                channels: g.props.len(),
+                data: Vec::with_capacity(el.count * g.props.len()),
+            });
+        }
+        Attributes {
+            channels,
+            out,
+            names,
+        }
+    }
+
+    /// Appends one row's values (`vals`, in slot order) `times` times (a face's, once per
+    /// triangle made from it).
+    fn push(&mut self, vals: &[f64], times: usize) {
+        let mut at = 0;
+        for a in &mut self.out {
+            let v = &vals[at..at + a.channels];
+            for _ in 0..times {
+                a.data.extend(v.iter().map(|&x| x as f32));
+            }
+            at += a.channels;
+        }
+    }
+
+    fn done(self, mesh: &mut PlyMesh) {
+        mesh.attributes.extend(self.out);
+        mesh.attribute_names.extend(self.names);
+    }
 }
 
 fn read_faces<R: BufRead>(
@@ -472,6 +583,7 @@ fn read_faces<R: BufRead>(
     el: &Element,
     mesh: &mut PlyMesh,
     ascii: &mut AsciiTokens,
+    wanted: &[String],
 ) -> Result<()> {
     let list = el.props.iter().position(
         |p| matches!(p, Property::List(_, _, n) if n == "vertex_indices" || n == "vertex_index"),
@@ -480,13 +592,20 @@ fn read_faces<R: BufRead>(
         bail!("the face element has no vertex_indices list");
     };
     mesh.indices = Vec::with_capacity(el.count);
+    let mut slots = vec![usize::MAX; el.props.len()];
+    let mut attrs = Attributes::new("face_", el, wanted, &mut slots, 0);
+    let mut vals = vec![0.0f64; attrs.channels];
     let mut poly: Vec<u32> = Vec::with_capacity(8);
     let mut b = [0u8; 8];
     for f in 0..el.count {
+        let before = mesh.indices.len();
         for (k, p) in el.props.iter().enumerate() {
             match p {
                 Property::Scalar(t, _) => {
-                    value(r, format, *t, ascii)?;
+                    let v = value(r, format, *t, ascii)?;
+                    if slots[k] != usize::MAX {
+                        vals[slots[k]] = v;
+                    }
                 }
                 Property::List(ct, it, _) => {
                     let n = count(value(r, format, *ct, ascii)?)?;
@@ -519,7 +638,9 @@ fn read_faces<R: BufRead>(
                 }
             }
         }
+        attrs.push(&vals, mesh.indices.len() - before);
     }
+    attrs.done(mesh);
     Ok(())
 }
 
@@ -702,6 +823,88 @@ mod tests {
         std::fs::write(&p, &bytes).unwrap();
         let e = read(&p).err().unwrap();
         assert!(format!("{e}").contains("indexes vertex"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Attributes asked for are kept: vertex ones per vertex (integers as they are), face ones
+    /// repeated for each triangle of a fan-triangulated polygon, whether the properties come
+    /// before or after the index list; the binary path (parallel otherwise) keeps them too.
+    #[test]
+    fn attributes_follow_their_vertices_and_polygons() {
+        let ply = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n\
+            property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n\
+            property float w_x\nelement face 3\nproperty float q_0\n\
+            property list uchar int vertex_indices\nproperty float c_r\nproperty float c_g\n\
+            property float c_b\nend_header\n\
+            0 0 0 255 0 10 0.5\n1 0 0 0 255 20 1.5\n1 1 0 0 0 30 2.5\n0 1 0 9 9 40 3.5\n\
+            2 2 0 1 1 50 4.5\n\
+            7 4 0 1 2 3 0.1 0.2 0.3\n8 3 1 4 2 0.4 0.5 0.6\n9 5 0 1 4 2 3 0.7 0.8 0.9\n";
+        let want: Vec<String> = [
+            "vertex_color",
+            "vertex_w",
+            "face_q",
+            "face_c_color",
+            "face_x",
+        ]
+        .map(String::from)
+        .to_vec();
+        let m = read_limited(&mut ply.as_bytes(), None, &want).unwrap();
+        assert_eq!(
+            m.indices,
+            vec![
+                [0, 1, 2],
+                [0, 2, 3],
+                [1, 4, 2],
+                [0, 1, 4],
+                [0, 4, 2],
+                [0, 2, 3]
+            ]
+        );
+        let get = |n: &str| m.attributes.iter().find(|a| a.name == n).unwrap();
+        let col = get("vertex_color");
+        assert_eq!((col.kind, col.channels), (AttributeKind::Vertex, 3));
+        assert_eq!(col.data[..6], [255.0, 0.0, 10.0, 0.0, 255.0, 20.0]);
+        assert_eq!(get("vertex_w").data, vec![0.5, 1.5, 2.5, 3.5, 4.5]);
+        let q = get("face_q");
+        assert_eq!((q.kind, q.channels), (AttributeKind::Face, 1));
+        assert_eq!(q.data, vec![7.0, 7.0, 8.0, 9.0, 9.0, 9.0]);
+        let c = get("face_c_color");
+        assert_eq!(c.data[6..9], [0.4, 0.5, 0.6]);
+        assert_eq!(c.data[15..], [0.7, 0.8, 0.9]);
+        assert_eq!(m.attributes.len(), 4, "no face_x in the file");
+        // Not asked for: none kept.
+        assert!(
+            read_from(&mut ply.as_bytes())
+                .unwrap()
+                .attributes
+                .is_empty()
+        );
+        // Binary (uniform rows: the parallel reader's case), asked for: read sequentially.
+        let dir = std::env::temp_dir().join(format!("luz-ply-attr-{}", std::process::id()));
+        let p = dir.join("a.ply");
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n\
+            property float y\nproperty float z\nproperty float t_x\nelement face 1\n\
+            property list uchar uint vertex_indices\nproperty float t_x\nend_header\n"
+            .to_vec();
+        for (i, v) in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+            .iter()
+            .enumerate()
+        {
+            for c in v.iter().chain(&[i as f32 * 0.25]) {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        b.push(3);
+        for i in [0u32, 1, 2] {
+            b.extend_from_slice(&i.to_le_bytes());
+        }
+        b.extend_from_slice(&0.75f32.to_le_bytes());
+        std::fs::write(&p, &b).unwrap();
+        let m = read_with(&p, &["vertex_t".into(), "face_t".into()]).unwrap();
+        assert_eq!(m.attributes[0].data, vec![0.0, 0.25, 0.5]);
+        assert_eq!(m.attributes[1].data, vec![0.75]);
+        assert!(read(&p).unwrap().attributes.is_empty());
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -247,6 +247,7 @@ pub fn plant_name(p: Plant) -> String {
         Plant::NormalMapSrgb => "normal map bitmaps decoded from sRGB".into(),
         Plant::BumpScaleNegated => "bump map scale negated".into(),
         Plant::AreaRadianceScale(s) => format!("area emitters × {s}"),
+        Plant::AttributeKindSwap => "mesh attributes vertex_ and face_ swapped".into(),
     }
 }
 
@@ -295,6 +296,7 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
             "test_shape_cylinder_emitter_path",
             Plant::AreaRadianceScale(1.1),
         ),
+        ("test_texture_mesh_attribute_path", Plant::AttributeKindSwap),
     ]
 }
 

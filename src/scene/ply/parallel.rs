@@ -131,12 +131,14 @@ pub fn read(file: &File) -> Result<Option<PlyMesh>> {
         return Ok(None);
     }
     // The file's size proves the counts; the arrays they need must still fit the limit.
-    check_claims(format, &elements, Some(body.len() as u64))?;
+    check_claims(format, &elements, Some(body.len() as u64), &[])?;
     let mut mesh = PlyMesh {
         positions: Vec::new(),
         indices: Vec::new(),
         normals: None,
         uvs: None,
+        attributes: Vec::new(),
+        attribute_names: Vec::new(),
     };
     let (mut have_vertices, mut have_faces) = (false, false);
     for el in &elements {
