@@ -261,6 +261,38 @@ fn unsupported_plugins_and_parameters_are_errors_naming_file_line_and_parameter(
             ["scene.xml:6", "spot", "`texture` must vary"],
         ),
         (
+            r#"<shape type="sdfgrid"/>"#,
+            [
+                "scene.xml:6",
+                "shape \"sdfgrid\" is not supported",
+                "luz reads obj",
+            ],
+        ),
+        (
+            r#"<shape type="linearcurve"><string name="filename" value="c.txt"/></shape>"#,
+            [
+                "scene.xml:6",
+                "shape \"linearcurve\" is not supported",
+                "luz reads obj",
+            ],
+        ),
+        (
+            r#"<shape type="bsplinecurve"><string name="filename" value="c.txt"/></shape>"#,
+            [
+                "scene.xml:6",
+                "shape \"bsplinecurve\" is not supported",
+                "luz reads obj",
+            ],
+        ),
+        (
+            r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="principled"/></shape>"#,
+            [
+                "scene.xml:6",
+                "bsdf \"principled\" is not supported",
+                "luz has diffuse",
+            ],
+        ),
+        (
             r#"<shape type="obj"><string name="filename" value="tri.obj"/><bsdf type="bumpmap"><bsdf type="diffuse"/></bsdf></shape>"#,
             [
                 "scene.xml:6",

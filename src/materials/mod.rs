@@ -24,11 +24,14 @@
 //! | `roughplastic` | [`roughplastic`] |
 //! | `twosided` | [`twosided`] |
 //! | `mask` | [`mask`] |
+//! | `blendbsdf` | [`blend`] |
+//! | `normalmap`, `bumpmap` | [`normalmap`], [`bumpmap`] (their shared frame: [`perturbed`]) |
 //! | textures `bitmap`, `checkerboard` | [`textures`] |
 //! | texture `mesh_attribute` | [`mesh_attribute`] |
 
 pub mod blend;
 pub mod bumpmap;
+pub mod color;
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
@@ -49,7 +52,6 @@ pub mod textures;
 pub mod thindielectric;
 pub mod twosided;
 
-use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Result, bail};
@@ -58,9 +60,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::Rgb;
 use crate::image::{ImageF32, Texture as ImageTexture, Wrap, oiio::srgb_to_linear};
-use crate::scene::{LoadCtx, SceneImage, TexelRange};
+use crate::scene::LoadCtx;
 pub use blend::Blend;
 pub use bumpmap::BumpMap;
+pub use color::{ColorDesc, image_texture};
+pub(crate) use color::{default_reflectance, is_srgb_encoded};
 pub use conductor::{Conductor, ConductorFresnel, Metal};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
@@ -198,141 +202,6 @@ impl Texture {
             _ => false,
         }
     }
-}
-
-/// Where a colour comes from in the scene file: an RGB triple (or one number, a grey), an
-/// image file on the shape's UVs (`{ texture = "file" }`, relative to the scene file), one of
-/// Mitsuba's textures on Mitsuba's UVs (`{ bitmap = "file", … }`,
-/// `{ checkerboard = [c0, c1], … }`, see [`textures`]), or a mesh attribute
-/// (`{ mesh_attribute = "vertex_color", scale = 1 }`, see [`mesh_attribute`]).
-#[derive(Debug, PartialEq, Serialize, Clone)]
-#[serde(untagged)]
-pub enum ColorDesc {
-    Rgb([f32; 3]),
-    Texture { texture: String },
-    Bitmap(textures::BitmapDesc),
-    Checkerboard(textures::CheckerboardDesc),
-    MeshAttribute(mesh_attribute::MeshAttributeDesc),
-}
-
-/// The forms a colour value is written in: a number is a grey.
-const COLOR_FORMS: &str = "a number, [r, g, b], { texture = \"file\" }, { bitmap = \"file\", … }, { checkerboard = [c0, c1], … } or { mesh_attribute = \"name\", … }";
-
-impl<'de> Deserialize<'de> for ColorDesc {
-    /// By the value's shape, so that a mistake is named with the accepted forms (serde's
-    /// untagged enums say only that no variant matched).
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        use serde::de::Error;
-        let v = toml::Value::deserialize(d)?;
-        let number = |v: &toml::Value| match v {
-            toml::Value::Float(f) => Some(*f as f32),
-            toml::Value::Integer(i) => Some(*i as f32),
-            _ => None,
-        };
-        let table_key = |k: &str| v.as_table().is_some_and(|t| t.contains_key(k));
-        let parsed = if let Some(g) = number(&v) {
-            Ok(ColorDesc::Rgb([g; 3]))
-        } else if let Some(a) = v.as_array() {
-            match a.iter().map(number).collect::<Option<Vec<f32>>>() {
-                Some(c) if c.len() == 3 => Ok(ColorDesc::Rgb([c[0], c[1], c[2]])),
-                _ => Err(format!("an RGB colour is 3 numbers, got {v}")),
-            }
-        } else if table_key("texture") {
-            #[derive(Deserialize)]
-            #[serde(deny_unknown_fields)]
-            struct File {
-                texture: String,
-            }
-            File::deserialize(v.clone())
-                .map(|f| ColorDesc::Texture { texture: f.texture })
-                .map_err(|e| e.to_string())
-        } else if table_key("bitmap") {
-            textures::BitmapDesc::deserialize(v.clone())
-                .map(ColorDesc::Bitmap)
-                .map_err(|e| e.to_string())
-        } else if table_key("checkerboard") {
-            textures::CheckerboardDesc::deserialize(v.clone())
-                .map(ColorDesc::Checkerboard)
-                .map_err(|e| e.to_string())
-        } else if table_key("mesh_attribute") {
-            mesh_attribute::MeshAttributeDesc::deserialize(v.clone())
-                .map(ColorDesc::MeshAttribute)
-                .map_err(|e| e.to_string())
-        } else {
-            Err(format!("expected a colour ({COLOR_FORMS}), got {v}"))
-        };
-        parsed.map_err(D::Error::custom)
-    }
-}
-
-impl ColorDesc {
-    /// The image files it names.
-    pub fn images(&self) -> Vec<&str> {
-        match self {
-            ColorDesc::Rgb(_) | ColorDesc::MeshAttribute(_) => Vec::new(),
-            ColorDesc::Texture { texture } => vec![texture],
-            ColorDesc::Bitmap(b) => vec![&b.bitmap],
-            ColorDesc::Checkerboard(c) => {
-                let mut v = c.checkerboard.0.images();
-                v.extend(c.checkerboard.1.images());
-                v
-            }
-        }
-    }
-
-    /// The texture of a reflectance, its image opened through `cx`: an RGB triple must be in
-    /// [0, 1] per channel (`field` names it in the refusal); an image's texels are clamped to
-    /// [0, 1] with a warning when it is read.
-    pub fn reflectance(&self, field: &str, cx: &LoadCtx) -> Result<Texture> {
-        crate::scene::checks::reflectance(field, self)?;
-        self.texture(cx)
-    }
-
-    /// The texture of a value that is not a reflectance (a microfacet α, a checkerboard's
-    /// colours, which may be either): an RGB triple as written (the caller checks it), an
-    /// image as [`image_texture`] reads it. (A value read by a scalar lookup is built by
-    /// [`ColorDesc::scalar_texture`].)
-    pub fn texture(&self, cx: &LoadCtx) -> Result<Texture> {
-        match self {
-            ColorDesc::Rgb(c) => Ok(Texture::Constant(Vec3::from(*c))),
-            ColorDesc::Texture { texture } => image_texture(cx, &cx.resolve(texture)),
-            ColorDesc::Bitmap(b) => b.texture(cx),
-            ColorDesc::Checkerboard(c) => c.texture(cx),
-            ColorDesc::MeshAttribute(a) => a.texture(cx),
-        }
-    }
-}
-
-impl ColorDesc {
-    /// [`ColorDesc::texture`] for a value read by scalar lookups (`eval_1`: a roughness, an
-    /// opacity, a blend weight), so that the mesh attributes it reads are checked as scalars.
-    pub fn scalar_texture(&self, cx: &LoadCtx) -> Result<Texture> {
-        cx.scalar_lookups(|| self.texture(cx))
-    }
-}
-
-/// The reflectance image at `path` as a texture (8-bit formats decoded from sRGB), read whole
-/// at load ([`LoadCtx::scene_texture`]: a broken file is an error, bad texels are clamped).
-pub fn image_texture(cx: &LoadCtx, path: &Path) -> Result<Texture> {
-    let srgb = is_srgb_encoded(path);
-    Ok(match cx.scene_texture(path, TexelRange::Reflectance)? {
-        SceneImage::Oiio(image) => Texture::Image { image, srgb },
-        SceneImage::Memory(image) => Texture::InMemory { image, srgb },
-    })
-}
-
-/// 8-bit image formats store sRGB-encoded values; float formats store linear ones.
-pub(crate) fn is_srgb_encoded(path: &Path) -> bool {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "bmp" | "tga" | "gif")
-}
-
-fn default_reflectance() -> ColorDesc {
-    ColorDesc::Rgb([0.5, 0.5, 0.5])
 }
 
 fn default_ior() -> f32 {
@@ -618,178 +487,4 @@ impl Material {
 }
 
 #[cfg(test)]
-mod desc_tests {
-    use super::*;
-    use crate::scene::{LoadCtx, parse};
-    use anyhow::Result;
-    use glam::Mat4;
-
-    const CAMERA: &str = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\n";
-
-    fn materials_of(toml: &str) -> Result<Vec<(String, Material)>> {
-        let file = parse(&format!("{CAMERA}{toml}"), &[])?;
-        let cx = LoadCtx::new(Mat4::IDENTITY, std::path::Path::new("."), &[]);
-        file.materials
-            .iter()
-            .map(|(n, d)| Ok((n.clone(), d.desc().build(&cx)?)))
-            .collect()
-    }
-
-    #[test]
-    fn every_material_type_parses_and_maps() {
-        let ms = materials_of(
-            r#"
-[materials.a_gold]
-type = "conductor"
-metal = "gold"
-roughness = 0.2
-[materials.b_complex]
-type = "conductor"
-eta = [0.2, 0.9, 1.1]
-k = [3.9, 2.4, 2.1]
-roughness_u = 0.1
-roughness_v = 0.4
-[materials.c_schlick]
-type = "conductor"
-specular = [0.9, 0.8, 0.7]
-[materials.d_glass]
-type = "dielectric"
-[materials.e_plastic]
-type = "plastic"
-reflectance = [0.6, 0.1, 0.1]
-roughness = 0.3
-ior = 1.4
-"#,
-        )
-        .unwrap();
-        match &ms[0].1 {
-            Material::Conductor(c) => {
-                assert_eq!(c.distrib, TrowbridgeReitz::isotropic(0.2));
-                let (eta, _) = Metal::Gold.eta_k();
-                assert!(matches!(c.fresnel, ConductorFresnel::Complex { eta: e, .. } if e == eta));
-            }
-            m => panic!("{m:?}"),
-        }
-        match &ms[1].1 {
-            Material::Conductor(c) => assert_eq!(c.distrib, TrowbridgeReitz::new(0.1, 0.4)),
-            m => panic!("{m:?}"),
-        }
-        match &ms[2].1 {
-            Material::Conductor(c) => {
-                assert_eq!(c.distrib, TrowbridgeReitz::isotropic(0.1));
-                assert!(matches!(c.fresnel, ConductorFresnel::Schlick(_)));
-            }
-            m => panic!("{m:?}"),
-        }
-        assert!(matches!(&ms[3].1, Material::Dielectric(d) if d.eta == 1.5));
-        assert!(
-            matches!(&ms[4].1, Material::Plastic(p) if p.eta == 1.4 && p.distrib.alpha_x == 0.3)
-        );
-    }
-
-    #[test]
-    fn normal_and_bump_maps_parse_with_mitsubas_defaults_and_refuse_textures_without_a_gradient() {
-        let ms = materials_of(
-            r#"
-[materials.a]
-type = "normalmap"
-normalmap = [0.6, 0.5, 0.9]
-material = { type = "diffuse" }
-[materials.b]
-type = "bumpmap"
-height = [0.5, 0.5, 0.5]
-scale = 0.25
-use_shadowing_function = false
-material = { type = "diffuse" }
-"#,
-        )
-        .unwrap();
-        match &ms[0].1 {
-            Material::NormalMap(m) => {
-                assert!(m.flip_invalid_normals && m.inner.shadowing);
-                assert!(matches!(m.inner.nested, Material::Diffuse(_)));
-            }
-            m => panic!("{m:?}"),
-        }
-        match &ms[1].1 {
-            Material::BumpMap(m) => {
-                assert!(m.flip_invalid_normals && !m.inner.shadowing && m.scale == 0.25)
-            }
-            m => panic!("{m:?}"),
-        }
-        assert!(ms[0].1.needs_tangent_frame() && ms[1].1.needs_tangent_frame());
-        for (toml, what) in [
-            (
-                "type = \"bumpmap\"\nheight = { checkerboard = [[0, 0, 0], [1, 1, 1]] }\nmaterial = { type = \"diffuse\" }",
-                "must be a `bitmap` or a constant",
-            ),
-            (
-                "type = \"bumpmap\"\nheight = [1, 1, 1]\nscale = inf\nmaterial = { type = \"diffuse\" }",
-                "must be finite",
-            ),
-            (
-                "type = \"normalmap\"\nnormalmap = { checkerboard = [[0, 0, 0], [1, 1, 1]] }\nmaterial = { type = \"diffuse\" }",
-                "cannot be a checkerboard",
-            ),
-            (
-                "type = \"normalmap\"\nmaterial = { type = \"diffuse\" }",
-                "missing field `normalmap`",
-            ),
-        ] {
-            let err = materials_of(&format!("[materials.m]\n{toml}\n"))
-                .err()
-                .unwrap_or_else(|| panic!("`{toml}` was accepted"));
-            let msg = format!("{err:#}");
-            assert!(msg.contains(what), "`{toml}`: {msg}");
-        }
-    }
-
-    #[test]
-    fn a_colour_may_be_one_number_a_grey() {
-        let ms = materials_of("[materials.m]\ntype = \"diffuse\"\nreflectance = 0.25\n").unwrap();
-        match &ms[0].1 {
-            Material::Diffuse(d) => assert_eq!(d.reflectance.mean(), Rgb::splat(0.25)),
-            m => panic!("{m:?}"),
-        }
-    }
-
-    #[test]
-    fn bad_material_parameters_are_errors() {
-        for (toml, what) in [
-            (
-                "type = \"conductor\"\nmetal = \"gold\"\nspecular = [1, 1, 1]",
-                "exactly one",
-            ),
-            ("type = \"conductor\"", "exactly one"),
-            (
-                "type = \"conductor\"\nmetal = \"unobtainium\"",
-                "unknown metal",
-            ),
-            (
-                "type = \"conductor\"\nmetal = \"gold\"\nroughness = 0.1\nroughness_u = 0.2",
-                "either `roughness`",
-            ),
-            ("type = \"plastic\"\nroughness = -1", "must be ≥ 0"),
-            ("type = \"dielectric\"\nior = 0", "must be positive"),
-            ("type = \"dielectric\"\nroughness = 0.1", "unknown field"),
-            (
-                "type = \"diffuse\"\nreflectance = { bitmp = \"x.png\" }",
-                "expected a colour (a number, [r, g, b]",
-            ),
-            (
-                "type = \"diffuse\"\nreflectance = [1, 0.5]",
-                "an RGB colour is 3 numbers",
-            ),
-            (
-                "type = \"diffuse\"\nreflectance = { bitmap = \"x.png\", fliter = \"nearest\" }",
-                "unknown field `fliter`",
-            ),
-        ] {
-            let err = materials_of(&format!("[materials.m]\n{toml}\n"))
-                .err()
-                .unwrap_or_else(|| panic!("`{toml}` was accepted"));
-            let msg = format!("{err:#}");
-            assert!(msg.contains(what), "`{toml}`: {msg}");
-        }
-    }
-}
+mod desc_tests;

@@ -48,9 +48,10 @@ impl Perturbed {
         }
     }
 
-    /// The factor that turns the nested value into luz's f in the unperturbed frame (0
-    /// where `wi` lies on different sides of the two normals).
-    fn factor(&self, pf: &Frame, wi: Vec3, wi_p: Vec3) -> Option<f32> {
+    /// The shadowing term and the cosine ratio |cos θi'| / |cos θi| that turn the nested
+    /// value into luz's f in the unperturbed frame; `None` where `wi` lies on different
+    /// sides of the two normals.
+    fn factors(&self, pf: &Frame, wi: Vec3, wi_p: Vec3) -> Option<(f32, f32)> {
         if wi.z * wi_p.z <= 0.0 {
             return None;
         }
@@ -59,18 +60,18 @@ impl Perturbed {
         } else {
             1.0
         };
-        Some(shadow * (wi_p.z / wi.z).abs())
+        Some((shadow, (wi_p.z / wi.z).abs()))
     }
 
     pub fn eval(&self, pf: &Frame, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {
         let wi_p = pf.to_local(wi);
-        let Some(k) = self.factor(pf, wi, wi_p) else {
+        let Some((shadow, ratio)) = self.factors(pf, wi, wi_p) else {
             return Rgb::ZERO;
         };
         let f = self
             .nested
             .eval(pf.to_local(wo), wi_p, &Self::nested_point(sp, pf));
-        f * k
+        f * (shadow * ratio)
     }
 
     pub fn pdf(&self, pf: &Frame, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> f32 {
@@ -94,15 +95,10 @@ impl Perturbed {
             .nested
             .sample(pf.to_local(wo), &Self::nested_point(sp, pf), u_lobe, u)?;
         let wi = pf.to_world(s.wi);
-        let k = self.factor(pf, wi, s.wi)?;
-        let shadow = if self.shadowing {
-            shadow_terminator(pf.n, wi)
-        } else {
-            1.0
-        };
+        let (shadow, ratio) = self.factors(pf, wi, s.wi)?;
         Some(BsdfSample {
             wi,
-            f: s.f * k,
+            f: s.f * (shadow * ratio),
             pdf: s.pdf,
             delta: s.delta,
             weight: s.weight * shadow,
