@@ -14,7 +14,7 @@ pub struct ShadingPoint<'a> {
     /// Barycentrics (b1, b2) of the hit in `prim` (Embree's u, v).
     pub bary: Vec2,
     /// World ∂p/∂u and ∂p/∂v (Mitsuba's `dp_du`, `dp_dv`): filled only where the material
-    /// asks for them ([`super::Material::needs_differentials`]), zero elsewhere.
+    /// needs its tangent frame ([`super::Material::needs_tangent_frame`]), zero elsewhere.
     pub dpdu: Vec3,
     pub dpdv: Vec3,
     /// World geometric normal, as the shape orients it.

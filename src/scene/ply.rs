@@ -9,7 +9,7 @@
 //! texture_v`; other properties are skipped) and `face` (`vertex_indices` or `vertex_index`
 //! lists, polygons fan-triangulated; other properties skipped). Other elements are skipped.
 //! [`read_with`] also keeps the vertex and face attributes it is asked for (Mitsuba's
-//! grouping of the other properties, [`attributes`]), a face's values repeated for each of
+//! grouping of the other properties, `ply/attributes.rs`), a face's values repeated for each of
 //! its triangles. [`write_binary`] writes positions and triangles as binary little-endian PLY.
 
 use std::fs::File;
