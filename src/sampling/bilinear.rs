@@ -129,12 +129,17 @@ impl Bilinear2D {
 
     /// Samples (u, v) from the density; `pdf(uv)` is its density.
     pub fn sample(&self, xi: Vec2) -> Vec2 {
-        let v = self.sample_v(xi.y as f64);
-        let (k, t) = self.row_segment(v);
+        let (v, k) = self.sample_v(xi.y as f64);
+        // The segment is known: no second search. Where v rounded onto the next knot this is
+        // the row of t = 1 in segment k, the same values as t = 0 in segment k + 1 (which
+        // `row_segment` would pick), so the sample is the same either way.
+        let (v0, v1) = (self.knots[k], self.knots[k + 1]);
+        let t = ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
         Vec2::new(self.sample_u(k, t, xi.x as f64), v)
     }
 
-    fn sample_v(&self, xi: f64) -> f32 {
+    /// v by the marginal's inverse, and the row segment [k, k + 1] it lies in.
+    fn sample_v(&self, xi: f64) -> (f32, usize) {
         let m = self.knots.len();
         let target = xi.clamp(0.0, 1.0) * self.integral();
         // Segment k: marginal[k] ≤ target < marginal[k + 1], skipping empty segments.
@@ -153,7 +158,7 @@ impl Bilinear2D {
         let row_int = |k: usize| self.cdf[k * self.nu + self.nu - 1] as f64;
         let t = invert_linear(row_int(k), row_int(k + 1), xi_s);
         let (v0, v1) = (self.knots[k], self.knots[k + 1]);
-        (v0 as f64 + t * (v1 - v0) as f64).min(v1 as f64) as f32
+        ((v0 as f64 + t * (v1 - v0) as f64).min(v1 as f64) as f32, k)
     }
 
     fn sample_u(&self, k: usize, t: f32, xi: f64) -> f32 {
