@@ -118,7 +118,7 @@ impl BumpMap {
         if self.flip_invalid_normals && wo.z * wo.dot(nl) <= 0.0 {
             nl = Vec3::new(-nl.x, -nl.y, nl.z);
         }
-        frame_about(nl, sp.dpdu).unwrap_or(Frame::from_normal(Vec3::Z))
+        frame_about(nl, sp.dpdu).unwrap_or_else(|| Frame::from_normal(Vec3::Z))
     }
 
     pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {

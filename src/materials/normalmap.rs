@@ -86,7 +86,7 @@ impl NormalMap {
         if self.flip_invalid_normals && wo.z * wo.dot(n) <= 0.0 {
             n = Vec3::new(-n.x, -n.y, n.z);
         }
-        frame_about(n, Vec3::X).unwrap_or(Frame::from_normal(Vec3::Z))
+        frame_about(n, Vec3::X).unwrap_or_else(|| Frame::from_normal(Vec3::Z))
     }
 
     pub fn eval(&self, wo: Vec3, wi: Vec3, sp: &ShadingPoint) -> Rgb {

@@ -235,12 +235,13 @@ fn read_obj(
     let text = crate::limits::read_text_bounded(path, limit)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mtl_errors = std::cell::RefCell::new(Vec::new());
-    let read = if single_mesh {
-        without_groups(&text)
+    // Borrowed unless groups are blanked: a large OBJ is not copied for nothing.
+    let read: std::borrow::Cow<[u8]> = if single_mesh {
+        without_groups(&text).into()
     } else {
-        text.clone()
+        text.as_slice().into()
     };
-    let (models, mtl) = tobj::load_obj_buf(&mut read.as_slice(), &opts, |p| {
+    let (models, mtl) = tobj::load_obj_buf(&mut &read[..], &opts, |p| {
         let full = dir.join(p);
         cx.record(&full);
         match crate::limits::read_text_bounded(&full, limit) {
