@@ -12,12 +12,20 @@
 //!
 //! Russian roulette starts after `rr_depth` bounces; `max_depth` bounds the path length
 //! (1 = direct lighting).
+//!
+//! A path is a [`PathState`] advanced in two halves per bounce, [`PathState::arrive`] (at the
+//! surface the ray found: emission, and the light sample's shadow ray) and
+//! [`PathState::leave`] (given that ray's visibility: the light's contribution, then the next
+//! ray), so that the scalar loop [`li`] and the batched core (`integrator::batched`), which
+//! traces many paths' rays together between the halves, run the same arithmetic.
 
 use glam::Vec3;
 
 use crate::geometry::{Ray, RayOffset, Rgb};
 use crate::integrator::aov::{AovSink, NoAov};
 use crate::lights::{EmitterHit, LightSample, LightSampleContext};
+use crate::materials::Material;
+use crate::materials::shading::ShadingPoint;
 use crate::sampling::Sampler;
 use crate::scene::{Scene, SurfaceHit};
 use crate::settings::{PathSettings, Strategy};
@@ -33,6 +41,49 @@ struct Bounce {
     ctx: LightSampleContext,
     bsdf_pdf: f32,
     specular: bool,
+}
+
+/// The surface a path is at between [`PathState::arrive`] and [`PathState::leave`].
+struct At<'a> {
+    material: &'a Material,
+    sp: ShadingPoint<'a>,
+    wo: Vec3,
+    ctx: LightSampleContext,
+    hit: SurfaceHit,
+    /// The light sample whose shadow ray `arrive` returned, if any.
+    nee: Option<Nee>,
+}
+
+/// A light sample waiting for its shadow ray's answer.
+struct Nee {
+    /// Direction to the light in the shading frame.
+    wi: Vec3,
+    f: Rgb,
+    radiance: Rgb,
+    /// Selection pmf × the light's pdf.
+    pdf_l: f32,
+    delta: bool,
+}
+
+/// One camera path in flight.
+pub struct PathState<'a> {
+    /// Radiance gathered so far.
+    pub l: Rgb,
+    beta: Rgb,
+    /// The ray the path traces next (valid while the path goes on).
+    pub ray: Ray,
+    prev: Bounce,
+    depth: u32,
+    at: Option<At<'a>>,
+}
+
+/// What [`PathState::arrive`] leaves to the caller.
+pub enum Arrival {
+    /// The path has ended; its radiance is final.
+    Done,
+    /// Trace this shadow ray (if any) and pass whether it is unblocked to
+    /// [`PathState::leave`].
+    Shade(Option<Ray>),
 }
 
 /// Radiance arriving along `ray`.
@@ -56,59 +107,81 @@ pub fn li_aov<A: AovSink>(
     stats: &mut PathStats,
     aov: &mut A,
 ) -> Rgb {
-    let mut l = Rgb::ZERO;
-    let mut beta = Rgb::ONE;
-    let mut ray = ray;
-    // The camera ray counts as specular: what it sees directly is never MIS-weighted.
-    let mut prev = Bounce {
-        ctx: LightSampleContext {
-            p: ray.o,
-            n: Vec3::ZERO,
-        },
-        bsdf_pdf: 0.0,
-        specular: true,
-    };
-    let mut depth = 0;
+    let mut path = PathState::new(ray);
     loop {
         stats.rays += 1;
-        let dir = ray.d.normalize();
-        let Some(hit) = scene.intersect(&ray) else {
-            for &i in &scene.infinite_lights {
-                let le = scene.lights[i].le(dir);
-                if le != Rgb::ZERO {
-                    let pdf_light = || {
-                        scene.selector.pmf_at(&scene.lights, &prev.ctx, i)
-                            * scene.lights[i].pdf_li(&prev.ctx, dir, None)
-                    };
-                    l += beta * le * emission_weight(s, &prev, pdf_light);
-                }
-            }
+        let hit = scene.intersect(&path.ray);
+        let Arrival::Shade(shadow) = path.arrive(scene, s, hit, stream, stats, aov) else {
             break;
         };
-        aov.surface(scene, &ray, &hit, beta);
+        let visible = shadow.is_some_and(|r| !scene.occluded(&r));
+        if !path.leave(scene, s, visible, stream) {
+            break;
+        }
+    }
+    path.l
+}
+
+impl<'a> PathState<'a> {
+    pub fn new(ray: Ray) -> Self {
+        PathState {
+            l: Rgb::ZERO,
+            beta: Rgb::ONE,
+            ray,
+            // The camera ray counts as specular: what it sees directly is never MIS-weighted.
+            prev: Bounce {
+                ctx: LightSampleContext {
+                    p: ray.o,
+                    n: Vec3::ZERO,
+                },
+                bsdf_pdf: 0.0,
+                specular: true,
+            },
+            depth: 0,
+            at: None,
+        }
+    }
+
+    /// The path's ray found `hit` (or escaped): adds the emission reached, and unless the path
+    /// ends here, samples a light. The shadow ray returned is counted in `stats`.
+    pub fn arrive<A: AovSink>(
+        &mut self,
+        scene: &'a Scene,
+        s: &PathSettings,
+        hit: Option<SurfaceHit>,
+        stream: &mut Sampler,
+        stats: &mut PathStats,
+        aov: &mut A,
+    ) -> Arrival {
+        let ray = self.ray;
+        let dir = ray.d.normalize();
+        let Some(hit) = hit else {
+            self.escape(scene, s, dir);
+            return Arrival::Done;
+        };
+        aov.surface(scene, &ray, &hit, self.beta);
         let wo_world = -dir;
         // Emission of the surface reached.
         if let Some(li_idx) = scene.shapes[hit.shape].light {
             let eh = emitter_hit(&hit);
             let le = scene.lights[li_idx].l(&eh, wo_world);
             if le != Rgb::ZERO {
+                let prev = &self.prev;
                 let pdf_light = || {
                     scene.selector.pmf_at(&scene.lights, &prev.ctx, li_idx)
                         * scene.lights[li_idx].pdf_li(&prev.ctx, dir, Some(&eh))
                 };
-                l += beta * le * emission_weight(s, &prev, pdf_light);
+                self.l += self.beta * le * emission_weight(s, prev, pdf_light);
             }
         }
-        if depth >= s.max_depth {
-            break;
+        if self.depth >= s.max_depth {
+            return Arrival::Done;
         }
         let material = scene.material_of(&hit);
         // The shading frame keeps the shape's orientation (one-sided materials and dielectrics
         // need to know the side); the light context's normal faces the arriving ray.
-        let ng = hit.ng;
         let sp = scene.shading_point(&hit, material);
-        let frame = sp.frame;
-        let wo = frame.to_local(wo_world);
+        let wo = sp.frame.to_local(wo_world);
         let n_facing = if hit.ns.dot(wo_world) < 0.0 {
             -hit.ns
         } else {
@@ -118,72 +191,135 @@ pub fn li_aov<A: AovSink>(
             p: hit.p,
             n: n_facing,
         };
-
+        let mut at = At {
+            material,
+            sp,
+            wo,
+            ctx,
+            hit,
+            nee: None,
+        };
         // Next-event estimation. The bounce's dimensions start here (Sobol's fixed layout).
-        stream.start_bounce(depth);
-        if s.strategy != Strategy::Bsdf && !material.is_delta() {
-            let u_sel = stream.next_f32();
-            let u_light = stream.next_2d();
-            if let Some((i, sel_pmf)) = scene.selector.sample_at(&scene.lights, &ctx, u_sel) {
-                let light = &scene.lights[i];
-                if let Some(ls) = light.sample_li(&ctx, u_light) {
-                    let wi = frame.to_local(ls.wi);
-                    let f = material.eval(wo, wi, &sp);
-                    if ls.pdf > 0.0 && ls.radiance != Rgb::ZERO && f != Rgb::ZERO {
-                        stats.rays += 1;
-                        if !shadowed(scene, s.offset, (hit.p, hit.p_err), ng, &ls) {
-                            let pdf_l = sel_pmf * ls.pdf;
-                            let w = if ls.delta || s.strategy == Strategy::Light {
-                                1.0
-                            } else {
-                                s.weight(pdf_l, material.pdf(wo, wi, &sp))
-                            };
-                            l += beta * f * wi.z.abs() * ls.radiance * (w / pdf_l);
-                        }
-                    }
-                }
+        stream.start_bounce(self.depth);
+        let shadow = sample_light(scene, s, &mut at, stream);
+        if shadow.is_some() {
+            stats.rays += 1;
+        }
+        self.at = Some(at);
+        Arrival::Shade(shadow)
+    }
+
+    /// Emission from the infinite lights along an escaped ray.
+    fn escape(&mut self, scene: &Scene, s: &PathSettings, dir: Vec3) {
+        for &i in &scene.infinite_lights {
+            let le = scene.lights[i].le(dir);
+            if le != Rgb::ZERO {
+                let prev = &self.prev;
+                let pdf_light = || {
+                    scene.selector.pmf_at(&scene.lights, &prev.ctx, i)
+                        * scene.lights[i].pdf_li(&prev.ctx, dir, None)
+                };
+                self.l += self.beta * le * emission_weight(s, prev, pdf_light);
             }
-        } else {
-            // Keep the dimension layout the same whatever the strategy: skip the light choice
-            // and the light's pair without computing them.
-            stream.skip(3);
+        }
+    }
+
+    /// Completes the bounce [`Self::arrive`] began: the light sample counts if its shadow ray
+    /// was `visible`; then the path continues by BSDF sampling. Returns whether it goes on
+    /// (with [`Self::ray`] to trace next).
+    pub fn leave(
+        &mut self,
+        scene: &Scene,
+        s: &PathSettings,
+        visible: bool,
+        stream: &mut Sampler,
+    ) -> bool {
+        let at = self
+            .at
+            .take()
+            .expect("leave follows an arrive that returned Shade");
+        let material = at.material;
+        if let Some(nee) = at.nee.as_ref().filter(|_| visible) {
+            let w = if nee.delta || s.strategy == Strategy::Light {
+                1.0
+            } else {
+                s.weight(nee.pdf_l, material.pdf(at.wo, nee.wi, &at.sp))
+            };
+            self.l += self.beta * nee.f * nee.wi.z.abs() * nee.radiance * (w / nee.pdf_l);
         }
 
         // Continue the path by BSDF sampling.
         let u_lobe = stream.next_f32();
         let u_dir = stream.next_2d();
-        let Some(bs) = material.sample(wo, &sp, u_lobe, u_dir) else {
-            break;
+        let Some(bs) = material.sample(at.wo, &at.sp, u_lobe, u_dir) else {
+            return false;
         };
         if bs.pdf <= 0.0 || bs.weight == Rgb::ZERO || !bs.weight.is_finite() {
-            break;
+            return false;
         }
-        beta *= bs.weight;
-        depth += 1;
+        self.beta *= bs.weight;
+        self.depth += 1;
         // The ray at `max_depth` is traced only for the emission it may reach: skip it where
         // that emission is zero or weighted zero (the image is unchanged), and never trace a
         // path whose throughput is zero.
-        if beta == Rgb::ZERO || (depth >= s.max_depth && !last_ray_counts(scene, s, bs.delta)) {
-            break;
+        if self.beta == Rgb::ZERO
+            || (self.depth >= s.max_depth && !last_ray_counts(scene, s, bs.delta))
+        {
+            return false;
         }
-        let wi_world = frame.to_world(bs.wi);
-        prev = Bounce {
-            ctx,
+        let wi_world = at.sp.frame.to_world(bs.wi);
+        self.prev = Bounce {
+            ctx: at.ctx,
             bsdf_pdf: bs.pdf,
             specular: bs.delta,
         };
+        let (hit, ng) = (&at.hit, at.hit.ng);
         let side = if ng.dot(wi_world) >= 0.0 { ng } else { -ng };
-        ray = Ray::new(s.offset.apply_with_error(hit.p, hit.p_err, side), wi_world);
+        self.ray = Ray::new(s.offset.apply_with_error(hit.p, hit.p_err, side), wi_world);
 
-        if depth > s.rr_depth {
-            let q = (1.0 - beta.max_element()).max(0.05);
+        if self.depth > s.rr_depth {
+            let q = (1.0 - self.beta.max_element()).max(0.05);
             if stream.next_f32() < q {
-                break;
+                return false;
             }
-            beta /= 1.0 - q;
+            self.beta /= 1.0 - q;
         }
+        true
     }
-    l
+}
+
+/// Next-event estimation at `at`: draws a light and a point on it, keeps the sample in
+/// `at.nee` and returns its shadow ray when it can contribute. Draws the same three
+/// dimensions whatever the strategy and material, so later dimensions do not move.
+fn sample_light(
+    scene: &Scene,
+    s: &PathSettings,
+    at: &mut At<'_>,
+    stream: &mut Sampler,
+) -> Option<Ray> {
+    if s.strategy == Strategy::Bsdf || at.material.is_delta() {
+        // Skip the light choice and the light's pair without computing them.
+        stream.skip(3);
+        return None;
+    }
+    let u_sel = stream.next_f32();
+    let u_light = stream.next_2d();
+    let (i, sel_pmf) = scene.selector.sample_at(&scene.lights, &at.ctx, u_sel)?;
+    let ls = scene.lights[i].sample_li(&at.ctx, u_light)?;
+    let wi = at.sp.frame.to_local(ls.wi);
+    let f = at.material.eval(at.wo, wi, &at.sp);
+    if !(ls.pdf > 0.0 && ls.radiance != Rgb::ZERO && f != Rgb::ZERO) {
+        return None;
+    }
+    let ray = shadow_ray(s.offset, (at.hit.p, at.hit.p_err), at.hit.ng, &ls);
+    at.nee = Some(Nee {
+        wi,
+        f,
+        radiance: ls.radiance,
+        pdf_l: sel_pmf * ls.pdf,
+        delta: ls.delta,
+    });
+    Some(ray)
 }
 
 /// Whether emission found by a BSDF-sampled ray can count: some light can be hit, and the
@@ -212,20 +348,19 @@ fn emitter_hit(hit: &SurfaceHit) -> EmitterHit {
     }
 }
 
-/// Whether the segment from a surface point (with its error bound) towards a light sample is
-/// blocked. Both ends are offset off their surfaces so neither re-hits its own geometry; lights
-/// at infinity get a ray that must escape the scene.
-pub fn shadowed(
-    scene: &Scene,
+/// The shadow ray from a surface point (with its error bound) towards a light sample: a ray
+/// that hits nothing if the sample is unblocked. Both ends are offset off their surfaces so
+/// neither re-hits its own geometry; lights at infinity get a ray that must escape the scene.
+pub fn shadow_ray(
     offset: RayOffset,
     (p, p_err): (Vec3, f32),
     ng: Vec3,
     ls: &LightSample,
-) -> bool {
+) -> Ray {
     let (wi, p_light, n_light, dist) = (ls.wi, ls.p_light, ls.n_light, ls.dist);
     let side = if ng.dot(wi) >= 0.0 { ng } else { -ng };
     let o = offset.apply_with_error(p, p_err, side);
-    let ray = if dist.is_finite() {
+    if dist.is_finite() {
         let target = if n_light == Vec3::ZERO {
             p_light
         } else {
@@ -245,6 +380,5 @@ pub fn shadowed(
         }
     } else {
         Ray::new(o, wi)
-    };
-    scene.occluded(&ray)
+    }
 }
