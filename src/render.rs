@@ -14,12 +14,15 @@ use anyhow::{Result, bail};
 use glam::Vec2;
 use rayon::prelude::*;
 
+use crate::accel::embree::packet::{self, LaneMask};
 use crate::film::Film;
+use crate::geometry::{Ray, Rgb};
 use crate::integrator::aov::AovSample;
+use crate::integrator::batched;
 use crate::integrator::path::{self, PathStats};
 use crate::sampling::Sampler;
 use crate::scene::{Scene, prepare_tracing_thread};
-use crate::settings::PathSettings;
+use crate::settings::{Core, PathSettings};
 
 pub mod target;
 
@@ -81,6 +84,8 @@ pub struct RenderSettings {
     pub pass_spp: u32,
     /// Stops the render after the current pass when set.
     pub cancel: Cancel,
+    /// The render core (`--core`); scenes with AOV layers always render with `scalar`.
+    pub core: Core,
 }
 
 impl Default for RenderSettings {
@@ -96,6 +101,7 @@ impl Default for RenderSettings {
             time_limit: None,
             pass_spp: 0,
             cancel: Cancel::default(),
+            core: Core::default(),
         }
     }
 }
@@ -212,7 +218,11 @@ pub fn render_with(
         let pass_start = Instant::now();
         pool.install(|| {
             tiles.par_iter_mut().for_each(|tile| {
-                let r = render_tile(scene, settings, tile, first, n);
+                let r = if batched_core(scene, settings) {
+                    render_tile_batched(scene, settings, tile, first, n)
+                } else {
+                    render_tile(scene, settings, tile, first, n)
+                };
                 rays.fetch_add(r, Ordering::Relaxed);
                 bar.inc(n as u64);
             })
@@ -300,6 +310,51 @@ fn progress_bar(settings: &RenderSettings, len: u64) -> indicatif::ProgressBar {
     b
 }
 
+/// The core that renders `scene` when `core` is asked for: `batched` falls back to `scalar`
+/// in scenes that record AOV layers (the AOV sink is scalar-only).
+pub fn effective_core(core: Core, scene: &Scene) -> Core {
+    match core {
+        Core::Batched if scene.aovs.per_sample() => Core::Scalar,
+        c => c,
+    }
+}
+
+fn batched_core(scene: &Scene, s: &RenderSettings) -> bool {
+    effective_core(s.core, scene) == Core::Batched
+}
+
+/// The camera ray of `sample` at pixel (`x`, `y`), the stream the rest of its path draws from,
+/// and the sample's filter weight.
+#[inline]
+fn camera_sample(
+    scene: &Scene,
+    s: &RenderSettings,
+    (x, y): (u32, u32),
+    sample: u32,
+) -> (Ray, Sampler, f32) {
+    let mut stream = Sampler::new(s.integrator.sampler, s.seed, x, y, sample);
+    let j = if scene.jitter {
+        stream.next_2d()
+    } else {
+        Vec2::splat(0.5)
+    };
+    let lens = if scene.camera.has_lens() {
+        stream.lens_2d()
+    } else {
+        Vec2::splat(0.5)
+    };
+    // The box filter's sample is the jittered point itself; other filters move it by an
+    // offset drawn ∝ |f| and weight the sample (its sign is f's).
+    let (p, weight) = match &scene.filter {
+        None => (Vec2::new(x as f32, y as f32) + j, 1.0),
+        Some(f) => {
+            let (o, w) = f.sample(x, y, j);
+            (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + o, w)
+        }
+    };
+    (scene.camera.sample_ray(p.x, p.y, lens), stream, weight)
+}
+
 /// Renders samples `[first, first + n)` of every pixel of the tile; returns rays traced.
 fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n: u32) -> u64 {
     let mut stats = PathStats::default();
@@ -309,27 +364,7 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
             let (x, y) = (tile.x0 + tx, tile.y0 + ty);
             let idx = tile.film.index(tx, ty);
             for sample in first..first + n {
-                let mut stream = Sampler::new(s.integrator.sampler, s.seed, x, y, sample);
-                let j = if scene.jitter {
-                    stream.next_2d()
-                } else {
-                    Vec2::splat(0.5)
-                };
-                let lens = if scene.camera.has_lens() {
-                    stream.lens_2d()
-                } else {
-                    Vec2::splat(0.5)
-                };
-                // The box filter's sample is the jittered point itself; other filters move it
-                // by an offset drawn ∝ |f| and weight the sample (its sign is f's).
-                let (p, weight) = match &scene.filter {
-                    None => (Vec2::new(x as f32, y as f32) + j, 1.0),
-                    Some(f) => {
-                        let (o, w) = f.sample(x, y, j);
-                        (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + o, w)
-                    }
-                };
-                let ray = scene.camera.sample_ray(p.x, p.y, lens);
+                let (ray, mut stream, weight) = camera_sample(scene, s, (x, y), sample);
                 if record_aovs {
                     let mut a = AovSample::default();
                     let l =
@@ -344,4 +379,75 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
         }
     }
     stats.rays
+}
+
+/// Pixels of a batched-core packet: a block of `BLOCK.0 × BLOCK.1` pixels, lane k at
+/// (k mod 4, k div 4) from the block's corner. Blocks sit on a grid fixed to the whole image.
+const BLOCK: (u32, u32) = (4, 2);
+
+/// [`render_tile`] in the batched core. Each packet is one 4×2 block of the image-wide grid at
+/// one sample index, whatever the tile, crop or pass: a block that a tile cuts is traced
+/// whole, and the tile keeps its own pixels. Pixels outside the image are empty lanes; so are
+/// pixels outside a crop under a non-box filter (whose windows exist only inside the region,
+/// and whose edge pixels a crop already changes).
+fn render_tile_batched(
+    scene: &Scene,
+    s: &RenderSettings,
+    tile: &mut Tile,
+    first: u32,
+    n: u32,
+) -> u64 {
+    let mut stats = PathStats::default();
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let region = s.crop.unwrap_or([0, 0, w, h]);
+    let (x1, y1) = (tile.x0 + tile.film.width, tile.y0 + tile.film.height);
+    let bx0 = tile.x0 / BLOCK.0 * BLOCK.0;
+    let by0 = tile.y0 / BLOCK.1 * BLOCK.1;
+    for sample in first..first + n {
+        for by in (by0..y1).step_by(BLOCK.1 as usize) {
+            for bx in (bx0..x1).step_by(BLOCK.0 as usize) {
+                let pixel = |k: usize| (bx + k as u32 % BLOCK.0, by + k as u32 / BLOCK.0);
+                let traced = |(x, y): (u32, u32)| {
+                    let inside = |r: [u32; 4]| x >= r[0] && x < r[2] && y >= r[1] && y < r[3];
+                    inside([0, 0, w, h]) && (scene.filter.is_none() || inside(region))
+                };
+                let live: LaneMask = (0..packet::WIDTH)
+                    .filter(|&k| traced(pixel(k)))
+                    .fold(0, |m, k| m | 1 << k);
+                let l = trace_block(scene, s, live, sample, pixel, &mut stats);
+                for (k, &(l, weight)) in l.iter().enumerate() {
+                    let (x, y) = pixel(k);
+                    if (live >> k) & 1 == 1 && x >= tile.x0 && x < x1 && y >= tile.y0 && y < y1 {
+                        let idx = tile.film.index(x - tile.x0, y - tile.y0);
+                        tile.film.add(idx, l * weight);
+                    }
+                }
+            }
+        }
+    }
+    stats.rays
+}
+
+/// One packet: the `live` lanes' paths of `sample` at their pixels; each lane's radiance and
+/// filter weight.
+fn trace_block(
+    scene: &Scene,
+    s: &RenderSettings,
+    live: LaneMask,
+    sample: u32,
+    pixel: impl Fn(usize) -> (u32, u32),
+    stats: &mut PathStats,
+) -> [(Rgb, f32); packet::WIDTH] {
+    let mut weights = [0.0; packet::WIDTH];
+    let mut rays = [Ray::new(glam::Vec3::ZERO, glam::Vec3::Z); packet::WIDTH];
+    let mut streams: [Sampler; packet::WIDTH] = std::array::from_fn(|k| {
+        if (live >> k) & 1 == 0 {
+            return Sampler::new(s.integrator.sampler, s.seed, 0, 0, sample);
+        }
+        let (ray, stream, weight) = camera_sample(scene, s, pixel(k), sample);
+        (rays[k], weights[k]) = (ray, weight);
+        stream
+    });
+    let l = batched::li8(scene, &rays, live, &s.integrator, &mut streams, stats);
+    std::array::from_fn(|k| (l[k], weights[k]))
 }

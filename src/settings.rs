@@ -34,6 +34,29 @@ pub enum Strategy {
     Mis,
 }
 
+/// `--core`: how the render loop advances paths. Both run the same per-path arithmetic
+/// (`integrator::path::PathState`); they trace rays differently, so their images agree
+/// statistically, not bit for bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Core {
+    /// One path at a time, one Embree query per ray.
+    #[default]
+    Scalar,
+    /// Paths of 4×2-pixel blocks advance together, bounce by bounce, their rays traced as
+    /// 8-wide Embree packets (scenes with AOV layers fall back to `scalar`).
+    Batched,
+}
+
+impl Core {
+    pub fn name(self) -> &'static str {
+        match self {
+            Core::Scalar => "scalar",
+            Core::Batched => "batched",
+        }
+    }
+}
+
 /// `render.heuristic`, `--heuristic`: the MIS weight.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "snake_case")]

@@ -134,13 +134,22 @@ fn part_files_store_sums_bit_exactly() {
     assert!(a.film.count.iter().all(|&c| c == 2));
 }
 
-/// `tiles`: every pixel comes from one part, so the merge is bit-identical to one render.
+/// `tiles`: every pixel comes from one part, so the merge is bit-identical to one render, in
+/// either core.
 #[test]
 fn tiles_merge_is_bit_identical_to_a_single_render() {
-    let dir = temp_dir("cluster-tiles");
-    let common = ["--spp", "6", "--seed", "4", "--split", "tiles"];
+    for core in ["scalar", "batched"] {
+        tiles_merge_is_bit_identical(core);
+    }
+}
+
+fn tiles_merge_is_bit_identical(core: &str) {
+    let dir = temp_dir(&format!("cluster-tiles-{core}"));
+    let common = [
+        "--spp", "6", "--seed", "4", "--split", "tiles", "--core", core,
+    ];
     let files: Vec<PathBuf> = (0..4).map(|i| part(&dir, "t", i, 4, &common)).collect();
-    let (img, one) = single(&dir, &["--spp", "6", "--seed", "4"]);
+    let (img, one) = single(&dir, &["--spp", "6", "--seed", "4", "--core", core]);
     let merged = merge(&dir, &files, &["--compare", &s(&img), "--max-ulps", "0"]);
     assert_eq!(merged.film.sum, one.film.sum);
     assert_eq!(merged.film.sum_sq, one.film.sum_sq);
@@ -281,33 +290,9 @@ fn scene_hash_covers_referenced_files() {
 #[test]
 fn resumed_render_is_bit_identical() {
     let dir = temp_dir("cluster-resume");
+    let cut = resume_is_bit_identical(&dir, "scalar");
+    resume_is_bit_identical(&dir, "batched");
     let common = ["--spp", "5", "--seed", "3"];
-    let whole = part(&dir, "whole", 1, 2, &common);
-    let cut = part(
-        &dir,
-        "cut",
-        1,
-        2,
-        &["--spp", "5", "--seed", "3", "--time", "0"],
-    );
-    let c = parts::read_part(&cut).unwrap();
-    assert_eq!(c.meta.spp_done, 1, "--time 0 stops after one pass");
-    let resumed = part(
-        &dir,
-        "cut",
-        1,
-        2,
-        &["--spp", "5", "--seed", "3", "--resume", &s(&cut)],
-    );
-    let (a, b) = (
-        parts::read_part(&whole).unwrap(),
-        parts::read_part(&resumed).unwrap(),
-    );
-    assert!(b.meta.complete());
-    assert_eq!(a.film.sum, b.film.sum);
-    assert_eq!(a.film.sum_sq, b.film.sum_sq);
-    assert_eq!(a.film.count, b.film.count);
-    assert_eq!(a.meta, b.meta);
     // Resuming with another seed is refused.
     let other = s(&dir.join("other.exr"));
     fails_with(
@@ -467,4 +452,39 @@ fn parts_cover_every_sample_and_row_once() {
     let p = PartIndex { index: 0, count: 5 };
     assert!(PartMeta::plan(p, Split::Samples, 0, 0, 4, 8, 8).is_err());
     assert!(PartMeta::plan(p, Split::Tiles, 0, 0, 4, 8, 4).is_err());
+}
+
+/// A part cut after its first pass (`--time 0`) and resumed equals the part rendered whole;
+/// returns the cut part.
+fn resume_is_bit_identical(dir: &Path, core: &str) -> PathBuf {
+    let common = ["--spp", "5", "--seed", "3", "--core", core];
+    let whole = part(dir, &format!("whole-{core}"), 1, 2, &common);
+    let cut_name = format!("cut-{core}");
+    let cut = part(
+        dir,
+        &cut_name,
+        1,
+        2,
+        &[&common[..], &["--time", "0"]].concat(),
+    );
+    let c = parts::read_part(&cut).unwrap();
+    assert_eq!(c.meta.spp_done, 1, "--time 0 stops after one pass");
+    let resume = s(&cut);
+    let resumed = part(
+        dir,
+        &cut_name,
+        1,
+        2,
+        &[&common[..], &["--resume", &resume]].concat(),
+    );
+    let (a, b) = (
+        parts::read_part(&whole).unwrap(),
+        parts::read_part(&resumed).unwrap(),
+    );
+    assert!(b.meta.complete(), "{core}");
+    assert_eq!(a.film.sum, b.film.sum, "{core}");
+    assert_eq!(a.film.sum_sq, b.film.sum_sq);
+    assert_eq!(a.film.count, b.film.count);
+    assert_eq!(a.meta, b.meta);
+    cut
 }

@@ -208,3 +208,81 @@ fn disk_and_cylinder_hits_have_the_analytic_distance() {
         }
     }
 }
+
+/// `intersect8` and `occluded8` answer each live lane as `intersect` and `occluded` do (the
+/// user-geometry callbacks read and write Embree's SoA packet lanes), leave dead lanes empty,
+/// and record hits on spheres, disks, cylinders and triangles in every lane position.
+#[test]
+fn packets_answer_each_lane_as_single_rays_do() {
+    use glam::{DMat4, DVec3};
+    use luz::accel::embree::packet::WIDTH;
+    use luz::geometry::{Analytic, CylinderGeom, DiskGeom, unit_tube};
+    let mut b = SceneBuilder::new(Device::new().unwrap(), BuildOptions::default()).unwrap();
+    b.add_sphere(SphereGeom {
+        center: Vec3::new(-1.5, 0.0, 0.0),
+        radius: 0.7,
+    })
+    .unwrap();
+    let disk = DMat4::from_translation(DVec3::new(1.5, 0.0, 0.0)) * DMat4::from_rotation_y(0.7);
+    b.add_analytic(Analytic::Disk(DiskGeom::new(disk, false).unwrap()))
+        .unwrap();
+    let tube = unit_tube(DVec3::new(0.0, -1.0, 1.5), DVec3::new(0.0, 1.0, 1.5), 0.4);
+    b.add_analytic(Analytic::Cylinder(CylinderGeom::new(tube, false).unwrap()))
+        .unwrap();
+    let mesh = TriangleBuffers::new(TRI.to_vec(), vec![[0, 1, 2]]).unwrap();
+    b.add_triangles(Arc::new(mesh)).unwrap();
+    let s = b.commit().unwrap();
+    // Rays from a small sphere of origins towards the shapes, with a hash for directions.
+    let h = |i: u32| ((i.wrapping_mul(2654435761) >> 8) as f32) / (1u32 << 24) as f32;
+    let mut seen = [0usize; 4];
+    for batch in 0..400u32 {
+        let rays: [Ray; WIDTH] = std::array::from_fn(|k| {
+            let i = batch * WIDTH as u32 + k as u32;
+            let target = Vec3::new(
+                4.0 * h(3 * i) - 2.0,
+                2.0 * h(3 * i + 1) - 1.0,
+                6.0 * h(3 * i + 2) - 1.0,
+            );
+            let o = Vec3::new(0.0, 0.0, -4.0);
+            Ray::new(o, (target - o).normalize())
+        });
+        let live = (batch.wrapping_mul(2654435761) >> 7) as u8 | 1;
+        let hits = s.intersect8(&rays, live, batch % 2 == 0);
+        let blocked = s.occluded8(&rays, live);
+        for k in 0..WIDTH {
+            let on = (live >> k) & 1 == 1;
+            let one = s.intersect(&rays[k]);
+            if !on {
+                assert!(
+                    hits[k].is_none() && (blocked >> k) & 1 == 0,
+                    "dead lane {k} answered"
+                );
+                continue;
+            }
+            assert_eq!(
+                ((blocked >> k) & 1 == 1),
+                one.is_some(),
+                "occluded8 lane {k}"
+            );
+            match (hits[k], one) {
+                (None, None) => {}
+                (Some(p), Some(q)) => {
+                    assert_eq!(
+                        (p.geom_id, p.prim_id, p.inst_id),
+                        (q.geom_id, q.prim_id, q.inst_id)
+                    );
+                    assert!(rel(p.t, q.t) < 1e-6, "lane {k}: t {} vs {}", p.t, q.t);
+                    assert!(
+                        (p.ng.normalize() - q.ng.normalize()).length() < 1e-5 || q.ng == Vec3::ZERO
+                    );
+                    seen[p.geom_id as usize] += 1;
+                }
+                (p, q) => panic!("lane {k}: packet {p:?}, single {q:?}"),
+            }
+        }
+    }
+    assert!(
+        seen.iter().all(|&n| n > 20),
+        "every shape is hit in packets: {seen:?}"
+    );
+}

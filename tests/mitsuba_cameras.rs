@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
+use luz::settings::Core;
 
 const SCENES: [&str; 28] = [
     "test_orthographic_path",
@@ -63,7 +64,7 @@ fn camera_scenes_match_mitsuba_and_planted_camera_defects_fail() {
         return;
     }
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba_cameras_out");
-    let ok = luz::tools::mitsuba_test::run_suite(&root, 0, &out, "", true).unwrap();
+    let ok = luz::tools::mitsuba_test::run_suite(&root, (0, Core::Scalar), &out, "", true).unwrap();
     assert!(
         ok,
         "a camera scene failed Mitsuba's test or a planted defect passed it (table above)"

@@ -5,6 +5,8 @@
 
 use std::path::Path;
 
+use luz::settings::Core;
+
 #[test]
 fn mitsuba_render_suite() {
     let root = Path::new("../shared/data/mitsuba");
@@ -13,9 +15,16 @@ fn mitsuba_render_suite() {
         return;
     }
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba-suite");
-    let ok = luz::tools::mitsuba_test::run_suite(root, 0, &out, "", true).unwrap();
+    let ok = luz::tools::mitsuba_test::run_suite(root, (0, Core::Scalar), &out, "", true).unwrap();
     assert!(
         ok,
         "a scene failed Mitsuba's test or a planted defect passed it (table above)"
+    );
+    // The batched core passes the same test (the planted defects test the harness, once).
+    let ok =
+        luz::tools::mitsuba_test::run_suite(root, (0, Core::Batched), &out, "", false).unwrap();
+    assert!(
+        ok,
+        "a scene failed Mitsuba's test in the batched core (table above)"
     );
 }

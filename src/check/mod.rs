@@ -21,6 +21,7 @@ use glam::DVec3;
 use crate::film::Film;
 use crate::render::{RenderSettings, render};
 use crate::scene::{LoadOptions, Scene};
+use crate::settings::Core;
 
 /// One row of the table.
 #[derive(Clone, Debug)]
@@ -82,6 +83,8 @@ pub struct CheckContext {
     pub shared_data: Option<PathBuf>,
     /// Folder for files the cases generate.
     pub scratch: PathBuf,
+    /// The render core every case renders with (`luz check --core`).
+    pub core: Core,
 }
 
 impl CheckContext {
@@ -97,6 +100,7 @@ impl CheckContext {
             scenes: repo.join("scenes/stiff"),
             shared_data: shared.is_dir().then_some(shared),
             scratch,
+            core: Core::Scalar,
         }
     }
 
@@ -108,12 +112,13 @@ impl CheckContext {
         Scene::load(&self.scenes.join(file), &opts)
     }
 
-    /// Renders with the scene's integrator at a fixed seed.
+    /// Renders with the scene's integrator at a fixed seed, in the context's core.
     pub fn render(&self, scene: &Scene, spp: u32, seed: u64) -> Result<Film> {
         let settings = RenderSettings {
             spp,
             seed,
             integrator: scene.integrator,
+            core: self.core,
             ..Default::default()
         };
         Ok(render(scene, &settings)?.film)

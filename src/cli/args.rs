@@ -12,7 +12,7 @@ use luz::lights::selection::Selection;
 use luz::output::preview::Tonemap;
 use luz::render::target;
 use luz::sampling::SamplerKind;
-use luz::settings::{Heuristic, IntegratorKind, Strategy};
+use luz::settings::{Core, Heuristic, IntegratorKind, Strategy};
 use luz::tools::diff::DEFAULT_EPSILON;
 use luz::tools::parts::{PartIndex, Split};
 
@@ -125,6 +125,9 @@ pub struct CheckArgs {
     /// The luz checkout (for `scenes/stiff`); default: the current folder.
     #[arg(long, default_value = ".")]
     pub repo: PathBuf,
+    /// The render core the cases render with.
+    #[arg(long, value_enum, default_value_t = Core::Scalar)]
+    pub core: Core,
 }
 
 #[derive(clap::Args)]
@@ -182,6 +185,9 @@ pub struct MitsubaTestArgs {
     /// Only scenes whose name contains this.
     #[arg(long, default_value = "")]
     pub filter: String,
+    /// The render core the scenes render with.
+    #[arg(long, value_enum, default_value_t = Core::Scalar)]
+    pub core: Core,
     /// Skip the planted defects.
     #[arg(long)]
     pub no_planted: bool,
@@ -279,6 +285,11 @@ pub struct RenderArgs {
     /// Sample numbers (default `independent`; `sobol` is Owen-scrambled, padded per pair).
     #[arg(long)]
     pub sampler: Option<SamplerKind>,
+    /// Render core (default `scalar`): `batched` advances the paths of 4×2-pixel blocks
+    /// together and traces their rays as 8-wide Embree packets. The two agree statistically,
+    /// not bit for bit; scenes with AOV layers render with `scalar`.
+    #[arg(long, value_enum, default_value_t = Core::Scalar)]
+    pub core: Core,
     #[arg(long = "light-sampling", value_name = "SELECTOR=STRATEGY", help = light_sampling_help())]
     pub light_sampling: Vec<LightSampling>,
     /// Render for this many seconds (stopping at the end of a whole pass); `--spp` is then an

@@ -12,6 +12,7 @@ use luz::output::preview::Preview;
 use luz::render::target::Target;
 use luz::render::{Cancel, RenderSettings};
 use luz::scene::{LoadOptions, Scene, ScenePatch};
+use luz::settings::Core;
 use luz::tools::parts::{PartIndex, Split};
 
 use super::args::{OutputArgs, RenderArgs};
@@ -48,6 +49,8 @@ pub struct HiArgs {
     pub seed: Option<u64>,
     /// `-v`: log the load.
     pub verbose: bool,
+    /// `--core`, as asked (a scene may need the scalar one: [`luz::render::effective_core`]).
+    pub core: Core,
     /// `luz reference`: MIS forced, a disjoint seed stream, the noise floor recorded.
     pub reference: bool,
     pub load: LoadOptions,
@@ -97,6 +100,7 @@ impl HiArgs {
             scene: low.scene.clone(),
             seed: low.seed,
             verbose: low.verbose,
+            core: low.core,
             low,
             reference,
             target,
@@ -182,10 +186,13 @@ impl HiArgs {
     /// The attributes every image (and checkpoint) of this render carries, before the render
     /// fills in its samples, seconds and non-finite count.
     pub fn image_meta(&self, settings: &RenderSettings) -> ImageMeta {
+        let mut extra = luz::output::Metadata::new();
+        extra.insert("core".into(), settings.core.name().into());
         ImageMeta {
             seed: settings.seed,
             sampler: Some(settings.integrator.sampler),
             scene: Some(self.scene.clone()),
+            extra,
             ..Default::default()
         }
     }
@@ -238,6 +245,7 @@ pub fn render_settings(args: &RenderArgs, scene: &Scene) -> RenderSettings {
         integrator: scene.integrator,
         crop: args.crop.or(scene.crop),
         time_limit: args.time,
+        core: luz::render::effective_core(args.core, scene),
         ..Default::default()
     }
 }

@@ -29,6 +29,13 @@ pub fn render_cmd(hi: HiArgs) -> Result<i32> {
         log_load(&hi, &scene, t0.elapsed().as_secs_f64());
     }
     let settings = hi.settings(&scene);
+    if hi.verbose && settings.core != hi.core {
+        eprintln!(
+            "luz: --core {}: the scene records AOV layers, which only the scalar core writes; \
+             rendering with scalar",
+            hi.core.name()
+        );
+    }
     let plan = hi.plan(&scene, settings.seed)?;
     outputs::check_output(&plan.out, scene.aovs)?;
     if let Some(p) = &plan.parts {
@@ -136,7 +143,10 @@ fn part_cmd(
 ) -> Result<i32> {
     let hash = parts::scene_hash(scene, &hi.load);
     let (w, h) = (scene.camera.width, scene.camera.height);
-    let meta = PartMeta::plan(p.index, p.split, hash, settings.seed, settings.spp, w, h)?;
+    let meta = PartMeta {
+        core: settings.core,
+        ..PartMeta::plan(p.index, p.split, hash, settings.seed, settings.spp, w, h)?
+    };
     let mut targets = vec![p.state.as_path()];
     if !p.is_part {
         targets.push(&plan.out);

@@ -36,8 +36,13 @@ pub fn run_tool(command: Command) -> Result<()> {
 }
 
 fn mitsuba_test_cmd(a: MitsubaTestArgs) -> Result<()> {
-    let ok =
-        luz::tools::mitsuba_test::run_suite(&a.dir, a.threads, &a.out, &a.filter, !a.no_planted)?;
+    let ok = luz::tools::mitsuba_test::run_suite(
+        &a.dir,
+        (a.threads, a.core),
+        &a.out,
+        &a.filter,
+        !a.no_planted,
+    )?;
     if !ok {
         std::process::exit(1);
     }
@@ -45,7 +50,10 @@ fn mitsuba_test_cmd(a: MitsubaTestArgs) -> Result<()> {
 }
 
 fn check_cmd(a: CheckArgs) -> Result<()> {
-    let ctx = luz::check::CheckContext::new(&a.repo);
+    let ctx = luz::check::CheckContext {
+        core: a.core,
+        ..luz::check::CheckContext::new(&a.repo)
+    };
     let rows = luz::check::run_all(&ctx, &a.filter)?;
     print!("{}", luz::check::table(&rows));
     if rows.iter().any(|r| !r.pass) {

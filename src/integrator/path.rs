@@ -44,12 +44,15 @@ struct Bounce {
 }
 
 /// The surface a path is at between [`PathState::arrive`] and [`PathState::leave`].
-struct At<'a> {
+pub struct At<'a> {
     material: &'a Material,
     sp: ShadingPoint<'a>,
     wo: Vec3,
     ctx: LightSampleContext,
-    hit: SurfaceHit,
+    /// The hit point, its error bound and the geometric normal (where rays leave from).
+    p: Vec3,
+    p_err: f32,
+    ng: Vec3,
     /// The light sample whose shadow ray `arrive` returned, if any.
     nee: Option<Nee>,
 }
@@ -66,7 +69,7 @@ struct Nee {
 }
 
 /// One camera path in flight.
-pub struct PathState<'a> {
+pub struct PathState {
     /// Radiance gathered so far.
     pub l: Rgb,
     beta: Rgb,
@@ -74,16 +77,17 @@ pub struct PathState<'a> {
     pub ray: Ray,
     prev: Bounce,
     depth: u32,
-    at: Option<At<'a>>,
 }
 
 /// What [`PathState::arrive`] leaves to the caller.
-pub enum Arrival {
+// Returned once a bounce and taken apart at once: boxing the surface would allocate a bounce.
+#[allow(clippy::large_enum_variant)]
+pub enum Arrival<'a> {
     /// The path has ended; its radiance is final.
     Done,
-    /// Trace this shadow ray (if any) and pass whether it is unblocked to
-    /// [`PathState::leave`].
-    Shade(Option<Ray>),
+    /// Trace this shadow ray (if any) and pass the surface and whether the ray is unblocked
+    /// to [`PathState::leave`].
+    Shade(At<'a>, Option<Ray>),
 }
 
 /// Radiance arriving along `ray`.
@@ -111,18 +115,18 @@ pub fn li_aov<A: AovSink>(
     loop {
         stats.rays += 1;
         let hit = scene.intersect(&path.ray);
-        let Arrival::Shade(shadow) = path.arrive(scene, s, hit, stream, stats, aov) else {
+        let Arrival::Shade(at, shadow) = path.arrive(scene, s, hit, stream, stats, aov) else {
             break;
         };
         let visible = shadow.is_some_and(|r| !scene.occluded(&r));
-        if !path.leave(scene, s, visible, stream) {
+        if !path.leave(scene, s, &at, visible, stream) {
             break;
         }
     }
     path.l
 }
 
-impl<'a> PathState<'a> {
+impl PathState {
     pub fn new(ray: Ray) -> Self {
         PathState {
             l: Rgb::ZERO,
@@ -138,13 +142,13 @@ impl<'a> PathState<'a> {
                 specular: true,
             },
             depth: 0,
-            at: None,
         }
     }
 
     /// The path's ray found `hit` (or escaped): adds the emission reached, and unless the path
     /// ends here, samples a light. The shadow ray returned is counted in `stats`.
-    pub fn arrive<A: AovSink>(
+    #[inline(always)]
+    pub fn arrive<'a, A: AovSink>(
         &mut self,
         scene: &'a Scene,
         s: &PathSettings,
@@ -152,7 +156,7 @@ impl<'a> PathState<'a> {
         stream: &mut Sampler,
         stats: &mut PathStats,
         aov: &mut A,
-    ) -> Arrival {
+    ) -> Arrival<'a> {
         let ray = self.ray;
         let dir = ray.d.normalize();
         let Some(hit) = hit else {
@@ -196,17 +200,19 @@ impl<'a> PathState<'a> {
             sp,
             wo,
             ctx,
-            hit,
+            p: hit.p,
+            p_err: hit.p_err,
+            ng: hit.ng,
             nee: None,
         };
         // Next-event estimation. The bounce's dimensions start here (Sobol's fixed layout).
         stream.start_bounce(self.depth);
-        let shadow = sample_light(scene, s, &mut at, stream);
-        if shadow.is_some() {
+        let shadow = sample_light(scene, s, &at, stream).map(|(ray, nee)| {
             stats.rays += 1;
-        }
-        self.at = Some(at);
-        Arrival::Shade(shadow)
+            at.nee = Some(nee);
+            ray
+        });
+        Arrival::Shade(at, shadow)
     }
 
     /// Emission from the infinite lights along an escaped ray.
@@ -227,17 +233,15 @@ impl<'a> PathState<'a> {
     /// Completes the bounce [`Self::arrive`] began: the light sample counts if its shadow ray
     /// was `visible`; then the path continues by BSDF sampling. Returns whether it goes on
     /// (with [`Self::ray`] to trace next).
+    #[inline(always)]
     pub fn leave(
         &mut self,
         scene: &Scene,
         s: &PathSettings,
+        at: &At<'_>,
         visible: bool,
         stream: &mut Sampler,
     ) -> bool {
-        let at = self
-            .at
-            .take()
-            .expect("leave follows an arrive that returned Shade");
         let material = at.material;
         if let Some(nee) = at.nee.as_ref().filter(|_| visible) {
             let w = if nee.delta || s.strategy == Strategy::Light {
@@ -273,9 +277,9 @@ impl<'a> PathState<'a> {
             bsdf_pdf: bs.pdf,
             specular: bs.delta,
         };
-        let (hit, ng) = (&at.hit, at.hit.ng);
+        let ng = at.ng;
         let side = if ng.dot(wi_world) >= 0.0 { ng } else { -ng };
-        self.ray = Ray::new(s.offset.apply_with_error(hit.p, hit.p_err, side), wi_world);
+        self.ray = Ray::new(s.offset.apply_with_error(at.p, at.p_err, side), wi_world);
 
         if self.depth > s.rr_depth {
             let q = (1.0 - self.beta.max_element()).max(0.05);
@@ -288,15 +292,16 @@ impl<'a> PathState<'a> {
     }
 }
 
-/// Next-event estimation at `at`: draws a light and a point on it, keeps the sample in
-/// `at.nee` and returns its shadow ray when it can contribute. Draws the same three
-/// dimensions whatever the strategy and material, so later dimensions do not move.
+/// Next-event estimation at `at`: draws a light and a point on it, and returns the sample's
+/// shadow ray and what it contributes if unblocked, when it can contribute. Draws the same
+/// three dimensions whatever the strategy and material, so later dimensions do not move.
+#[inline(always)]
 fn sample_light(
     scene: &Scene,
     s: &PathSettings,
-    at: &mut At<'_>,
+    at: &At<'_>,
     stream: &mut Sampler,
-) -> Option<Ray> {
+) -> Option<(Ray, Nee)> {
     if s.strategy == Strategy::Bsdf || at.material.is_delta() {
         // Skip the light choice and the light's pair without computing them.
         stream.skip(3);
@@ -311,15 +316,15 @@ fn sample_light(
     if !(ls.pdf > 0.0 && ls.radiance != Rgb::ZERO && f != Rgb::ZERO) {
         return None;
     }
-    let ray = shadow_ray(s.offset, (at.hit.p, at.hit.p_err), at.hit.ng, &ls);
-    at.nee = Some(Nee {
+    let ray = shadow_ray(s.offset, (at.p, at.p_err), at.ng, &ls);
+    let nee = Nee {
         wi,
         f,
         radiance: ls.radiance,
         pdf_l: sel_pmf * ls.pdf,
         delta: ls.delta,
-    });
-    Some(ray)
+    };
+    Some((ray, nee))
 }
 
 /// Whether emission found by a BSDF-sampled ray can count: some light can be hit, and the
@@ -351,12 +356,7 @@ fn emitter_hit(hit: &SurfaceHit) -> EmitterHit {
 /// The shadow ray from a surface point (with its error bound) towards a light sample: a ray
 /// that hits nothing if the sample is unblocked. Both ends are offset off their surfaces so
 /// neither re-hits its own geometry; lights at infinity get a ray that must escape the scene.
-pub fn shadow_ray(
-    offset: RayOffset,
-    (p, p_err): (Vec3, f32),
-    ng: Vec3,
-    ls: &LightSample,
-) -> Ray {
+pub fn shadow_ray(offset: RayOffset, (p, p_err): (Vec3, f32), ng: Vec3, ls: &LightSample) -> Ray {
     let (wi, p_light, n_light, dist) = (ls.wi, ls.p_light, ls.n_light, ls.dist);
     let side = if ng.dot(wi) >= 0.0 { ng } else { -ng };
     let o = offset.apply_with_error(p, p_err, side);

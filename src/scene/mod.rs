@@ -27,7 +27,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
-use crate::accel::embree::{self, BuildOptions};
+use crate::accel::embree::{self, BuildOptions, packet};
 use crate::camera::Camera;
 use crate::geometry::{Analytic, SphereGeom, TriangleBuffers};
 use crate::geometry::{Frame, Ray};
@@ -311,13 +311,31 @@ impl Scene {
     /// transformed from the mesh's object space).
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let hit = self.accel.intersect(ray)?;
+        Some(self.surface_hit(ray, &hit))
+    }
+
+    /// [`Self::intersect`] for the `live` lanes of a packet (see [`packet`] for what a lane's
+    /// answer depends on).
+    pub fn intersect8(
+        &self,
+        rays: &[Ray; packet::WIDTH],
+        live: packet::LaneMask,
+        coherent: bool,
+    ) -> [Option<SurfaceHit>; packet::WIDTH] {
+        let hits = self.accel.intersect8(rays, live, coherent);
+        std::array::from_fn(|k| hits[k].map(|h| self.surface_hit(&rays[k], &h)))
+    }
+
+    /// The world-space surface hit of Embree's `hit` along `ray`.
+    #[inline]
+    fn surface_hit(&self, ray: &Ray, hit: &embree::Hit) -> SurfaceHit {
         let direct = hit.inst_id == embree::INVALID_ID;
         let shape = if direct { hit.geom_id } else { hit.inst_id } as usize;
-        Some(match &self.shapes[shape].geom {
+        match &self.shapes[shape].geom {
             ShapeGeom::Mesh(mesh) => {
                 let (p, p_err) = ray_point(ray, hit.t);
                 let ng = hit.ng.normalize_or_zero();
-                let (ns, uv) = mesh_shading(mesh, &hit, ng);
+                let (ns, uv) = mesh_shading(mesh, hit, ng);
                 SurfaceHit {
                     p,
                     p_err,
@@ -335,7 +353,7 @@ impl Scene {
                 // Embree's t is along the world ray and its Ng in the mesh's object space.
                 let (p, p_err) = ray_point(ray, hit.t);
                 let mesh = &inst.meshes[hit.geom_id as usize];
-                let (ns, uv) = mesh_shading(mesh, &hit, hit.ng.normalize_or_zero());
+                let (ns, uv) = mesh_shading(mesh, hit, hit.ng.normalize_or_zero());
                 SurfaceHit {
                     p,
                     p_err,
@@ -384,7 +402,7 @@ impl Scene {
                     t: hit.t,
                 }
             }
-        })
+        }
     }
 
     /// Every triangle of the scene in world space (instances expanded), as one flat list of
@@ -422,6 +440,15 @@ impl Scene {
 
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
+    }
+
+    /// [`Self::occluded`] for the `live` lanes of a packet: the lanes blocked.
+    pub fn occluded8(
+        &self,
+        rays: &[Ray; packet::WIDTH],
+        live: packet::LaneMask,
+    ) -> packet::LaneMask {
+        self.accel.occluded8(rays, live)
     }
 
     /// Mitsuba's ∂p/∂u and ∂p/∂v at `hit`, in world space (its `dp_du`, `dp_dv`): on a mesh

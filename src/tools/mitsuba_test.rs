@@ -25,6 +25,7 @@ use crate::mitsuba::{self, Plant};
 use crate::output::{self, Metadata, RgbImage};
 use crate::render::{RenderSettings, render};
 use crate::scene::LoadOptions;
+use crate::settings::Core;
 
 /// One scene of the suite.
 #[derive(Clone, Debug)]
@@ -119,7 +120,12 @@ pub fn z_test(mean: &[[f32; 3]], spp: u32, reference: &[[f32; 3]], var: &[[f32; 
 }
 
 /// Renders one case (with an optional planted defect) and applies the test.
-pub fn run_case(case: &Case, plant: Plant, threads: usize, out_dir: &Path) -> Result<Outcome> {
+pub fn run_case(
+    case: &Case,
+    plant: Plant,
+    (threads, core): (usize, Core),
+    out_dir: &Path,
+) -> Result<Outcome> {
     let (reference, _) = output::read_exr(&case.reference)?;
     let (variance, _) = output::read_exr(&case.variance)?;
     if (reference.width, reference.height) != (variance.width, variance.height) {
@@ -156,6 +162,7 @@ pub fn run_case(case: &Case, plant: Plant, threads: usize, out_dir: &Path) -> Re
         integrator: scene.integrator,
         pass_spp: spp,
         crop: scene.crop,
+        core,
         ..Default::default()
     };
     let result = render(&scene, &settings)?;
@@ -300,11 +307,12 @@ pub fn planted() -> Vec<(&'static str, Plant)> {
     ]
 }
 
-/// Runs every case (and, with `with_planted`, the planted defects), printing one line each;
-/// returns true when every real scene passes and every planted defect fails.
+/// Runs every case (and, with `with_planted`, the planted defects) in render core `core`,
+/// printing one line each; returns true when every real scene passes and every planted defect
+/// fails.
 pub fn run_suite(
     root: &Path,
-    threads: usize,
+    (threads, core): (usize, Core),
     out_dir: &Path,
     filter: &str,
     with_planted: bool,
@@ -344,7 +352,7 @@ pub fn run_suite(
         o.passed == want_pass
     };
     for c in &cases {
-        match run_case(c, Plant::None, threads, out_dir) {
+        match run_case(c, Plant::None, (threads, core), out_dir) {
             Ok(o) => ok &= row(&o, &c.name, true),
             Err(e) => {
                 println!("{:<48} error: {e:#}", c.name);
@@ -359,7 +367,7 @@ pub fn run_suite(
                 continue;
             };
             let label = format!("{} [{}]", c.name, plant_name(plant));
-            match run_case(c, plant, threads, out_dir) {
+            match run_case(c, plant, (threads, core), out_dir) {
                 Ok(o) => {
                     ok &= row(&o, &label, false);
                     println!("    fail fraction {:.4}%", (1.0 - o.pass_fraction) * 100.0);

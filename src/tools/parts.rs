@@ -62,6 +62,7 @@ use crate::output::{self, ImageMeta, Metadata, RgbImage};
 use crate::render::target::{Target, render_to_target};
 use crate::render::{Control, Progress, RenderResult, RenderSettings, render_with};
 use crate::scene::{LoadOptions, Scene};
+use crate::settings::Core;
 
 pub const FORMAT: &str = "luz-part-1";
 
@@ -150,6 +151,9 @@ pub struct PartMeta {
     pub nonfinite: u64,
     /// The AOV layers the render writes (set from the scene by [`render_part`]).
     pub aovs: Aovs,
+    /// The render core (parts of one render, and a resume, must use the same one: the cores
+    /// agree only statistically). Files from before `luz:core` existed are `scalar`.
+    pub core: Core,
 }
 
 impl PartMeta {
@@ -203,6 +207,7 @@ impl PartMeta {
             window,
             nonfinite: 0,
             aovs: Aovs::default(),
+            core: Core::Scalar,
         })
     }
 
@@ -229,6 +234,7 @@ impl PartMeta {
             ("window", format!("{},{},{},{}", w[0], w[1], w[2], w[3])),
             ("nonfinite", self.nonfinite.to_string()),
             ("aovs", self.aovs.names().join(",")),
+            ("core", self.core.name().to_string()),
             ("version", env!("CARGO_PKG_VERSION").to_string()),
             ("hash_version", HASH_VERSION.to_string()),
         ] {
@@ -290,11 +296,16 @@ impl PartMeta {
                     .map_err(|e| anyhow!("attribute `luz:aovs`: {e}"))?,
                 None => Aovs::default(),
             },
+            core: match m.get("core") {
+                Some(v) => <Core as clap::ValueEnum>::from_str(v, false)
+                    .map_err(|_| anyhow!("attribute `luz:core` = `{v}` is not a render core"))?,
+                None => Core::Scalar,
+            },
         })
     }
 
     /// The fields that must agree between parts of one render, as `(name, value)`.
-    fn identity(&self) -> [(&'static str, String); 6] {
+    fn identity(&self) -> [(&'static str, String); 7] {
         [
             ("scene hash", format!("{:016x}", self.scene_hash)),
             ("seed", self.seed.to_string()),
@@ -302,6 +313,7 @@ impl PartMeta {
             ("part count N", self.parts.to_string()),
             ("spp", self.spp.to_string()),
             ("resolution", format!("{}x{}", self.width, self.height)),
+            ("core", self.core.name().to_string()),
         ]
     }
 }

@@ -1,0 +1,75 @@
+//! The batched core's integrator: the paths of one packet (eight camera rays) advance together,
+//! bounce by bounce. Each bounce traces the live lanes' rays as one Embree packet, runs every
+//! lane's [`PathState::arrive`], traces the shadow rays as a second packet, then runs every
+//! lane's [`PathState::leave`].
+//!
+//! A lane's path uses only its own random stream, so the radiance of a lane depends on the
+//! other lanes only through what Embree's packet traversal returns for it (see
+//! [`crate::accel::embree::packet`]); the render loop fixes each packet's lanes by pixel and
+//! sample, so images are deterministic. Lanes that end drop out of later packets; nothing
+//! is compacted or reordered.
+
+use crate::accel::embree::packet::{LaneMask, WIDTH};
+use crate::geometry::{Ray, Rgb};
+use crate::integrator::aov::NoAov;
+use crate::integrator::path::{Arrival, At, PathState, PathStats};
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::settings::PathSettings;
+
+/// The lanes set in `mask`, in order.
+fn lanes(mask: LaneMask) -> impl Iterator<Item = usize> {
+    (0..WIDTH).filter(move |&k| (mask >> k) & 1 == 1)
+}
+
+/// Radiance arriving along each `live` lane's camera ray (zero in the other lanes); lane k
+/// draws from `streams[k]`.
+pub fn li8(
+    scene: &Scene,
+    rays: &[Ray; WIDTH],
+    live: LaneMask,
+    s: &PathSettings,
+    streams: &mut [Sampler; WIDTH],
+    stats: &mut PathStats,
+) -> [Rgb; WIDTH] {
+    let mut paths: [PathState; WIDTH] = std::array::from_fn(|k| PathState::new(rays[k]));
+    let mut active = live;
+    // Camera rays of neighbouring pixels are coherent; later bounces are not.
+    let mut coherent = true;
+    while active != 0 {
+        stats.rays += active.count_ones() as u64;
+        let traced: [Ray; WIDTH] = std::array::from_fn(|k| paths[k].ray);
+        let hits = scene.intersect8(&traced, active, coherent);
+        coherent = false;
+        let mut shadow = traced;
+        let mut wants: LaneMask = 0;
+        let mut at: [Option<At>; WIDTH] = Default::default();
+        for k in lanes(active) {
+            match paths[k].arrive(scene, s, hits[k], &mut streams[k], stats, &mut NoAov) {
+                Arrival::Done => active &= !(1 << k),
+                Arrival::Shade(surface, r) => {
+                    if let Some(r) = r {
+                        shadow[k] = r;
+                        wants |= 1 << k;
+                    }
+                    at[k] = Some(surface);
+                }
+            }
+        }
+        let blocked = if wants != 0 {
+            scene.occluded8(&shadow, wants)
+        } else {
+            0
+        };
+        for k in lanes(active) {
+            let visible = (wants & !blocked) >> k & 1 == 1;
+            let surface = at[k]
+                .as_ref()
+                .expect("an active lane has arrived at a surface");
+            if !paths[k].leave(scene, s, surface, visible, &mut streams[k]) {
+                active &= !(1 << k);
+            }
+        }
+    }
+    std::array::from_fn(|k| paths[k].l)
+}
