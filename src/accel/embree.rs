@@ -664,7 +664,12 @@ unsafe fn sphere_intersect_n<const N: usize>(args: &ffi::RTCIntersectFunctionNAr
         let rays = Lanes::<N>::new(args.rayhit as *mut c_void);
         for i in (0..N).filter(|&i| Lanes::<N>::live(args.valid, i)) {
             let (o, d, tnear, tfar) = rays.ray(i);
-            if let Some(t) = s.intersect(o, d, tnear, tfar) {
+            let t = if N == 1 {
+                s.intersect(o, d, tnear, tfar)
+            } else {
+                s.intersect_culled(o, d, tnear, tfar)
+            };
+            if let Some(t) = t {
                 let p = o.as_dvec3() + d.as_dvec3() * t as f64;
                 let n = (p - s.center.as_dvec3()).as_vec3();
                 rays.hit(i, t, n, args);

@@ -18,8 +18,14 @@ use crate::scene::Scene;
 use crate::settings::PathSettings;
 
 /// The lanes set in `mask`, in order.
-fn lanes(mask: LaneMask) -> impl Iterator<Item = usize> {
-    (0..WIDTH).filter(move |&k| (mask >> k) & 1 == 1)
+fn lanes(mut mask: LaneMask) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            k
+        })
+    })
 }
 
 /// Radiance arriving along each `live` lane's camera ray (zero in the other lanes); lane k
@@ -45,7 +51,8 @@ pub fn li8(
         let mut wants: LaneMask = 0;
         let mut at: [Option<At>; WIDTH] = Default::default();
         for k in lanes(active) {
-            match paths[k].arrive(scene, s, hits[k], &mut streams[k], stats, &mut NoAov) {
+            let hit = hits[k].map(|h| scene.surface_hit(&traced[k], &h));
+            match paths[k].arrive(scene, s, hit, &mut streams[k], stats, &mut NoAov) {
                 Arrival::Done => active &= !(1 << k),
                 Arrival::Shade(surface, r) => {
                     if let Some(r) = r {

@@ -314,21 +314,22 @@ impl Scene {
         Some(self.surface_hit(ray, &hit))
     }
 
-    /// [`Self::intersect`] for the `live` lanes of a packet (see [`packet`] for what a lane's
-    /// answer depends on).
+    /// Embree's closest hits for the `live` lanes of a packet (see [`packet`] for what a
+    /// lane's answer depends on), each to be made a [`SurfaceHit`] by [`Self::surface_hit`]
+    /// when its path reaches it.
     pub fn intersect8(
         &self,
         rays: &[Ray; packet::WIDTH],
         live: packet::LaneMask,
         coherent: bool,
-    ) -> [Option<SurfaceHit>; packet::WIDTH] {
-        let hits = self.accel.intersect8(rays, live, coherent);
-        std::array::from_fn(|k| hits[k].map(|h| self.surface_hit(&rays[k], &h)))
+    ) -> [Option<embree::Hit>; packet::WIDTH] {
+        self.accel.intersect8(rays, live, coherent)
     }
 
-    /// The world-space surface hit of Embree's `hit` along `ray`.
+    /// The world-space surface hit of Embree's `hit` along `ray` (what [`Self::intersect`]
+    /// returns).
     #[inline]
-    fn surface_hit(&self, ray: &Ray, hit: &embree::Hit) -> SurfaceHit {
+    pub fn surface_hit(&self, ray: &Ray, hit: &embree::Hit) -> SurfaceHit {
         let direct = hit.inst_id == embree::INVALID_ID;
         let shape = if direct { hit.geom_id } else { hit.inst_id } as usize;
         match &self.shapes[shape].geom {
