@@ -14,13 +14,13 @@ use anyhow::{Result, bail};
 use glam::Vec2;
 use rayon::prelude::*;
 
-use crate::accel::embree::packet::{self, LaneMask};
 use crate::film::Film;
 use crate::geometry::{Ray, Rgb};
 use crate::integrator::aov::AovSample;
 use crate::integrator::batched;
 use crate::integrator::path::{self, PathStats};
 use crate::sampling::Sampler;
+use crate::scene::packet::{self, LaneMask};
 use crate::scene::{Scene, prepare_tracing_thread};
 use crate::settings::{Core, PathSettings};
 

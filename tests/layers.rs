@@ -64,7 +64,14 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ),
     (
         "integrator",
-        &["geometry", "lights", "sampling", "scene", "settings"],
+        &[
+            "geometry",
+            "lights",
+            "materials",
+            "sampling",
+            "scene",
+            "settings",
+        ],
     ),
     ("film", &["geometry", "integrator", "limits"]),
     ("output", &["film", "geometry", "limits", "sampling"]),

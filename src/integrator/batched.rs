@@ -5,16 +5,16 @@
 //!
 //! A lane's path uses only its own random stream, so the radiance of a lane depends on the
 //! other lanes only through what Embree's packet traversal returns for it (see
-//! [`crate::accel::embree::packet`]); the render loop fixes each packet's lanes by pixel and
+//! [`crate::scene::packet`]); the render loop fixes each packet's lanes by pixel and
 //! sample, so images are deterministic. Lanes that end drop out of later packets; nothing
 //! is compacted or reordered.
 
-use crate::accel::embree::packet::{LaneMask, WIDTH};
 use crate::geometry::{Ray, Rgb};
 use crate::integrator::aov::NoAov;
 use crate::integrator::path::{Arrival, At, PathState, PathStats};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
+use crate::scene::packet::{LaneMask, WIDTH};
 use crate::settings::PathSettings;
 
 /// The lanes set in `mask`, in order.

@@ -27,7 +27,10 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
-use crate::accel::embree::{self, BuildOptions, packet};
+/// Embree's packet width and lane masks, for the batched core (which reaches Embree only
+/// through the scene).
+pub use crate::accel::embree::packet;
+use crate::accel::embree::{self, BuildOptions};
 use crate::camera::Camera;
 use crate::geometry::{Analytic, SphereGeom, TriangleBuffers};
 use crate::geometry::{Frame, Ray};
