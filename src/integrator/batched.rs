@@ -1,7 +1,7 @@
 //! The batched core's integrator: the paths of one packet (eight camera rays) advance together,
-//! bounce by bounce. Each bounce traces the live lanes' rays as one Embree packet, runs every
-//! lane's [`PathState::arrive`], traces the shadow rays as a second packet, then runs every
-//! lane's [`PathState::leave`].
+//! bounce by bounce. Each bounce traces the live lanes' rays (the camera rays as one coherent
+//! Embree packet, later bounces one by one), runs every lane's [`PathState::arrive`], traces
+//! the shadow rays as one packet, then runs every lane's [`PathState::leave`].
 //!
 //! A lane's path uses only its own random stream, so the radiance of a lane depends on the
 //! other lanes only through what Embree's packet traversal returns for it (see
@@ -40,13 +40,23 @@ pub fn li8(
 ) -> [Rgb; WIDTH] {
     let mut paths: [PathState; WIDTH] = std::array::from_fn(|k| PathState::new(rays[k]));
     let mut active = live;
-    // Camera rays of neighbouring pixels are coherent; later bounces are not.
-    let mut coherent = true;
+    let mut camera_rays = true;
     while active != 0 {
         stats.rays += active.count_ones() as u64;
         let traced: [Ray; WIDTH] = std::array::from_fn(|k| paths[k].ray);
-        let hits = scene.intersect8(&traced, active, coherent);
-        coherent = false;
+        let hits = if camera_rays {
+            // Camera rays of neighbouring pixels are coherent: one packet.
+            scene.intersect8(&traced, active, true)
+        } else {
+            // Bounce rays are not: Embree's single-ray traversal was measured faster than its
+            // packet traversal on them (benches/peers.py cores; the README gives the figures).
+            std::array::from_fn(|k| {
+                ((active >> k) & 1 == 1)
+                    .then(|| scene.embree_hit(&traced[k]))
+                    .flatten()
+            })
+        };
+        camera_rays = false;
         let mut shadow = traced;
         let mut wants: LaneMask = 0;
         let mut at: [Option<At>; WIDTH] = Default::default();

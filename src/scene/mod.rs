@@ -317,6 +317,12 @@ impl Scene {
         Some(self.surface_hit(ray, &hit))
     }
 
+    /// Embree's closest hit along the ray, to be made a [`SurfaceHit`] by
+    /// [`Self::surface_hit`] (the batched core's single-ray query).
+    pub fn embree_hit(&self, ray: &Ray) -> Option<embree::Hit> {
+        self.accel.intersect(ray)
+    }
+
     /// Embree's closest hits for the `live` lanes of a packet (see [`packet`] for what a
     /// lane's answer depends on), each to be made a [`SurfaceHit`] by [`Self::surface_hit`]
     /// when its path reaches it.
