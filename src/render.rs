@@ -177,10 +177,13 @@ pub fn render_with(
             [cx0, cy0, cx1, cy1]
         );
     }
+    // Tiles sit on a grid fixed to the whole image, cut by the window: so the batched core's
+    // blocks (which divide the tile size) are cut only by the window's edges.
     let mut tiles: Vec<Tile> = Vec::new();
-    for ty in (cy0..cy1).step_by(TILE as usize) {
-        for tx in (cx0..cx1).step_by(TILE as usize) {
-            let (x1, y1) = ((tx + TILE).min(cx1), (ty + TILE).min(cy1));
+    for gy in (cy0 / TILE * TILE..cy1).step_by(TILE as usize) {
+        for gx in (cx0 / TILE * TILE..cx1).step_by(TILE as usize) {
+            let (tx, ty) = (gx.max(cx0), gy.max(cy0));
+            let (x1, y1) = ((gx + TILE).min(cx1), (gy + TILE).min(cy1));
             tiles.push(Tile {
                 x0: tx,
                 y0: ty,
@@ -382,8 +385,10 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
 }
 
 /// Pixels of a batched-core packet: a block of `BLOCK.0 × BLOCK.1` pixels, lane k at
-/// (k mod 4, k div 4) from the block's corner. Blocks sit on a grid fixed to the whole image.
+/// (k mod 4, k div 4) from the block's corner. Blocks sit on a grid fixed to the whole image,
+/// and divide [`TILE`], so tiles cut them only at a crop's edges.
 const BLOCK: (u32, u32) = (4, 2);
+const _: () = assert!(TILE % BLOCK.0 == 0 && TILE % BLOCK.1 == 0);
 
 /// [`render_tile`] in the batched core. Each packet is one 4×2 block of the image-wide grid at
 /// one sample index, whatever the tile, crop or pass: a block that a tile cuts is traced
