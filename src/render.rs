@@ -388,7 +388,7 @@ fn render_tile(scene: &Scene, s: &RenderSettings, tile: &mut Tile, first: u32, n
 /// (k mod 4, k div 4) from the block's corner. Blocks sit on a grid fixed to the whole image,
 /// and divide [`TILE`], so tiles cut them only at a crop's edges.
 const BLOCK: (u32, u32) = (4, 2);
-const _: () = assert!(TILE % BLOCK.0 == 0 && TILE % BLOCK.1 == 0);
+const _: () = assert!(TILE.is_multiple_of(BLOCK.0) && TILE.is_multiple_of(BLOCK.1));
 
 /// [`render_tile`] in the batched core. Each packet is one 4×2 block of the image-wide grid at
 /// one sample index, whatever the tile, crop or pass: a block that a tile cuts is traced
