@@ -44,6 +44,7 @@ struct Bounce {
 }
 
 /// The surface a path is at between [`PathState::arrive`] and [`PathState::leave`].
+#[derive(Clone, Copy)]
 pub struct At<'a> {
     material: &'a Material,
     sp: ShadingPoint<'a>,
@@ -58,6 +59,7 @@ pub struct At<'a> {
 }
 
 /// A light sample waiting for its shadow ray's answer.
+#[derive(Clone, Copy)]
 struct Nee {
     /// Direction to the light in the shading frame.
     wi: Vec3,
@@ -115,11 +117,11 @@ pub fn li_aov<A: AovSink>(
     loop {
         stats.rays += 1;
         let hit = scene.intersect(&path.ray);
-        let Arrival::Shade(at, shadow) = path.arrive(scene, s, hit, stream, stats, aov) else {
-            break;
-        };
-        let visible = shadow.is_some_and(|r| !scene.occluded(&r));
-        if !path.leave(scene, s, &at, visible, stream) {
+        let goes_on = path.arrive_then(scene, s, hit, (stream, stats, aov), |p, at, shadow, st| {
+            let visible = shadow.is_some_and(|r| !scene.occluded(&r));
+            p.leave(scene, s, at, visible, st)
+        });
+        if goes_on != Some(true) {
             break;
         }
     }
@@ -157,11 +159,28 @@ impl PathState {
         stats: &mut PathStats,
         aov: &mut A,
     ) -> Arrival<'a> {
+        let then = |_: &mut Self, at: &At<'a>, shadow, _: &mut Sampler| Arrival::Shade(*at, shadow);
+        self.arrive_then(scene, s, hit, (stream, stats, aov), then)
+            .unwrap_or(Arrival::Done)
+    }
+
+    /// [`Self::arrive`], lending the surface and handing the shadow ray to `then` (with the
+    /// path and the stream) instead of returning them, or `None` where the path ends: the
+    /// scalar loop continues there without copying the surface out.
+    #[inline(always)]
+    pub fn arrive_then<'a, A: AovSink, R>(
+        &mut self,
+        scene: &'a Scene,
+        s: &PathSettings,
+        hit: Option<SurfaceHit>,
+        (stream, stats, aov): (&mut Sampler, &mut PathStats, &mut A),
+        then: impl FnOnce(&mut Self, &At<'a>, Option<Ray>, &mut Sampler) -> R,
+    ) -> Option<R> {
         let ray = self.ray;
         let dir = ray.d.normalize();
         let Some(hit) = hit else {
             self.escape(scene, s, dir);
-            return Arrival::Done;
+            return None;
         };
         aov.surface(scene, &ray, &hit, self.beta);
         let wo_world = -dir;
@@ -179,13 +198,11 @@ impl PathState {
             }
         }
         if self.depth >= s.max_depth {
-            return Arrival::Done;
+            return None;
         }
         let material = scene.material_of(&hit);
         // The shading frame keeps the shape's orientation (one-sided materials and dielectrics
         // need to know the side); the light context's normal faces the arriving ray.
-        let sp = scene.shading_point(&hit, material);
-        let wo = sp.frame.to_local(wo_world);
         let n_facing = if hit.ns.dot(wo_world) < 0.0 {
             -hit.ns
         } else {
@@ -195,16 +212,18 @@ impl PathState {
             p: hit.p,
             n: n_facing,
         };
+        // The shading point is built in its place in `at` (moving it costs a copy a bounce).
         let mut at = At {
             material,
-            sp,
-            wo,
+            sp: scene.shading_point(&hit, material),
+            wo: Vec3::ZERO,
             ctx,
             p: hit.p,
             p_err: hit.p_err,
             ng: hit.ng,
             nee: None,
         };
+        at.wo = at.sp.frame.to_local(wo_world);
         // Next-event estimation. The bounce's dimensions start here (Sobol's fixed layout).
         stream.start_bounce(self.depth);
         let shadow = sample_light(scene, s, &at, stream).map(|(ray, nee)| {
@@ -212,7 +231,7 @@ impl PathState {
             at.nee = Some(nee);
             ray
         });
-        Arrival::Shade(at, shadow)
+        Some(then(self, &at, shadow, stream))
     }
 
     /// Emission from the infinite lights along an escaped ray.
