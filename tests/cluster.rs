@@ -293,6 +293,30 @@ fn resumed_render_is_bit_identical() {
     let cut = resume_is_bit_identical(&dir, "scalar");
     resume_is_bit_identical(&dir, "batched");
     let common = ["--spp", "5", "--seed", "3"];
+    // The cores agree only statistically: resuming a scalar part in the batched core is
+    // refused.
+    let other = s(&dir.join("other-core.exr"));
+    fails_with(
+        &[
+            "render",
+            "--set",
+            SMALL,
+            "--part",
+            "1/2",
+            "--spp",
+            "5",
+            "--seed",
+            "3",
+            "--core",
+            "batched",
+            "--resume",
+            &s(&cut),
+            "-o",
+            &other,
+            &cornell(),
+        ],
+        "cannot resume: the checkpoint has core scalar, this render batched",
+    );
     // Resuming with another seed is refused.
     let other = s(&dir.join("other.exr"));
     fails_with(
