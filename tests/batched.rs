@@ -4,9 +4,7 @@
 
 mod common;
 
-use std::path::PathBuf;
-
-use common::scenes::{assert_finite, load_path, repo};
+use common::scenes::{assert_finite, load_path, repo, scene_files};
 use common::stats::{sidak_alpha, z_two_sided};
 use glam::DVec3;
 use luz::film::Film;
@@ -16,17 +14,6 @@ use luz::settings::Core;
 
 /// An image size that is not a whole number of 4×2 blocks, so edge packets have empty lanes.
 const SIZE: &str = "camera.resolution=[30,19]";
-
-fn scene_files(dir: &std::path::Path, out: &mut Vec<PathBuf>) {
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let p = entry.unwrap().path();
-        if p.is_dir() {
-            scene_files(&p, out);
-        } else if p.extension().is_some_and(|e| e == "toml") {
-            out.push(p);
-        }
-    }
-}
 
 fn settings(scene: &Scene, core: Core, spp: u32, seed: u64) -> RenderSettings {
     RenderSettings {
@@ -114,9 +101,7 @@ fn disagreements(a: &Film, b: &Film, z: f64) -> Vec<String> {
 /// quadrant means; z is Šidák-corrected over every quadrant channel at family α = 1e-3.
 #[test]
 fn batched_core_agrees_with_scalar_within_noise_on_every_scene() {
-    let mut files = Vec::new();
-    scene_files(&repo().join("scenes"), &mut files);
-    files.sort();
+    let files = scene_files(&repo().join("scenes"));
     assert!(
         files.len() >= 20,
         "expected the shipped scenes, found {files:?}"

@@ -294,48 +294,23 @@ fn resumed_render_is_bit_identical() {
     resume_is_bit_identical(&dir, "batched");
     let common = ["--spp", "5", "--seed", "3"];
     // The cores agree only statistically: resuming a scalar part in the batched core is
-    // refused.
-    let other = s(&dir.join("other-core.exr"));
-    fails_with(
-        &[
-            "render",
-            "--set",
-            SMALL,
-            "--part",
-            "1/2",
-            "--spp",
-            "5",
-            "--seed",
-            "3",
-            "--core",
-            "batched",
-            "--resume",
-            &s(&cut),
-            "-o",
-            &other,
-            &cornell(),
-        ],
+    // refused; so is resuming with another seed.
+    let refused = |name: &str, extra: &[&str], needle: &str| {
+        let other = s(&dir.join(name));
+        let (cut, c) = (s(&cut), cornell());
+        let mut args = vec!["render", "--set", SMALL, "--part", "1/2", "--spp", "5"];
+        args.extend_from_slice(extra);
+        args.extend(["--resume", &cut, "-o", &other, &c]);
+        fails_with(&args, needle);
+    };
+    refused(
+        "other-core.exr",
+        &["--seed", "3", "--core", "batched"],
         "cannot resume: the checkpoint has core scalar, this render batched",
     );
-    // Resuming with another seed is refused.
-    let other = s(&dir.join("other.exr"));
-    fails_with(
-        &[
-            "render",
-            "--set",
-            SMALL,
-            "--part",
-            "1/2",
-            "--spp",
-            "5",
-            "--seed",
-            "4",
-            "--resume",
-            &s(&cut),
-            "-o",
-            &other,
-            &cornell(),
-        ],
+    refused(
+        "other.exr",
+        &["--seed", "4"],
         "cannot resume: the checkpoint has seed 3, this render 4",
     );
     // A whole render: checkpoint, resume, same image bits as an uninterrupted render.

@@ -2,24 +2,11 @@
 
 mod common;
 
-use common::scenes::{assert_finite, load_path, render_film, repo};
-
-fn scene_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let p = entry.unwrap().path();
-        if p.is_dir() {
-            scene_files(&p, out);
-        } else if p.extension().is_some_and(|e| e == "toml") {
-            out.push(p);
-        }
-    }
-}
+use common::scenes::{assert_finite, load_path, render_film, repo, scene_files};
 
 #[test]
 fn every_shipped_scene_renders() {
-    let mut files = Vec::new();
-    scene_files(&repo().join("scenes"), &mut files);
-    files.sort();
+    let files = scene_files(&repo().join("scenes"));
     assert!(
         files.len() >= 13,
         "expected the shipped scenes, found {files:?}"
