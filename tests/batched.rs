@@ -176,3 +176,43 @@ fn aov_scenes_fall_back_to_the_scalar_core_with_a_note() {
         "no fallback note: {err}"
     );
 }
+
+/// The scalar core's fused loop (`path::li`) and the steps the batched core runs
+/// (`path::li_stepwise`, the same steps one ray at a time) give the same bits on every pixel
+/// of every scene, in each strategy and sampler: the two copies of the bounce do the same
+/// arithmetic.
+#[test]
+fn fused_loop_and_stepwise_halves_agree_bit_for_bit() {
+    use luz::integrator::path::{PathStats, li, li_stepwise};
+    use luz::sampling::Sampler;
+    let variants: [&[&str]; 4] = [
+        &[],
+        &["render.strategy=\"light\"", "render.sampler=\"sobol\""],
+        &["render.strategy=\"bsdf\""],
+        &["render.integrator=\"direct\""],
+    ];
+    for path in scene_files(&repo().join("scenes")) {
+        for extra in variants {
+            let overrides: Vec<&str> = [SIZE].iter().chain(extra).copied().collect();
+            let scene = load_path(&path, &overrides);
+            let s = &scene.integrator;
+            let (mut a, mut b) = (PathStats::default(), PathStats::default());
+            for (x, y, sample) in (0..30 * 19 * 2).map(|i| (i % 30, i / 30 % 19, i / 570)) {
+                let mut stream = Sampler::new(s.sampler, 7, x, y, sample);
+                let ray = scene
+                    .camera
+                    .sample_ray(x as f32 + 0.5, y as f32 + 0.5, stream.next_2d());
+                let mut copy = stream;
+                let fused = li(&scene, ray, s, &mut stream, &mut a);
+                let steps = li_stepwise(&scene, ray, s, &mut copy, &mut b);
+                assert_eq!(
+                    fused.to_array().map(f32::to_bits),
+                    steps.to_array().map(f32::to_bits),
+                    "{} {extra:?}: pixel ({x},{y}) sample {sample}",
+                    path.display()
+                );
+            }
+            assert_eq!(a.rays, b.rays, "{}: rays traced", path.display());
+        }
+    }
+}

@@ -10,7 +10,6 @@
 //! is compacted or reordered.
 
 use crate::geometry::{Ray, Rgb};
-use crate::integrator::aov::NoAov;
 use crate::integrator::path::{Arrival, At, PathState, PathStats};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
@@ -62,7 +61,7 @@ pub fn li8(
         let mut at: [Option<At>; WIDTH] = Default::default();
         for k in lanes(active) {
             let hit = hits[k].map(|h| scene.surface_hit(&traced[k], &h));
-            match paths[k].arrive(scene, s, hit, &mut streams[k], stats, &mut NoAov) {
+            match paths[k].arrive(scene, s, hit, &mut streams[k], stats) {
                 Arrival::Done => active &= !(1 << k),
                 Arrival::Shade(surface, r) => {
                     if let Some(r) = r {

@@ -13,11 +13,17 @@
 //! Russian roulette starts after `rr_depth` bounces; `max_depth` bounds the path length
 //! (1 = direct lighting).
 //!
-//! A path is a [`PathState`] advanced in two halves per bounce, [`PathState::arrive`] (at the
-//! surface the ray found: emission, and the light sample's shadow ray) and
-//! [`PathState::leave`] (given that ray's visibility: the light's contribution, then the next
-//! ray), so that the scalar loop [`li`] and the batched core (`integrator::batched`), which
-//! traces many paths' rays together between the halves, run the same arithmetic.
+//! A bounce is a chain of steps, each its own function: the emission reached
+//! ([`add_escaped`], [`add_emitted`]), the surface ([`At::new`]), next-event estimation
+//! ([`sample_light`], [`Nee::contribution`] once the shadow ray is answered), and the next ray
+//! ([`scatter`]). The batched core (`integrator::batched`), which traces many paths' rays
+//! together between the steps, runs them through [`PathState::arrive`] and
+//! [`PathState::leave`].
+//!
+//! The scalar loop [`li`] is the same bounce written out in one function, its state in locals:
+//! through the steps it measured about 5 % slower on the Cornell box (1 thread), from inlining
+//! and register use, not arithmetic. [`li_stepwise`] drives the steps one ray at a time, and a
+//! test holds it and [`li`] bit-identical on every scene; a change to one must go into both.
 
 use glam::Vec3;
 
@@ -113,96 +119,30 @@ pub fn li_aov<A: AovSink>(
     stats: &mut PathStats,
     aov: &mut A,
 ) -> Rgb {
-    let mut path = PathState::new(ray);
+    let mut l = Rgb::ZERO;
+    let mut beta = Rgb::ONE;
+    let mut ray = ray;
+    let mut prev = Bounce::camera(ray.o);
+    let mut depth = 0;
     loop {
         stats.rays += 1;
-        let hit = scene.intersect(&path.ray);
-        let goes_on = path.arrive_then(scene, s, hit, (stream, stats, aov), |p, at, shadow, st| {
-            let visible = shadow.is_some_and(|r| !scene.occluded(&r));
-            p.leave(scene, s, at, visible, st)
-        });
-        if goes_on != Some(true) {
+        let dir = ray.d.normalize();
+        let Some(hit) = scene.intersect(&ray) else {
+            add_escaped(&mut l, beta, scene, s, &prev, dir);
+            break;
+        };
+        aov.surface(scene, &ray, &hit, beta);
+        add_emitted(&mut l, beta, scene, s, &prev, &hit, dir);
+        if depth >= s.max_depth {
             break;
         }
-    }
-    path.l
-}
-
-impl PathState {
-    pub fn new(ray: Ray) -> Self {
-        PathState {
-            l: Rgb::ZERO,
-            beta: Rgb::ONE,
-            ray,
-            // The camera ray counts as specular: what it sees directly is never MIS-weighted.
-            prev: Bounce {
-                ctx: LightSampleContext {
-                    p: ray.o,
-                    n: Vec3::ZERO,
-                },
-                bsdf_pdf: 0.0,
-                specular: true,
-            },
-            depth: 0,
-        }
-    }
-
-    /// The path's ray found `hit` (or escaped): adds the emission reached, and unless the path
-    /// ends here, samples a light. The shadow ray returned is counted in `stats`.
-    #[inline(always)]
-    pub fn arrive<'a, A: AovSink>(
-        &mut self,
-        scene: &'a Scene,
-        s: &PathSettings,
-        hit: Option<SurfaceHit>,
-        stream: &mut Sampler,
-        stats: &mut PathStats,
-        aov: &mut A,
-    ) -> Arrival<'a> {
-        let then = |_: &mut Self, at: &At<'a>, shadow, _: &mut Sampler| Arrival::Shade(*at, shadow);
-        self.arrive_then(scene, s, hit, (stream, stats, aov), then)
-            .unwrap_or(Arrival::Done)
-    }
-
-    /// [`Self::arrive`], lending the surface and handing the shadow ray to `then` (with the
-    /// path and the stream) instead of returning them, or `None` where the path ends: the
-    /// scalar loop continues there without copying the surface out.
-    #[inline(always)]
-    pub fn arrive_then<'a, A: AovSink, R>(
-        &mut self,
-        scene: &'a Scene,
-        s: &PathSettings,
-        hit: Option<SurfaceHit>,
-        (stream, stats, aov): (&mut Sampler, &mut PathStats, &mut A),
-        then: impl FnOnce(&mut Self, &At<'a>, Option<Ray>, &mut Sampler) -> R,
-    ) -> Option<R> {
-        let ray = self.ray;
-        let dir = ray.d.normalize();
-        let Some(hit) = hit else {
-            self.escape(scene, s, dir);
-            return None;
-        };
-        aov.surface(scene, &ray, &hit, self.beta);
+        // As `At::new`, `sample_light`, `Nee::contribution` and `scatter`, in that order.
         let wo_world = -dir;
-        // Emission of the surface reached.
-        if let Some(li_idx) = scene.shapes[hit.shape].light {
-            let eh = emitter_hit(&hit);
-            let le = scene.lights[li_idx].l(&eh, wo_world);
-            if le != Rgb::ZERO {
-                let prev = &self.prev;
-                let pdf_light = || {
-                    scene.selector.pmf_at(&scene.lights, &prev.ctx, li_idx)
-                        * scene.lights[li_idx].pdf_li(&prev.ctx, dir, Some(&eh))
-                };
-                self.l += self.beta * le * emission_weight(s, prev, pdf_light);
-            }
-        }
-        if self.depth >= s.max_depth {
-            return None;
-        }
         let material = scene.material_of(&hit);
-        // The shading frame keeps the shape's orientation (one-sided materials and dielectrics
-        // need to know the side); the light context's normal faces the arriving ray.
+        let ng = hit.ng;
+        let sp = scene.shading_point(&hit, material);
+        let frame = sp.frame;
+        let wo = frame.to_local(wo_world);
         let n_facing = if hit.ns.dot(wo_world) < 0.0 {
             -hit.ns
         } else {
@@ -212,41 +152,188 @@ impl PathState {
             p: hit.p,
             n: n_facing,
         };
-        // The shading point is built in its place in `at` (moving it costs a copy a bounce).
-        let mut at = At {
-            material,
-            sp: scene.shading_point(&hit, material),
-            wo: Vec3::ZERO,
+        // Next-event estimation. The bounce's dimensions start here (Sobol's fixed layout).
+        stream.start_bounce(depth);
+        if s.strategy != Strategy::Bsdf && !material.is_delta() {
+            let u_sel = stream.next_f32();
+            let u_light = stream.next_2d();
+            if let Some((i, sel_pmf)) = scene.selector.sample_at(&scene.lights, &ctx, u_sel) {
+                let light = &scene.lights[i];
+                if let Some(ls) = light.sample_li(&ctx, u_light) {
+                    let wi = frame.to_local(ls.wi);
+                    let f = material.eval(wo, wi, &sp);
+                    if ls.pdf > 0.0 && ls.radiance != Rgb::ZERO && f != Rgb::ZERO {
+                        stats.rays += 1;
+                        let r = shadow_ray(s.offset, (hit.p, hit.p_err), ng, &ls);
+                        if !scene.occluded(&r) {
+                            let pdf_l = sel_pmf * ls.pdf;
+                            let w = if ls.delta || s.strategy == Strategy::Light {
+                                1.0
+                            } else {
+                                s.weight(pdf_l, material.pdf(wo, wi, &sp))
+                            };
+                            l += beta * f * wi.z.abs() * ls.radiance * (w / pdf_l);
+                        }
+                    }
+                }
+            }
+        } else {
+            stream.skip(3);
+        }
+        // Continue the path by BSDF sampling.
+        let u_lobe = stream.next_f32();
+        let u_dir = stream.next_2d();
+        let Some(bs) = material.sample(wo, &sp, u_lobe, u_dir) else {
+            break;
+        };
+        if bs.pdf <= 0.0 || bs.weight == Rgb::ZERO || !bs.weight.is_finite() {
+            break;
+        }
+        beta *= bs.weight;
+        depth += 1;
+        if beta == Rgb::ZERO || (depth >= s.max_depth && !last_ray_counts(scene, s, bs.delta)) {
+            break;
+        }
+        let wi_world = frame.to_world(bs.wi);
+        prev = Bounce {
             ctx,
+            bsdf_pdf: bs.pdf,
+            specular: bs.delta,
+        };
+        let side = if ng.dot(wi_world) >= 0.0 { ng } else { -ng };
+        ray = Ray::new(s.offset.apply_with_error(hit.p, hit.p_err, side), wi_world);
+        if depth > s.rr_depth {
+            let q = (1.0 - beta.max_element()).max(0.05);
+            if stream.next_f32() < q {
+                break;
+            }
+            beta /= 1.0 - q;
+        }
+    }
+    l
+}
+
+/// [`li`] run through [`PathState::arrive`] and [`PathState::leave`], one ray at a time: the
+/// batched core's steps without its packets. Tests compare it with [`li`] bit for bit, which
+/// keeps the fused loop and the steps doing the same arithmetic.
+pub fn li_stepwise(
+    scene: &Scene,
+    ray: Ray,
+    s: &PathSettings,
+    stream: &mut Sampler,
+    stats: &mut PathStats,
+) -> Rgb {
+    let mut path = PathState::new(ray);
+    loop {
+        stats.rays += 1;
+        let hit = scene.intersect(&path.ray);
+        let Arrival::Shade(at, shadow) = path.arrive(scene, s, hit, stream, stats) else {
+            break;
+        };
+        let visible = shadow.is_some_and(|r| !scene.occluded(&r));
+        if !path.leave(scene, s, &at, visible, stream) {
+            break;
+        }
+    }
+    path.l
+}
+
+impl Bounce {
+    /// The camera ray counts as specular: what it sees directly is never MIS-weighted.
+    fn camera(o: Vec3) -> Self {
+        Bounce {
+            ctx: LightSampleContext {
+                p: o,
+                n: Vec3::ZERO,
+            },
+            bsdf_pdf: 0.0,
+            specular: true,
+        }
+    }
+}
+
+impl<'a> At<'a> {
+    /// The surface of `hit`, seen from the direction `wo_world`.
+    #[inline(always)]
+    fn new(scene: &'a Scene, hit: &SurfaceHit, wo_world: Vec3) -> Self {
+        let material = scene.material_of(hit);
+        // The shading frame keeps the shape's orientation (one-sided materials and dielectrics
+        // need to know the side); the light context's normal faces the arriving ray.
+        let n_facing = if hit.ns.dot(wo_world) < 0.0 {
+            -hit.ns
+        } else {
+            hit.ns
+        };
+        let sp = scene.shading_point(hit, material);
+        At {
+            material,
+            wo: sp.frame.to_local(wo_world),
+            sp,
+            ctx: LightSampleContext {
+                p: hit.p,
+                n: n_facing,
+            },
             p: hit.p,
             p_err: hit.p_err,
             ng: hit.ng,
             nee: None,
+        }
+    }
+}
+
+impl Nee {
+    /// What the light sample adds to the radiance of a path of throughput `beta` at `at`, once
+    /// its shadow ray is known to be unblocked.
+    #[inline(always)]
+    fn contribution(&self, s: &PathSettings, at: &At<'_>, beta: Rgb) -> Rgb {
+        let w = if self.delta || s.strategy == Strategy::Light {
+            1.0
+        } else {
+            s.weight(self.pdf_l, at.material.pdf(at.wo, self.wi, &at.sp))
         };
-        at.wo = at.sp.frame.to_local(wo_world);
-        // Next-event estimation. The bounce's dimensions start here (Sobol's fixed layout).
+        beta * self.f * self.wi.z.abs() * self.radiance * (w / self.pdf_l)
+    }
+}
+
+impl PathState {
+    pub fn new(ray: Ray) -> Self {
+        PathState {
+            l: Rgb::ZERO,
+            beta: Rgb::ONE,
+            ray,
+            prev: Bounce::camera(ray.o),
+            depth: 0,
+        }
+    }
+
+    /// The path's ray found `hit` (or escaped): adds the emission reached, and unless the path
+    /// ends here, samples a light. The shadow ray returned is counted in `stats`.
+    #[inline(always)]
+    pub fn arrive<'a>(
+        &mut self,
+        scene: &'a Scene,
+        s: &PathSettings,
+        hit: Option<SurfaceHit>,
+        stream: &mut Sampler,
+        stats: &mut PathStats,
+    ) -> Arrival<'a> {
+        let dir = self.ray.d.normalize();
+        let Some(hit) = hit else {
+            add_escaped(&mut self.l, self.beta, scene, s, &self.prev, dir);
+            return Arrival::Done;
+        };
+        add_emitted(&mut self.l, self.beta, scene, s, &self.prev, &hit, dir);
+        if self.depth >= s.max_depth {
+            return Arrival::Done;
+        }
+        let mut at = At::new(scene, &hit, -dir);
         stream.start_bounce(self.depth);
         let shadow = sample_light(scene, s, &at, stream).map(|(ray, nee)| {
             stats.rays += 1;
             at.nee = Some(nee);
             ray
         });
-        Some(then(self, &at, shadow, stream))
-    }
-
-    /// Emission from the infinite lights along an escaped ray.
-    fn escape(&mut self, scene: &Scene, s: &PathSettings, dir: Vec3) {
-        for &i in &scene.infinite_lights {
-            let le = scene.lights[i].le(dir);
-            if le != Rgb::ZERO {
-                let prev = &self.prev;
-                let pdf_light = || {
-                    scene.selector.pmf_at(&scene.lights, &prev.ctx, i)
-                        * scene.lights[i].pdf_li(&prev.ctx, dir, None)
-                };
-                self.l += self.beta * le * emission_weight(s, prev, pdf_light);
-            }
-        }
+        Arrival::Shade(at, shadow)
     }
 
     /// Completes the bounce [`Self::arrive`] began: the light sample counts if its shadow ray
@@ -261,54 +348,104 @@ impl PathState {
         visible: bool,
         stream: &mut Sampler,
     ) -> bool {
-        let material = at.material;
         if let Some(nee) = at.nee.as_ref().filter(|_| visible) {
-            let w = if nee.delta || s.strategy == Strategy::Light {
-                1.0
-            } else {
-                s.weight(nee.pdf_l, material.pdf(at.wo, nee.wi, &at.sp))
-            };
-            self.l += self.beta * nee.f * nee.wi.z.abs() * nee.radiance * (w / nee.pdf_l);
+            self.l += nee.contribution(s, at, self.beta);
         }
-
-        // Continue the path by BSDF sampling.
-        let u_lobe = stream.next_f32();
-        let u_dir = stream.next_2d();
-        let Some(bs) = material.sample(at.wo, &at.sp, u_lobe, u_dir) else {
-            return false;
-        };
-        if bs.pdf <= 0.0 || bs.weight == Rgb::ZERO || !bs.weight.is_finite() {
-            return false;
-        }
-        self.beta *= bs.weight;
-        self.depth += 1;
-        // The ray at `max_depth` is traced only for the emission it may reach: skip it where
-        // that emission is zero or weighted zero (the image is unchanged), and never trace a
-        // path whose throughput is zero.
-        if self.beta == Rgb::ZERO
-            || (self.depth >= s.max_depth && !last_ray_counts(scene, s, bs.delta))
-        {
-            return false;
-        }
-        let wi_world = at.sp.frame.to_world(bs.wi);
-        self.prev = Bounce {
-            ctx: at.ctx,
-            bsdf_pdf: bs.pdf,
-            specular: bs.delta,
-        };
-        let ng = at.ng;
-        let side = if ng.dot(wi_world) >= 0.0 { ng } else { -ng };
-        self.ray = Ray::new(s.offset.apply_with_error(at.p, at.p_err, side), wi_world);
-
-        if self.depth > s.rr_depth {
-            let q = (1.0 - self.beta.max_element()).max(0.05);
-            if stream.next_f32() < q {
-                return false;
+        match scatter(scene, s, at, stream, &mut self.beta, &mut self.depth) {
+            Some((ray, bounce)) => {
+                self.ray = ray;
+                self.prev = bounce;
+                true
             }
-            self.beta /= 1.0 - q;
+            None => false,
         }
-        true
     }
+}
+
+/// Emission from the infinite lights along an escaped ray, added to `l` for a path of
+/// throughput `beta` whose last bounce was `prev`.
+#[inline(always)]
+fn add_escaped(l: &mut Rgb, beta: Rgb, scene: &Scene, s: &PathSettings, prev: &Bounce, dir: Vec3) {
+    for &i in &scene.infinite_lights {
+        let le = scene.lights[i].le(dir);
+        if le != Rgb::ZERO {
+            let pdf_light = || {
+                scene.selector.pmf_at(&scene.lights, &prev.ctx, i)
+                    * scene.lights[i].pdf_li(&prev.ctx, dir, None)
+            };
+            *l += beta * le * emission_weight(s, prev, pdf_light);
+        }
+    }
+}
+
+/// Emission of the surface `hit` reached along `dir`, added as [`add_escaped`] adds.
+#[inline(always)]
+fn add_emitted(
+    l: &mut Rgb,
+    beta: Rgb,
+    scene: &Scene,
+    s: &PathSettings,
+    prev: &Bounce,
+    hit: &SurfaceHit,
+    dir: Vec3,
+) {
+    let Some(li_idx) = scene.shapes[hit.shape].light else {
+        return;
+    };
+    let eh = emitter_hit(hit);
+    let le = scene.lights[li_idx].l(&eh, -dir);
+    if le != Rgb::ZERO {
+        let pdf_light = || {
+            scene.selector.pmf_at(&scene.lights, &prev.ctx, li_idx)
+                * scene.lights[li_idx].pdf_li(&prev.ctx, dir, Some(&eh))
+        };
+        *l += beta * le * emission_weight(s, prev, pdf_light);
+    }
+}
+
+/// Continues the path at `at` by BSDF sampling: updates the throughput `beta` and the `depth`,
+/// and returns the next ray and the bounce that made it, or `None` where the path ends
+/// (no sample, zero throughput, a last ray that cannot count, or Russian roulette).
+#[inline(always)]
+fn scatter(
+    scene: &Scene,
+    s: &PathSettings,
+    at: &At<'_>,
+    stream: &mut Sampler,
+    beta: &mut Rgb,
+    depth: &mut u32,
+) -> Option<(Ray, Bounce)> {
+    let u_lobe = stream.next_f32();
+    let u_dir = stream.next_2d();
+    let bs = at.material.sample(at.wo, &at.sp, u_lobe, u_dir)?;
+    if bs.pdf <= 0.0 || bs.weight == Rgb::ZERO || !bs.weight.is_finite() {
+        return None;
+    }
+    *beta *= bs.weight;
+    *depth += 1;
+    // The ray at `max_depth` is traced only for the emission it may reach: skip it where
+    // that emission is zero or weighted zero (the image is unchanged), and never trace a
+    // path whose throughput is zero.
+    if *beta == Rgb::ZERO || (*depth >= s.max_depth && !last_ray_counts(scene, s, bs.delta)) {
+        return None;
+    }
+    let wi_world = at.sp.frame.to_world(bs.wi);
+    let bounce = Bounce {
+        ctx: at.ctx,
+        bsdf_pdf: bs.pdf,
+        specular: bs.delta,
+    };
+    let ng = at.ng;
+    let side = if ng.dot(wi_world) >= 0.0 { ng } else { -ng };
+    let ray = Ray::new(s.offset.apply_with_error(at.p, at.p_err, side), wi_world);
+    if *depth > s.rr_depth {
+        let q = (1.0 - beta.max_element()).max(0.05);
+        if stream.next_f32() < q {
+            return None;
+        }
+        *beta /= 1.0 - q;
+    }
+    Some((ray, bounce))
 }
 
 /// Next-event estimation at `at`: draws a light and a point on it, and returns the sample's
