@@ -61,15 +61,13 @@ pub fn li8(
         let mut at: [Option<At>; WIDTH] = Default::default();
         for k in lanes(active) {
             let hit = hits[k].map(|h| scene.surface_hit(&traced[k], &h));
-            match paths[k].arrive(scene, s, hit, &mut streams[k], stats) {
+            match paths[k].arrive(scene, s, hit, &mut streams[k], stats, &mut at[k]) {
                 Arrival::Done => active &= !(1 << k),
-                Arrival::Shade(surface, r) => {
-                    if let Some(r) = r {
-                        shadow[k] = r;
-                        wants |= 1 << k;
-                    }
-                    at[k] = Some(surface);
+                Arrival::Shade(Some(r)) => {
+                    shadow[k] = r;
+                    wants |= 1 << k;
                 }
+                Arrival::Shade(None) => {}
             }
         }
         let blocked = if wants != 0 {

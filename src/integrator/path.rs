@@ -88,14 +88,12 @@ pub struct PathState {
 }
 
 /// What [`PathState::arrive`] leaves to the caller.
-// Returned once a bounce and taken apart at once: boxing the surface would allocate a bounce.
-#[allow(clippy::large_enum_variant)]
-pub enum Arrival<'a> {
+pub enum Arrival {
     /// The path has ended; its radiance is final.
     Done,
-    /// Trace this shadow ray (if any) and pass the surface and whether the ray is unblocked
-    /// to [`PathState::leave`].
-    Shade(At<'a>, Option<Ray>),
+    /// Trace this shadow ray (if any) and pass the surface (left in the caller's slot) and
+    /// whether the ray is unblocked to [`PathState::leave`].
+    Shade(Option<Ray>),
 }
 
 /// Radiance arriving along `ray`.
@@ -227,11 +225,13 @@ pub fn li_stepwise(
     loop {
         stats.rays += 1;
         let hit = scene.intersect(&path.ray);
-        let Arrival::Shade(at, shadow) = path.arrive(scene, s, hit, stream, stats) else {
+        let mut at = None;
+        let Arrival::Shade(shadow) = path.arrive(scene, s, hit, stream, stats, &mut at) else {
             break;
         };
+        let at = at.as_ref().expect("arrive left the surface");
         let visible = shadow.is_some_and(|r| !scene.occluded(&r));
-        if !path.leave(scene, s, &at, visible, stream) {
+        if !path.leave(scene, s, at, visible, stream) {
             break;
         }
     }
@@ -307,7 +307,8 @@ impl PathState {
     }
 
     /// The path's ray found `hit` (or escaped): adds the emission reached, and unless the path
-    /// ends here, samples a light. The shadow ray returned is counted in `stats`.
+    /// ends here, samples a light and leaves the surface in `slot` (built there: moving it
+    /// costs a copy a bounce). The shadow ray returned is counted in `stats`.
     #[inline(always)]
     pub fn arrive<'a>(
         &mut self,
@@ -316,7 +317,8 @@ impl PathState {
         hit: Option<SurfaceHit>,
         stream: &mut Sampler,
         stats: &mut PathStats,
-    ) -> Arrival<'a> {
+        slot: &mut Option<At<'a>>,
+    ) -> Arrival {
         let dir = self.ray.d.normalize();
         let Some(hit) = hit else {
             add_escaped(&mut self.l, self.beta, scene, s, &self.prev, dir);
@@ -326,14 +328,14 @@ impl PathState {
         if self.depth >= s.max_depth {
             return Arrival::Done;
         }
-        let mut at = At::new(scene, &hit, -dir);
+        let at = slot.insert(At::new(scene, &hit, -dir));
         stream.start_bounce(self.depth);
-        let shadow = sample_light(scene, s, &at, stream).map(|(ray, nee)| {
+        let shadow = sample_light(scene, s, at, stream).map(|(ray, nee)| {
             stats.rays += 1;
             at.nee = Some(nee);
             ray
         });
-        Arrival::Shade(at, shadow)
+        Arrival::Shade(shadow)
     }
 
     /// Completes the bounce [`Self::arrive`] began: the light sample counts if its shadow ray
