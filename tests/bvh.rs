@@ -241,3 +241,44 @@ fn bvh_options_come_from_the_scene_and_bad_values_are_errors() {
         .unwrap();
     assert!(format!("{e:#}").contains("no mesh named `nope`"), "{e:#}");
 }
+
+/// `--bvh-robust false` reaches Embree (the `-v` log reads Embree's flags back), the scene
+/// field and the flag take only booleans, and a bad value exits 2 naming it.
+#[test]
+fn bvh_robust_flag_and_field_reach_embree() {
+    let dir = common::scenes::temp_dir("bvh-robust");
+    let scene = dir.join("quad.toml");
+    std::fs::write(&scene, format!("{CAMERA}[[shapes]]\ntype = \"quad\"\n")).unwrap();
+    let run = |extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_luz"))
+            .args(["render", scene.to_str().unwrap(), "--spp", "1", "-v", "-o"])
+            .arg(dir.join("out.exr"))
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let (code, log) = run(&[]);
+    assert_eq!(code, Some(0), "{log}");
+    assert!(
+        log.contains("Embree: robust (watertight) traversal"),
+        "{log}"
+    );
+    let (code, log) = run(&["--bvh-robust", "false"]);
+    assert_eq!(code, Some(0), "{log}");
+    assert!(
+        log.contains("Embree: non-robust (faster) traversal"),
+        "{log}"
+    );
+    let (code, log) = run(&["--bvh-robust", "maybe"]);
+    assert_eq!(code, Some(2), "{log}");
+    assert!(log.contains("--bvh-robust"), "{log}");
+    let (code, log) = run(&["--set", "render.bvh_robust=1"]);
+    assert_eq!(code, Some(2), "{log}");
+    assert!(log.contains("render.bvh_robust"), "{log}");
+    let s = common::scenes::load_path(&scene, &["render.bvh_robust=false"]);
+    assert!(!s.accel.robust());
+}

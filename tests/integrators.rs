@@ -127,7 +127,38 @@ fn inside_out_sphere_obj(n_theta: usize, n_phi: usize) -> String {
 /// counted path segment.
 #[test]
 fn concave_furnace_renders_one() {
-    let dir = temp_dir("furnace");
+    let path = concave_furnace("furnace");
+    for (strategy, sampler) in ["light", "bsdf", "mis"]
+        .into_iter()
+        .flat_map(|t| SAMPLERS.map(|s| (t, s)))
+    {
+        let ov = [
+            format!("render.strategy=\"{strategy}\""),
+            sampler_override(sampler),
+        ];
+        let scene = load_path(&path, &[&ov[0], &ov[1]]);
+        assert!(scene.accel.robust(), "robust traversal is the default");
+        assert_furnace_one(&scene, &format!("{strategy}/{sampler}"));
+    }
+}
+
+/// The same furnace with Embree's robust traversal off (`render.bvh_robust = false`): the
+/// shell's 2,200 triangles share every edge, so rays that slipped between them would lose
+/// energy and the mean would fall below 1.
+#[test]
+fn concave_furnace_renders_one_without_robust_traversal() {
+    let path = concave_furnace("furnace-fast");
+    let scene = load_path(&path, &["render.bvh_robust=false"]);
+    assert!(
+        !scene.accel.robust(),
+        "render.bvh_robust = false reaches Embree"
+    );
+    assert_furnace_one(&scene, "non-robust");
+}
+
+/// The concave furnace's scene file (in a fresh directory named `name`).
+fn concave_furnace(name: &str) -> std::path::PathBuf {
+    let dir = temp_dir(name);
     std::fs::write(dir.join("shell.obj"), inside_out_sphere_obj(24, 48)).unwrap();
     let text = r#"
 [camera]
@@ -153,27 +184,23 @@ emission = [0.5, 0.5, 0.5]
 "#;
     let path = dir.join("furnace.toml");
     std::fs::write(&path, text).unwrap();
-    for (strategy, sampler) in ["light", "bsdf", "mis"]
-        .into_iter()
-        .flat_map(|t| SAMPLERS.map(|s| (t, s)))
-    {
-        let ov = [
-            format!("render.strategy=\"{strategy}\""),
-            sampler_override(sampler),
-        ];
-        let scene = load_path(&path, &[&ov[0], &ov[1]]);
-        let film = render_film(&scene, 512, 5);
-        let (m, se) = film.mean_and_se();
-        let err = (m - DVec3::ONE).abs();
-        assert!(
-            err.cmple(se * 3.0 + 1e-9).all(),
-            "{strategy}/{sampler}: mean {m} ± {se}, expected 1"
-        );
-        assert!(
-            se.max_element() < 0.01,
-            "{strategy}/{sampler}: σ {se} too large to test anything"
-        );
-    }
+    path
+}
+
+/// The furnace renders 1 within 3 standard errors (512 spp, seed 5), with σ small enough to
+/// mean something.
+fn assert_furnace_one(scene: &luz::scene::Scene, what: &str) {
+    let film = render_film(scene, 512, 5);
+    let (m, se) = film.mean_and_se();
+    let err = (m - DVec3::ONE).abs();
+    assert!(
+        err.cmple(se * 3.0 + 1e-9).all(),
+        "{what}: mean {m} ± {se}, expected 1"
+    );
+    assert!(
+        se.max_element() < 0.01,
+        "{what}: σ {se} too large to test anything"
+    );
 }
 
 /// A white Lambertian sphere under a constant environment of radiance 1 renders 1 everywhere

@@ -256,6 +256,15 @@ unsafe impl Send for Scene {}
 // SAFETY: as above.
 unsafe impl Sync for Scene {}
 
+impl Scene {
+    /// Whether Embree traverses this scene robustly (its flags, read back from Embree).
+    pub fn robust(&self) -> bool {
+        // SAFETY: raw is a live committed scene owned by self.
+        let flags = unsafe { ffi::rtcGetSceneFlags(self.raw.as_ptr()) };
+        flags.0 & ffi::RTCSceneFlags::RTC_SCENE_FLAG_ROBUST.0 != 0
+    }
+}
+
 pub struct SceneBuilder {
     raw: NonNull<ffi::RTCSceneTy>,
     device: Arc<Device>,

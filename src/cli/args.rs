@@ -323,6 +323,10 @@ pub struct RenderArgs {
     /// Compact Embree BVH: less memory, slower rays (scene field `render.bvh_compact`).
     #[arg(long)]
     pub bvh_compact: bool,
+    /// Embree robust (watertight) traversal, default true; `false` is faster, and rays may
+    /// slip through shared edges (scene field `render.bvh_robust`).
+    #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set)]
+    pub bvh_robust: Option<bool>,
     /// Log what was built and how long each stage took, and memory per triangle.
     #[arg(short, long)]
     pub verbose: bool,

@@ -263,6 +263,7 @@ fn scene_patch(args: &RenderArgs) -> ScenePatch {
         sampler: args.sampler,
         bvh_quality: args.bvh_quality,
         bvh_compact: args.bvh_compact,
+        bvh_robust: args.bvh_robust,
         aovs: args.outputs.aov.clone(),
     }
 }

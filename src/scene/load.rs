@@ -365,6 +365,16 @@ pub(super) fn build(
         "geometry: {} meshes ({} triangles), {} spheres{analytic}; bounding sphere radius {:.4}",
         plan.meshes, plan.triangles, plan.spheres, sphere.radius
     ));
+    log.push(format!(
+        "Embree: {} traversal, {:?} build quality{}",
+        if accel.robust() {
+            "robust (watertight)"
+        } else {
+            "non-robust (faster)"
+        },
+        build_opts.quality,
+        if build_opts.compact { ", compact" } else { "" }
+    ));
     log.push(if cx.images_loaded() {
         format!("OpenImageIO: loaded for {} image(s)", plan.images.len())
     } else {

@@ -21,6 +21,7 @@ pub struct ScenePatch {
     pub bvh_quality: Option<BuildQuality>,
     /// `true` sets `render.bvh_compact`; `false` leaves the scene's.
     pub bvh_compact: bool,
+    pub bvh_robust: Option<bool>,
     /// `film.aovs`, when not empty.
     pub aovs: Vec<String>,
 }
@@ -31,7 +32,7 @@ impl ScenePatch {
     }
 
     /// The flags, as `--flag` names (for the error of a scene format that takes none).
-    pub const FLAGS: &'static str = "--integrator, --strategy, --heuristic, --max-depth, --rr-depth, --light-selection, --sampler, --bvh-quality, --bvh-compact, --aov";
+    pub const FLAGS: &'static str = "--integrator, --strategy, --heuristic, --max-depth, --rr-depth, --light-selection, --sampler, --bvh-quality, --bvh-compact, --bvh-robust, --aov";
 
     pub fn apply(&self, file: &mut SceneFile) {
         let r = &mut file.render;
@@ -46,6 +47,7 @@ impl ScenePatch {
         if self.bvh_compact {
             r.bvh_compact = Some(true);
         }
+        set(&mut r.bvh_robust, self.bvh_robust);
         if !self.aovs.is_empty() {
             file.film.aovs = self.aovs.iter().map(|a| a.trim().to_string()).collect();
         }

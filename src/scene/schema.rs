@@ -235,6 +235,11 @@ pub struct RenderDesc {
     /// Embree compact BVH (`RTC_SCENE_FLAG_COMPACT`): less memory, somewhat slower rays.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bvh_compact: Option<bool>,
+    /// Embree robust traversal (`RTC_SCENE_FLAG_ROBUST`, default true): watertight triangle
+    /// tests. `false` is faster and Mitsuba 3's default; rays may then
+    /// slip through shared edges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bvh_robust: Option<bool>,
 }
 
 #[derive(Debug, PartialEq, Serialize, Deserialize, Clone)]

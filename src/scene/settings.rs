@@ -163,8 +163,9 @@ fn thin_lens(c: &schema::CameraDesc, scale: f32) -> Result<Projection> {
     })
 }
 
-/// Effective BVH build options: the scene's `[render] bvh_quality` / `bvh_compact` (which
-/// `--bvh-quality` / `--bvh-compact` set through overrides) over the caller's defaults.
+/// Effective BVH build options: the scene's `[render] bvh_quality` / `bvh_compact` /
+/// `bvh_robust` (which `--bvh-quality` / `--bvh-compact` / `--bvh-robust` set through
+/// overrides) over the caller's defaults.
 pub fn build_options(r: &schema::RenderDesc, defaults: BuildOptions) -> BuildOptions {
     let mut b = defaults;
     if let Some(q) = r.bvh_quality {
@@ -172,6 +173,9 @@ pub fn build_options(r: &schema::RenderDesc, defaults: BuildOptions) -> BuildOpt
     }
     if let Some(c) = r.bvh_compact {
         b.compact = c;
+    }
+    if let Some(robust) = r.bvh_robust {
+        b.robust = robust;
     }
     b
 }
