@@ -122,13 +122,10 @@ fn defaults_substitution_includes_paths_refs_and_transform_order() {
             ("assets/tri.obj", TRI_OBJ),
         ],
     );
-    // A top-level property is not allowed: the error names file and line.
-    let err = parse_file(&dir.join("scene.xml"), &[]).unwrap_err();
-    let msg = format!("{err:#}");
-    assert!(
-        msg.contains("scene.xml:16") && msg.contains("<float>"),
-        "{msg}"
-    );
+    // A top-level parameter is the scene's own, substituted like any other (the import
+    // accepts only Mitsuba's scene parameters: see the bvh_robust test below).
+    let doc = parse_file(&dir.join("scene.xml"), &[]).unwrap();
+    assert_eq!(doc.scene.value("top").unwrap().0, &Value::Float(0.25));
     // Without it: includes and substitutions resolve, -D beats <default>.
     let text = std::fs::read_to_string(dir.join("scene.xml")).unwrap();
     std::fs::write(
@@ -826,4 +823,51 @@ fn obj_groups_share_their_vertices_and_computed_normals_as_in_mitsuba() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The `<scene>` parameter `embree_use_robust_intersections` becomes `render.bvh_robust`
+/// (and reaches Embree); without it luz keeps its own default (robust, where Mitsuba's is
+/// not). A wrong type, any other scene parameter, or the parameter given twice (across an
+/// include) is an error naming file, line and parameter.
+#[test]
+fn scene_parameter_embree_use_robust_intersections_maps_to_bvh_robust() {
+    let param =
+        |v: &str| format!(r#"<boolean name="embree_use_robust_intersections" value="{v}"/>"#);
+    for (body, robust) in [
+        (param("false"), false),
+        (param("true"), true),
+        (String::new(), true),
+    ] {
+        let dir = scratch("robust", &[("scene.xml", &scene_with(&body))]);
+        let scene = load(&dir).unwrap_or_else(|e| panic!("{body}: {e:#}"));
+        assert_eq!(scene.accel.robust(), robust, "{body}");
+    }
+    for (body, want) in [
+        (
+            r#"<float name="embree_use_robust_intersections" value="1"/>"#.to_string(),
+            ["scene.xml:6", "<scene>", "must be a boolean"],
+        ),
+        (
+            r#"<boolean name="allow_thread_reordering" value="true"/>"#.to_string(),
+            ["scene.xml:6", "<scene>", "`allow_thread_reordering`"],
+        ),
+        (
+            format!(r#"{}<include filename="more.xml"/>"#, param("false")),
+            [
+                "scene.xml:6",
+                "embree_use_robust_intersections",
+                "given twice",
+            ],
+        ),
+    ] {
+        let more = format!(r#"<scene version="2.0.0">{}</scene>"#, param("true"));
+        let dir = scratch(
+            "robust-bad",
+            &[("scene.xml", &scene_with(&body)), ("more.xml", &more)],
+        );
+        let e = format!("{:#}", load(&dir).err().expect(&body));
+        for w in want {
+            assert!(e.contains(w), "{body}: `{w}` missing from: {e}");
+        }
+    }
 }

@@ -191,7 +191,10 @@ pub fn interpret(doc: &Document, base: &Path, plant: Plant) -> Result<MiScene> {
     let file = SceneFile {
         camera,
         film,
-        render: render_desc(kind, max_depth, rr_depth, sampler),
+        render: RenderDesc {
+            bvh_robust: scene_robust(&doc.scene)?,
+            ..render_desc(kind, max_depth, rr_depth, sampler)
+        },
         materials: cx.materials,
         meshes: cx.meshes,
         shapes,
@@ -232,6 +235,20 @@ fn render_desc(kind: MiIntegrator, max_depth: i64, rr_depth: i64, sampler: &str)
         sampler: <crate::sampling::SamplerKind as clap::ValueEnum>::from_str(sampler, false).ok(),
         ..Default::default()
     }
+}
+
+/// The `<scene>` parameter `embree_use_robust_intersections`, as `render.bvh_robust`. Only
+/// a scene that sets it changes luz's default (robust; Mitsuba's is not). Any other scene
+/// parameter is an error naming it.
+fn scene_robust(scene: &Obj) -> Result<Option<bool>> {
+    const NAME: &str = "embree_use_robust_intersections";
+    let robust = if scene.has(NAME) {
+        Some(scene.bool_or(NAME, false)?)
+    } else {
+        None
+    };
+    scene.finish()?;
+    Ok(robust)
 }
 
 /// The top-level objects of a scene, interpreted.

@@ -115,6 +115,7 @@ integrator = "direct"
 ray_offset = 0.001
 rebase = true
 bvh_compact = true
+bvh_robust = false
 [materials.d]
 type = "diffuse"
 reflectance = { texture = "t.png" }

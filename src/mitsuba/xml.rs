@@ -107,6 +107,9 @@ impl Obj {
 
     /// Names this object in messages: `bsdf "roughplastic"`.
     pub fn what(&self) -> String {
+        if self.plugin.is_empty() {
+            return format!("<{}>", self.tag);
+        }
         format!("{} \"{}\"", self.tag, self.plugin)
     }
 
@@ -269,6 +272,9 @@ impl Obj {
 #[derive(Debug)]
 pub struct Document {
     pub objects: Vec<Rc<Obj>>,
+    /// The `<scene>` element's own parameters (from every file read), as an object with no
+    /// plugin, so that they are read and checked as any object's are.
+    pub scene: Obj,
     /// Every file read (the scene and its includes), for hashing and `-v`.
     pub files: Vec<PathBuf>,
     /// Folders searched for relative file names, most recent `<path>` first, the scene's own
@@ -297,6 +303,9 @@ struct Parser {
     search: Vec<PathBuf>,
     files: Vec<PathBuf>,
     depth: usize,
+    /// The `<scene>` parameters read so far, and where the first `<scene>` is.
+    scene_props: Vec<Prop>,
+    scene_loc: Option<Loc>,
 }
 
 /// Parses `path` with `-D name=value` definitions.
@@ -319,10 +328,21 @@ pub fn parse_file(path: &Path, defines: &[String]) -> Result<Document> {
         }],
         files: Vec::new(),
         depth: 0,
+        scene_props: Vec::new(),
+        scene_loc: None,
     };
     let mut objects = Vec::new();
     p.file(path, &mut objects)?;
+    let scene = Obj {
+        tag: "scene".to_string(),
+        plugin: String::new(),
+        id: None,
+        props: p.scene_props,
+        children: Vec::new(),
+        loc: p.scene_loc.expect("a parsed file has a <scene>"),
+    };
     Ok(Document {
+        scene,
         objects: objects.into_iter().map(|c| c.obj).collect(),
         files: p.files,
         search: p.search,
@@ -370,9 +390,17 @@ impl Parser {
                 "{loc}: scene version `{version}` is not supported (luz reads versions 2.x and 3.x)"
             );
         }
+        self.scene_loc.get_or_insert_with(|| loc.clone());
         self.depth += 1;
-        let r = self.children(&doc, &file, root, out, None);
+        let mut props = Vec::new();
+        let r = self.children(&doc, &file, root, out, Some(&mut props));
         self.depth -= 1;
+        for p in props {
+            if self.scene_props.iter().any(|q| q.name == p.name) {
+                bail!("{}: scene parameter `{}` is given twice", p.loc, p.name);
+            }
+            self.scene_props.push(p);
+        }
         r
     }
 
