@@ -33,7 +33,8 @@ Every comparison runs its sides interleaved (A B A B ...) for --reps repetitions
 the median and the range [min, max] of each figure, with the load average over the run.
 `--baseline PATH` adds an older luz binary as a side, so a change is measured against the one
 before it in the same run. `--core batched` renders the `luz` side (not the baseline) with the
-batched core in every mode.
+batched core in every mode; `--bvh-robust false` renders it with Embree's non-robust traversal
+(Mitsuba's default).
 """
 
 import argparse
@@ -194,6 +195,8 @@ def tutorial_run(depth, threads, frames, tmp):
 
 # `--core`, for the `luz` side's renders (set by main; the baseline may predate the flag).
 LUZ_CORE = ["scalar"]
+# Embree's robust traversal for the luz side (--bvh-robust), None for luz's default.
+LUZ_ROBUST = [None]
 
 
 def luz_render(binary, scene, extra, tmp, spp, core=None):
@@ -202,6 +205,8 @@ def luz_render(binary, scene, extra, tmp, spp, core=None):
     core = core or (LUZ_CORE[0] if binary == LUZ_BINARY[0] else "scalar")
     if core != "scalar":
         cmd += ["--core", core]
+    if LUZ_ROBUST[0] is not None and binary == LUZ_BINARY[0]:
+        cmd += ["--bvh-robust", LUZ_ROBUST[0]]
     return run_timed(cmd, cwd=REPO)
 
 
@@ -496,6 +501,9 @@ def main():
     ap.add_argument("--reps", type=int, default=5, help="repetitions (>= 3)")
     ap.add_argument("--core", choices=["scalar", "batched"], default="scalar",
                     help="the render core of the luz side")
+    ap.add_argument("--bvh-robust", choices=["true", "false"],
+                    help="Embree's robust traversal on the luz side (default luz's: true; "
+                         "Mitsuba's default is false)")
     ap.add_argument("--replay-scenes", nargs="+",
                     default=["scenes/cornell.toml", "benches/dragon.toml"])
     args = ap.parse_args()
@@ -506,6 +514,7 @@ def main():
     print(f"# luz peers benchmark ({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} CPUs, "
           f"{args.reps} repetitions, medians [min, max])\n")
     LUZ_CORE[0] = args.core
+    LUZ_ROBUST[0] = args.bvh_robust
     LUZ_BINARY[0] = Path(args.luz).resolve()
     modes = (["tutorial", "scenes", "mitsuba", "replay", "cores", "load"] if args.mode == "all"
              else [args.mode])
