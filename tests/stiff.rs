@@ -30,3 +30,15 @@ fn every_stiff_case_passes() {
         failed.join("\n")
     );
 }
+
+/// `luz check --bvh-robust false` builds every case's scene without robust traversal: the
+/// context's build options reach Embree.
+#[test]
+fn check_context_build_options_reach_every_scene() {
+    let mut ctx = CheckContext::new(std::path::Path::new(env!("CARGO_MANIFEST_DIR")));
+    let file = ctx.scenes.join("far.toml");
+    assert!(ctx.load_path(&file, &[]).unwrap().accel.robust());
+    ctx.build.robust = false;
+    assert!(!ctx.load_path(&file, &[]).unwrap().accel.robust());
+    assert!(!ctx.load("far.toml", &[]).unwrap().accel.robust());
+}

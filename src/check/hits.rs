@@ -15,7 +15,7 @@ use super::{CheckContext, Outcome};
 use crate::geometry::{Frame, Ray};
 use crate::sampling::rng::SampleStream;
 use crate::sampling::warp::cosine_hemisphere;
-use crate::scene::{LoadOptions, Scene, ShapeGeom};
+use crate::scene::{Scene, ShapeGeom};
 
 const RAYS: u32 = 20_000;
 
@@ -55,7 +55,7 @@ fn load(ctx: &CheckContext, name: &str, text: &str) -> Result<Scene> {
     std::fs::create_dir_all(&ctx.scratch)?;
     let path = ctx.scratch.join(name);
     std::fs::write(&path, text)?;
-    Scene::load(&path, &LoadOptions::default())
+    ctx.load_path(&path, &[])
 }
 
 /// (self-hits of rays leaving the far hits, blocked shadow rays back to the origin, hits).

@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use glam::DVec3;
 
+use crate::accel::embree::BuildOptions;
 use crate::film::Film;
 use crate::render::{RenderSettings, render};
 use crate::scene::{LoadOptions, Scene};
@@ -85,6 +86,8 @@ pub struct CheckContext {
     pub scratch: PathBuf,
     /// The render core every case renders with (`luz check --core`).
     pub core: Core,
+    /// Embree build options of every scene the cases load (`luz check --bvh-robust`).
+    pub build: BuildOptions,
 }
 
 impl CheckContext {
@@ -101,15 +104,22 @@ impl CheckContext {
             shared_data: shared.is_dir().then_some(shared),
             scratch,
             core: Core::Scalar,
+            build: BuildOptions::default(),
         }
     }
 
     pub fn load(&self, file: &str, overrides: &[String]) -> Result<Scene> {
+        self.load_path(&self.scenes.join(file), overrides)
+    }
+
+    /// Loads any scene file with the context's build options.
+    pub fn load_path(&self, path: &Path, overrides: &[String]) -> Result<Scene> {
         let opts = LoadOptions {
             overrides: overrides.to_vec(),
+            build: self.build,
             ..Default::default()
         };
-        Scene::load(&self.scenes.join(file), &opts)
+        Scene::load(path, &opts)
     }
 
     /// Renders with the scene's integrator at a fixed seed, in the context's core.

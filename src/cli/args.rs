@@ -128,6 +128,9 @@ pub struct CheckArgs {
     /// The render core the cases render with.
     #[arg(long, value_enum, default_value_t = Core::Scalar)]
     pub core: Core,
+    /// Embree robust traversal in every case's scene (default true; as `render --bvh-robust`).
+    #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = true)]
+    pub bvh_robust: bool,
 }
 
 #[derive(clap::Args)]

@@ -50,9 +50,14 @@ fn mitsuba_test_cmd(a: MitsubaTestArgs) -> Result<()> {
 }
 
 fn check_cmd(a: CheckArgs) -> Result<()> {
+    let base = luz::check::CheckContext::new(&a.repo);
     let ctx = luz::check::CheckContext {
         core: a.core,
-        ..luz::check::CheckContext::new(&a.repo)
+        build: luz::accel::embree::BuildOptions {
+            robust: a.bvh_robust,
+            ..base.build
+        },
+        ..base
     };
     let rows = luz::check::run_all(&ctx, &a.filter)?;
     print!("{}", luz::check::table(&rows));
