@@ -178,6 +178,9 @@ pub fn li_aov<A: AovSink>(
         } else {
             stream.skip(3);
         }
+        if last_ray_is_dark(scene, s, depth) {
+            break;
+        }
         // Continue the path by BSDF sampling.
         let u_lobe = stream.next_f32();
         let u_dir = stream.next_2d();
@@ -417,6 +420,9 @@ fn scatter(
     beta: &mut Rgb,
     depth: &mut u32,
 ) -> Option<(Ray, Bounce)> {
+    if last_ray_is_dark(scene, s, *depth) {
+        return None;
+    }
     let u_lobe = stream.next_f32();
     let u_dir = stream.next_2d();
     let bs = at.material.sample(at.wo, &at.sp, u_lobe, u_dir)?;
@@ -483,6 +489,14 @@ fn sample_light(
         delta: ls.delta,
     };
     Some((ray, nee))
+}
+
+/// Whether the ray a BSDF sample at `depth` would make is the last and can find no emission:
+/// then the path ends before sampling. The image is the same as sampling and dropping that ray
+/// (nothing after it adds to the radiance, and the path's stream is not read again).
+#[inline(always)]
+fn last_ray_is_dark(scene: &Scene, s: &PathSettings, depth: u32) -> bool {
+    depth + 1 >= s.max_depth && !scene.emission_reachable
 }
 
 /// Whether emission found by a BSDF-sampled ray can count: some light can be hit, and the
