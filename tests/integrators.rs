@@ -143,7 +143,7 @@ fn concave_furnace_renders_one() {
 }
 
 /// The same furnace with Embree's robust traversal off (`render.bvh_robust = false`): the
-/// shell's 2,200 triangles share every edge, so rays that slipped between them would lose
+/// shell's 2,208 triangles share every edge, so rays that slipped between them would lose
 /// energy and the mean would fall below 1.
 #[test]
 fn concave_furnace_renders_one_without_robust_traversal() {
