@@ -170,12 +170,21 @@ fn env_mutation_raw_texel_table_is_biased_and_the_filtered_table_is_not() {
     let good = env(hot_texel_map(), EnvSampling::Table);
     let c0 = ctx(Vec3::ZERO, Vec3::ZERO);
     let exact = lum(exact_integral(&good, 8, 4, 4).as_vec3());
-    for (k, sampling) in [EnvSampling::Importance, EnvSampling::Compensated]
-        .into_iter()
-        .enumerate()
+    // The product's samples at a receiver whose normal faces away from the texel too: its
+    // floor keeps the density > 0 behind the surface, so ∫ L dω stays unbiased.
+    let product = |compensated| EnvSampling::Product { compensated };
+    for (k, sampling) in [
+        EnvSampling::Importance,
+        EnvSampling::Compensated,
+        product(false),
+        product(true),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let l = Light::EnvMap(env(hot_texel_map(), sampling));
-        let (m, se) = env_integral_mc(&l, &c0, 134 + k as u64, N);
+        let c = ctx(Vec3::ZERO, if k >= 2 { tilted() } else { Vec3::ZERO });
+        let (m, se) = env_integral_mc(&l, &c, 134 + k as u64, N);
         eprintln!(
             "unbiasedness, hot texel, {}: {m:.5} ± {se:.1e}",
             sampling.name()
@@ -257,7 +266,14 @@ fn env_warp_degenerate_shapes_and_both_placements() {
     let c0 = ctx(Vec3::ZERO, Vec3::ZERO);
     for (w, h) in [(1, 1), (1, 5), (7, 1), (2, 2)] {
         for rows in [RowPlacement::Centres, RowPlacement::Poles] {
-            for sampling in [EnvSampling::Importance, EnvSampling::Compensated] {
+            let product = EnvSampling::Product { compensated: true };
+            for sampling in [EnvSampling::Importance, EnvSampling::Compensated, product] {
+                // The product at a receiver with a normal (without one it is the warp).
+                let c0 = if sampling == product {
+                    ctx(Vec3::ZERO, tilted())
+                } else {
+                    c0
+                };
                 let img = image(w, h, |x, y| [1.0 + x as f32, 0.5 + y as f32, 2.0]);
                 let table = EnvTable {
                     rows,

@@ -125,6 +125,8 @@ fn table_covers_every_light_and_strategy() {
         "line angle",
         "envmap warp",
         "envmap compensated",
+        "envmap product",
+        "envmap product (compensated)",
         "envmap table",
         "envmap uniform",
         "envmap cosine",

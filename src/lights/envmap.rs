@@ -4,9 +4,10 @@
 //! - `file = "sky.exr"`: the map (any format OpenImageIO reads; values are linear radiance)
 //! - `scale = 1.0` multiplies the radiance (≥ 0)
 //! - `transform = [...]`: rotation steps from the map's frame to the world
-//! - `sampling = "importance"` (default), `"warp"`, `"compensated"`, `"table"`, `"cosine"` or
-//!   `"uniform"`; `importance` is `compensated` when the integrator combines light and BSDF
-//!   samples by MIS (`render.strategy = "mis"`, the default) and `warp` otherwise
+//! - `sampling = "importance"` (default), `"product"`, `"warp"`, `"compensated"`, `"table"`,
+//!   `"cosine"` or `"uniform"`; `importance` is `compensated` when the integrator combines
+//!   light and BSDF samples by MIS (`render.strategy = "mis"`, the default) and `warp`
+//!   otherwise; `product` is the same warp times the receiver's cosine
 //! - `table = [width, height]`: resolution of the `table` strategy's grid (default
 //!   min(w, 512) × min(h, 256)); each side at most 65536, and the table within the memory
 //!   limit (it is allocated before it is filled)
@@ -41,6 +42,14 @@
 //!   luminance over the sphere and ε = [`COMPENSATION_FLOOR`] (Karlík et al. 2019, "MIS
 //!   compensation"): BSDF samples cover what is below the mean, and the floor keeps the density
 //!   > 0 wherever L > 0, so the estimator stays unbiased without them.
+//! - `product`: the warp (compensated under MIS, as `importance`) times a factor of the
+//!   receiver's normal that is constant per cell of a 64 × 32 partition of the warp's square
+//!   (its edges on vertex columns and row knots): a loosened cosine between the cell and the
+//!   normal's bucket (32² equal-area buckets), floored at 0.05 (`envmap_product`). A cell is
+//!   chosen from the bucket's table, then a point from the warp restricted to the cell, so
+//!   p(u, v) = pmf_b(cell) · warp(u, v) / mass(cell) exactly. Without a normal (`ctx.n` = 0)
+//!   it is the plain warp. The tables take 8.3 MiB whatever the map's size (the cells 1 KiB
+//!   per map row).
 //! - `table` (luz's earlier sampler, kept for comparison): a [`Distribution2D`] over a
 //!   `table_width × table_height` grid in (u, v).
 //!   Each cell holds an upper bound of the *filtered* luminance over its footprint: the max
@@ -68,6 +77,7 @@ use std::sync::Arc;
 
 use glam::{Mat3, Vec2, Vec3};
 
+use super::envmap_product::CosineProduct;
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb, luminance};
@@ -173,6 +183,8 @@ pub enum EnvmapSampling {
     Importance,
     Warp,
     Compensated,
+    /// The warp (compensated under MIS) times the receiver's cosine, per cell and normal bucket.
+    Product,
     Table,
     Cosine,
     Uniform,
@@ -188,6 +200,9 @@ impl EnvmapSampling {
             EnvmapSampling::Table => EnvSampling::Table,
             EnvmapSampling::Warp => EnvSampling::Importance,
             EnvmapSampling::Compensated => EnvSampling::Compensated,
+            EnvmapSampling::Product => EnvSampling::Product {
+                compensated: bsdf_mis,
+            },
             EnvmapSampling::Importance if bsdf_mis => EnvSampling::Compensated,
             EnvmapSampling::Importance => EnvSampling::Importance,
         }
@@ -206,6 +221,11 @@ pub enum EnvSampling {
     Importance,
     /// The warp of the MIS-compensated luminance (scene name `compensated`).
     Compensated,
+    /// The warp (of the compensated luminance when `compensated`) times a factor of the
+    /// receiver's normal, constant per cell ([`CosineProduct`]; scene name `product`).
+    Product {
+        compensated: bool,
+    },
 }
 
 impl EnvSampling {
@@ -216,10 +236,22 @@ impl EnvSampling {
             EnvSampling::Table => "table",
             EnvSampling::Importance => "warp",
             EnvSampling::Compensated => "compensated",
+            EnvSampling::Product { compensated: false } => "product",
+            EnvSampling::Product { compensated: true } => "product (compensated)",
         }
     }
     fn is_warp(self) -> bool {
-        matches!(self, EnvSampling::Importance | EnvSampling::Compensated)
+        matches!(
+            self,
+            EnvSampling::Importance | EnvSampling::Compensated | EnvSampling::Product { .. }
+        )
+    }
+    /// Whether the warp is of the MIS-compensated luminance.
+    fn is_compensated(self) -> bool {
+        matches!(
+            self,
+            EnvSampling::Compensated | EnvSampling::Product { compensated: true }
+        )
     }
 }
 
@@ -404,6 +436,8 @@ pub fn importance_weights_placed(
 pub struct EnvWarp {
     dist: Bilinear2D,
     u_shift: f32,
+    /// The cosine product's tables (strategy `product`).
+    product: Option<CosineProduct>,
 }
 
 impl EnvWarp {
@@ -431,24 +465,66 @@ impl EnvWarp {
         Some(EnvWarp {
             dist,
             u_shift: 0.5 / w as f32,
+            product: None,
         })
     }
 
-    /// Density in (u, v) at chart point `uv`.
-    pub fn pdf(&self, uv: Vec2) -> f32 {
-        self.dist
-            .pdf(Vec2::new((uv.x - self.u_shift).rem_euclid(1.0), uv.y))
+    /// With the cosine product's tables.
+    pub fn with_product(mut self) -> Self {
+        self.product = Some(CosineProduct::new(&self.dist, self.u_shift, uv_to_dir));
+        self
     }
 
-    /// A chart point drawn from [`Self::pdf`].
-    pub fn sample(&self, xi: Vec2) -> Vec2 {
-        let p = self.dist.sample(xi);
+    /// The square point of chart point `uv` (the half-texel shift undone).
+    fn square(&self, uv: Vec2) -> Vec2 {
+        Vec2::new((uv.x - self.u_shift).rem_euclid(1.0), uv.y)
+    }
+
+    /// The chart point of square point `p`.
+    fn chart(&self, p: Vec2) -> Vec2 {
         let u = p.x + self.u_shift;
         Vec2::new(if u >= 1.0 { u - 1.0 } else { u }, p.y)
     }
 
+    /// Density in (u, v) at chart point `uv` of the product for local unit normal `n`:
+    /// pmf(cell) · f / mass(cell). The plain warp's without product tables.
+    pub fn pdf_product(&self, uv: Vec2, n: Vec3) -> f32 {
+        let Some(prod) = &self.product else {
+            return self.pdf(uv);
+        };
+        let p = self.square(uv);
+        if !(0.0..=1.0).contains(&p.y) {
+            return 0.0;
+        }
+        let (f, c) = self.dist.eval_in_cells(prod.cells(), p);
+        let mass = prod.cells().mass(c);
+        if mass <= 0.0 {
+            return 0.0;
+        }
+        (prod.pmf(n, c) as f64 * f as f64 / mass) as f32
+    }
+
+    /// A chart point drawn from [`Self::pdf_product`] for local unit normal `n`.
+    pub fn sample_product(&self, xi: Vec2, n: Vec3) -> Vec2 {
+        let Some(prod) = &self.product else {
+            return self.sample(xi);
+        };
+        let (c, xi) = prod.sample_cell(n, xi);
+        self.chart(self.dist.sample_in_cell(prod.cells(), c, xi))
+    }
+
+    /// Density in (u, v) at chart point `uv`.
+    pub fn pdf(&self, uv: Vec2) -> f32 {
+        self.dist.pdf(self.square(uv))
+    }
+
+    /// A chart point drawn from [`Self::pdf`].
+    pub fn sample(&self, xi: Vec2) -> Vec2 {
+        self.chart(self.dist.sample(xi))
+    }
+
     pub fn memory_bytes(&self) -> usize {
-        self.dist.memory_bytes()
+        self.dist.memory_bytes() + self.product.as_ref().map_or(0, |p| p.memory_bytes())
     }
 }
 
@@ -578,11 +654,17 @@ impl EnvMap {
     ) -> (Option<Arc<Distribution2D>>, Option<Arc<EnvWarp>>) {
         match sampling {
             EnvSampling::Table => (Self::build_table(image, table), None),
-            EnvSampling::Importance | EnvSampling::Compensated => {
-                let mean = (sampling == EnvSampling::Compensated)
+            EnvSampling::Importance | EnvSampling::Compensated | EnvSampling::Product { .. } => {
+                let mean = sampling
+                    .is_compensated()
                     .then(|| luminance(integral) / (4.0 * PI));
-                let warp = EnvWarp::new(image, table.rows, mean).map(Arc::new);
-                (None, warp)
+                let warp = EnvWarp::new(image, table.rows, mean);
+                let warp = if matches!(sampling, EnvSampling::Product { .. }) {
+                    warp.map(EnvWarp::with_product)
+                } else {
+                    warp
+                };
+                (None, warp.map(Arc::new))
             }
             EnvSampling::Uniform | EnvSampling::Cosine => (None, None),
         }
@@ -671,9 +753,15 @@ impl EnvMap {
         self.integral * self.scale
     }
 
+    /// The receiver's normal in the map's frame, unit, or `None` where the context has none.
+    fn local_normal(&self, ctx: &LightSampleContext) -> Option<Vec3> {
+        (ctx.n != Vec3::ZERO).then(|| (self.to_local * ctx.n).normalize())
+    }
+
     /// Solid-angle density of the table or warp at local direction `l`: p(u, v)/(2π² sin θ),
     /// with sin θ of the direction itself (0 on the poles).
-    fn chart_pdf(&self, l: Vec3) -> f32 {
+    /// `n` is the receiver's local unit normal, or 0 (the product is then the plain warp).
+    fn chart_pdf(&self, l: Vec3, n: Vec3) -> f32 {
         let sin_theta = (l.x * l.x + l.z * l.z).sqrt();
         if sin_theta.is_nan() || sin_theta <= 0.0 {
             return 0.0;
@@ -681,6 +769,7 @@ impl EnvMap {
         let uv = dir_to_uv(l);
         let p_uv = match (&self.distribution, &self.warp) {
             (Some(d), _) if self.sampling == EnvSampling::Table => d.pdf(uv),
+            (_, Some(w)) if n != Vec3::ZERO => w.pdf_product(uv, n),
             (_, Some(w)) if self.sampling.is_warp() => w.pdf(uv),
             _ => return 0.0,
         };
@@ -713,6 +802,14 @@ impl LightSource for EnvMap {
             EnvSampling::Importance | EnvSampling::Compensated => {
                 self.to_world * uv_to_dir(self.warp.as_ref()?.sample(u))
             }
+            EnvSampling::Product { .. } => {
+                let w = self.warp.as_ref()?;
+                let uv = match self.local_normal(ctx) {
+                    Some(n) => w.sample_product(u, n),
+                    None => w.sample(u),
+                };
+                self.to_world * uv_to_dir(uv)
+            }
         };
         let wi = wi.normalize();
         // The density of the returned direction, evaluated exactly as `pdf_li` does.
@@ -730,7 +827,11 @@ impl LightSource for EnvMap {
             EnvSampling::Cosine if ctx.n != Vec3::ZERO => ctx.n.normalize().dot(wi).max(0.0) / PI,
             EnvSampling::Cosine => 1.0 / (4.0 * PI),
             EnvSampling::Table | EnvSampling::Importance | EnvSampling::Compensated => {
-                self.chart_pdf(self.to_local * wi)
+                self.chart_pdf(self.to_local * wi, Vec3::ZERO)
+            }
+            EnvSampling::Product { .. } => {
+                let n = self.local_normal(ctx).unwrap_or(Vec3::ZERO);
+                self.chart_pdf(self.to_local * wi, n)
             }
         }
     }
@@ -754,12 +855,17 @@ impl LightSource for EnvMap {
                 (format!("importance table {w}×{h}"), d.memory_bytes())
             }
             (s, _, Some(w)) => {
-                let kind = if s == EnvSampling::Compensated {
+                let kind = if s.is_compensated() {
                     "compensated "
                 } else {
                     ""
                 };
-                (format!("{kind}bilinear warp"), w.memory_bytes())
+                let product = if matches!(s, EnvSampling::Product { .. }) {
+                    " with cosine-product tables"
+                } else {
+                    ""
+                };
+                (format!("{kind}bilinear warp{product}"), w.memory_bytes())
             }
             _ => return ", black map: nothing to sample".into(),
         };

@@ -7,6 +7,7 @@ pub mod bvh;
 pub mod constant;
 pub mod directional;
 pub mod envmap;
+pub mod envmap_product;
 pub mod goniometric;
 pub mod line;
 pub mod point;

@@ -35,6 +35,8 @@ pub enum LightStrategy {
     Warp,
     /// Envmap: the warp of the MIS-compensated luminance.
     Compensated,
+    /// Envmap: the warp (compensated under MIS) times the receiver's cosine.
+    Product,
     /// Envmap: the piecewise-constant table of per-cell maxima.
     Table,
 }

@@ -11,7 +11,7 @@ pub mod spherical;
 pub mod warp;
 
 pub use alias::AliasTable;
-pub use bilinear::Bilinear2D;
+pub use bilinear::{Bilinear2D, Cells};
 pub use distribution::{Distribution1D, Distribution2D};
 pub use mis::{balance_heuristic, power_heuristic};
 pub use rng::SampleStream;

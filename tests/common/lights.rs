@@ -1035,6 +1035,56 @@ fn env_cases() -> Vec<LightCase> {
         );
     }
     v.extend(smooth_env_cases());
+    v.extend(product_env_cases());
+    v
+}
+
+/// The cosine product, plain and compensated, at a receiver with a tilted normal (the
+/// product's factor depends on it; with no normal it is the warp, tested above).
+fn product_env_cases() -> Vec<LightCase> {
+    let cn = ctx(Vec3::ZERO, tilted());
+    let dirs = Domain::EnvDirections {
+        grid: env_grid(),
+        fu: 3072,
+        fv: 1536,
+    };
+    let mut v = Vec::new();
+    for (k, compensated) in [false, true].into_iter().enumerate() {
+        let sampling = EnvSampling::Product { compensated };
+        let s = sampling.name();
+        let seed = 451 + 10 * k as u64;
+        v.extend([
+            LightCase::new(
+                format!("env {s}, gradient (chart 32×16), tilted receiver"),
+                env(gradient_map(), sampling),
+                cn,
+            )
+            .seed(seed)
+            .domain(Domain::Chart {
+                nu: 32,
+                nv: 16,
+                sub: 2,
+            }),
+            LightCase::new(
+                format!("env {s}, hot texel (chart 8×4), tilted receiver"),
+                env(hot_texel_map(), sampling),
+                cn,
+            )
+            .seed(seed + 1)
+            .domain(Domain::Chart {
+                nu: 8,
+                nv: 4,
+                sub: 4,
+            }),
+            LightCase::new(
+                format!("env {s}, gradient, directions, tilted receiver"),
+                env(gradient_map(), sampling),
+                cn,
+            )
+            .seed(seed + 2)
+            .domain(dirs),
+        ]);
+    }
     v
 }
 
@@ -1097,7 +1147,14 @@ fn real_map_cases() -> Vec<LightCase> {
     {
         let file = path.file_name().unwrap().to_string_lossy().into_owned();
         let img = luz::image::read_image_rgb(path).unwrap();
-        for (j, sampling) in MAP_STRATEGIES.into_iter().enumerate() {
+        // The product with a receiver's normal (sunset's sun sits low: its factor matters).
+        let product = EnvSampling::Product { compensated: true };
+        for (j, sampling) in MAP_STRATEGIES.into_iter().chain([product]).enumerate() {
+            let c = if sampling == product {
+                ctx(Vec3::ZERO, tilted())
+            } else {
+                c
+            };
             let l = EnvMap::from_file(
                 &ts,
                 path,
@@ -1292,6 +1349,8 @@ fn chi2_mutants() -> Vec<Mutant> {
         mutant("warp without the half-texel shift", "env warp, hot texel (chart 8×4)", Chi2, without_half_texel()),
         mutant("compensated samples, plain density", "env compensated, gradient (chart 32×16)", Chi2, env_density(EnvSampling::Importance)),
         mutant("plain samples, compensated density", "env warp, gradient (chart 32×16)", Chi2, env_density(EnvSampling::Compensated)),
+        mutant("product samples, warp density", "env product, gradient (chart 32×16), tilted receiver", Chi2, env_density(EnvSampling::Importance)),
+        mutant("product density of the opposite normal", "env product, gradient, directions, tilted receiver", Chi2, product_density_of(-tilted())),
     ]
 }
 
@@ -1411,6 +1470,13 @@ fn without_half_texel() -> Mutation {
         let d2 = hot.to_world(uv_to_dir(Vec2::new(u, uv.y)));
         hot.pdf_li(&c0, d2, None) as f64
     }))
+}
+
+/// The gradient map's product density for another receiver normal than the case's.
+fn product_density_of(n: Vec3) -> Mutation {
+    let g = env(gradient_map(), EnvSampling::Product { compensated: false });
+    let c = ctx(Vec3::ZERO, n);
+    Mutation::Pdf(Arc::new(move |d| g.pdf_li(&c, d, None) as f64))
 }
 
 /// The gradient map's density under another strategy.

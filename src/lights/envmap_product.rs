@@ -1,0 +1,175 @@
+//! Product sampling of an environment map's warp with the receiver's cosine (`sampling =
+//! "product"`): the warp's square is cut into [`CELLS_U`] × [`CELLS_V`] cells, and the
+//! receiver's normal into [`BUCKETS`]² equal-area buckets (Clarberg's octahedral map). Each
+//! bucket has a table over the cells of mass(c) · g(b, c), g the cosine between the bucket's
+//! and the cell's centres, loosened by half their angular radii (so a bright texel in a cell's
+//! corner, or a normal at a bucket's edge, is not starved) and floored at [`FLOOR`] (so every
+//! direction with radiance keeps a density > 0, behind the surface too: rough dielectrics
+//! transmit, and nothing here knows the material). A sample picks a cell from its normal's
+//! table, then a point from the warp restricted to that cell. Its density in the warp's square
+//! is therefore exactly pmf_b(c) · f(u, v) / mass(c): the warp's, times a factor constant per
+//! cell.
+//!
+//! Why: the warp alone spends a light sample on a low sun the same as on the zenith sky, while
+//! a floor lit by the sun at 10° receives only sin 10° ≈ 0.17 of it; and it spends half its
+//! samples behind an opaque surface.
+
+use glam::{Vec2, Vec3};
+
+use super::goniometric::{equal_area_sphere_to_square, equal_area_square_to_sphere};
+use crate::sampling::{Bilinear2D, Cells, ONE_MINUS_EPSILON};
+
+/// Cells across u (the warp's 2π of longitude).
+pub const CELLS_U: usize = 64;
+/// Cells down v (π of latitude): with [`CELLS_U`], about 5.6° on a side at the equator.
+pub const CELLS_V: usize = 32;
+/// Normal buckets per side of the equal-area square (about 6.3° across).
+pub const BUCKETS: usize = 32;
+/// Least cosine factor of a cell (behind the surface, or nearly so).
+pub const FLOOR: f32 = 0.05;
+
+/// See the module documentation.
+#[derive(Clone, Debug)]
+pub struct CosineProduct {
+    cells: Cells,
+    /// Per bucket: the cells' row CDF (nr + 1 entries) and then, per row, its column CDF
+    /// (nc + 1 entries), normalised.
+    tables: Vec<f32>,
+    stride: usize,
+}
+
+/// The largest angle between `centre` and the points `at` (a cell's or bucket's boundary).
+fn radius(centre: Vec3, at: impl IntoIterator<Item = Vec3>) -> f32 {
+    at.into_iter()
+        .map(|d| centre.dot(d.normalize()).clamp(-1.0, 1.0).acos())
+        .fold(0.0, f32::max)
+}
+
+/// The centre and angular radius of the region a map from [0, 1]² to directions makes of the
+/// rectangle [lo, hi]: corners and edge midpoints bound it.
+fn region(map: impl Fn(Vec2) -> Vec3, lo: Vec2, hi: Vec2) -> (Vec3, f32) {
+    let centre = map(0.5 * (lo + hi)).normalize();
+    let pts = [0.0, 0.5, 1.0]
+        .into_iter()
+        .flat_map(|a| [0.0, 0.5, 1.0].map(|b| Vec2::new(a, b)))
+        .map(|t| map(lo + (hi - lo) * t));
+    (centre, radius(centre, pts))
+}
+
+/// cos(max(0, angle between a and b − margin)), floored.
+fn loosened_cos(a: Vec3, b: Vec3, margin: f32) -> f32 {
+    let angle = a.dot(b).clamp(-1.0, 1.0).acos();
+    (angle - margin).max(0.0).cos().max(FLOOR)
+}
+
+/// A CDF over `w` (≥ 0, not all 0), normalised, with `w.len() + 1` entries.
+fn push_cdf(out: &mut Vec<f32>, w: &[f64]) {
+    let total: f64 = w.iter().sum();
+    let mut acc = 0.0f64;
+    out.push(0.0);
+    for (i, x) in w.iter().enumerate() {
+        acc += x;
+        out.push(if i + 1 == w.len() {
+            1.0
+        } else {
+            (acc / total) as f32
+        });
+    }
+}
+
+/// The entry i with cdf[i] ≤ xi < cdf[i + 1] of a normalised CDF, and xi remapped to [0, 1).
+fn invert(cdf: &[f32], xi: f32) -> (usize, f32) {
+    let n = cdf.len() - 1;
+    let i = cdf[1..].partition_point(|&c| c <= xi).min(n - 1);
+    let w = cdf[i + 1] - cdf[i];
+    let r = if w > 0.0 { (xi - cdf[i]) / w } else { 0.5 };
+    (i, r.clamp(0.0, ONE_MINUS_EPSILON))
+}
+
+impl CosineProduct {
+    /// The tables for warp `f`, whose square point (u′, v) is the chart point (u′ + `u_shift`,
+    /// v), mapped to a local direction by `uv_to_dir`.
+    pub fn new(f: &Bilinear2D, u_shift: f32, uv_to_dir: impl Fn(Vec2) -> Vec3 + Sync) -> Self {
+        let cells = f.cells(CELLS_U, CELLS_V);
+        let (nc, nr) = cells.shape();
+        let chart = |p: Vec2| uv_to_dir(Vec2::new((p.x + u_shift).rem_euclid(1.0), p.y));
+        let cell_regions: Vec<(Vec3, f32)> = (0..nc * nr)
+            .map(|c| {
+                let (lo, hi) = cells.bounds(f, c);
+                region(chart, lo, hi)
+            })
+            .collect();
+        let stride = nr + 1 + nr * (nc + 1);
+        let b = BUCKETS as f32;
+        let tables: Vec<Vec<f32>> = {
+            use rayon::prelude::*;
+            (0..BUCKETS * BUCKETS)
+                .into_par_iter()
+                .map(|k| {
+                    let lo = Vec2::new((k % BUCKETS) as f32, (k / BUCKETS) as f32) / b;
+                    let (n, rb) =
+                        region(equal_area_square_to_sphere, lo, lo + Vec2::splat(1.0 / b));
+                    let w: Vec<f64> = cell_regions
+                        .iter()
+                        .enumerate()
+                        .map(|(c, &(d, rc))| {
+                            cells.mass(c) * loosened_cos(n, d, 0.5 * (rb + rc)) as f64
+                        })
+                        .collect();
+                    let mut t = Vec::with_capacity(stride);
+                    let row_sums: Vec<f64> = w.chunks(nc).map(|r| r.iter().sum()).collect();
+                    push_cdf(&mut t, &row_sums);
+                    for (row, sum) in w.chunks(nc).zip(&row_sums) {
+                        if *sum > 0.0 {
+                            push_cdf(&mut t, row);
+                        } else {
+                            // Never chosen (zero width in the row CDF); any valid CDF.
+                            push_cdf(&mut t, &vec![1.0; nc]);
+                        }
+                    }
+                    t
+                })
+                .collect()
+        };
+        CosineProduct {
+            cells,
+            tables: tables.concat(),
+            stride,
+        }
+    }
+
+    pub fn cells(&self) -> &Cells {
+        &self.cells
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        4 * self.tables.len() + self.cells.memory_bytes()
+    }
+
+    /// The table of the bucket holding unit normal `n` (local frame).
+    fn table(&self, n: Vec3) -> &[f32] {
+        let q = equal_area_sphere_to_square(n) * BUCKETS as f32;
+        let (i, j) = (q.x as usize, q.y as usize);
+        let k = j.min(BUCKETS - 1) * BUCKETS + i.min(BUCKETS - 1);
+        &self.tables[k * self.stride..(k + 1) * self.stride]
+    }
+
+    /// A cell for normal `n` and `xi`, and `xi` remapped within the choice.
+    pub fn sample_cell(&self, n: Vec3, xi: Vec2) -> (usize, Vec2) {
+        let (nc, nr) = self.cells.shape();
+        let t = self.table(n);
+        let (r, yr) = invert(&t[..nr + 1], xi.y);
+        let cols = &t[nr + 1 + r * (nc + 1)..nr + 1 + (r + 1) * (nc + 1)];
+        let (j, xr) = invert(cols, xi.x);
+        (r * nc + j, Vec2::new(xr, yr))
+    }
+
+    /// The probability that [`Self::sample_cell`] picks cell `c` for normal `n`.
+    pub fn pmf(&self, n: Vec3, c: usize) -> f32 {
+        let (nc, nr) = self.cells.shape();
+        let t = self.table(n);
+        let (j, r) = (c % nc, c / nc);
+        let cols = &t[nr + 1 + r * (nc + 1)..];
+        (t[r + 1] - t[r]) * (cols[j + 1] - cols[j])
+    }
+}
