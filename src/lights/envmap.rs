@@ -45,7 +45,7 @@
 //! - `product`: the warp (compensated under MIS, as `importance`) times a factor of the
 //!   receiver's normal that is constant per cell of a 64 × 32 partition of the warp's square
 //!   (its edges on vertex columns and row knots): a loosened cosine between the cell and the
-//!   normal's bucket (32² equal-area buckets), floored at 0.05 (`envmap_product`). A cell is
+//!   normal's bucket (32² buckets of the octahedral map), floored at 0.05 (`envmap_product`). A cell is
 //!   chosen from the bucket's table, then a point from the warp restricted to the cell, so
 //!   p(u, v) = pmf_b(cell) · warp(u, v) / mass(cell) exactly. Without a normal (`ctx.n` = 0)
 //!   it is the plain warp. The tables take 8.3 MiB whatever the map's size (the cells 1 KiB

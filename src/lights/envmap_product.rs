@@ -1,6 +1,6 @@
 //! Product sampling of an environment map's warp with the receiver's cosine (`sampling =
 //! "product"`): the warp's square is cut into [`CELLS_U`] × [`CELLS_V`] cells, and the
-//! receiver's normal into [`BUCKETS`]² equal-area buckets (Clarberg's octahedral map). Each
+//! receiver's normal into [`BUCKETS`]² buckets of the octahedral map. Each
 //! bucket has a table over the cells of mass(c) · g(b, c), g the cosine between the bucket's
 //! and the cell's centres, loosened by half their angular radii (so a bright texel in a cell's
 //! corner, or a normal at a bucket's edge, is not starved) and floored at [`FLOOR`] (so every
@@ -16,14 +16,13 @@
 
 use glam::{Vec2, Vec3};
 
-use super::goniometric::{equal_area_sphere_to_square, equal_area_square_to_sphere};
 use crate::sampling::{Bilinear2D, Cells, ONE_MINUS_EPSILON};
 
 /// Cells across u (the warp's 2π of longitude).
 pub const CELLS_U: usize = 64;
 /// Cells down v (π of latitude): with [`CELLS_U`], about 5.6° on a side at the equator.
 pub const CELLS_V: usize = 32;
-/// Normal buckets per side of the equal-area square (about 6.3° across).
+/// Normal buckets per side of the octahedral square (angular radius 3.1° to 7.6°).
 pub const BUCKETS: usize = 32;
 /// Least cosine factor of a cell (behind the surface, or nearly so).
 pub const FLOOR: f32 = 0.05;
@@ -36,6 +35,32 @@ pub struct CosineProduct {
     /// (nc + 1 entries), normalised.
     tables: Vec<f32>,
     stride: usize,
+}
+
+/// The octahedral map of unit directions onto [0, 1]² (no inverse trigonometry: the bucket is
+/// looked up twice per light sample, and Clarberg's equal-area map costs an `atan`).
+fn octahedral(n: Vec3) -> Vec2 {
+    let sign = |x: f32| if x >= 0.0 { 1.0 } else { -1.0 };
+    let p = n / (n.x.abs() + n.y.abs() + n.z.abs());
+    let q = if p.z >= 0.0 {
+        Vec2::new(p.x, p.y)
+    } else {
+        Vec2::new((1.0 - p.y.abs()) * sign(p.x), (1.0 - p.x.abs()) * sign(p.y))
+    };
+    0.5 * (q + Vec2::ONE)
+}
+
+/// The inverse of [`octahedral`] (unit directions).
+fn octahedral_inverse(uv: Vec2) -> Vec3 {
+    let sign = |x: f32| if x >= 0.0 { 1.0 } else { -1.0 };
+    let q = 2.0 * uv - Vec2::ONE;
+    let z = 1.0 - q.x.abs() - q.y.abs();
+    let q = if z >= 0.0 {
+        q
+    } else {
+        Vec2::new((1.0 - q.y.abs()) * sign(q.x), (1.0 - q.x.abs()) * sign(q.y))
+    };
+    Vec3::new(q.x, q.y, z).normalize()
 }
 
 /// The largest angle between `centre` and the points `at` (a cell's or bucket's boundary).
@@ -56,10 +81,56 @@ fn region(map: impl Fn(Vec2) -> Vec3, lo: Vec2, hi: Vec2) -> (Vec3, f32) {
     (centre, radius(centre, pts))
 }
 
-/// cos(max(0, angle between a and b − margin)), floored.
-fn loosened_cos(a: Vec3, b: Vec3, margin: f32) -> f32 {
-    let angle = a.dot(b).clamp(-1.0, 1.0).acos();
-    (angle - margin).max(0.0).cos().max(FLOOR)
+/// A region's centre and the cosine and sine of half its angular radius.
+#[derive(Clone, Copy)]
+struct Half {
+    centre: Vec3,
+    cos: f32,
+    sin: f32,
+}
+
+impl Half {
+    fn of((centre, radius): (Vec3, f32)) -> Self {
+        let (sin, cos) = (0.5 * radius).sin_cos();
+        Half { centre, cos, sin }
+    }
+}
+
+/// cos(max(0, α − m)), floored at [`FLOOR`], for α the angle between the centres and m the sum
+/// of the half radii, by the angle-sum formulas (no inverse cosine in the 2M-pair build).
+fn loosened_cos(a: Half, b: Half) -> f32 {
+    let (cos_m, sin_m) = (a.cos * b.cos - a.sin * b.sin, a.sin * b.cos + a.cos * b.sin);
+    let cos_a = a.centre.dot(b.centre).clamp(-1.0, 1.0);
+    if cos_a >= cos_m {
+        return 1.0;
+    }
+    let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
+    (cos_a * cos_m + sin_a * sin_m).max(FLOOR)
+}
+
+/// Bucket k's table: the row CDF of the cells' mass · g, then each row's column CDF.
+fn bucket_table(k: usize, cells: &Cells, cell_regions: &[Half]) -> Vec<f32> {
+    let (nc, nr) = cells.shape();
+    let b = BUCKETS as f32;
+    let lo = Vec2::new((k % BUCKETS) as f32, (k / BUCKETS) as f32) / b;
+    let bucket = Half::of(region(octahedral_inverse, lo, lo + Vec2::splat(1.0 / b)));
+    let w: Vec<f64> = cell_regions
+        .iter()
+        .enumerate()
+        .map(|(c, &cell)| cells.mass(c) * loosened_cos(bucket, cell) as f64)
+        .collect();
+    let mut t = Vec::with_capacity(nr + 1 + nr * (nc + 1));
+    let row_sums: Vec<f64> = w.chunks(nc).map(|r| r.iter().sum()).collect();
+    push_cdf(&mut t, &row_sums);
+    for (row, sum) in w.chunks(nc).zip(&row_sums) {
+        if *sum > 0.0 {
+            push_cdf(&mut t, row);
+        } else {
+            // Never chosen (zero width in the row CDF); any valid CDF.
+            push_cdf(&mut t, &vec![1.0; nc]);
+        }
+    }
+    t
 }
 
 /// A CDF over `w` (≥ 0, not all 0), normalised, with `w.len() + 1` entries.
@@ -93,48 +164,23 @@ impl CosineProduct {
         let cells = f.cells(CELLS_U, CELLS_V);
         let (nc, nr) = cells.shape();
         let chart = |p: Vec2| uv_to_dir(Vec2::new((p.x + u_shift).rem_euclid(1.0), p.y));
-        let cell_regions: Vec<(Vec3, f32)> = (0..nc * nr)
+        let cell_regions: Vec<Half> = (0..nc * nr)
             .map(|c| {
                 let (lo, hi) = cells.bounds(f, c);
-                region(chart, lo, hi)
+                Half::of(region(chart, lo, hi))
             })
             .collect();
-        let stride = nr + 1 + nr * (nc + 1);
-        let b = BUCKETS as f32;
         let tables: Vec<Vec<f32>> = {
             use rayon::prelude::*;
             (0..BUCKETS * BUCKETS)
                 .into_par_iter()
-                .map(|k| {
-                    let lo = Vec2::new((k % BUCKETS) as f32, (k / BUCKETS) as f32) / b;
-                    let (n, rb) =
-                        region(equal_area_square_to_sphere, lo, lo + Vec2::splat(1.0 / b));
-                    let w: Vec<f64> = cell_regions
-                        .iter()
-                        .enumerate()
-                        .map(|(c, &(d, rc))| {
-                            cells.mass(c) * loosened_cos(n, d, 0.5 * (rb + rc)) as f64
-                        })
-                        .collect();
-                    let mut t = Vec::with_capacity(stride);
-                    let row_sums: Vec<f64> = w.chunks(nc).map(|r| r.iter().sum()).collect();
-                    push_cdf(&mut t, &row_sums);
-                    for (row, sum) in w.chunks(nc).zip(&row_sums) {
-                        if *sum > 0.0 {
-                            push_cdf(&mut t, row);
-                        } else {
-                            // Never chosen (zero width in the row CDF); any valid CDF.
-                            push_cdf(&mut t, &vec![1.0; nc]);
-                        }
-                    }
-                    t
-                })
+                .map(|k| bucket_table(k, &cells, &cell_regions))
                 .collect()
         };
         CosineProduct {
             cells,
             tables: tables.concat(),
-            stride,
+            stride: nr + 1 + nr * (nc + 1),
         }
     }
 
@@ -148,7 +194,7 @@ impl CosineProduct {
 
     /// The table of the bucket holding unit normal `n` (local frame).
     fn table(&self, n: Vec3) -> &[f32] {
-        let q = equal_area_sphere_to_square(n) * BUCKETS as f32;
+        let q = octahedral(n) * BUCKETS as f32;
         let (i, j) = (q.x as usize, q.y as usize);
         let k = j.min(BUCKETS - 1) * BUCKETS + i.min(BUCKETS - 1);
         &self.tables[k * self.stride..(k + 1) * self.stride]
