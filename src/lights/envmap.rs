@@ -4,10 +4,10 @@
 //! - `file = "sky.exr"`: the map (any format OpenImageIO reads; values are linear radiance)
 //! - `scale = 1.0` multiplies the radiance (≥ 0)
 //! - `transform = [...]`: rotation steps from the map's frame to the world
-//! - `sampling = "importance"` (default), `"product"`, `"warp"`, `"compensated"`, `"table"`,
-//!   `"cosine"` or `"uniform"`; `importance` is `compensated` when the integrator combines
-//!   light and BSDF samples by MIS (`render.strategy = "mis"`, the default) and `warp`
-//!   otherwise; `product` is the same warp times the receiver's cosine
+//! - `sampling = "importance"` (default, the same as `"product"`), `"warp"`, `"compensated"`,
+//!   `"table"`, `"cosine"` or `"uniform"`; `product` is the warp times the receiver's cosine,
+//!   the warp of the compensated luminance when the integrator combines light and BSDF samples
+//!   by MIS (`render.strategy = "mis"`, the default) and of the plain one otherwise
 //! - `table = [width, height]`: resolution of the `table` strategy's grid (default
 //!   min(w, 512) × min(h, 256)); each side at most 65536, and the table within the memory
 //!   limit (it is allocated before it is filled)
@@ -178,7 +178,8 @@ impl Desc {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum EnvmapSampling {
-    /// `warp`, or `compensated` when BSDF samples are combined by MIS.
+    /// `product`: the warp, compensated when BSDF samples are combined by MIS, times the
+    /// receiver's cosine.
     #[default]
     Importance,
     Warp,
@@ -200,11 +201,9 @@ impl EnvmapSampling {
             EnvmapSampling::Table => EnvSampling::Table,
             EnvmapSampling::Warp => EnvSampling::Importance,
             EnvmapSampling::Compensated => EnvSampling::Compensated,
-            EnvmapSampling::Product => EnvSampling::Product {
+            EnvmapSampling::Importance | EnvmapSampling::Product => EnvSampling::Product {
                 compensated: bsdf_mis,
             },
-            EnvmapSampling::Importance if bsdf_mis => EnvSampling::Compensated,
-            EnvmapSampling::Importance => EnvSampling::Importance,
         }
     }
 }

@@ -29,7 +29,7 @@ pub enum LightStrategy {
     Cosine,
     /// Line: uniform in the subtended angle.
     Angle,
-    /// Envmap: `warp`, or `compensated` under MIS.
+    /// Envmap: `product` (the default).
     Importance,
     /// Envmap: the piecewise-bilinear warp of L sin θ.
     Warp,
