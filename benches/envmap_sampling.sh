@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Env-map sampling: the bilinear warp (`warp`), its MIS-compensated form (`compensated`) and
-# luz's earlier table of per-cell maxima (`table`).
+# Env-map sampling: the bilinear warp (`warp`), its MIS-compensated form (`compensated`), the
+# cosine product (`product`, the default) and luz's earlier table of per-cell maxima (`table`).
 #
 #   benches/envmap_sampling.sh [LUZ] [SPP] [SEEDS]
 #
@@ -25,7 +25,7 @@ resolution = [16, 16]
 type = "envmap"
 file = "sky4k.exr"
 TOML
-for s in table warp compensated; do
+for s in table warp compensated product; do
   "$luz" render "$out/sky4k.toml" --spp 1 -v --light-sampling "envmap=$s" -o "$out/sky4k-$s.exr" 2>&1 |
     grep -o 'light 0 .*sampling[^)]*)' || true
 done
@@ -41,7 +41,8 @@ for scene in sunset forest; do
       --out "$out/$name" \
       --variant "table=--integrator $integ --light-sampling envmap=table" \
       --variant "warp=--integrator $integ --light-sampling envmap=warp" \
-      --variant "compensated=--integrator $integ --light-sampling envmap=compensated" |
-      tail -n 12
+      --variant "compensated=--integrator $integ --light-sampling envmap=compensated" \
+      --variant "product=--integrator $integ --light-sampling envmap=product" |
+      tail -n 14
   done
 done
