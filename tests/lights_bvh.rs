@@ -266,7 +266,7 @@ fn bvh_agrees_with_uniform_on_ten_thousand_emitters() {
 }
 
 /// The determinism contract holds with the BVH (the default on many_lights) and the
-/// compensated env-map warp: 1 and 2 threads give bit-identical images.
+/// env map's default cosine-product sampling: 1 and 2 threads give bit-identical images.
 #[test]
 fn bvh_and_warp_renders_are_bit_identical_across_threads() {
     let dir = common::scenes::temp_dir("bvh-threads");

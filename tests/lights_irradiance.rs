@@ -185,7 +185,7 @@ fn constant_env_irradiance_is_pi_l() {
     let lval = 0.75f64;
     let exact = PI * lval;
     let flat = image(8, 4, |_, _| [lval as f32; 3]);
-    let cases: [(&str, Light); 6] = [
+    let cases: [(&str, Light); 7] = [
         (
             "constant, uniform",
             Light::Constant(ConstantEnv::new(
@@ -221,6 +221,16 @@ fn constant_env_irradiance_is_pi_l() {
             )),
         ),
         (
+            "constant image, product",
+            Light::EnvMap(EnvMap::from_image(
+                flat.clone(),
+                rotation(),
+                1.0,
+                EnvSampling::Product { compensated: true },
+                EnvTable::default(),
+            )),
+        ),
+        (
             "constant image, table",
             Light::EnvMap(EnvMap::from_image(
                 flat.clone(),
@@ -241,6 +251,7 @@ fn constant_env_irradiance_is_pi_l() {
             )),
         ),
     ];
+    let mut errors = std::collections::HashMap::new();
     for (k, (name, l)) in cases.iter().enumerate() {
         let (m, se) = irradiance(l, &c, 111 + k as u64, N);
         let nn = N;
@@ -249,5 +260,16 @@ fn constant_env_irradiance_is_pi_l() {
             "irradiance {name}: {m:.6} ± {se:.2e} vs π L = {exact:.6} (rel {rel:.2e}, n = {nn})"
         );
         assert!((m - exact).abs() <= 4.0 * se + 1e-5 * exact, "{name}");
+        errors.insert(*name, se);
     }
+    // On a constant map the warp is uniform on the sphere (σ/E = √(5/3) per sample), while
+    // the product leans on the receiver's cosine: it must be far below.
+    let (prod, warp) = (
+        errors["constant image, product"],
+        errors["constant image, importance"],
+    );
+    assert!(
+        prod < 0.5 * warp,
+        "product σ {prod:.2e} not below half the warp's {warp:.2e}"
+    );
 }

@@ -42,10 +42,11 @@
 //!   luminance over the sphere and ε = [`COMPENSATION_FLOOR`] (Karlík et al. 2019, "MIS
 //!   compensation"): BSDF samples cover what is below the mean, and the floor keeps the density
 //!   > 0 wherever L > 0, so the estimator stays unbiased without them.
-//! - `product`: the warp (compensated under MIS, as `importance`) times a factor of the
-//!   receiver's normal that is constant per cell of a 64 × 32 partition of the warp's square
-//!   (its edges on vertex columns and row knots): a loosened cosine between the cell and the
-//!   normal's bucket (32² buckets of the octahedral map), floored at 0.05 (`envmap_product`). A cell is
+//! - `product` (what the default `importance` names): the warp (compensated under MIS) times
+//!   a factor of the receiver's normal that is constant per cell of a 64 × 32 partition of the
+//!   warp's square (its edges on vertex columns and row knots): a loosened cosine between the
+//!   cell and the normal's bucket (32² buckets of the octahedral map), floored at 0.05
+//!   (`envmap_product`). A cell is
 //!   chosen from the bucket's table, then a point from the warp restricted to the cell, so
 //!   p(u, v) = pmf_b(cell) · warp(u, v) / mass(cell) exactly. Without a normal (`ctx.n` = 0)
 //!   it is the plain warp. The tables take 8.3 MiB whatever the map's size (the cells 1 KiB
