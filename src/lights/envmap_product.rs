@@ -219,3 +219,60 @@ impl CosineProduct {
         (t[r + 1] - t[r]) * (cols[j + 1] - cols[j])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lights::envmap::uv_to_dir;
+    use crate::sampling::SampleStream;
+    use crate::sampling::warp::uniform_sphere;
+
+    #[test]
+    fn octahedral_map_round_trips() {
+        let mut r = SampleStream::new(21, 0, 0, 0);
+        for _ in 0..100_000 {
+            let n = uniform_sphere(r.next_2d());
+            let q = octahedral(n);
+            assert!(
+                q.cmpge(Vec2::ZERO).all() && q.cmple(Vec2::ONE).all(),
+                "{n} → {q}"
+            );
+            let back = octahedral_inverse(q);
+            assert!(back.dot(n) > 1.0 - 1e-5, "{n} → {q} → {back}");
+        }
+    }
+
+    /// A warp with bright, dim and black columns: for normals all around, the cells' pmf sums
+    /// to 1, and every cell with mass has pmf > 0 (the floor), however far behind the normal.
+    /// With `FLOOR = 0` it fails (checked once by hand: cells behind the normal get pmf 0).
+    #[test]
+    fn every_cell_with_mass_keeps_a_probability() {
+        let (nu, m) = (97, 41);
+        let values: Vec<f32> = (0..nu * m)
+            .map(|i| match i % nu {
+                0..=9 => 0.0,
+                40 => 1e5,
+                x => 0.01 * x as f32,
+            })
+            .collect();
+        let knots: Vec<f32> = (0..m).map(|k| k as f32 / (m - 1) as f32).collect();
+        let f = Bilinear2D::new(values, nu, knots).unwrap();
+        let p = CosineProduct::new(&f, 0.5 / (nu - 1) as f32, uv_to_dir);
+        let (nc, nr) = p.cells().shape();
+        let mut r = SampleStream::new(22, 0, 0, 0);
+        for _ in 0..200 {
+            let n = uniform_sphere(r.next_2d());
+            let pmf: Vec<f32> = (0..nc * nr).map(|c| p.pmf(n, c)).collect();
+            let sum: f64 = pmf.iter().map(|&x| x as f64).sum();
+            assert!((sum - 1.0).abs() < 1e-5, "normal {n}: Σ pmf = {sum}");
+            for (c, &x) in pmf.iter().enumerate() {
+                let mass = p.cells().mass(c);
+                assert_eq!(
+                    x > 0.0,
+                    mass > 0.0,
+                    "normal {n}, cell {c}: pmf {x}, mass {mass}"
+                );
+            }
+        }
+    }
+}
