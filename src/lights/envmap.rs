@@ -31,8 +31,9 @@
 //! Strategies ([`EnvSampling`]):
 //! - `uniform`: uniform on the sphere, p = 1/4π;
 //! - `cosine`: cosine-weighted about `ctx.n`, p = max(cos θ, 0)/π (uniform when `ctx.n` is 0);
-//! - `warp` (Mitsuba's warp): a piecewise-bilinear density ([`Bilinear2D`]) whose vertices are
-//!   the texel centres of the map's own placement, at full resolution, with value luminance ×
+//! - `warp` (Mitsuba's warp): a piecewise-bilinear density
+//!   ([`Bilinear2D`](crate::sampling::Bilinear2D), in [`EnvWarp`]) whose vertices are the texel
+//!   centres of the map's own placement, at full resolution, with value luminance ×
 //!   sin θ of the texel's row. It is periodic in u (vertex column w repeats column 0) and, for
 //!   luz's placement, constant in v in the two polar half-texel bands, exactly as the bilinear
 //!   lookup is; so it is > 0 wherever the radiance is. With Mitsuba's placement the rows on the
@@ -78,15 +79,16 @@ use std::sync::Arc;
 
 use glam::{Mat3, Vec2, Vec3};
 
-use super::envmap_product::CosineProduct;
+pub use super::envmap_table::{importance_weights, importance_weights_placed};
+pub use super::envmap_warp::EnvWarp;
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
 use super::{LightKind, LightSource};
 use crate::geometry::{Frame, Rgb, luminance};
 use crate::image::{
     ImageError, ImageF32, Texture, TextureSystem, Wrap, read_image_rgb, sanitize_image,
 };
+use crate::sampling::Distribution2D;
 use crate::sampling::warp::{cosine_hemisphere, uniform_sphere};
-use crate::sampling::{Bilinear2D, Distribution2D};
 use anyhow::{Context, Result, bail};
 use glam::Mat4;
 use serde::{Deserialize, Serialize};
@@ -222,7 +224,8 @@ pub enum EnvSampling {
     /// The warp of the MIS-compensated luminance (scene name `compensated`).
     Compensated,
     /// The warp (of the compensated luminance when `compensated`) times a factor of the
-    /// receiver's normal, constant per cell ([`CosineProduct`]; scene name `product`).
+    /// receiver's normal, constant per cell
+    /// ([`CosineProduct`](super::envmap_product::CosineProduct); scene name `product`).
     Product {
         compensated: bool,
     },
@@ -360,202 +363,6 @@ pub fn dir_to_uv(d: Vec3) -> Vec2 {
     // atan2 rather than acos: accurate near the poles, where acos of a rounded y is not.
     let v = (d.x * d.x + d.z * d.z).sqrt().atan2(d.y) / PI;
     Vec2::new(if u >= 1.0 { 0.0 } else { u }, v.clamp(0.0, 1.0))
-}
-
-/// The importance weights (row-major, row = v) for a sanitised image: luminance bound per cell
-/// times the max of sin θ over the cell's row.
-pub fn importance_weights(img: &ImageF32, tw: usize, th: usize, bound: TableBound) -> Vec<f32> {
-    importance_weights_placed(img, tw, th, bound, RowPlacement::Centres)
-}
-
-/// [`importance_weights`] for either row placement: with [`RowPlacement::Poles`] a cell's
-/// rows are those whose bilinear support overlaps its v range mapped to t.
-pub fn importance_weights_placed(
-    img: &ImageF32,
-    tw: usize,
-    th: usize,
-    bound: TableBound,
-    rows: RowPlacement,
-) -> Vec<f32> {
-    let (w, h) = (img.width as i64, img.height as i64);
-    let lum: Vec<f32> = img.rgb.iter().map(|p| luminance(Vec3::from(*p))).collect();
-    // Texel range [lo, hi] (inclusive, unwrapped) that can influence [c0, c1] of n cells.
-    let range = |c: usize, n: usize, size: i64| -> (i64, i64) {
-        let (s0, s1) = (c as f64 / n as f64, (c + 1) as f64 / n as f64);
-        match bound {
-            TableBound::FilteredMax => (
-                (s0 * size as f64 - 0.5).floor() as i64,
-                (s1 * size as f64 - 0.5).floor() as i64 + 1,
-            ),
-            TableBound::RawTexels => {
-                // Texel centres (x + ½)/size in [s0, s1).
-                let lo = (s0 * size as f64 - 0.5).ceil() as i64;
-                let hi = ((s1 * size as f64 - 0.5).ceil() as i64 - 1).max(lo);
-                (lo, hi)
-            }
-        }
-    };
-    let mut out = vec![0.0f32; tw * th];
-    for j in 0..th {
-        let (y0, y1) = match rows {
-            RowPlacement::Centres => range(j, th, h),
-            RowPlacement::Poles => {
-                // v ∈ [j/th, (j+1)/th] reads rows around y = v (h − 1).
-                let s = (h - 1).max(0) as f64;
-                (
-                    (j as f64 / th as f64 * s).floor() as i64,
-                    ((j + 1) as f64 / th as f64 * s).floor() as i64 + 1,
-                )
-            }
-        };
-        let (t0, t1) = (j as f32 / th as f32 * PI, (j + 1) as f32 / th as f32 * PI);
-        let sin_max = if t0 <= PI / 2.0 && t1 >= PI / 2.0 {
-            1.0
-        } else {
-            t0.sin().max(t1.sin())
-        };
-        for i in 0..tw {
-            let (x0, x1) = range(i, tw, w);
-            let mut m = 0.0f32;
-            for y in y0..=y1 {
-                let yy = y.clamp(0, h - 1) as usize;
-                for x in x0..=x1 {
-                    let xx = x.rem_euclid(w) as usize;
-                    m = m.max(lum[yy * w as usize + xx]);
-                }
-            }
-            out[j * tw + i] = m * sin_max;
-        }
-    }
-    out
-}
-
-/// The warp strategies' density over the chart, in the shifted coordinate u′ = u − ½/w (mod 1)
-/// that puts texel column x at u′ = x/w.
-#[derive(Clone, Debug)]
-pub struct EnvWarp {
-    dist: Bilinear2D,
-    u_shift: f32,
-    /// The cosine product's tables (strategy `product`).
-    product: Option<CosineProduct>,
-}
-
-impl EnvWarp {
-    /// The warp of a sanitised image for a row placement; `compensate_mean` (the map's mean
-    /// luminance over the sphere) is subtracted when given. `None` for a black map.
-    pub fn new(img: &ImageF32, rows: RowPlacement, compensate_mean: Option<f32>) -> Option<Self> {
-        let (w, h) = (img.width, img.height);
-        let lum: Vec<f32> = img.rgb.iter().map(|p| luminance(Vec3::from(*p))).collect();
-        let lum = if let Some(mean) = compensate_mean {
-            let floor = COMPENSATION_FLOOR * mean;
-            lum.iter()
-                .map(|&l| if l > 0.0 { (l - mean).max(floor) } else { 0.0 })
-                .collect()
-        } else {
-            lum
-        };
-        let (knots, rows, sin) = warp_rows(rows, h);
-        let nu = w + 1;
-        let mut values = Vec::with_capacity(nu * knots.len());
-        for (&y, &s) in rows.iter().zip(&sin) {
-            let row = &lum[y * w..(y + 1) * w];
-            values.extend(row.iter().chain(&row[..1]).map(|&l| l * s));
-        }
-        let dist = Bilinear2D::new(values, nu, knots)?;
-        Some(EnvWarp {
-            dist,
-            u_shift: 0.5 / w as f32,
-            product: None,
-        })
-    }
-
-    /// With the cosine product's tables.
-    pub fn with_product(mut self) -> Self {
-        self.product = Some(CosineProduct::new(&self.dist, self.u_shift, uv_to_dir));
-        self
-    }
-
-    /// The square point of chart point `uv` (the half-texel shift undone).
-    fn square(&self, uv: Vec2) -> Vec2 {
-        Vec2::new((uv.x - self.u_shift).rem_euclid(1.0), uv.y)
-    }
-
-    /// The chart point of square point `p`.
-    fn chart(&self, p: Vec2) -> Vec2 {
-        let u = p.x + self.u_shift;
-        Vec2::new(if u >= 1.0 { u - 1.0 } else { u }, p.y)
-    }
-
-    /// Density in (u, v) at chart point `uv` of the product for local unit normal `n`:
-    /// pmf(cell) · f / mass(cell). The plain warp's without product tables.
-    pub fn pdf_product(&self, uv: Vec2, n: Vec3) -> f32 {
-        let Some(prod) = &self.product else {
-            return self.pdf(uv);
-        };
-        let p = self.square(uv);
-        if !(0.0..=1.0).contains(&p.y) {
-            return 0.0;
-        }
-        let (f, c) = self.dist.eval_in_cells(prod.cells(), p);
-        let mass = prod.cells().mass(c);
-        if mass <= 0.0 {
-            return 0.0;
-        }
-        (prod.pmf(n, c) as f64 * f as f64 / mass) as f32
-    }
-
-    /// A chart point drawn from [`Self::pdf_product`] for local unit normal `n`.
-    pub fn sample_product(&self, xi: Vec2, n: Vec3) -> Vec2 {
-        let Some(prod) = &self.product else {
-            return self.sample(xi);
-        };
-        let (c, xi) = prod.sample_cell(n, xi);
-        self.chart(self.dist.sample_in_cell(prod.cells(), c, xi))
-    }
-
-    /// Density in (u, v) at chart point `uv`.
-    pub fn pdf(&self, uv: Vec2) -> f32 {
-        self.dist.pdf(self.square(uv))
-    }
-
-    /// A chart point drawn from [`Self::pdf`].
-    pub fn sample(&self, xi: Vec2) -> Vec2 {
-        self.chart(self.dist.sample(xi))
-    }
-
-    pub fn memory_bytes(&self) -> usize {
-        self.dist.memory_bytes() + self.product.as_ref().map_or(0, |p| p.memory_bytes())
-    }
-}
-
-/// The warp's row knots in v, the image row at each knot, and each knot's sin θ weight.
-fn warp_rows(rows: RowPlacement, h: usize) -> (Vec<f32>, Vec<usize>, Vec<f32>) {
-    match rows {
-        RowPlacement::Poles if h >= 2 => {
-            let n = (h - 1) as f32;
-            let pole = (0.25 * PI / n).sin();
-            let knots: Vec<f32> = (0..h).map(|y| y as f32 / n).collect();
-            let sin = (0..h)
-                .map(|y| (y as f32 / n * PI).sin().max(pole))
-                .collect();
-            (knots, (0..h).collect(), sin)
-        }
-        // Centres (or a one-row map in either placement, constant in v): row y at (y + ½)/h,
-        // and the polar bands [0, ½/h] and [1 − ½/h, 1] repeat the first and last rows.
-        _ => {
-            let mut knots = vec![0.0f32];
-            knots.extend((0..h).map(|y| (y as f32 + 0.5) / h as f32));
-            knots.push(1.0);
-            let mut idx = vec![0usize];
-            idx.extend(0..h);
-            idx.push(h - 1);
-            let sin = idx
-                .iter()
-                .map(|&y| ((y as f32 + 0.5) / h as f32 * PI).sin())
-                .collect();
-            (knots, idx, sin)
-        }
-    }
 }
 
 fn sphere_integral(img: &ImageF32) -> Rgb {

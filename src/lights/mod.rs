@@ -8,6 +8,8 @@ pub mod constant;
 pub mod directional;
 pub mod envmap;
 pub mod envmap_product;
+pub mod envmap_table;
+pub mod envmap_warp;
 pub mod goniometric;
 pub mod line;
 pub mod point;
