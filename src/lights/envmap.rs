@@ -79,6 +79,7 @@ use std::sync::Arc;
 
 use glam::{Mat3, Vec2, Vec3};
 
+use super::envmap_product::CosineProduct;
 pub use super::envmap_table::{importance_weights, importance_weights_placed};
 pub use super::envmap_warp::EnvWarp;
 use super::{EmitterHit, LightSample, LightSampleContext, SceneSphere};
@@ -428,7 +429,11 @@ impl EnvMap {
         if sampling.is_warp() {
             // The warp's vertex values and row CDFs, beside the image already held.
             let (w, h) = (image.width as u128, image.height as u128);
-            let bytes = (w + 1) * (h + 2) * 8 + w * h * 12;
+            let product = match sampling {
+                EnvSampling::Product { .. } => CosineProduct::claim_bytes(h + 2),
+                _ => 0,
+            };
+            let bytes = (w + 1) * (h + 2) * 8 + w * h * 12 + product;
             let what = format!("{}: environment map and its warp", path.display());
             crate::limits::check_claim(&what, bytes)
                 .map_err(|e| ImageError::Refused(e.to_string()))?;

@@ -184,6 +184,13 @@ impl CosineProduct {
         }
     }
 
+    /// Bytes the tables and cells take for a warp of `knots` row knots (for the memory limit,
+    /// before they are built).
+    pub fn claim_bytes(knots: u128) -> u128 {
+        let (b, nc, nr) = (BUCKETS as u128, CELLS_U as u128, CELLS_V as u128);
+        4 * b * b * (nr + 1 + nr * (nc + 1)) + 16 * nc * knots
+    }
+
     pub fn cells(&self) -> &Cells {
         &self.cells
     }
