@@ -107,7 +107,13 @@ impl Bilinear2D {
     /// Unnormalised f at (u, v) ∈ [0, 1]².
     pub fn eval(&self, uv: Vec2) -> f32 {
         let (k, t) = self.row_segment(uv.y);
-        let x = uv.x.clamp(0.0, 1.0) * (self.nu - 1) as f32;
+        self.eval_in_segment(k, t, uv.x)
+    }
+
+    /// f at u on the row blend of segment k at fraction t (what [`Self::eval`] reads once it
+    /// has found the segment).
+    fn eval_in_segment(&self, k: usize, t: f32, u: f32) -> f32 {
+        let x = u.clamp(0.0, 1.0) * (self.nu - 1) as f32;
         let i = (x as usize).min(self.nu - 2);
         let s = x - i as f32;
         let (r0, r1) = (
@@ -292,12 +298,12 @@ impl Bilinear2D {
 
     /// f at (u, v) and the index of the cell holding it.
     pub fn eval_in_cells(&self, cells: &Cells, uv: Vec2) -> (f32, usize) {
-        let (k, _) = self.row_segment(uv.y);
+        let (k, t) = self.row_segment(uv.y);
         let x = uv.x.clamp(0.0, 1.0) * (self.nu - 1) as f32;
         let i = (x as usize).min(self.nu - 2);
         let (nc, _) = cells.shape();
         let c = cells.row_of[k] as usize * nc + cells.col_of[i] as usize;
-        (self.eval(uv), c)
+        (self.eval_in_segment(k, t, uv.x), c)
     }
 
     /// Samples (u, v) in cell `c` from f restricted to it: density f(u, v) / `cells.mass(c)`.
