@@ -7,10 +7,11 @@ the independent sampler. Each renderer is measured against its own high-spp refe
 relMSE = mean over pixels and channels of (a − b)²/(b² + ε), ε = 1e-2, minus the reference's
 own noise floor (estimated from two half-references). K seeds give the mean relMSE of each;
 the ratio luz ÷ Mitsuba has a 95 % interval from the delta method on the log ratio. K is
-raised (doubling) until the interval is within ±10 % of the point estimate, or MAX_K.
+raised (doubling) until the interval is within ±10 % of the point estimate, or --max-k
+(default 64).
 
     /work/mi-venv/bin/python benches/mitsuba_envmap.py [LUZ] [--maps sunset,forest]
-        [--spp 16] [--integrators path,direct] [--sampling importance]
+        [--spp 16] [--integrators path,direct] [--sampling importance] [--max-k 64]
 
 Mitsuba runs in-process (scalar_rgb, 2 threads: with 1 its EXR I/O deadlocks), after a
 warm-up render. Its max_depth is luz's + 1.
@@ -31,7 +32,6 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(REPO, "..", "shared", "data", "envmaps")
 W, H = 48, 30
 EPS = 1e-2
-MAX_K = 64
 LUZ_MAX_DEPTH = 8
 
 
@@ -108,7 +108,7 @@ def ratio_ci(xs, ys):
     return r, r * math.exp(-1.96 * se), r * math.exp(1.96 * se)
 
 
-def measure(luz, name, integrator, sampling, spp, tmp):
+def measure(luz, name, integrator, sampling, spp, max_k, tmp):
     envmap = os.path.join(DATA, f"{name}.exr")
     toml = os.path.join(REPO, "benches", f"env_{name}.toml")
     scene = mi.load_dict(mitsuba_scene(envmap, integrator))
@@ -128,7 +128,7 @@ def measure(luz, name, integrator, sampling, spp, tmp):
             mm.append(relmse(mi_render(scene, spp, k), mref) - mfloor)
             k += 1
         r, lo, hi = ratio_ci(ml, mm)
-        if (hi - lo) / 2 <= 0.1 * r or k >= MAX_K:
+        if (hi - lo) / 2 <= 0.1 * r or k >= max_k:
             break
     print(f"{name} {integrator} {spp} spp, luz {sampling}: relMSE luz {np.mean(ml):.3e}, "
           f"Mitsuba {np.mean(mm):.3e} (floors {lfloor:.1e}, {mfloor:.1e}); "
@@ -142,6 +142,8 @@ def main():
     ap.add_argument("--integrators", default="path,direct")
     ap.add_argument("--sampling", default="importance")
     ap.add_argument("--spp", type=int, default=16)
+    ap.add_argument("--max-k", type=int, default=64,
+                    help="most seeds per renderer (heavy-tailed scenes need more for ±10 %%)")
     a = ap.parse_args()
     if not os.path.exists(os.path.join(DATA, "sunset.exr")):
         print("skipped: ../shared/data/envmaps absent")
@@ -150,7 +152,7 @@ def main():
         for name in a.maps.split(","):
             for integ in a.integrators.split(","):
                 for s in a.sampling.split(","):
-                    measure(a.luz, name, integ, s, a.spp, tmp)
+                    measure(a.luz, name, integ, s, a.spp, a.max_k, tmp)
 
 
 if __name__ == "__main__":
