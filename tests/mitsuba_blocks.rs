@@ -2,11 +2,14 @@
 //! by 4 × 4 block means with luz's own error: the pixel filters (FIS, whose variance is not
 //! splatting's). 12 seeds of 256 spp per scene, Student-t with 11
 //! degrees of freedom, Šidák α = 1e-3 over the 144 blocks and channels of each scene. Every
-//! planted defect (a text edit of the scene) must fail. References:
-//! `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras` (skipped when absent).
+//! planted defect (a text edit of the scene) must fail. References: those of
+//! `tests/mitsuba_cameras/refs/` (see `common/camera_refs.rs`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+#[path = "common/camera_refs.rs"]
+mod camera_refs;
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("luz-blocks-{name}-{}", std::process::id()));
@@ -110,20 +113,14 @@ const CASES: [(&str, &str, Option<Edit>); 4] = [
 /// the sky their share; they now pass the z-test, `tests/mitsuba_cameras.rs`.)
 #[test]
 fn scenes_match_mitsuba_by_block_means() {
-    let root =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba_cameras/tests/scenes/cameras");
+    let Some(root) = camera_refs::root() else {
+        return;
+    };
     let alpha = 1.0 - (1.0f64 - 1e-3).powf(1.0 / 144.0);
     for (stem, refname, planted) in CASES {
         let xml = root.join(format!("{stem}.xml"));
         let refs = root.join(format!("refs/{refname}_ref_rgb.exr"));
-        if !refs.exists() {
-            eprintln!(
-                "skipped: no {}; make it with `/work/mi-venv/bin/python \
-                 tests/mitsuba_cameras/make_refs.py`",
-                refs.display()
-            );
-            return;
-        }
+        assert!(refs.exists(), "{} is missing", refs.display());
         let reference = block_means(&luz::output::read_exr(&refs).unwrap().0.pixels);
         let dir = scratch(stem);
         let p = min_p(&xml, &reference, &dir);

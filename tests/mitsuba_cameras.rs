@@ -6,8 +6,8 @@
 //! are judged in
 //! `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1
-//! references (made by `tests/mitsuba_cameras/make_refs.py` into `target/mitsuba_cameras/`;
-//! skipped when absent), with a planted defect per camera that must fail; thread-count
+//! references (made by `tests/mitsuba_cameras/make_refs.py`, committed in
+//! `tests/mitsuba_cameras/refs/` and checked against the scenes they were made from), with a planted defect per camera that must fail; thread-count
 //! determinism of a thin-lens render; and `luz convert`'s round trip of each scene (the same
 //! description and the same image).
 
@@ -15,6 +15,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
+
+#[path = "common/camera_refs.rs"]
+mod camera_refs;
 use luz::settings::Core;
 
 const SCENES: [&str; 28] = [
@@ -54,17 +57,13 @@ fn here() -> PathBuf {
 
 #[test]
 fn camera_scenes_match_mitsuba_and_planted_camera_defects_fail() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba_cameras");
-    if !root.join("tests/scenes/cameras/refs").is_dir() {
-        eprintln!(
-            "skipped: no references in {}; make them with \
-             `/work/mi-venv/bin/python tests/mitsuba_cameras/make_refs.py` (Mitsuba 3.9.1, ~30 s)",
-            root.display()
-        );
+    let Some(scenes) = camera_refs::root() else {
         return;
-    }
+    };
+    // `luz mitsuba-test` reads <root>/tests/scenes/cameras.
+    let root = scenes.ancestors().nth(3).unwrap();
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba_cameras_out");
-    let ok = luz::tools::mitsuba_test::run_suite(&root, (0, Core::Scalar), &out, "", true).unwrap();
+    let ok = luz::tools::mitsuba_test::run_suite(root, (0, Core::Scalar), &out, "", true).unwrap();
     assert!(
         ok,
         "a camera scene failed Mitsuba's test or a planted defect passed it (table above)"
@@ -133,5 +132,55 @@ fn each_camera_scene_converts_to_toml_and_reads_back_the_same() {
             "{name}: XML and TOML renders differ"
         );
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The references' digests are make_refs.py's (FNV-1a 64, Fowler–Noll–Vo's test vectors), and
+/// a scene or support file changed after its reference was made is found stale.
+#[test]
+fn stale_camera_references_are_found() {
+    use camera_refs::{FNV_OFFSET, fnv1a64, stale};
+    assert_eq!(fnv1a64(b"", FNV_OFFSET), 0xcbf2_9ce4_8422_2325);
+    assert_eq!(fnv1a64(b"a", FNV_OFFSET), 0xaf63_dc4c_8601_ec8c);
+    assert_eq!(fnv1a64(b"foobar", FNV_OFFSET), 0x8594_4171_f739_67e8);
+    let src = here();
+    if !src.join("refs/MANIFEST").is_file() {
+        eprintln!("skipped: no tests/mitsuba_cameras/refs/MANIFEST");
+        return;
+    }
+    let names: Vec<String> = SCENES.iter().map(|s| format!("{s}.xml")).collect();
+    assert_eq!(stale(&src, &names), Vec::<String>::new());
+    // A copy of the tree with one scene edited, then one support file.
+    let dir = std::env::temp_dir().join(format!("luz-cameras-stale-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let copy = |from: &Path| {
+        let out = std::process::Command::new("cp")
+            .args(["-r"])
+            .arg(from)
+            .arg(&dir)
+            .status()
+            .unwrap();
+        assert!(out.success());
+    };
+    copy(&src);
+    let edited = dir.join(&names[0]);
+    let text = std::fs::read_to_string(&edited).unwrap();
+    std::fs::write(&edited, text.replacen('1', "2", 1)).unwrap();
+    assert_eq!(stale(&dir, &names), vec![names[0].clone()]);
+    std::fs::write(&edited, text).unwrap();
+    let mesh = std::fs::read_dir(dir.join("meshes"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let mut bytes = std::fs::read(&mesh).unwrap();
+    bytes.push(b'\n');
+    std::fs::write(&mesh, bytes).unwrap();
+    assert_eq!(
+        stale(&dir, &names),
+        names,
+        "a support file changed: every scene is stale"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

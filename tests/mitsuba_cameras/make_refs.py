@@ -11,8 +11,14 @@ target/mitsuba_cameras/tests/scenes/cameras/ and renders each `test_*.xml` there
 references (`render_ref_images`: `develop=False`, the film's bitmap, the moment AOVs as mean
 and m2 − mean², written as RGB from XYZ), except that the samples are rendered in passes of
 `--pass-spp` (seeds 0, 1, ...) whose moments are averaged in f64 (see `render_moments`), into `refs/<name>_ref_rgb.exr` and
-`refs/<name>_ref_rgb_var.exr`. Then `luz mitsuba-test target/mitsuba_cameras` (or
-`cargo test --test mitsuba_cameras`) compares luz with them. Nothing here is committed.
+`refs/<name>_ref_rgb_var.exr`. The same files go to `tests/mitsuba_cameras/refs/`, which is
+committed (716 KB for the 28 scenes), with a MANIFEST of what each was rendered from: the
+FNV-1a 64 digest of the scene's XML and of the support files (`fragments/`, `meshes/`,
+`textures/`). The tests copy the scenes and these references into `target/mitsuba_cameras`
+(see `tests/common/camera_refs.rs`) and fail on a scene whose digests no longer match, so a
+changed scene needs its reference made again (`--only NAME` for one). Then `luz mitsuba-test
+target/mitsuba_cameras` (or `cargo test --test mitsuba_cameras`) compares luz with them.
+Rendering all 28 takes about 6 minutes on 2 cores.
 
 Use at least 2 threads: with 1, Mitsuba's EXR output deadlocks.
 """
@@ -59,9 +65,50 @@ def xyz_to_rgb_bmp(arr):
     return xyz_bmp.convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.Float32, False)
 
 
+SUPPORT = ("fragments", "meshes", "textures")
+COMMITTED = os.path.join(HERE, "refs")
+
+
+def fnv1a64(data, h=0xCBF29CE484222325):
+    """FNV-1a, 64 bits (tests/common/camera_refs.rs computes the same)."""
+    for b in data:
+        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def support_digest():
+    """One digest of every support file: its path below HERE, a NUL, its bytes, a NUL; in
+    sorted path order."""
+    h, files = 0xCBF29CE484222325, []
+    for sub in SUPPORT:
+        for d, _, fs in os.walk(os.path.join(HERE, sub)):
+            files += [os.path.relpath(os.path.join(d, f), HERE).replace(os.sep, "/") for f in fs]
+    for rel in sorted(files):
+        with open(os.path.join(HERE, rel), "rb") as f:
+            h = fnv1a64(rel.encode() + b"\0" + f.read() + b"\0", h)
+    return h
+
+
+def write_manifest(done):
+    """MANIFEST lines `<scene.xml> <xml digest> <support digest>` (hex), kept for scenes not
+    made this run."""
+    path = os.path.join(COMMITTED, "MANIFEST")
+    lines = {}
+    if os.path.exists(path):
+        for line in open(path):
+            if line.strip() and not line.startswith("#"):
+                lines[line.split()[0]] = line.strip()
+    lines.update(done)
+    with open(path, "w") as f:
+        f.write("# Made by tests/mitsuba_cameras/make_refs.py (Mitsuba " + mi.__version__ + "):"
+                " scene, FNV-1a 64 of its XML, of the support files.\n")
+        for k in sorted(lines):
+            f.write(lines[k] + "\n")
+
+
 def copy_scenes(dest):
     os.makedirs(dest, exist_ok=True)
-    for sub in ("fragments", "meshes", "textures"):
+    for sub in SUPPORT:
         shutil.copytree(os.path.join(HERE, sub), os.path.join(dest, sub), dirs_exist_ok=True)
     names = sorted(f for f in os.listdir(HERE) if f.startswith("test_") and f.endswith(".xml"))
     for f in names:
@@ -91,6 +138,8 @@ def main():
     dest = os.path.join(args.out, "tests", "scenes", "cameras")
     refs = os.path.join(dest, "refs")
     os.makedirs(refs, exist_ok=True)
+    os.makedirs(COMMITTED, exist_ok=True)
+    support, done = support_digest(), {}
     for name in copy_scenes(dest):
         if args.only not in name:
             continue
@@ -99,8 +148,12 @@ def main():
         scene = mi.load_file(os.path.join(dest, name), spp=args.pass_spp)
         img, var = render_moments(scene, args.spp, args.pass_spp)
         base = name[: -len(".xml")].rsplit("_", 1)[0]
-        xyz_to_rgb_bmp(img).write(os.path.join(refs, base + "_ref_rgb.exr"))
-        xyz_to_rgb_bmp(var).write(os.path.join(refs, base + "_ref_rgb_var.exr"))
+        for d in (refs, COMMITTED):
+            xyz_to_rgb_bmp(img).write(os.path.join(d, base + "_ref_rgb.exr"))
+            xyz_to_rgb_bmp(var).write(os.path.join(d, base + "_ref_rgb_var.exr"))
+        with open(os.path.join(HERE, name), "rb") as f:
+            done[name] = f"{name} {fnv1a64(f.read()):016x} {support:016x}"
+        write_manifest(done)
         print(f"{name}: {mi.variant()}, {args.spp} spp, {time.time() - t:.1f} s -> {refs}/{base}_ref_rgb*.exr")
 
 
