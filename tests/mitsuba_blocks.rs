@@ -113,9 +113,10 @@ const CASES: [(&str, &str, Option<Edit>); 4] = [
 /// the sky their share; they now pass the z-test, `tests/mitsuba_cameras.rs`.)
 #[test]
 fn scenes_match_mitsuba_by_block_means() {
-    let Some(root) = camera_refs::root() else {
+    let Some(suite) = camera_refs::suite_root() else {
         return;
     };
+    let root = suite.join(camera_refs::SCENES_BELOW);
     let alpha = 1.0 - (1.0f64 - 1e-3).powf(1.0 / 144.0);
     for (stem, refname, planted) in CASES {
         let xml = root.join(format!("{stem}.xml"));

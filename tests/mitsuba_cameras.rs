@@ -7,18 +7,18 @@
 //! `tests/mitsuba_blocks.rs`):
 //! Mitsuba's z-test against Mitsuba 3.9.1
 //! references (made by `tests/mitsuba_cameras/make_refs.py`, committed in
-//! `tests/mitsuba_cameras/refs/` and checked against the scenes they were made from), with a planted defect per camera that must fail; thread-count
-//! determinism of a thin-lens render; and `luz convert`'s round trip of each scene (the same
+//! `tests/mitsuba_cameras/refs/` and checked against the scenes they were made from), with a
+//! planted defect per camera that must fail; thread-count determinism of a thin-lens render; and `luz convert`'s round trip of each scene (the same
 //! description and the same image).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
+use luz::settings::Core;
 
 #[path = "common/camera_refs.rs"]
 mod camera_refs;
-use luz::settings::Core;
 
 const SCENES: [&str; 28] = [
     "test_orthographic_path",
@@ -57,11 +57,9 @@ fn here() -> PathBuf {
 
 #[test]
 fn camera_scenes_match_mitsuba_and_planted_camera_defects_fail() {
-    let Some(scenes) = camera_refs::root() else {
+    let Some(root) = camera_refs::suite_root() else {
         return;
     };
-    // `luz mitsuba-test` reads <root>/tests/scenes/cameras.
-    let root = scenes.ancestors().nth(3).unwrap();
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mitsuba_cameras_out");
     let ok = luz::tools::mitsuba_test::run_suite(root, (0, Core::Scalar), &out, "", true).unwrap();
     assert!(
@@ -153,16 +151,15 @@ fn stale_camera_references_are_found() {
     // A copy of the tree with one scene edited, then one support file.
     let dir = std::env::temp_dir().join(format!("luz-cameras-stale-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let copy = |from: &Path| {
-        let out = std::process::Command::new("cp")
-            .args(["-r"])
-            .arg(from)
+    assert!(
+        Command::new("cp")
+            .arg("-r")
+            .arg(&src)
             .arg(&dir)
             .status()
-            .unwrap();
-        assert!(out.success());
-    };
-    copy(&src);
+            .unwrap()
+            .success()
+    );
     let edited = dir.join(&names[0]);
     let text = std::fs::read_to_string(&edited).unwrap();
     std::fs::write(&edited, text.replacen('1', "2", 1)).unwrap();

@@ -1,7 +1,7 @@
 //! The camera scenes' Mitsuba 3.9.1 references, committed in `tests/mitsuba_cameras/refs/` with
 //! a MANIFEST of the inputs each was rendered from (made by `tests/mitsuba_cameras/make_refs.py`).
-//! [`root`] copies the scenes, their support files and the references into
-//! `target/mitsuba_cameras/tests/scenes/cameras`, the tree `luz mitsuba-test` reads, after
+//! [`suite_root`] copies the scenes, their support files and the references into
+//! `target/mitsuba_cameras/`[`SCENES_BELOW`], the tree `luz mitsuba-test` reads, after
 //! checking that no scene changed since its reference was made: a stale reference would judge
 //! luz against another scene.
 
@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 const SUPPORT: [&str; 3] = ["fragments", "meshes", "textures"];
+/// Where below the suite root `luz mitsuba-test` looks for the camera scenes.
+pub const SCENES_BELOW: &str = "tests/scenes/cameras";
 pub const FNV_OFFSET: u64 = 0xCBF2_9CE4_8422_2325;
 
 /// FNV-1a, 64 bits, continuing from `h` (make_refs.py's `fnv1a64`).
@@ -123,20 +125,21 @@ fn prepare() -> Option<PathBuf> {
          file changed since): make them again with `/work/mi-venv/bin/python \
          tests/mitsuba_cameras/make_refs.py` (`--only NAME` for one scene)"
     );
-    let dest = repo.join("target/mitsuba_cameras/tests/scenes/cameras");
+    let root = repo.join("target/mitsuba_cameras");
+    let dest = root.join(SCENES_BELOW);
     for sub in SUPPORT.iter().chain(&["refs"]) {
         copy_dir(&src.join(sub), &dest.join(sub));
     }
     for name in &scenes {
         std::fs::copy(src.join(name), dest.join(name)).unwrap();
     }
-    Some(dest)
+    Some(root)
 }
 
-/// `target/mitsuba_cameras/tests/scenes/cameras`, holding the scenes and their references
+/// `target/mitsuba_cameras`, holding the scenes and their references below [`SCENES_BELOW`]
 /// (prepared once per test binary), or `None` (said on stderr) when the references are absent.
 /// Panics when a scene changed since its reference was made.
-pub fn root() -> Option<&'static Path> {
+pub fn suite_root() -> Option<&'static Path> {
     static ROOT: OnceLock<Option<PathBuf>> = OnceLock::new();
     ROOT.get_or_init(prepare).as_deref()
 }
