@@ -57,7 +57,10 @@ pub struct LightSelector {
 
 /// From this many lights with bounds (all but env maps, constant and directional lights) the
 /// default selection is `bvh`; below it, `power`. Measured (README, "Light selection"): the
-/// BVH wins on every scene of two or more such lights that was tried.
+/// BVH wins on every scene of three or more such lights that was tried, and on two of the
+/// three two-light scenes (`point_far_sphere`, `lights/textured`). On the third,
+/// `stiff/degenerate` (direct lighting, four triangles), it gains nothing and its traversal
+/// costs 7 % a sample.
 pub const BVH_DEFAULT_MIN_LIGHTS: usize = 2;
 
 /// The default selection for a scene's lights: `bvh` from [`BVH_DEFAULT_MIN_LIGHTS`] bounded
