@@ -207,6 +207,11 @@ def luz_render(binary, scene, extra, tmp, spp, core=None):
         cmd += ["--core", core]
     if LUZ_ROBUST[0] is not None and binary == LUZ_BINARY[0]:
         cmd += ["--bvh-robust", LUZ_ROBUST[0]]
+    if binary == LUZ_BINARY[0]:
+        # The peers draw independent numbers, and luz's default `sobol` costs 2-18 % more a
+        # sample: the cost comparisons pin `independent`, as every luz before sobol became
+        # the default used (a --baseline binary, older, gets no flag it may not know).
+        cmd += ["--sampler", "independent"]
     return run_timed(cmd, cwd=REPO)
 
 

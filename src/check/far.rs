@@ -35,9 +35,13 @@ fn noise_distance(a: &Film, b: &Film) -> f64 {
 /// Fraction of the largest terms dropped by [`noise_distance`].
 const TRIM: f64 = 0.02;
 
+/// [`noise_distance`] is about 1 only for independent samples: with `sobol` (the default) the
+/// film's σ overestimate the error and D falls far below 1, so both renders pin the sampler.
+const INDEPENDENT: &str = "render.sampler=\"independent\"";
+
 pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
     let spp = 64;
-    let reference = ctx.render(&ctx.load("far.toml", &[])?, spp, 1)?;
+    let reference = ctx.render(&ctx.load("far.toml", &[INDEPENDENT.to_string()])?, spp, 1)?;
     let cases: [(&str, &[&str], bool); 6] = [
         (
             "translated by 1e3",
@@ -70,7 +74,11 @@ pub fn run(ctx: &CheckContext) -> Result<Vec<Outcome>> {
     ];
     let mut out = Vec::new();
     for (what, ov, should_match) in cases {
-        let ov: Vec<String> = ov.iter().map(|s| s.to_string()).collect();
+        let ov: Vec<String> = ov
+            .iter()
+            .chain(&[INDEPENDENT])
+            .map(|s| s.to_string())
+            .collect();
         let film = ctx.render(&ctx.load("far.toml", &ov)?, spp, 2)?;
         let d = noise_distance(&reference, &film);
         let mut row = Outcome::new(
