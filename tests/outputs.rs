@@ -396,9 +396,16 @@ fn to_target(scene: &Scene, s: &RenderSettings, t: &Target) -> target::TargetRes
     render_to_target(scene, s, t, None, &mut |_, _| Control::Continue).unwrap()
 }
 
+/// The estimate is the variance of the mean of independent samples, so this test pins the
+/// `independent` sampler (the scene's default is `sobol`, whose true error at the same stop is
+/// far lower: see `target_stop_with_sobol_is_conservative`).
 #[test]
 fn target_stop_meets_the_true_error_of_an_exact_image() {
-    let scene = load_toml("target-exact", SPHERE_OVER_PLANE, &[]);
+    let scene = load_toml(
+        "target-exact",
+        SPHERE_OVER_PLANE,
+        &["render.sampler=\"independent\""],
+    );
     let exact = exact_image(&scene);
     for x in [1e-3, 1e-4] {
         let t = Target::new(x, 16, 1 << 16).unwrap();
@@ -441,6 +448,31 @@ fn target_stop_meets_the_true_error_of_an_exact_image() {
         truth > 1.5 * x,
         "the mutated stop went unnoticed: {truth:.3e} at {spp} spp"
     );
+}
+
+/// With `sobol` (the default) the estimate is still that of independent samples, and on this
+/// smooth image the true error at the stop is far below the target (measured: 1.4e-5 at a
+/// 1e-3 target, 79 spp); the test holds it at or below the target.
+#[test]
+fn target_stop_with_sobol_is_conservative() {
+    let scene = load_toml("target-sobol", SPHERE_OVER_PLANE, &[]);
+    assert_eq!(scene.integrator.sampler, luz::sampling::SamplerKind::Sobol);
+    let exact = exact_image(&scene);
+    for x in [1e-3, 1e-4] {
+        let t = Target::new(x, 16, 1 << 16).unwrap();
+        let r = to_target(&scene, &settings(&scene, 0, 11), &t);
+        assert!(r.reached && r.estimate <= x);
+        let truth = true_relmse(&r.result.film, &exact);
+        eprintln!(
+            "sobol, target {x:e}: stop at {} spp, true relMSE {truth:.3e}",
+            r.spp
+        );
+        assert!(
+            truth <= x,
+            "target {x:e}: true relMSE {truth:.3e} at {} spp",
+            r.spp
+        );
+    }
 }
 
 #[test]

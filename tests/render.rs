@@ -177,7 +177,7 @@ fn cli_writes_exr_with_metadata_and_png() {
     assert_eq!((img.width, img.height), (32, 24));
     assert_eq!(meta["spp"], "2");
     assert_eq!(meta["seed"], "9");
-    assert_eq!(meta["sampler"], "independent");
+    assert_eq!(meta["sampler"], "sobol", "the default sampler");
     assert_eq!(meta["version"], env!("CARGO_PKG_VERSION"));
     assert!(meta["seconds"].parse::<f64>().unwrap() >= 0.0);
     assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));

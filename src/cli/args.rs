@@ -285,7 +285,7 @@ pub struct RenderArgs {
     /// Light selection for next-event estimation (default `power`).
     #[arg(long)]
     pub light_selection: Option<Selection>,
-    /// Sample numbers (default `independent`; `sobol` is Owen-scrambled, padded per pair).
+    /// Sample numbers (default `sobol`, Owen-scrambled and padded per pair; `independent`).
     #[arg(long)]
     pub sampler: Option<SamplerKind>,
     /// Render core (default `scalar`): `batched` advances the paths of 4×2-pixel blocks

@@ -41,9 +41,9 @@ use super::rng::{SampleStream, hash, mix64};
 #[serde(rename_all = "snake_case")]
 pub enum SamplerKind {
     /// Independent uniform numbers from a counter-based hash.
-    #[default]
     Independent,
-    /// Owen-scrambled Sobol, padded per dimension pair.
+    /// Owen-scrambled Sobol, padded per dimension pair: the default (README, "Samplers").
+    #[default]
     Sobol,
 }
 

@@ -218,7 +218,7 @@ pub struct RenderDesc {
     /// `oracle`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub light_selection: Option<Selection>,
-    /// The samples' uniform numbers: `independent` (default) or `sobol`.
+    /// The samples' uniform numbers: `sobol` (default) or `independent`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sampler: Option<SamplerKind>,
     /// How rays leave surfaces: `"scaled"` (default, ulp-scaled offsets) or a fixed distance
