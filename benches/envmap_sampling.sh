@@ -8,7 +8,8 @@
 #    from the `-v` light line.
 # 2. Equal-spp relMSE against a high-spp reference on benches/env_sunset.toml and
 #    benches/env_forest.toml (the maps of ../shared/data/envmaps), path and direct, with
-#    `luz converge` (K seeds; the summary's ratios and their 95 % intervals).
+#    `luz converge` (K seeds; the summary's ratios and their 95 % intervals), with independent
+#    samples as the README's figures.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 luz=${1:-target/release/luz} spp=${2:-16} seeds=${3:-8}
@@ -39,10 +40,10 @@ for scene in sunset forest; do
       --spp $((spp * 64)) -o "$ref" >/dev/null
     "$luz" converge "benches/env_$scene.toml" --reference "$ref" --spp "$spp" --seeds "$seeds" \
       --out "$out/$name" \
-      --variant "table=--integrator $integ --light-sampling envmap=table" \
-      --variant "warp=--integrator $integ --light-sampling envmap=warp" \
-      --variant "compensated=--integrator $integ --light-sampling envmap=compensated" \
-      --variant "product=--integrator $integ --light-sampling envmap=product" |
+      --variant "table=--integrator $integ --sampler independent --light-sampling envmap=table" \
+      --variant "warp=--integrator $integ --sampler independent --light-sampling envmap=warp" \
+      --variant "compensated=--integrator $integ --sampler independent --light-sampling envmap=compensated" \
+      --variant "product=--integrator $integ --sampler independent --light-sampling envmap=product" |
       tail -n 14
   done
 done
