@@ -3,13 +3,13 @@
 //! splatting's). 12 seeds of 256 spp per scene, Student-t with 11
 //! degrees of freedom, Šidák α = 1e-3 over the 144 blocks and channels of each scene. Every
 //! planted defect (a text edit of the scene) must fail. References: those of
-//! `tests/mitsuba_cameras/refs/` (see `common/camera_refs.rs`).
+//! `tests/mitsuba_cameras/refs/` (see `common/camera_refs.rs`, shared through `common`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-#[path = "common/camera_refs.rs"]
-mod camera_refs;
+mod common;
+use common::camera_refs;
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("luz-blocks-{name}-{}", std::process::id()));

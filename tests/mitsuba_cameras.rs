@@ -17,8 +17,8 @@ use std::process::Command;
 use luz::mitsuba::{Plant, plugins, to_toml, xml};
 use luz::settings::Core;
 
-#[path = "common/camera_refs.rs"]
-mod camera_refs;
+mod common;
+use common::camera_refs;
 
 const SCENES: [&str; 28] = [
     "test_orthographic_path",

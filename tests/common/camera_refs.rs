@@ -9,6 +9,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use super::scenes::{files_below, repo};
+
 const SUPPORT: [&str; 3] = ["fragments", "meshes", "textures"];
 /// Where below the suite root `luz mitsuba-test` looks for the camera scenes.
 pub const SCENES_BELOW: &str = "tests/scenes/cameras";
@@ -22,24 +24,13 @@ pub fn fnv1a64(data: &[u8], mut h: u64) -> u64 {
     h
 }
 
-fn files_below(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            files_below(&p, out);
-        } else {
-            out.push(p);
-        }
-    }
-}
-
 /// The digest of every support file: its path below `src`, a NUL, its bytes, a NUL; in sorted
 /// path order (as make_refs.py's `support_digest`).
 fn support_digest(src: &Path) -> u64 {
-    let mut files = Vec::new();
-    for sub in SUPPORT {
-        files_below(&src.join(sub), &mut files);
-    }
+    let files: Vec<PathBuf> = SUPPORT
+        .iter()
+        .flat_map(|sub| files_below(&src.join(sub)))
+        .collect();
     let mut rel: Vec<String> = files
         .iter()
         .map(|p| {
@@ -88,22 +79,17 @@ pub fn stale(src: &Path, scenes: &[String]) -> Vec<String> {
         .collect()
 }
 
+/// Copies every file below `from` to the same place below `to`.
 fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let p = e.unwrap().path();
-        let dest = to.join(p.file_name().unwrap());
-        if p.is_dir() {
-            copy_dir(&p, &dest);
-        } else {
-            std::fs::copy(&p, &dest).unwrap();
-        }
+    for f in files_below(from) {
+        let dest = to.join(f.strip_prefix(from).unwrap());
+        std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
+        std::fs::copy(&f, &dest).unwrap();
     }
 }
 
 fn prepare() -> Option<PathBuf> {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let src = repo.join("tests/mitsuba_cameras");
+    let src = repo().join("tests/mitsuba_cameras");
     if !src.join("refs/MANIFEST").is_file() {
         eprintln!(
             "skipped: no {}; make the references with \
@@ -125,7 +111,7 @@ fn prepare() -> Option<PathBuf> {
          file changed since): make them again with `/work/mi-venv/bin/python \
          tests/mitsuba_cameras/make_refs.py` (`--only NAME` for one scene)"
     );
-    let root = repo.join("target/mitsuba_cameras");
+    let root = repo().join("target/mitsuba_cameras");
     let dest = root.join(SCENES_BELOW);
     for sub in SUPPORT.iter().chain(&["refs"]) {
         copy_dir(&src.join(sub), &dest.join(sub));

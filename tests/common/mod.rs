@@ -5,6 +5,7 @@
 #![allow(dead_code)]
 
 pub mod bsdf;
+pub mod camera_refs;
 pub mod chi2;
 pub mod fixtures;
 pub mod lights;
